@@ -1,0 +1,48 @@
+"""mobman_pin: dynamics, motion planning and simulation of wheeled mobile manipulators.
+
+Built on Pinocchio, from Guo & Hu, "Modeling and motion planning for a
+three-link mobile manipulator" (Control Theory & Applications, 2005).
+
+Conventions (see the README): ``q = [x, y, phi, th1, th2, th3]`` [m, rad] with
+(x, y) the axle midpoint P in the world frame; ``qdot`` its world-frame time
+derivative (6,); ``v = [w_r, w_l, th1', th2', th3']`` (5,) the reduced
+velocities, ``qdot = S(q) v``; ``tau = [tau_r, tau_l, tau_1, tau_2, tau_3]`` [N m].
+"""
+
+from .closed_form import ClosedFormModel
+from .exceptions import (
+    CollisionError,
+    DependencyError,
+    DescriptionError,
+    DivergenceError,
+    InputError,
+    LocalMinimumError,
+    MobmanError,
+    ParameterError,
+    ScenarioError,
+    SimulationError,
+)
+from .model import MobileManipulator
+from .nonholonomic import DifferentialDrive, ReducedDynamics, TaskSpaceDynamics
+from .params import PaperParams
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "ClosedFormModel",
+    "CollisionError",
+    "DependencyError",
+    "DescriptionError",
+    "DifferentialDrive",
+    "DivergenceError",
+    "InputError",
+    "LocalMinimumError",
+    "MobileManipulator",
+    "MobmanError",
+    "PaperParams",
+    "ParameterError",
+    "ReducedDynamics",
+    "ScenarioError",
+    "SimulationError",
+    "TaskSpaceDynamics",
+]

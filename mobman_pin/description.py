@@ -1,0 +1,120 @@
+"""The robot description: render the packaged xacro to URDF without ROS.
+
+The xacro file lives in the repository's top-level ``urdf/`` directory, which
+the wheel ships as ``mobman_pin/urdf``. Rendering uses xacrodoc (no ROS), and
+the result is validated with yourdfpy.
+
+Command line (re-render the committed ``urdf/mobman.urdf`` with the defaults)::
+
+    python -m mobman_pin.description render
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import tempfile
+from importlib import resources
+from pathlib import Path
+
+from .exceptions import DescriptionError
+from .params import PaperParams
+
+XACRO_NAME = "mobman.urdf.xacro"
+URDF_NAME = "mobman.urdf"
+
+
+def urdf_dir() -> Path:
+    """The directory holding ``mobman.urdf.xacro`` and ``mobman.urdf``.
+
+    In an installed wheel this is the ``mobman_pin/urdf`` package data; in a
+    source checkout it is the repository's top-level ``urdf/``.
+    """
+    try:
+        packaged = Path(str(resources.files("mobman_pin.urdf")))
+        if (packaged / XACRO_NAME).is_file():
+            return packaged
+    except (ModuleNotFoundError, TypeError):
+        pass
+    source = Path(__file__).resolve().parent.parent / "urdf"
+    if (source / XACRO_NAME).is_file():
+        return source
+    raise DescriptionError(
+        f"cannot find {XACRO_NAME}: looked in the package data mobman_pin/urdf and in {source}"
+    )
+
+
+def xacro_path() -> Path:
+    """Path of the packaged ``mobman.urdf.xacro``."""
+    return urdf_dir() / XACRO_NAME
+
+
+def default_urdf_path() -> Path:
+    """Path of the packaged ``mobman.urdf``, rendered with :class:`PaperParams` defaults."""
+    return urdf_dir() / URDF_NAME
+
+
+def render_xacro(path: str | os.PathLike[str], args: dict[str, str] | None = None) -> str:
+    """Render a xacro file to a URDF string, with ``args`` for its ``<xacro:arg>``s.
+
+    Raises:
+        DescriptionError: if the file is missing or does not compile; names the file.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise DescriptionError(f"xacro file not found: {path}")
+    try:
+        from xacrodoc import XacroDoc
+
+        doc = XacroDoc.from_file(str(path), subargs=args or {}, walk_up=False)
+        return doc.to_urdf_string()
+    except Exception as exc:  # xacro raises a zoo of types; name the file
+        raise DescriptionError(f"cannot render xacro file {path}: {exc}") from exc
+
+
+def render(params: PaperParams | None = None) -> str:
+    """The URDF text of the paper robot with ``params`` (defaults if None)."""
+    params = PaperParams() if params is None else params
+    args = {k: repr(v) for k, v in params.as_dict().items() if k != "g"}
+    return render_xacro(xacro_path(), args)
+
+
+def validate_urdf(path: str | os.PathLike[str]) -> None:
+    """Load ``path`` with yourdfpy and raise :class:`DescriptionError` if it fails."""
+    path = Path(path)
+    if not path.is_file():
+        raise DescriptionError(f"URDF file not found: {path}")
+    try:
+        import yourdfpy
+
+        robot = yourdfpy.URDF.load(str(path), load_meshes=False, build_scene_graph=True)
+    except Exception as exc:
+        raise DescriptionError(f"malformed URDF file {path}: {exc}") from exc
+    if not robot.validate():
+        raise DescriptionError(f"URDF file {path} fails yourdfpy validation")
+
+
+def write_temp_urdf(text: str) -> Path:
+    """Write URDF text to a fresh temporary file and return its path."""
+    fd, name = tempfile.mkstemp(prefix="mobman_", suffix=".urdf")
+    with os.fdopen(fd, "w") as f:
+        f.write(text)
+    return Path(name)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m mobman_pin.description", description=__doc__.split("\n")[0])
+    sub = parser.add_subparsers(dest="cmd", required=True)
+    r = sub.add_parser("render", help="render the xacro with the default parameters")
+    r.add_argument("--out", type=Path, default=None, help="output file (default: the packaged urdf/mobman.urdf)")
+    ns = parser.parse_args(argv)
+    out = ns.out if ns.out is not None else default_urdf_path()
+    out.write_text(render())
+    validate_urdf(out)
+    print(f"wrote {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

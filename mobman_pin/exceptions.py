@@ -1,0 +1,68 @@
+"""The package's exceptions: one root, a few leaves.
+
+Every error raised on bad input is a :class:`MobmanError`, so that callers can
+catch the package's failures without catching unrelated bugs. The messages
+name the offending value and what was expected.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+
+class MobmanError(Exception):
+    """Root of every exception raised by mobman_pin."""
+
+
+class ParameterError(MobmanError, ValueError):
+    """An invalid or unknown physical parameter (see :class:`PaperParams`)."""
+
+
+class InputError(MobmanError, ValueError):
+    """An array argument of the wrong shape, or with NaN/inf entries."""
+
+
+class DescriptionError(MobmanError):
+    """A robot description that is missing, malformed or lacks a joint/frame."""
+
+
+class ScenarioError(MobmanError, ValueError):
+    """A scenario (start, goal, gains, obstacles) that is invalid; names the field."""
+
+
+class DependencyError(MobmanError, ImportError):
+    """An optional dependency is missing; the message gives the install hint."""
+
+
+class SimulationError(MobmanError):
+    """A simulation that ended early. ``result`` keeps what was computed."""
+
+    def __init__(self, message: str, result: Any = None) -> None:
+        super().__init__(message)
+        self.result = result
+
+
+class DivergenceError(SimulationError):
+    """A non-finite value or a blow-up of the state or the torque."""
+
+
+class CollisionError(SimulationError):
+    """The clearance to an obstacle reached zero."""
+
+
+class LocalMinimumError(SimulationError):
+    """The robot came to rest far from the goal (a potential-field local minimum)."""
+
+
+__all__ = [
+    "MobmanError",
+    "ParameterError",
+    "InputError",
+    "DescriptionError",
+    "ScenarioError",
+    "DependencyError",
+    "SimulationError",
+    "DivergenceError",
+    "CollisionError",
+    "LocalMinimumError",
+]
