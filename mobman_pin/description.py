@@ -17,6 +17,7 @@ import sys
 import tempfile
 from importlib import resources
 from pathlib import Path
+from xml.etree import ElementTree
 
 from .exceptions import DescriptionError
 from .params import PaperParams
@@ -85,6 +86,12 @@ def validate_urdf(path: str | os.PathLike[str]) -> None:
     path = Path(path)
     if not path.is_file():
         raise DescriptionError(f"URDF file not found: {path}")
+    try:
+        root = ElementTree.parse(path).getroot()
+    except ElementTree.ParseError as exc:
+        raise DescriptionError(f"malformed URDF file {path}: {exc}") from exc
+    if root.tag != "robot":
+        raise DescriptionError(f"malformed URDF file {path}: the root element is <{root.tag}>, expected <robot>")
     try:
         import yourdfpy
 

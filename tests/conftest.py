@@ -1,0 +1,23 @@
+"""Shared fixtures: the paper robot, seeded random states and parameter sets."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from mobman_pin import ClosedFormModel, MobileManipulator
+
+
+@pytest.fixture(scope="session")
+def robot() -> MobileManipulator:
+    return MobileManipulator.from_params()
+
+
+@pytest.fixture(scope="session")
+def closed() -> ClosedFormModel:
+    return ClosedFormModel()
+
+
+@pytest.fixture
+def rng() -> np.random.Generator:
+    return np.random.default_rng(20051206)

@@ -1,0 +1,95 @@
+"""The xacro description: up to date, loadable without ROS, shipped in the wheel."""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from mobman_pin import DescriptionError, PaperParams, description
+
+REPO = Path(__file__).resolve().parent.parent
+
+
+def test_committed_urdf_is_up_to_date():
+    committed = (REPO / "urdf" / "mobman.urdf").read_text()
+    assert committed == description.render(), "urdf/mobman.urdf is stale: run `python -m mobman_pin.description render`"
+
+
+def test_xacro_defaults_equal_paper_params_defaults():
+    text = (REPO / "urdf" / "mobman.urdf.xacro").read_text()
+    defaults = {k: float(v) for k, v in re.findall(r'<xacro:arg name="(\w+)" default="([^"]+)"/>', text)}
+    expected = PaperParams().as_dict()
+    expected.pop("g")
+    assert defaults == expected
+
+
+def test_yourdfpy_loads_rendered_urdf(tmp_path):
+    import yourdfpy
+
+    path = tmp_path / "r.urdf"
+    path.write_text(description.render(PaperParams(l2=0.7, r2=0.3)))
+    robot = yourdfpy.URDF.load(str(path), load_meshes=False)
+    assert robot.validate()
+    assert {"theta1", "theta2", "theta3", "right_wheel_joint", "left_wheel_joint"} <= set(robot.joint_map)
+    # links 2 and 3 are isotropic about their centres of mass at r2, r3 along the link
+    inertial = robot.link_map["link2"].inertial
+    np.testing.assert_allclose(inertial.origin[:3, 3], [0.3, 0.0, 0.0])
+    np.testing.assert_allclose(inertial.inertia, PaperParams().J2 * np.eye(3))
+
+
+def test_inertias_physically_valid():
+    """Every link's principal moments satisfy the triangle inequality (other engines load it too)."""
+    import yourdfpy
+
+    robot = yourdfpy.URDF.load(str(description.default_urdf_path()), load_meshes=False)
+    for link in robot.robot.links:
+        if link.inertial is None:
+            continue
+        I1, I2, I3 = np.sort(np.linalg.eigvalsh(link.inertial.inertia))
+        assert I1 > 0 and I1 + I2 >= I3, link.name
+
+
+def test_mujoco_loads_the_urdf():
+    mujoco = pytest.importorskip("mujoco")
+    text = description.default_urdf_path().read_text()
+    # MuJoCo rejects massless moving bodies: fix the (massless) wheels for this check.
+    text = text.replace('type="continuous"', 'type="fixed"')
+    model = mujoco.MjModel.from_xml_string(text)  # MuJoCo welds the joint-less root to the world
+    p = PaperParams()
+    masses = {model.body(i).name: model.body_mass[i] for i in range(model.nbody)}
+    assert masses == pytest.approx({"world": 0.0, "link1": p.m1, "link2": p.m2, "link3": p.m3})
+
+
+def test_missing_and_malformed_xacro(tmp_path):
+    with pytest.raises(DescriptionError, match=f"xacro file not found: {tmp_path / 'none.xacro'}"):
+        description.render_xacro(tmp_path / "none.xacro")
+    bad = tmp_path / "bad.urdf.xacro"
+    bad.write_text('<robot xmlns:xacro="http://www.ros.org/wiki/xacro"><link name="${undefined_sym}"/></robot>')
+    with pytest.raises(DescriptionError, match=f"cannot render xacro file {bad}"):
+        description.render_xacro(bad)
+
+
+def test_validate_rejects_non_robot(tmp_path):
+    path = tmp_path / "x.urdf"
+    path.write_text("<sdf/>")
+    with pytest.raises(DescriptionError, match=r"the root element is <sdf>, expected <robot>"):
+        description.validate_urdf(path)
+
+
+def test_wheel_ships_the_urdf_directory(tmp_path):
+    """A non-editable install must find the xacro: build the wheel and look inside."""
+    subprocess.run(
+        [sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-q", "-w", str(tmp_path), str(REPO)],
+        check=True,
+        capture_output=True,
+    )
+    (wheel,) = tmp_path.glob("mobman_pin-*.whl")
+    names = set(zipfile.ZipFile(wheel).namelist())
+    assert {"mobman_pin/urdf/mobman.urdf.xacro", "mobman_pin/urdf/mobman.urdf"} <= names
+    assert "mobman_pin/closed_form/_generated.py" in names
