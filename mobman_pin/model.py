@@ -126,6 +126,13 @@ class MobileManipulator:
         )
         self.model = model
         self.data = model.createData()
+        try:
+            #: collision geometry on the dynamic model (wheels attached to the base), for distances
+            self.collision_model = pin.buildGeomFromUrdf(model, str(self.urdf_path), pin.GeometryType.COLLISION)
+            #: visual geometry on the model with wheel joints, for viewers
+            self.visual_model = pin.buildGeomFromUrdf(full, str(self.urdf_path), pin.GeometryType.VISUAL)
+        except Exception as exc:
+            raise DescriptionError(f"Pinocchio cannot read the geometry of {self.urdf_path}: {exc}") from exc
         self.ee_frame = ee_frame
         self._ee_id = model.getFrameId(ee_frame)
         self._la_id = model.getFrameId(LOOK_AHEAD_FRAME)
@@ -237,13 +244,16 @@ class MobileManipulator:
         minus gravity.
         """
         q, v, qdot = self._qv(q, v)
-        S = self.drive.S(q)
+        return self._reduced(q, v, qdot)
+
+    def _reduced(self, q: np.ndarray, v: np.ndarray, qdot: np.ndarray) -> ReducedDynamics:
+        """Unchecked eq. 7 (the hot path of simulations)."""
         M = pin.crba(self.model, self.data, q)
         M = np.triu(M) + np.triu(M, 1).T
         G = pin.computeGeneralizedGravity(self.model, self.data, q).copy()
         a = self.drive.S_dot(q, v) @ v
         V_plus = pin.rnea(self.model, self.data, q, qdot, a) - G
-        return project(M, V_plus, G, S, self.drive.B(q))
+        return project(M, V_plus, G, self.drive.S(q), self.drive.B(q))
 
     def forward_dynamics(self, q: object, v: object, tau: object) -> np.ndarray:
         """v' from eq. 7: Mbar v' = Bbar tau - Vbar - Gbar, (nv,) [rad/s^2]."""
@@ -293,8 +303,25 @@ class MobileManipulator:
         time variation is not d/dt of the point Jacobian.)
         """
         q, v, qdot = self._qv(q, v)
+        return self._output_kinematics(q, v, qdot)[2]
+
+    def _output_kinematics(
+        self, q: np.ndarray, v: np.ndarray, qdot: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Unchecked X, J and Jdot at (q, v); leaves data.oMi and the joint Jacobians set."""
         Jq, dJq = self._point_jacobian_q_dot(q, qdot)
-        return dJq @ self.drive.S(q) + Jq @ self.drive.S_dot(q, v)
+        S = self.drive.S(q)
+        X = np.concatenate([self.data.oMf[self._ee_id].translation, self.data.oMf[self._la_id].translation[:2]])
+        return X, Jq @ S, dJq @ S + Jq @ self.drive.S_dot(q, v)
+
+    def point_jacobian(self, joint_id: int, point: np.ndarray) -> np.ndarray:
+        """Classical Jacobian (3, nq) of a world point rigidly attached to joint ``joint_id``.
+
+        Uses the joint Jacobians of the last kinematics call (for example
+        :meth:`output_jacobian_dot`); multiply by S(q) for the reduced velocities.
+        """
+        Jw = pin.getJointJacobian(self.model, self.data, joint_id, pin.ReferenceFrame.WORLD)
+        return Jw[:3] - _skew(point) @ Jw[3:]
 
     def _point_jacobian_q_dot(self, q: np.ndarray, qdot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         pin.computeJointJacobiansTimeVariation(self.model, self.data, q, qdot)
@@ -320,11 +347,8 @@ class MobileManipulator:
     def task_space_dynamics(self, q: object, v: object) -> TaskSpaceDynamics:
         """Eq. 8 (corrected) at (q, v): M = Mbar J^-1, V = Vbar - Mbar J^-1 Jdot v, G, B."""
         q, v, qdot = self._qv(q, v)
-        rd = self.reduced_dynamics(q, v)
-        Jq, dJq = self._point_jacobian_q_dot(q, qdot)
-        S = self.drive.S(q)
-        J = Jq @ S
-        Jdot = dJq @ S + Jq @ self.drive.S_dot(q, v)
+        rd = self._reduced(q, v, qdot)
+        _, J, Jdot = self._output_kinematics(q, v, qdot)
         try:
             return task_space(rd, J, Jdot, v)
         except np.linalg.LinAlgError as exc:

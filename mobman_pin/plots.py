@@ -1,0 +1,131 @@
+"""Figures of a run: the paper's Fig. 2 and 3, a top view, the task error and clearances.
+
+Matplotlib is imported lazily (with the Agg backend), so the core never needs it.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+from .exceptions import DependencyError
+from .planning.obstacles import Box, Cylinder, Obstacle, ScannedObstacle, Sphere
+from .simulation import SimulationResult
+
+
+def _pyplot():
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError as exc:  # pragma: no cover
+        raise DependencyError("plots need matplotlib: pip install matplotlib") from exc
+    return plt
+
+
+def _torques(result: SimulationResult, cols: Sequence[int], labels: Sequence[str], title: str, path: Path) -> Path:
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(7, 4), constrained_layout=True)
+    for c, label in zip(cols, labels):
+        ax.plot(result.t, result.tau[:, c], label=label, lw=1.2)
+    ax.set_xlabel("time t [s]")
+    ax.set_ylabel("torque [N m]")
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    ax.legend()
+    peak = np.max(np.abs(result.tau[:, cols]))
+    typical = np.percentile(np.abs(result.tau[:, cols]), 99)
+    if peak > 5 * typical > 0:  # short repulsion spikes: show the bulk, say where the peak is
+        ax.set_ylim(-2 * typical, 2 * typical)
+        ax.text(0.99, 0.02, f"clipped: peak |tau| = {peak:.0f} N m", transform=ax.transAxes, ha="right", fontsize=8)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def wheel_torques(result: SimulationResult, path: str | Path) -> Path:
+    """Fig. 2: tau_r and tau_l against t."""
+    return _torques(result, (0, 1), (r"$\tau_r$ (right)", r"$\tau_l$ (left)"), "Wheel torques (paper Fig. 2)", Path(path))
+
+
+def link_torques(result: SimulationResult, path: str | Path) -> Path:
+    """Fig. 3: tau_1, tau_2, tau_3 against t."""
+    return _torques(result, (2, 3, 4), (r"$\tau_1$", r"$\tau_2$", r"$\tau_3$"), "Link torques (paper Fig. 3)", Path(path))
+
+
+def _draw_obstacle(ax, obs: Obstacle) -> None:
+    import matplotlib.patches as mp
+
+    if isinstance(obs, ScannedObstacle):
+        _draw_obstacle_outline(ax, obs.source, seen=False)
+        ax.scatter(obs.points[:, 0], obs.points[:, 1], s=2, c="crimson", label=f"{obs.name}: seen points", zorder=3)
+        return
+    _draw_obstacle_outline(ax, obs, seen=True)
+
+
+def _draw_obstacle_outline(ax, obs: Obstacle, seen: bool) -> None:
+    import matplotlib.patches as mp
+
+    style = dict(fc="0.6" if seen else "none", ec="0.3", lw=1.0, ls="-" if seen else "--", alpha=0.8)
+    label = obs.name if seen else f"{obs.name} (unseen outline)"
+    if isinstance(obs, (Sphere, Cylinder)):
+        ax.add_patch(mp.Circle(obs.center[:2], obs.radius, label=label, **style))
+    elif isinstance(obs, Box):
+        sx, sy = obs.size[0], obs.size[1]
+        c, s = np.cos(obs.yaw), np.sin(obs.yaw)
+        corner = obs.center[:2] - np.array([c * sx / 2 - s * sy / 2, s * sx / 2 + c * sy / 2])
+        ax.add_patch(mp.Rectangle(corner, sx, sy, angle=np.degrees(obs.yaw), label=label, **style))
+
+
+def top_view(result: SimulationResult, obstacles: Sequence[Obstacle], path: str | Path) -> Path:
+    """The paths of A, of the base output point and of P, with the obstacles and the scan."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(7, 6), constrained_layout=True)
+    for obs in obstacles:
+        _draw_obstacle(ax, obs)
+    ax.plot(result.X[:, 0], result.X[:, 1], color="tab:orange", lw=1.5, label="end effector A")
+    ax.plot(result.X[:, 3], result.X[:, 4], color="tab:blue", lw=1.5, label="base output point")
+    ax.plot(result.q[:, 0], result.q[:, 1], color="tab:blue", lw=0.8, ls=":", label="axle midpoint P")
+    ax.plot(*result.X[0, 3:5], "o", color="tab:blue", ms=6, label="start")
+    if result.X_d is not None:
+        ax.plot(*result.X_d[0:2], "*", color="tab:orange", ms=12, label="goal of A")
+        ax.plot(*result.X_d[3:5], "*", color="tab:blue", ms=12, label="goal of base")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m] (world)")
+    ax.set_ylabel("y [m] (world)")
+    ax.set_title("Top view")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, loc="upper left")
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return Path(path)
+
+
+def task_error_and_clearance(result: SimulationResult, path: str | Path) -> Path:
+    """|X - X_d|, the clearance per obstacle and sigma_min(J) against t."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(3, 1, figsize=(7, 7), sharex=True, constrained_layout=True)
+    axes[0].semilogy(result.t, result.task_error, color="k")
+    axes[0].axhline(0.01, color="tab:green", ls="--", lw=0.8, label="1 cm")
+    axes[0].set_ylabel(r"$\|X - X_d\|$ [m]")
+    axes[0].legend()
+    for i, name in enumerate(result.obstacle_names):
+        axes[1].plot(result.t, result.clearance[:, i], label=name)
+    axes[1].axhline(0.0, color="r", lw=0.8)
+    axes[1].set_ylabel("clearance [m]")
+    if result.obstacle_names:
+        axes[1].legend()
+        top = np.percentile(result.clearance, 95)
+        axes[1].set_ylim(-0.05, max(top, 0.5))
+    axes[2].semilogy(result.t, result.sigma_min, color="tab:purple")
+    axes[2].set_ylabel(r"$\sigma_{min}(J)$")
+    axes[2].set_xlabel("time t [s]")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    axes[0].set_title("Task error, clearance and conditioning")
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return Path(path)

@@ -1,0 +1,161 @@
+"""The main job: ``python -m mobman_pin.run`` simulates the paper's scenario (section 5).
+
+Writes into ``--out`` (default ``out/``): ``fig2_wheel_torques.png``,
+``fig3_link_torques.png``, ``top_view.png``, ``task_error_clearance.png``,
+``summary.json`` and ``trajectory.npz``; prints a summary table. Exits 0 only
+when the run converged without collision.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from . import plots
+from .exceptions import MobmanError
+from .pipeline import Run, run_scenario
+from .planning.control import LAWS, REPULSIONS
+from .planning.potentials import Attractive
+from .scenario import load_scenario, paper_scenario
+
+
+def _kv(text: str) -> str | float:
+    if text == "critical":
+        return text
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--kv takes a number >= 0 or 'critical', got {text!r}") from None
+    if not np.isfinite(value) or value < 0:
+        raise argparse.ArgumentTypeError(f"--kv takes a number >= 0 or 'critical', got {text!r}")
+    return value
+
+
+def _positive(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}") from None
+    if not np.isfinite(value) or value <= 0:
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
+    return value
+
+
+def parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="python -m mobman_pin.run", description=__doc__.split("\n")[0])
+    p.add_argument("--scenario", type=Path, help="a TOML or JSON scenario file (default: the paper's)")
+    p.add_argument("--duration", type=_positive, help="simulated time [s] (default 20)")
+    p.add_argument("--dt", type=_positive, help="integration step [s] (default 0.001)")
+    p.add_argument("--kv", type=_kv, help="damping gain [1/s], or 'critical' for 2 sqrt(kp) (default kv = kp)")
+    p.add_argument("--law", choices=LAWS, default="corrected", help="torque law (default corrected)")
+    p.add_argument("--repulsion", choices=REPULSIONS, default="whole-body", help="where repulsion acts")
+    p.add_argument("--no-obstacles", action="store_true", help="remove every obstacle")
+    p.add_argument("--out", type=Path, default=Path("out"), help="output directory (default out/)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--meshcat", action="store_true", help="replay the run in the meshcat viewer (needs meshcat)")
+    p.add_argument("--html", type=Path, help="write a self-contained HTML animation (needs meshcat)")
+    return p
+
+
+def summary_table(run: Run) -> str:
+    s = run.result.summary()
+    rows = [
+        ("status", s["status"]),
+        ("converged", str(s["converged"])),
+        ("final task error |X - X_d|", f"{s['final_task_error']:.3e} m"),
+    ]
+    rows += [(f"min clearance: {k}", f"{v:.4f} m") for k, v in s["min_clearance"].items()]
+    rows += [(f"max |{k}|", f"{v:.2f} N m") for k, v in s["max_abs_torque"].items()]
+    rows += [
+        ("max constraint residual", f"{s['max_constraint_residual']:.2e} m/s"),
+        ("min sigma(J)", f"{s['min_singular_value']:.3e}"),
+        ("simulated time", f"{s['sim_time_s']:.3f} s"),
+        ("wall time", f"{s['wall_time_s']:.2f} s"),
+        ("real-time factor", f"{s['real_time_factor']:.2f}x" if s["real_time_factor"] else "-"),
+    ]
+    width = max(len(r[0]) for r in rows)
+    return "\n".join(f"  {k:<{width}}  {v}" for k, v in rows)
+
+
+def write_outputs(run: Run, out: Path) -> dict:
+    """Plots, summary.json and trajectory.npz of a run into ``out``."""
+    out.mkdir(parents=True, exist_ok=True)
+    r = run.result
+    plots.wheel_torques(r, out / "fig2_wheel_torques.png")
+    plots.link_torques(r, out / "fig3_link_torques.png")
+    plots.top_view(r, run.scenario.obstacles, out / "top_view.png")
+    plots.task_error_and_clearance(r, out / "task_error_clearance.png")
+    r.save_npz(out / "trajectory.npz")
+    summary = r.summary()
+    summary.update(
+        scenario=run.scenario.name,
+        law=run.controller.law,
+        repulsion=run.controller.repulsion,
+        gains={"kp": run.scenario.kp, "kv": run.scenario.kv, "k0": run.scenario.k0, "rho0": run.scenario.rho0},
+        X_s=run.X_s.tolist(),
+        X_d=run.X_d.tolist(),
+        dt=run.scenario.dt,
+        params=run.scenario.params.as_dict(),
+    )
+    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    return summary
+
+
+def main(argv: list[str] | None = None) -> int:
+    ns = parser().parse_args(argv)
+    try:
+        scenario = load_scenario(ns.scenario) if ns.scenario else paper_scenario()
+        changes: dict = {}
+        if ns.duration is not None:
+            changes["duration"] = ns.duration
+        if ns.dt is not None:
+            changes["dt"] = ns.dt
+        if ns.kv is not None:
+            changes["kv"] = Attractive.critical_damping(scenario.kp) if ns.kv == "critical" else ns.kv
+        if ns.no_obstacles:
+            changes["obstacles"] = ()
+        scenario = scenario.replace(**changes)
+        if ns.meshcat or ns.html:
+            from . import viewer  # fails early, with the install hint, if meshcat is missing
+
+            viewer.require_meshcat()
+        n_steps = int(round(scenario.duration / scenario.dt))
+        bar = None
+        if not ns.quiet:
+            from tqdm import tqdm
+
+            bar = tqdm(total=n_steps, unit="step", desc="simulating", leave=False)
+        last = [0]
+
+        def progress(k: int) -> None:
+            if bar is not None:
+                bar.update(k - last[0])
+                last[0] = k
+
+        run = run_scenario(scenario, law=ns.law, repulsion=ns.repulsion, progress=progress)
+        if bar is not None:
+            bar.close()
+        write_outputs(run, ns.out)
+        print(f"{scenario.name}: {run.result.message}")
+        print(summary_table(run))
+        print(f"wrote {ns.out}/")
+        if ns.html:
+            size, seconds = viewer.export_html(run, ns.html)
+            print(f"wrote {ns.html} ({size / 1e6:.1f} MB in {seconds:.1f} s)")
+        if ns.meshcat:
+            viewer.replay_live(run)
+    except MobmanError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    if run.error is not None:
+        print(f"error: {run.error}", file=sys.stderr)
+        return 1
+    return 0 if run.result.converged else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

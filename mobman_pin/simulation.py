@@ -1,0 +1,224 @@
+"""Fixed-step RK4 simulation of the reduced dynamics, with checks and recording.
+
+The state is (q, v): q' = S(q) v and v' from eq. 7, so the nonholonomic
+constraint holds to rounding by construction. The torque is held constant over
+each step (a controller sampled at 1/dt). A run ends when it converges, or
+with a :class:`~mobman_pin.SimulationError` carrying the partial
+:class:`SimulationResult` when it diverges, collides or stalls in a local
+minimum.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable, Sequence
+
+import numpy as np
+import pinocchio as pin
+
+from ._validation import as_positive, as_vector
+from .exceptions import CollisionError, DivergenceError, LocalMinimumError, SimulationError
+from .model import MobileManipulator
+from .planning.control import ControlOutput
+
+Controller = Callable[[np.ndarray, np.ndarray], ControlOutput]
+
+
+@dataclass(frozen=True)
+class StopCriteria:
+    """When a run ends.
+
+    Attributes:
+        goal_tolerance: |X - X_d| below which the goal is reached [m].
+        speed_tolerance: |Xdot| below which the robot is at rest [m/s].
+        settle_time: how long both must hold to stop as converged [s].
+        stall_time: how long at rest far from the goal means a local minimum [s].
+        max_speed: |v| above which the run diverged [rad/s].
+        max_torque: |tau| above which the run diverged [N m].
+    """
+
+    goal_tolerance: float = 0.01
+    speed_tolerance: float = 2e-3
+    settle_time: float = 0.5
+    stall_time: float = 1.0
+    max_speed: float = 1e4
+    max_torque: float = 1e7
+
+
+@dataclass(frozen=True)
+class SimulationResult:
+    """A recorded run; arrays have one row per recorded step (time t[k])."""
+
+    t: np.ndarray  #: (n,) [s]
+    q: np.ndarray  #: (n, 6)
+    v: np.ndarray  #: (n, 5)
+    tau: np.ndarray  #: (n, 5) [N m], applied over [t_k, t_k+1)
+    X: np.ndarray  #: (n, 5) [m]
+    clearance: np.ndarray  #: (n, n_obstacles) [m]
+    constraint_residual: np.ndarray  #: (n,) |xdot sin phi - ydot cos phi| [m/s]
+    sigma_min: np.ndarray  #: (n,) smallest singular value of J (wheel columns as rim speed)
+    energy: np.ndarray  #: (n,) T + U [J]
+    status: str  #: "converged", "finished", "diverged", "collision", "local minimum"
+    message: str
+    obstacle_names: tuple[str, ...] = ()
+    wall_time: float = 0.0  #: [s]
+    X_d: np.ndarray | None = None
+
+    @property
+    def converged(self) -> bool:
+        return self.status == "converged"
+
+    @property
+    def task_error(self) -> np.ndarray:
+        """|X - X_d| per step [m]."""
+        return np.linalg.norm(self.X - self.X_d, axis=1) if self.X_d is not None else np.full(len(self.t), np.nan)
+
+    def summary(self) -> dict:
+        """The numbers of the run, JSON-ready."""
+        sim_time = float(self.t[-1]) if len(self.t) else 0.0
+        min_clear = {n: float(np.min(self.clearance[:, i])) for i, n in enumerate(self.obstacle_names)} if len(self.t) else {}
+        return {
+            "status": self.status,
+            "message": self.message,
+            "converged": self.converged,
+            "final_task_error": float(self.task_error[-1]) if len(self.t) else None,
+            "min_clearance": min_clear,
+            "max_constraint_residual": float(np.max(self.constraint_residual)) if len(self.t) else None,
+            "max_abs_torque": dict(zip(("tau_r", "tau_l", "tau_1", "tau_2", "tau_3"), np.max(np.abs(self.tau), axis=0).tolist()))
+            if len(self.t)
+            else {},
+            "min_singular_value": float(np.min(self.sigma_min)) if len(self.t) else None,
+            "energy_drift": float(np.max(np.abs(self.energy - self.energy[0]))) if len(self.t) else None,
+            "all_finite": bool(all(np.all(np.isfinite(a)) for a in (self.q, self.v, self.tau, self.X))),
+            "sim_time_s": sim_time,
+            "wall_time_s": self.wall_time,
+            "real_time_factor": sim_time / self.wall_time if self.wall_time > 0 else None,
+            "steps": int(len(self.t)),
+        }
+
+    def save_npz(self, path: str | Path) -> None:
+        """Write t, q, v, tau, X (and the other records) to an ``.npz`` file."""
+        np.savez_compressed(
+            path, t=self.t, q=self.q, v=self.v, tau=self.tau, X=self.X, clearance=self.clearance,
+            constraint_residual=self.constraint_residual, sigma_min=self.sigma_min, energy=self.energy,
+            obstacle_names=np.array(self.obstacle_names, dtype=str),
+        )  # fmt: skip
+
+
+def rk4_step(robot: MobileManipulator, q: np.ndarray, v: np.ndarray, tau: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """One RK4 step of (q' = S v, v' = forward dynamics) with tau held constant."""
+    drive = robot.drive
+
+    def f(q_: np.ndarray, v_: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        qd = drive.S(q_) @ v_
+        rd = robot._reduced(q_, v_, qd)
+        return qd, np.linalg.solve(rd.Mbar, rd.Bbar @ tau - rd.Vbar - rd.Gbar)
+
+    k1q, k1v = f(q, v)
+    k2q, k2v = f(q + 0.5 * dt * k1q, v + 0.5 * dt * k1v)
+    k3q, k3v = f(q + 0.5 * dt * k2q, v + 0.5 * dt * k2v)
+    k4q, k4v = f(q + dt * k3q, v + dt * k3v)
+    return q + dt / 6.0 * (k1q + 2 * k2q + 2 * k3q + k4q), v + dt / 6.0 * (k1v + 2 * k2v + 2 * k3v + k4v)
+
+
+def simulate(
+    robot: MobileManipulator,
+    controller: Controller | None,
+    q0: object,
+    v0: object | None = None,
+    duration: float = 20.0,
+    dt: float = 1e-3,
+    X_d: object | None = None,
+    stop: StopCriteria = StopCriteria(),
+    obstacle_names: Sequence[str] = (),
+    progress: Callable[[int], None] | None = None,
+) -> SimulationResult:
+    """Integrate from (q0, v0) for ``duration`` [s] at step ``dt`` [s].
+
+    ``controller(q, v)`` returns a :class:`ControlOutput`; None applies zero
+    torque (a passive robot; then clearances are not computed). ``X_d`` enables
+    the convergence and local-minimum checks. ``progress(k)`` is called every
+    100 steps.
+
+    Raises:
+        DivergenceError, CollisionError, LocalMinimumError: with ``.result``
+            holding every step computed up to the event.
+    """
+    q = as_vector("q0", q0, robot.nq)
+    v = np.zeros(robot.nv) if v0 is None else as_vector("v0", v0, robot.nv)
+    duration, dt = as_positive("duration", duration), as_positive("dt", dt)
+    goal = None if X_d is None else as_vector("X_d", X_d, robot.nv)
+    n_steps = int(round(duration / dt))
+    n_obs = len(obstacle_names)
+    rec = {
+        "t": np.empty(n_steps + 1), "q": np.empty((n_steps + 1, robot.nq)), "v": np.empty((n_steps + 1, robot.nv)),
+        "tau": np.empty((n_steps + 1, robot.nv)), "X": np.empty((n_steps + 1, robot.nv)),
+        "clearance": np.empty((n_steps + 1, n_obs)), "constraint_residual": np.empty(n_steps + 1),
+        "sigma_min": np.empty(n_steps + 1), "energy": np.empty(n_steps + 1),
+    }  # fmt: skip
+    settle_steps = max(1, int(round(stop.settle_time / dt)))
+    stall_steps = max(1, int(round(stop.stall_time / dt)))
+    at_goal = at_rest = 0
+    status, message, error = "finished", f"ran the full {duration:g} s", None
+    zero = np.zeros(robot.nv)
+    start = time.perf_counter()
+    k = 0
+    for k in range(n_steps + 1):
+        if controller is not None:
+            out = controller(q, v)
+            tau, X, Xdot, clear, smin = out.tau, out.X, out.Xdot, out.clearance, out.sigma_min
+        else:
+            qd = robot.drive.S(q) @ v
+            X, J, _ = robot._output_kinematics(q, v, qd)
+            tau, Xdot, clear = zero, J @ v, np.full(n_obs, np.inf)
+            smin = float(np.linalg.svd(J, compute_uv=False)[-1])
+        qdot = robot.drive.S(q) @ v
+        rec["t"][k], rec["q"][k], rec["v"][k], rec["tau"][k], rec["X"][k] = k * dt, q, v, tau, X
+        rec["clearance"][k], rec["sigma_min"][k] = clear, smin
+        rec["constraint_residual"][k] = abs(qdot[0] * np.sin(q[2]) - qdot[1] * np.cos(q[2]))
+        rec["energy"][k] = pin.computeKineticEnergy(robot.model, robot.data, q, qdot) + pin.computePotentialEnergy(
+            robot.model, robot.data, q
+        )
+        if progress is not None and k % 100 == 0:
+            progress(k)
+        # --- checks on the recorded state
+        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v)) and np.all(np.isfinite(tau))):
+            status, message, error = "diverged", f"non-finite state or torque at t = {k * dt:.3f} s", DivergenceError
+        elif np.max(np.abs(v)) > stop.max_speed or np.max(np.abs(tau)) > stop.max_torque:
+            status, error = "diverged", DivergenceError
+            message = (
+                f"blow-up at t = {k * dt:.3f} s: max |v| = {np.max(np.abs(v)):.3g} rad/s (limit {stop.max_speed:g}), "
+                f"max |tau| = {np.max(np.abs(tau)):.3g} N m (limit {stop.max_torque:g})"
+            )
+        elif n_obs and np.min(clear) <= 0.0:
+            i = int(np.argmin(clear))
+            status, error = "collision", CollisionError
+            message = f"collision with obstacle {obstacle_names[i]!r} at t = {k * dt:.3f} s (clearance {clear[i]:.3g} m)"
+        elif goal is not None:
+            err, speed = float(np.linalg.norm(X - goal)), float(np.linalg.norm(Xdot))
+            at_goal = at_goal + 1 if (err < stop.goal_tolerance and speed < stop.speed_tolerance) else 0
+            at_rest = at_rest + 1 if (err >= stop.goal_tolerance and speed < stop.speed_tolerance and k > 0) else 0
+            if at_goal >= settle_steps:
+                status, message = "converged", f"converged at t = {k * dt:.3f} s, |X - X_d| = {err:.2e} m"
+            elif at_rest >= stall_steps:
+                status, error = "local minimum", LocalMinimumError
+                message = (
+                    f"local minimum: at rest (|Xdot| < {stop.speed_tolerance:g} m/s for {stop.stall_time:g} s) "
+                    f"at t = {k * dt:.3f} s, {err:.3f} m from the goal"
+                )
+        if status != "finished" or k == n_steps:
+            break
+        q, v = rk4_step(robot, q, v, tau, dt)
+    wall = time.perf_counter() - start
+    result = SimulationResult(
+        **{name: a[: k + 1] for name, a in rec.items()},
+        status=status, message=message, obstacle_names=tuple(obstacle_names), wall_time=wall, X_d=goal,
+    )  # fmt: skip
+    if error is not None:
+        raise error(message, result)
+    return result
+
+
+__all__ = ["SimulationResult", "StopCriteria", "rk4_step", "simulate", "SimulationError"]
