@@ -314,12 +314,19 @@ class MobileManipulator:
         X = np.concatenate([self.data.oMf[self._ee_id].translation, self.data.oMf[self._la_id].translation[:2]])
         return X, Jq @ S, dJq @ S + Jq @ self.drive.S_dot(q, v)
 
-    def point_jacobian(self, joint_id: int, point: np.ndarray) -> np.ndarray:
-        """Classical Jacobian (3, nq) of a world point rigidly attached to joint ``joint_id``.
+    def point_jacobian(self, q: object, joint_id: int, point: object) -> np.ndarray:
+        """Classical Jacobian (3, nq) of the world point ``point`` [m] moving with joint ``joint_id`` at q.
 
-        Uses the joint Jacobians of the last kinematics call (for example
-        :meth:`output_jacobian_dot`); multiply by S(q) for the reduced velocities.
+        Multiply by S(q) for the reduced velocities: the point's velocity is J S v.
         """
+        q = self._q(q)
+        if not 0 < int(joint_id) < self.model.njoints:
+            raise InputError(f"joint_id must be in 1..{self.model.njoints - 1}, got {joint_id!r}")
+        pin.computeJointJacobians(self.model, self.data, q)
+        return self._point_jacobian(int(joint_id), as_vector("point", point, 3))
+
+    def _point_jacobian(self, joint_id: int, point: np.ndarray) -> np.ndarray:
+        """Unchecked: uses the joint Jacobians of the last kinematics call."""
         Jw = pin.getJointJacobian(self.model, self.data, joint_id, pin.ReferenceFrame.WORLD)
         return Jw[:3] - _skew(point) @ Jw[3:]
 

@@ -35,6 +35,11 @@ class StopCriteria:
         speed_tolerance: |Xdot| below which the robot is at rest [m/s].
         settle_time: how long both must hold to stop as converged [s].
         stall_time: how long at rest far from the goal means a local minimum [s].
+        progress_window: how long without progress means a local minimum [s]:
+            the best |X - X_d| so far has not dropped by ``min_progress``, or
+            by a tenth of itself near the goal (a robot that chatters against
+            an obstacle is never at rest).
+        min_progress: the progress that counts far from the goal [m].
         max_speed: |v| above which the run diverged [rad/s].
         max_torque: |tau| above which the run diverged [N m].
     """
@@ -43,6 +48,8 @@ class StopCriteria:
     speed_tolerance: float = 2e-3
     settle_time: float = 0.5
     stall_time: float = 1.0
+    progress_window: float = 3.0
+    min_progress: float = 5e-3
     max_speed: float = 1e4
     max_torque: float = 1e7
 
@@ -160,7 +167,9 @@ def simulate(
     }  # fmt: skip
     settle_steps = max(1, int(round(stop.settle_time / dt)))
     stall_steps = max(1, int(round(stop.stall_time / dt)))
+    window_steps = max(1, int(round(stop.progress_window / dt)))
     at_goal = at_rest = 0
+    best_err, best_k = np.inf, 0
     status, message, error = "finished", f"ran the full {duration:g} s", None
     zero = np.zeros(robot.nv)
     start = time.perf_counter()
@@ -200,6 +209,8 @@ def simulate(
             err, speed = float(np.linalg.norm(X - goal)), float(np.linalg.norm(Xdot))
             at_goal = at_goal + 1 if (err < stop.goal_tolerance and speed < stop.speed_tolerance) else 0
             at_rest = at_rest + 1 if (err >= stop.goal_tolerance and speed < stop.speed_tolerance and k > 0) else 0
+            if err < best_err - min(stop.min_progress, 0.1 * best_err):
+                best_err, best_k = err, k
             if at_goal >= settle_steps:
                 status, message = "converged", f"converged at t = {k * dt:.3f} s, |X - X_d| = {err:.2e} m"
             elif at_rest >= stall_steps:
@@ -207,6 +218,12 @@ def simulate(
                 message = (
                     f"local minimum: at rest (|Xdot| < {stop.speed_tolerance:g} m/s for {stop.stall_time:g} s) "
                     f"at t = {k * dt:.3f} s, {err:.3f} m from the goal"
+                )
+            elif err >= stop.goal_tolerance and k - best_k >= window_steps:
+                status, error = "local minimum", LocalMinimumError
+                message = (
+                    f"local minimum: no progress (|X - X_d| not below {best_err - min(stop.min_progress, 0.1 * best_err):.3f} m "
+                    f"for {stop.progress_window:g} s) at t = {k * dt:.3f} s, {err:.3f} m from the goal"
                 )
         if status != "finished" or k == n_steps:
             break

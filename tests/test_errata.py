@@ -167,3 +167,62 @@ def test_E14_printed_X_unreachable():
     assert residual > 0.5  # metres: far from any consistent robot
     # the printed start alone needs x_A = d + l2/2 - l3 = 2 with z_A = l1 + 0.866 l2 = 1
     # (so l2 < 1.155, d > 1.42), while the goal's x_A = 5 + d cos 30 deg = 5 needs d = 0.
+
+
+# ---------------------------------------------------------------- section 4
+def test_E11_eq10_sign_of_the_repulsion():
+    """Eq. 10's F_oi = +grad phi_oi points into the obstacle; eq. 14 (= -grad phi_oi) points out."""
+    from mobman_pin.planning.obstacles import Sphere
+    from mobman_pin.planning.potentials import Firas
+
+    obs, firas, h = Sphere(center=np.zeros(3), radius=0.5), Firas(k0=1.0, rho0=1.0), 1e-6
+    x = np.array([0.8, 0.1, 0.0])
+
+    def phi(p):
+        return firas.potential(obs.distance_to_point(p).distance)
+
+    grad_phi = np.array([(phi(x + h * e) - phi(x - h * e)) / (2 * h) for e in np.eye(3)])
+    printed = grad_phi  # eq. 10
+    eq14 = firas.force(obs.distance_to_point(x).distance, obs.distance_to_point(x).gradient)
+    assert printed @ x < 0 < eq14 @ x  # printed: towards the centre; eq. 14: away
+    np.testing.assert_allclose(eq14, -grad_phi, rtol=1e-6)
+
+
+def test_E12_eq12_damping_is_not_a_gradient(rng):
+    """-d phi_d / dX of eq. 11 is -kp (X - X_d) alone; eq. 12's -kp Xdot is a separate damping term."""
+    from mobman_pin.planning.potentials import Attractive
+
+    att, h = Attractive(np.zeros(5), kp=2.0, kv=2.0), 1e-6
+    X, Xdot = rng.normal(size=5), rng.normal(size=5)
+    grad = np.array([(att.potential(X + h * e) - att.potential(X - h * e)) / (2 * h) for e in np.eye(5)])
+    np.testing.assert_allclose(-grad, -2.0 * X, atol=1e-8)  # no Xdot in the gradient
+    printed = -2.0 * X - 2.0 * Xdot  # eq. 12 as printed, called the gradient
+    assert np.abs(printed + grad).max() > 0.1
+    np.testing.assert_allclose(att.force(X, Xdot), printed)  # kept as gradient + damping, kv = kp
+
+
+def test_E13_torque_law_omits_G():
+    """See tests/test_control.py::test_corrected_law_holds_the_goal_printed_law_falls (the printed law drops the arm)."""
+    from mobman_pin.pipeline import run_scenario
+    from mobman_pin.scenario import paper_scenario
+
+    sc = paper_scenario().replace(obstacles=(), duration=2.0)
+    corrected = run_scenario(sc, law="corrected").result
+    printed = run_scenario(sc, law="printed").result
+    # without G the arm sags: z_A falls below the corrected run's by more than 10 cm at some time
+    assert np.max(corrected.X[:, 2] - printed.X[:, 2]) > 0.1
+
+
+def test_E16_eq14_gradient_is_3d_but_X_is_5d(robot):
+    """Eq. 10 adds F_oi = k (.) [drho/dx, drho/dy, drho/dz] (3-D) to F_d (5-D): the sum needs a map.
+
+    The whole-body law maps each 3-D force through its point's Jacobian; the
+    paper mode puts A's force in X[0:3] and the base's (x, y) part in X[3:5].
+    Both leave a 5-vector: J_p S maps v (5) to a point's velocity (3).
+    """
+    q = np.zeros(6)
+    q[4:] = 0.5, 0.4
+    JpS = robot.point_jacobian(q, robot.model.getJointId("theta3"), robot.end_effector(q)) @ robot.S(q)
+    np.testing.assert_allclose(JpS, robot.output_jacobian(q)[:3], atol=1e-14)  # A's rows of J
+    F_oi = np.array([1.0, -2.0, 0.5])
+    assert (JpS.T @ F_oi).shape == (5,)  # a 3-D force enters the 5-D reduced space through J_p S

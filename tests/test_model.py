@@ -52,6 +52,27 @@ def test_output_jacobian_dot_against_finite_differences(robot, rng):
         np.testing.assert_allclose(robot.output_jacobian_dot(q, v), fd, atol=1e-7)
 
 
+def test_point_jacobian_against_finite_differences(robot, rng):
+    """A point fixed on link 2 moves at J_p S v (central differences, tolerance 1e-7)."""
+    import pinocchio as pin
+
+    j = robot.model.getJointId("theta2")
+    local = np.array([0.1, 0.02, -0.03])
+
+    def point(q):
+        pin.forwardKinematics(robot.model, robot.data, q)
+        return robot.data.oMi[j].act(local)
+
+    h = 1e-6
+    for _ in range(20):
+        q, v, _ = random_state(rng)
+        qdot = robot.S(q) @ v
+        fd = (point(q + h * qdot) - point(q - h * qdot)) / (2 * h)
+        np.testing.assert_allclose(robot.point_jacobian(q, j, point(q)) @ robot.S(q) @ v, fd, atol=1e-7)
+    with pytest.raises(InputError, match=r"^joint_id must be in 1..4, got 9$"):
+        robot.point_jacobian(q, 9, np.zeros(3))
+
+
 def test_S_dot_against_finite_differences(robot, rng):
     h = 1e-6
     for _ in range(30):

@@ -127,7 +127,7 @@ class PotentialFieldController:
                 if p.distance < rho0:
                     n = _normal(p.robot_point, p.obstacle_point, p.distance)
                     f = self.firas.force(p.distance, n)
-                    gamma += (robot.point_jacobian(p.joint, p.robot_point) @ S).T @ f
+                    gamma += (robot._point_jacobian(p.joint, p.robot_point) @ S).T @ f
         elif self.obstacles:
             base = np.array([X[3], X[4], 0.0])
             for obs in self.obstacles:

@@ -23,7 +23,9 @@ import numpy as np
 from .._validation import as_positive, as_vector
 from ..exceptions import ScenarioError
 
-_REQUEST = coal.DistanceRequest()
+#: GJK to 1e-10 [m]: the default 1e-6 is too coarse for finite-difference checks of grad rho
+DISTANCE_REQUEST = coal.DistanceRequest()
+DISTANCE_REQUEST.gjk_tolerance = 1e-10
 _POINT = coal.Sphere(0.0)
 
 
@@ -64,7 +66,7 @@ class Obstacle(ABC):
     def distance(self, geometry: coal.CollisionGeometry, transform: coal.Transform3s) -> Proximity:
         """Distance and closest points between ``geometry`` at ``transform`` and this obstacle (coal)."""
         res = coal.DistanceResult()
-        coal.distance(geometry, transform, self.geometry, self.transform, _REQUEST, res)
+        coal.distance(geometry, transform, self.geometry, self.transform, DISTANCE_REQUEST, res)
         return Proximity(res.min_distance, res.getNearestPoint1().copy(), res.getNearestPoint2().copy())
 
     def distance_to_point(self, point: object, radius: float = 0.0) -> Proximity:

@@ -14,7 +14,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..model import MobileManipulator
-from .obstacles import Obstacle
+from .obstacles import DISTANCE_REQUEST, Obstacle
 
 
 class Pair(NamedTuple):
@@ -39,7 +39,7 @@ class RobotProximity:
         self.link_names = [g.name for g in self.geom_model.geometryObjects]
         self._geoms = [g.geometry for g in self.geom_model.geometryObjects]
         self._joints = [int(g.parentJoint) for g in self.geom_model.geometryObjects]
-        self._req = coal.DistanceRequest()
+        self._req = DISTANCE_REQUEST
         self._res = coal.DistanceResult()
 
     def pairs(self, q: np.ndarray, update_kinematics: bool = True) -> list[Pair]:

@@ -1,0 +1,118 @@
+"""The torque law: DLS inverse, whole-body repulsion as a gradient, printed vs corrected."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from mobman_pin import ScenarioError
+from mobman_pin.planning.control import DampedInverse, PotentialFieldController
+from mobman_pin.planning.obstacles import Box, Cylinder
+from mobman_pin.planning.potentials import Attractive, Firas
+from mobman_pin.scenario import paper_configuration
+
+from mobman_pin.verify import random_state
+
+
+def test_dls_is_the_exact_inverse_away_from_singularities(rng):
+    dls = DampedInverse(epsilon=0.03, lambda_max=0.03)
+    for _ in range(20):
+        J = rng.normal(size=(5, 5)) + 3 * np.eye(5)
+        b = rng.normal(size=5)
+        scale = rng.uniform(0.5, 10, 5)
+        x, smin, lam = dls.solve(J, b, scale)
+        assert smin > 0.03 and lam == 0.0
+        np.testing.assert_allclose(J @ x, b, rtol=1e-10, atol=1e-12)
+
+
+def test_dls_bounded_at_a_singularity():
+    dls = DampedInverse(epsilon=0.03, lambda_max=0.03)
+    J = np.diag([1.0, 1.0, 1.0, 1.0, 0.0])
+    x, smin, lam = dls.solve(J, np.ones(5), np.ones(5))
+    assert smin == 0.0 and lam == pytest.approx(0.03)
+    np.testing.assert_allclose(x, [1 / (1 + 0.03**2)] * 4 + [0])  # the singular direction gets nothing
+    J[4, 4] = 0.015  # halfway: lambda^2 = lambda_max^2 (1 - 1/4)
+    x, smin, lam = dls.solve(J, np.ones(5), np.ones(5))
+    assert lam**2 == pytest.approx(0.03**2 * 0.75)
+    assert x[4] == pytest.approx(0.015 / (0.015**2 + lam**2))
+
+
+def _controller(robot, obstacles, repulsion="whole-body", law="corrected", k0=1.0):
+    X_d = robot.output(paper_configuration(5, 4, 30, (60, 10, 20)))
+    return PotentialFieldController(robot, Attractive(X_d, 2.0, 2.0), Firas(k0, 1.0), obstacles, repulsion=repulsion, law=law)
+
+
+def test_whole_body_repulsion_is_minus_gradient_of_the_barrier(robot):
+    """Gamma_rep = -S^T d/dq sum phi_o(rho_pair(q)), by central differences along the columns of S."""
+    obstacles = [Cylinder(center=np.array([1.05, 0.55, 0.4]), radius=0.15, height=1.0, name="c"),
+                 Box(center=np.array([0.35, -0.6, 0.3]), size=(0.3, 0.3, 0.3), name="b")]  # fmt: skip
+    with_rep = _controller(robot, obstacles)
+    without = _controller(robot, obstacles, k0=0.0)
+    q = np.array([0.0, 0.0, 0.1, 0.3, 0.5, 0.4])
+    v = np.zeros(5)
+    pairs = with_rep.proximity.pairs(q)
+    assert sum(p.distance < 1.0 for p in pairs) >= 6  # several links inside rho0 ...
+    assert min(p.distance for p in pairs) > 0.1  # ... and none touching
+    Mbar = robot.reduced_dynamics(q, v).Mbar
+    gamma = with_rep(q, v).tau - without(q, v).tau  # the repulsion's share of the torque
+
+    def barrier(qq):
+        return sum(with_rep.firas.potential(p.distance) for p in with_rep.proximity.pairs(qq))
+
+    S = robot.S(q)
+    h = 1e-6
+    fd = -np.array([(barrier(q + h * S[:, j]) - barrier(q - h * S[:, j])) / (2 * h) for j in range(5)])
+    np.testing.assert_allclose(gamma, fd, rtol=1e-4, atol=1e-6)
+    assert Mbar.shape == (5, 5)
+
+
+def test_corrected_law_holds_the_goal_printed_law_falls(robot):
+    """At the goal at rest F_art = 0: the corrected tau = Gbar keeps v' = 0; the printed law lets it fall (E13)."""
+    q = paper_configuration(5, 4, 30, (60, 10, 20))
+    v = np.zeros(5)
+    tau_c = _controller(robot, [], law="corrected")(q, v).tau
+    tau_p = _controller(robot, [], law="printed")(q, v).tau
+    np.testing.assert_allclose(robot.forward_dynamics(q, v, tau_c), 0.0, atol=1e-12)
+    np.testing.assert_allclose(tau_c - tau_p, robot.reduced_dynamics(q, v).Gbar, atol=1e-12)
+    assert np.abs(robot.forward_dynamics(q, v, tau_p)).max() > 1.0  # rad/s^2: the arm drops
+
+
+def test_law_gives_commanded_output_acceleration(robot, rng):
+    """Away from singularities, Xdd = F_art exactly (eq. 8 with tau = Bbar^-1 (M F + V + G))."""
+    c = _controller(robot, [])
+    for _ in range(20):
+        q, v, _ = random_state(rng)
+        out = c(q, v)
+        if out.damping > 0:
+            continue
+        vdot = robot.forward_dynamics(q, v, out.tau)
+        Xdd = robot.output_jacobian(q) @ vdot + robot.output_jacobian_dot(q, v) @ v
+        np.testing.assert_allclose(Xdd, c.attractive.force(out.X, out.Xdot), rtol=1e-8, atol=1e-8)
+
+
+def test_paper_repulsion_acts_on_A_and_base(robot):
+    obstacle = [Cylinder(center=np.array([1.2, 0.0, 0.4]), radius=0.2, height=1.0, name="c")]
+    q = np.array([0.0, 0.0, 0.0, 0.0, 0.5, 0.5])
+    paper = _controller(robot, obstacle, repulsion="paper")
+    free = _controller(robot, [], repulsion="paper")
+    tau_rep = paper(q, np.zeros(5)).tau - free(q, np.zeros(5)).tau
+    assert np.abs(tau_rep).max() > 0.0
+    assert paper.base_radius > robot.look_ahead  # the platform's extent about the base point
+
+
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        ({"law": "exact"}, "law='exact' is not a torque law; choose one of ['corrected', 'printed']"),
+        ({"repulsion": "links"}, "repulsion='links' is not a repulsion model; choose one of ['whole-body', 'paper']"),
+    ],
+)
+def test_bad_choices(robot, kwargs, message):
+    with pytest.raises(ScenarioError) as err:
+        PotentialFieldController(robot, Attractive(np.zeros(5)), Firas(), [], **kwargs)
+    assert str(err.value) == message
+
+
+def test_goal_of_wrong_size(robot):
+    with pytest.raises(ScenarioError, match=r"^X_d must have 5 entries, got 3$"):
+        PotentialFieldController(robot, Attractive(np.zeros(3)), Firas(), [])

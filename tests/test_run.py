@@ -1,0 +1,76 @@
+"""The main job, end to end: python -m mobman_pin.run."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from mobman_pin import run as cli
+
+
+@pytest.fixture(scope="module")
+def default_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("out")
+    code = cli.main(["--out", str(out), "--quiet"])
+    return code, out
+
+
+def test_default_run_meets_the_done_criteria(default_run):
+    code, out = default_run
+    assert code == 0
+    s = json.loads((out / "summary.json").read_text())
+    assert s["converged"] is True and s["status"] == "converged"
+    assert s["final_task_error"] < 0.01
+    assert all(c > 0 for c in s["min_clearance"].values()) and len(s["min_clearance"]) == 2
+    assert s["max_constraint_residual"] <= 1e-12
+    assert s["all_finite"] is True
+    for key in ("max_abs_torque", "min_singular_value", "sim_time_s", "wall_time_s"):
+        assert key in s
+    for name in ("fig2_wheel_torques.png", "fig3_link_torques.png", "top_view.png", "task_error_clearance.png"):
+        assert (out / name).stat().st_size > 10_000
+
+
+def test_trajectory_file(default_run):
+    _, out = default_run
+    data = np.load(out / "trajectory.npz")
+    n = len(data["t"])
+    assert data["q"].shape == (n, 6) and data["v"].shape == (n, 5) and data["tau"].shape == (n, 5) and data["X"].shape == (n, 5)
+    np.testing.assert_allclose(np.diff(data["t"]), 1e-3)
+
+
+def test_failed_run_exits_nonzero_and_saves(tmp_path):
+    scenario = tmp_path / "s.json"
+    scenario.write_text(json.dumps({
+        "duration": 5.0,
+        "start": {"x": 0, "y": 0, "phi_deg": 0, "theta_deg": [0, 60, 120]},
+        "goal": {"x": 4, "y": 0, "phi_deg": 0, "theta_deg": [0, 60, 120]},
+        "gains": {"k0": 0.0},
+        "obstacles": [{"kind": "box", "name": "wall", "center": [1.6, 0, 0.4], "size": [0.2, 3, 1]}],
+    }))  # fmt: skip
+    code = cli.main(["--scenario", str(scenario), "--out", str(tmp_path / "o"), "--quiet"])
+    assert code == 1
+    s = json.loads((tmp_path / "o" / "summary.json").read_text())
+    assert s["status"] == "collision" and s["steps"] > 100
+    assert (tmp_path / "o" / "trajectory.npz").exists()
+
+
+def test_bad_command_lines(tmp_path, capsys):
+    assert cli.main(["--scenario", str(tmp_path / "none.toml"), "--out", str(tmp_path)]) == 2
+    assert "error: scenario file not found" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        cli.main(["--kv", "fast"])
+    assert "--kv takes a number >= 0 or 'critical', got 'fast'" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        cli.main(["--law", "exact"])
+    with pytest.raises(SystemExit):
+        cli.main(["--dt", "-1"])
+
+
+def test_module_entry_point_help():
+    out = subprocess.run([sys.executable, "-m", "mobman_pin.run", "--help"], capture_output=True, text=True, check=True)
+    for option in ("--duration", "--dt", "--kv", "--law", "--repulsion", "--no-obstacles", "--scenario", "--out", "--quiet"):
+        assert option in out.stdout

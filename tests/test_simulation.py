@@ -1,0 +1,135 @@
+"""The simulation: energy conservation, an independent integrator, and the termination checks."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from mobman_pin import CollisionError, DivergenceError, LocalMinimumError, SimulationError
+from mobman_pin.planning.control import ControlOutput
+from mobman_pin.planning.obstacles import Box
+from mobman_pin.pipeline import run_scenario
+from mobman_pin.scenario import paper_configuration, paper_scenario
+from mobman_pin.simulation import StopCriteria, simulate
+
+Q0 = paper_configuration(0, 0, 0, (0, 60, 120))
+
+
+def test_energy_conserved_without_torque(robot):
+    """tau = 0: T + U is constant (the constraint does no work).
+
+    RK4 at 1 ms drifts < 1e-7 relative over 3 s, and halving dt cuts the drift
+    by more than 10 (fourth order): the drift is the integrator's, not the model's.
+    """
+    v0 = np.array([1.0, -0.5, 0.3, -0.2, 0.4])
+    r = simulate(robot, None, Q0, v0, duration=3.0, dt=1e-3)
+    assert r.status == "finished" and len(r.t) == 3001
+    drift = np.max(np.abs(r.energy - r.energy[0]))
+    assert drift < 1e-7 * abs(r.energy[0])
+    fine = simulate(robot, None, Q0, v0, duration=3.0, dt=5e-4)
+    assert np.max(np.abs(fine.energy - fine.energy[0])) < drift / 10
+    assert np.max(np.abs(r.v - v0)) > 0.5  # the motion is not trivial: gravity swings the arm
+    assert np.max(r.constraint_residual) <= 1e-12
+
+
+def test_rk4_agrees_with_an_independent_integrator(robot):
+    """Each recorded step equals scipy's DOP853 (rtol 1e-12) on the public forward_dynamics with tau held."""
+    r = simulate(robot, None, Q0, np.array([1.0, -0.5, 0.3, -0.2, 0.4]), duration=0.5, dt=1e-3)
+
+    def rhs(_t, y):
+        q, v = y[:6], y[6:]
+        return np.concatenate([robot.S(q) @ v, robot.forward_dynamics(q, v, np.zeros(5))])
+
+    sol = solve_ivp(rhs, (0.0, 0.5), np.concatenate([r.q[0], r.v[0]]), method="DOP853", rtol=1e-12, atol=1e-12, t_eval=r.t[::50])
+    np.testing.assert_allclose(sol.y[:6].T, r.q[::50], atol=1e-9)
+    np.testing.assert_allclose(sol.y[6:].T, r.v[::50], atol=1e-9)
+
+
+def test_no_obstacle_run_records_the_corrected_law(robot):
+    """--no-obstacles: tau = Bbar^-1 (M F + V + G) at every recorded state where J is well conditioned,
+    and v follows forward_dynamics with the recorded tau (checked by an independent integrator)."""
+    sc = paper_scenario().replace(obstacles=(), duration=1.5)
+    run = run_scenario(sc, robot=robot)
+    r = run.result
+    att = run.controller.attractive
+    checked = 0
+    for k in range(0, len(r.t) - 1, 25):
+        if r.sigma_min[k] < run.controller.inverse.epsilon:
+            continue
+        q, v = r.q[k], r.v[k]
+        ts = robot.task_space_dynamics(q, v)
+        F = -att.kp * (robot.output(q) - att.X_d) - att.kv * robot.output_jacobian(q) @ v
+        tau = np.linalg.solve(ts.B, ts.M @ F + ts.V + ts.G)
+        np.testing.assert_allclose(r.tau[k], tau, rtol=1e-9, atol=1e-9 * np.abs(tau).max())
+        checked += 1
+        # one step of the recorded tau, integrated by scipy, lands on the next recorded state
+        y0 = np.concatenate([q, v])
+        sol = solve_ivp(
+            lambda _t, y: np.concatenate([robot.S(y[:6]) @ y[6:], robot.forward_dynamics(y[:6], y[6:], r.tau[k])]),
+            (0.0, sc.dt), y0, method="DOP853", rtol=1e-13, atol=1e-13,
+        )  # fmt: skip
+        np.testing.assert_allclose(sol.y[6:, -1], r.v[k + 1], atol=1e-10)
+    assert checked > 40
+
+
+def test_collision_ends_the_run_and_keeps_the_result(robot):
+    wall = Box(center=np.array([1.6, 0.0, 0.4]), size=(0.2, 3.0, 1.0), name="wall")
+    sc = paper_scenario().replace(q_goal=paper_configuration(4, 0, 0, (0, 60, 120)), obstacles=(wall,), k0=0.0, duration=5.0)
+    run = run_scenario(sc, robot=robot)
+    assert isinstance(run.error, CollisionError)
+    r = run.error.result
+    assert r is run.result and r.status == "collision"
+    assert r.clearance[-1, 0] <= 0.0 < r.clearance[0, 0]
+    assert str(run.error).startswith("collision with obstacle 'wall' at t = ")
+    assert 0.1 < r.t[-1] < 5.0 and np.all(np.isfinite(r.q))
+
+
+def test_local_minimum_detected_not_hung_on(robot):
+    """A wide wall between the robot and a goal straight ahead: the field has a minimum in front of it."""
+    wall = Box(center=np.array([1.8, 0.0, 0.4]), size=(0.2, 3.0, 1.2), name="wall")
+    sc = paper_scenario().replace(q_goal=paper_configuration(3.5, 0, 0, (0, 60, 120)), obstacles=(wall,), duration=30.0)
+    run = run_scenario(sc, robot=robot, stop=StopCriteria(progress_window=2.0))
+    assert isinstance(run.error, LocalMinimumError), run.result.message
+    assert run.result.status == "local minimum" and run.result.t[-1] < 30.0
+    assert str(run.error).startswith("local minimum: ")
+    assert run.result.task_error[-1] > 1.0 and np.min(run.result.clearance) > 0.0
+
+
+def test_local_minimum_at_rest(robot):
+    """A robot that does not move at all, away from its goal, is at rest: detected after stall_time."""
+
+    def idle(q, v):
+        qd = robot.S(q) @ v
+        X, J, _ = robot._output_kinematics(q, v, qd)
+        return ControlOutput(robot.reduced_dynamics(q, v).Gbar, X, J @ v, np.zeros(0), 1.0, 0.0)
+
+    X_d = robot.output(Q0) + 1.0
+    with pytest.raises(LocalMinimumError, match=r"local minimum: at rest \(\|Xdot\| < 0.002 m/s for 0.2 s\) at t = 0.2"):
+        simulate(robot, idle, Q0, duration=2.0, X_d=X_d, stop=StopCriteria(stall_time=0.2))
+
+
+@pytest.mark.parametrize("bad, expected", [(np.nan, "non-finite state or torque at t = 0.005 s"), (1e9, "blow-up at t = 0.005 s")])
+def test_divergence_detected(robot, bad, expected):
+    calls = []
+
+    def controller(q, v):
+        calls.append(1)
+        qd = robot.S(q) @ v
+        X, J, _ = robot._output_kinematics(q, v, qd)
+        tau = np.zeros(5) if len(calls) <= 5 else np.full(5, bad)
+        return ControlOutput(tau, X, J @ v, np.zeros(0), 1.0, 0.0)
+
+    with pytest.raises(DivergenceError) as err:
+        simulate(robot, controller, Q0, duration=1.0)
+    assert str(err.value).startswith(expected)
+    assert isinstance(err.value, SimulationError) and len(err.value.result.t) == 6
+
+
+def test_bad_arguments(robot):
+    from mobman_pin import InputError
+
+    with pytest.raises(InputError, match=r"^dt must be a positive finite number, got 0.0$"):
+        simulate(robot, None, Q0, duration=1.0, dt=0.0)
+    with pytest.raises(InputError, match=r"^q0 must have shape \(6,\), got shape \(5,\)$"):
+        simulate(robot, None, Q0[:5])
