@@ -15,7 +15,6 @@ import argparse
 import os
 import sys
 import tempfile
-from importlib import resources
 from pathlib import Path
 from xml.etree import ElementTree
 
@@ -29,21 +28,14 @@ URDF_NAME = "mobman.urdf"
 def urdf_dir() -> Path:
     """The directory holding ``mobman.urdf.xacro`` and ``mobman.urdf``.
 
-    In an installed wheel this is the ``mobman_pin/urdf`` package data; in a
+    In an installed wheel this is ``mobman_pin/urdf`` (package data); in a
     source checkout it is the repository's top-level ``urdf/``.
     """
-    try:
-        packaged = Path(str(resources.files("mobman_pin.urdf")))
-        if (packaged / XACRO_NAME).is_file():
-            return packaged
-    except (ModuleNotFoundError, TypeError):
-        pass
-    source = Path(__file__).resolve().parent.parent / "urdf"
-    if (source / XACRO_NAME).is_file():
-        return source
-    raise DescriptionError(
-        f"cannot find {XACRO_NAME}: looked in the package data mobman_pin/urdf and in {source}"
-    )
+    here = Path(__file__).resolve().parent
+    for candidate in (here / "urdf", here.parent / "urdf"):
+        if (candidate / XACRO_NAME).is_file():
+            return candidate
+    raise DescriptionError(f"cannot find {XACRO_NAME}: looked in {here / 'urdf'} and in {here.parent / 'urdf'}")
 
 
 def xacro_path() -> Path:

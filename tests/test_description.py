@@ -93,3 +93,13 @@ def test_wheel_ships_the_urdf_directory(tmp_path):
     names = set(zipfile.ZipFile(wheel).namelist())
     assert {"mobman_pin/urdf/mobman.urdf.xacro", "mobman_pin/urdf/mobman.urdf"} <= names
     assert "mobman_pin/closed_form/_generated.py" in names
+    # installed alone (no source tree on the path), the package finds and renders its xacro
+    target = tmp_path / "site"
+    zipfile.ZipFile(wheel).extractall(target)
+    code = (
+        "import mobman_pin, mobman_pin.description as d; "
+        "assert str(d.xacro_path()).startswith(%r), d.xacro_path(); "
+        "assert 'theta3' in d.render(); print('ok')" % str(target)
+    )
+    out = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env={"PYTHONPATH": str(target)}, capture_output=True, text=True)
+    assert out.stdout.strip() == "ok", out.stderr
