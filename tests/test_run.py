@@ -74,3 +74,9 @@ def test_module_entry_point_help():
     out = subprocess.run([sys.executable, "-m", "mobman_pin.run", "--help"], capture_output=True, text=True, check=True)
     for option in ("--duration", "--dt", "--kv", "--law", "--repulsion", "--no-obstacles", "--scenario", "--out", "--quiet"):
         assert option in out.stdout
+
+
+def test_core_never_imports_the_viewer():
+    code = "import sys, mobman_pin, mobman_pin.run, mobman_pin.pipeline; assert 'meshcat' not in sys.modules; print('ok')"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert out.stdout.strip() == "ok", out.stderr

@@ -1,0 +1,319 @@
+"""Meshcat in the browser: a live replay and a self-contained HTML animation.
+
+The robot is drawn by Pinocchio's MeshcatVisualizer from the URDF's visual
+geometry (with the wheel joints, so that the wheels spin by their integrated
+angles), together with the obstacles (the scanned part in red, the unseen rest
+of a scanned obstacle transparent), the goal, and the paths of A and of the
+base point.
+
+``export_html`` needs no server: a recording stand-in for meshcat's window
+collects the drawing commands and writes them, with meshcat's viewer script,
+into one HTML file that plays offline. Open it with ``#t=SECONDS`` appended to
+the URL to show a fixed time of the animation instead of playing it.
+
+meshcat is optional: without it these functions raise
+:class:`~mobman_pin.DependencyError` with the install hint, and the rest of
+the package works.
+"""
+
+from __future__ import annotations
+
+import base64
+import time
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import pinocchio as pin
+
+from .exceptions import DependencyError
+from .planning.obstacles import Box, Cylinder, Obstacle, ScannedObstacle, Sphere
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .pipeline import Run
+
+INSTALL_HINT = "the viewer needs meshcat: pip install 'mobman-pin[viewer]' (or pip install meshcat)"
+FPS = 30
+
+
+def require_meshcat() -> Any:
+    """Import meshcat, or raise DependencyError with the install hint."""
+    try:
+        import meshcat  # noqa: F401
+        import meshcat.geometry  # noqa: F401
+        import umsgpack  # noqa: F401
+    except ImportError as exc:
+        raise DependencyError(INSTALL_HINT) from exc
+    return meshcat
+
+
+class _RecordingWindow:
+    """Stands in for meshcat's ViewerWindow: keeps the latest command per (type, path, property)."""
+
+    def __init__(self) -> None:
+        self.commands: dict[tuple[str, str, str], bytes] = {}
+
+    def send(self, command: Any) -> None:
+        import umsgpack
+
+        data = command.lower()
+        key = (data["type"], data["path"], str(data.get("property", "")))
+        self.commands.pop(key, None)  # re-insert: the newest command goes last
+        self.commands[key] = umsgpack.packb(data)
+
+    def static_html(self) -> str:
+        import meshcat
+
+        js = (Path(meshcat.__file__).parent / "viewer" / "dist" / "main.min.js").read_text()
+        cmds = "\n".join(
+            f'fetch("data:application/octet-binary;base64,{base64.b64encode(b).decode()}")'
+            ".then(r => r.arrayBuffer()).then(b => viewer.handle_command_bytearray(new Uint8Array(b)));"
+            for b in self.commands.values()
+        )
+        return _PAGE.format(js=js, commands=cmds)
+
+
+_PAGE = """<!DOCTYPE html>
+<html>
+<head><meta charset="utf-8"><title>mobman_pin: the paper's scenario</title>
+<style>body {{ margin: 0; }} #meshcat-pane {{ width: 100vw; height: 100vh; overflow: hidden; }}</style>
+</head>
+<body>
+<div id="meshcat-pane"></div>
+<script>{js}</script>
+<script>
+var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
+{commands}
+// #t=SECONDS: pause the animation at that time (for screenshots and reports)
+(function () {{
+  var m = /t=([0-9.]+)/.exec(window.location.hash);
+  if (!m) return;
+  var t = parseFloat(m[1]);
+  var timer = setInterval(function () {{
+    var a = viewer.animator;
+    if (a && a.actions && a.actions.length > 0) {{
+      clearInterval(timer); a.pause(); a.seek(t); viewer.set_dirty();
+    }}
+  }}, 20);
+}})();
+</script>
+</body>
+</html>
+"""
+
+
+def _full_configurations(run: "Run", times: np.ndarray) -> list[np.ndarray]:
+    """Configurations of the model with wheel joints at ``times``: q and the integrated wheel angles."""
+    robot, r = run.robot, run.result
+    full = robot.full_model
+    wheel_angle = np.concatenate([np.zeros((1, 2)), np.cumsum(0.5 * (r.v[1:, :2] + r.v[:-1, :2]) * np.diff(r.t)[:, None], axis=0)])
+    out = []
+    for t in times:
+        k = min(int(np.searchsorted(r.t, t)), len(r.t) - 1)
+        q = r.q[k]
+        qf = pin.neutral(full)
+        for j in range(1, full.njoints):
+            name, iq = full.names[j], full.joints[j].idx_q
+            if name == "root_joint":
+                qf[iq : iq + 3] = q[:3]
+            elif name in robot.wheel_joints:
+                angle = wheel_angle[k, robot.wheel_joints.index(name)]
+                qf[iq : iq + 2] = np.cos(angle), np.sin(angle)
+            else:
+                jr = robot.model.getJointId(name)
+                qf[iq] = q[robot.model.joints[jr].idx_q]
+        out.append(qf)
+    return out
+
+
+def _rgb(r: float, g: float, b: float) -> int:
+    return (int(255 * r) << 16) + (int(255 * g) << 8) + int(255 * b)
+
+
+def _draw_obstacle(vis: Any, name: str, obs: Obstacle, unseen: bool = False) -> None:
+    import meshcat.geometry as g
+    import meshcat.transformations as tf
+
+    if unseen:  # what the sensor has not seen: a wireframe
+        mat = g.MeshBasicMaterial(color=_rgb(0.3, 0.3, 0.35), wireframe=True, opacity=0.6, transparent=True)
+    else:
+        mat = g.MeshLambertMaterial(color=_rgb(0.55, 0.55, 0.6))
+    if isinstance(obs, Sphere):
+        vis[name].set_object(g.Sphere(obs.radius), mat)
+        vis[name].set_transform(tf.translation_matrix(obs.center))
+    elif isinstance(obs, Cylinder):  # meshcat's cylinder axis is y
+        vis[name].set_object(g.Cylinder(obs.height, obs.radius), mat)
+        vis[name].set_transform(tf.translation_matrix(obs.center) @ tf.rotation_matrix(np.pi / 2, [1, 0, 0]))
+    elif isinstance(obs, Box):
+        vis[name].set_object(g.Box(obs.size), mat)
+        vis[name].set_transform(tf.translation_matrix(obs.center) @ tf.rotation_matrix(obs.yaw, [0, 0, 1]))
+
+
+def build_scene(root: Any, run: "Run") -> tuple[Any, Any]:
+    """Draw the robot, obstacles, goal and paths under meshcat visualizer ``root``.
+
+    Everything goes under ``root["scene"]``, shifted so that the middle of the
+    run is at the origin (the point the camera orbits). Returns that node and
+    Pinocchio's MeshcatVisualizer.
+    """
+    require_meshcat()
+    import meshcat.geometry as g
+    import meshcat.transformations as tf
+    from pinocchio.visualize import MeshcatVisualizer
+
+    robot, r = run.robot, run.result
+    floor_z = -robot.drive.R
+    vis = root["scene"]
+    root["/Background"].set_property("top_color", [0.97, 0.97, 0.97])
+    root["/Background"].set_property("bottom_color", [0.82, 0.84, 0.86])
+    lo, hi = np.min(r.X[:, [0, 1]], axis=0) - 1.5, np.max(r.X[:, [0, 1]], axis=0) + 1.5
+    vis["floor"].set_object(g.Box([hi[0] - lo[0], hi[1] - lo[1], 0.01]), g.MeshLambertMaterial(color=_rgb(0.75, 0.77, 0.74)))
+    vis["floor"].set_transform(tf.translation_matrix([(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, floor_z - 0.005]))
+    for i, obs in enumerate(run.scenario.obstacles):
+        if isinstance(obs, ScannedObstacle):
+            _draw_obstacle(vis, f"obstacles/{i}/unseen", obs.source, unseen=True)
+            vis[f"obstacles/{i}/scan"].set_object(
+                g.TriangularMeshGeometry(obs.points, obs.triangles), g.MeshLambertMaterial(color=_rgb(0.85, 0.1, 0.15))
+            )
+        else:
+            _draw_obstacle(vis, f"obstacles/{i}", obs)
+    step = max(1, len(r.t) // 800)
+    for name, pts, color in (
+        ("paths/A", r.X[::step, 0:3], _rgb(1.0, 0.45, 0.0)),
+        ("paths/base", np.column_stack([r.X[::step, 3:5], np.full(len(r.X[::step]), floor_z + 0.01)]), _rgb(0.1, 0.3, 0.9)),
+    ):
+        vis[name].set_object(g.PointCloud(pts.T, np.tile(np.array([[(color >> 16) / 255], [((color >> 8) & 255) / 255], [(color & 255) / 255]]), len(pts)), size=0.03))
+    X_d = run.X_d
+    vis["goal/A"].set_object(g.Sphere(0.05), g.MeshLambertMaterial(color=_rgb(0.1, 0.75, 0.2)))
+    vis["goal/A"].set_transform(tf.translation_matrix(X_d[:3]))
+    vis["goal/base"].set_object(g.Cylinder(0.01, 0.12), g.MeshLambertMaterial(color=_rgb(0.1, 0.75, 0.2)))
+    vis["goal/base"].set_transform(tf.translation_matrix([X_d[3], X_d[4], floor_z + 0.01]) @ tf.rotation_matrix(np.pi / 2, [1, 0, 0]))
+    center = np.array([(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, 0.0])
+    vis.set_transform(tf.translation_matrix(-center))
+    span = float(max(hi - lo))
+    # the camera's "rotated" frame is y-up: [x, z, -y] of the world
+    root["/Cameras/default/rotated/<object>"].set_property("position", [0.42 * span, 0.5 * span, 0.42 * span])
+    root["/Grid"].set_property("visible", False)
+    root["/Axes"].set_property("visible", False)
+    viz = MeshcatVisualizer(robot.full_model, robot.visual_model, robot.visual_model)
+    viz.initViewer(viewer=vis)
+    viz.loadViewerModel(rootNodeName="mobman")
+    viz.display(_full_configurations(run, np.array([0.0]))[0])
+    return vis, viz
+
+
+def _animate(vis: Any, viz: Any, run: "Run") -> None:
+    from meshcat.animation import Animation
+
+    times = np.arange(0.0, run.result.t[-1] + 1e-9, 1.0 / FPS)
+    anim = Animation(default_framerate=FPS)
+    for i, qf in enumerate(_full_configurations(run, times)):
+        with anim.at_frame(vis, i) as frame:
+            viz.viewer = frame
+            viz.display(qf)
+    viz.viewer = vis
+    vis.set_animation(anim, play=True, repetitions=1)
+
+
+def export_html(run: "Run", path: str | Path) -> tuple[int, float]:
+    """Write a self-contained HTML animation of ``run``; returns (size in bytes, seconds taken)."""
+    meshcat = require_meshcat()
+    start = time.perf_counter()
+    window = _RecordingWindow()
+    vis, viz = build_scene(meshcat.Visualizer(window=window), run)
+    _animate(vis, viz, run)
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(window.static_html())
+    return path.stat().st_size, time.perf_counter() - start
+
+
+def replay_live(run: "Run", hold: bool | None = None) -> None:
+    """Open a meshcat server on loopback, print its URL and replay the run at real-time speed.
+
+    The server (meshcat's default) binds to 127.0.0.1 only. With ``hold``
+    (default: when stdin is a terminal) it waits for Enter before closing.
+    """
+    meshcat = require_meshcat()
+    import sys
+
+    root = meshcat.Visualizer()  # starts meshcat-server on 127.0.0.1
+    print(f"meshcat viewer: {root.url()}", flush=True)
+    vis, viz = build_scene(root, run)
+    times = np.arange(0.0, run.result.t[-1] + 1e-9, 1.0 / FPS)
+    t0 = time.perf_counter()
+    for t, qf in zip(times, _full_configurations(run, times)):
+        viz.display(qf)
+        delay = t - (time.perf_counter() - t0)
+        if delay > 0:
+            time.sleep(delay)
+    _animate(vis, viz, run)  # leaves the animation in the viewer, to scrub
+    if hold if hold is not None else sys.stdin.isatty():
+        input("replay done; press Enter to close the viewer ")
+
+
+CHROMIUM_NAMES = ("chromium", "chromium-browser", "google-chrome", "google-chrome-stable")
+
+
+def find_chromium() -> str | None:
+    """Path of a Chromium/Chrome binary, or None."""
+    import shutil
+
+    for name in CHROMIUM_NAMES:
+        path = shutil.which(name)
+        if path:
+            return path
+    return None
+
+
+def screenshot(html: str | Path, png: str | Path, t: float | None = None, size: tuple[int, int] = (1000, 750)) -> Path:
+    """Render ``html`` (at animation time ``t`` [s], or playing) in headless Chromium to ``png``.
+
+    Uses software WebGL (SwiftShader), a fresh profile and no network services.
+    Raises DependencyError when no Chromium is installed.
+    """
+    import subprocess
+    import tempfile
+
+    binary = find_chromium()
+    if binary is None:
+        raise DependencyError("screenshots need Chromium: apt-get install chromium")
+    url = Path(html).resolve().as_uri() + (f"#t={t:.3f}" if t is not None else "")
+    png = Path(png).resolve()
+    with tempfile.TemporaryDirectory(prefix="mobman_chromium_") as profile:
+        cmd = [
+            binary, "--headless", "--no-sandbox", "--disable-gpu", "--enable-unsafe-swiftshader",
+            "--use-angle=swiftshader", "--no-first-run", "--disable-background-networking",
+            "--disable-component-update", "--disable-sync", f"--user-data-dir={profile}",
+            f"--window-size={size[0]},{size[1]}", f"--screenshot={png}", "--virtual-time-budget=5000", url,
+        ]  # fmt: skip
+        subprocess.run(cmd, capture_output=True, timeout=120, check=False)
+    if not png.is_file():
+        raise DependencyError(f"Chromium ({binary}) wrote no screenshot of {html}")
+    return png
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m mobman_pin.viewer OUT.html [--png OUT.png --time T]``: export the paper's run."""
+    import argparse
+
+    from .pipeline import run_scenario
+    from .scenario import paper_scenario
+
+    p = argparse.ArgumentParser(prog="python -m mobman_pin.viewer", description=main.__doc__)
+    p.add_argument("html", type=Path)
+    p.add_argument("--png", type=Path, help="also take a screenshot with headless Chromium")
+    p.add_argument("--time", type=float, default=None, help="animation time of the screenshot [s]")
+    ns = p.parse_args(argv)
+    run = run_scenario(paper_scenario())
+    size, seconds = export_html(run, ns.html)
+    print(f"wrote {ns.html} ({size / 1e6:.2f} MB in {seconds:.2f} s)")
+    if ns.png:
+        print(f"wrote {screenshot(ns.html, ns.png, ns.time)}")
+    return 0
+
+
+if __name__ == "__main__":
+    import sys
+
+    sys.exit(main())

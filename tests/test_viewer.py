@@ -1,0 +1,71 @@
+"""The meshcat export, opened in real headless Chromium; and the viewer without meshcat."""
+
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+import pytest
+
+from mobman_pin import DependencyError
+from mobman_pin import run as cli
+from mobman_pin.pipeline import run_scenario
+from mobman_pin.scenario import paper_scenario
+
+meshcat = pytest.importorskip("meshcat", reason="meshcat is not installed (pip install 'mobman-pin[viewer]')")
+from mobman_pin import viewer  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def exported(tmp_path_factory, robot):
+    run = run_scenario(paper_scenario().replace(duration=3.0), robot=robot)
+    path = tmp_path_factory.mktemp("html") / "run.html"
+    size, seconds = viewer.export_html(run, path)
+    return run, path, size
+
+
+def test_export_is_self_contained(exported):
+    _, path, size = exported
+    text = path.read_text()
+    assert size == path.stat().st_size > 500_000  # the viewer script is inlined
+    assert "<script src" not in text and "<link" not in text  # nothing fetched from elsewhere
+    assert "new MeshCat.Viewer" in text and text.count("data:application/octet-binary;base64,") > 20
+
+
+def _colour_mask(img: np.ndarray, name: str) -> np.ndarray:
+    r, g, b = (img[..., i].astype(int) for i in range(3))
+    if name == "platform blue":  # URDF rgba 0.12 0.35 0.85
+        return (b > 140) & (b - r > 90) & (b - g > 40)
+    if name == "arm orange":  # URDF rgba 1.0 0.45 0.0
+        return (r > 190) & (g > 60) & (g < 170) & (b < 70) & (r - g > 60)
+    if name == "scan red":  # the scanned part, rgba 0.85 0.1 0.15
+        return (r > 120) & (g < 60) & (b < 70)
+    raise KeyError(name)
+
+
+def _shot(path, tmp_path, t):
+    from PIL import Image
+
+    png = viewer.screenshot(path, tmp_path / f"t{t}.png", t=t)
+    return np.asarray(Image.open(png).convert("RGB"))
+
+
+@pytest.mark.skipif(viewer.find_chromium() is None, reason="Chromium is not installed (apt-get install chromium)")
+def test_chromium_shows_the_robot_moving(exported, tmp_path):
+    _, path, _ = exported
+    early, late = _shot(path, tmp_path, 0.2), _shot(path, tmp_path, 2.9)
+    for img in (early, late):
+        assert img.shape[2] >= 3 and img.std() > 10  # not a blank page
+        for colour in ("platform blue", "arm orange", "scan red"):
+            assert _colour_mask(img, colour).sum() > 50, colour
+    # the platform is elsewhere at the two animation times
+    blue0, blue1 = (np.argwhere(_colour_mask(img, "platform blue")).mean(axis=0) for img in (early, late))
+    assert np.linalg.norm(blue1 - blue0) > 40  # pixels
+
+
+def test_without_meshcat_the_viewer_fails_with_a_hint(monkeypatch, tmp_path, capsys):
+    monkeypatch.setitem(sys.modules, "meshcat", None)  # makes `import meshcat` raise ImportError
+    with pytest.raises(DependencyError, match=r"the viewer needs meshcat: pip install 'mobman-pin\[viewer\]'"):
+        viewer.require_meshcat()
+    assert cli.main(["--html", str(tmp_path / "x.html"), "--out", str(tmp_path), "--quiet"]) == 2
+    assert "the viewer needs meshcat" in capsys.readouterr().err
