@@ -12,7 +12,8 @@ from .model import MobileManipulator
 from .planning.control import DampedInverse, PotentialFieldController
 from .planning.potentials import Attractive, Firas
 from .scenario import Scenario
-from .simulation import SimulationResult, StopCriteria, simulate
+from .exceptions import ScenarioError
+from .simulation import PinocchioEngine, SimulationResult, StopCriteria, simulate
 
 
 @dataclass(frozen=True)
@@ -24,6 +25,7 @@ class Run:
     controller: PotentialFieldController
     result: SimulationResult
     error: SimulationError | None  #: why it ended early, if it did
+    engine: str = "pinocchio"  #: "pinocchio" or "compiled"
 
     @property
     def X_s(self) -> np.ndarray:
@@ -55,6 +57,24 @@ def build_controller(
     )
 
 
+ENGINES = ("auto", "pinocchio", "compiled")
+
+
+def choose_engine(engine: str, robot: MobileManipulator) -> str:
+    """``auto`` is ``compiled`` for the paper robot when numba is installed, else ``pinocchio``."""
+    if engine not in ENGINES:
+        raise ScenarioError(f"engine={engine!r} is not an engine; choose one of {list(ENGINES)}")
+    if engine != "auto":
+        return engine
+    if robot.params is None:
+        return "pinocchio"
+    try:
+        import numba  # noqa: F401
+    except ImportError:
+        return "pinocchio"
+    return "compiled"
+
+
 def run_scenario(
     scenario: Scenario,
     law: str = "corrected",
@@ -62,17 +82,34 @@ def run_scenario(
     stop: StopCriteria = StopCriteria(),
     progress: Callable[[int], None] | None = None,
     robot: MobileManipulator | None = None,
+    engine: str = "auto",
 ) -> Run:
-    """Simulate ``scenario``; a run that diverges, collides or stalls keeps its partial result."""
+    """Simulate ``scenario``; a run that diverges, collides or stalls keeps its partial result.
+
+    ``engine``: ``"pinocchio"`` (the reference: Pinocchio calls from Python),
+    ``"compiled"`` (the closed forms compiled with numba; the paper robot only)
+    or ``"auto"`` (compiled where it can be).
+    """
     robot = MobileManipulator.from_params(scenario.params) if robot is None else robot
-    controller = build_controller(robot, scenario, law, repulsion)
+    engine = choose_engine(engine, robot)
+    if engine == "compiled":
+        from . import fast
+
+        controller: PotentialFieldController = fast.CompiledController(
+            robot, Attractive(robot.output(scenario.q_goal), scenario.kp, scenario.kv), Firas(scenario.k0, scenario.rho0),
+            scenario.obstacles, repulsion=repulsion, law=law,
+        )  # fmt: skip
+        stepper = fast.CompiledEngine(robot)
+    else:
+        controller = build_controller(robot, scenario, law, repulsion)
+        stepper = PinocchioEngine(robot)
     try:
         result = simulate(
             robot, controller, scenario.q_start, None, scenario.duration, scenario.dt,
             X_d=controller.attractive.X_d, stop=stop, obstacle_names=[o.name for o in scenario.obstacles],
-            progress=progress,
+            progress=progress, engine=stepper,
         )  # fmt: skip
         error = None
     except SimulationError as exc:
         result, error = exc.result, exc
-    return Run(scenario, robot, controller, result, error)
+    return Run(scenario, robot, controller, result, error, engine)

@@ -17,7 +17,7 @@ import numpy as np
 
 from . import plots
 from .exceptions import MobmanError
-from .pipeline import Run, run_scenario
+from .pipeline import ENGINES, Run, run_scenario
 from .planning.control import LAWS, REPULSIONS
 from .planning.potentials import Attractive
 from .scenario import load_scenario, paper_scenario
@@ -54,6 +54,10 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--law", choices=LAWS, default="corrected", help="torque law (default corrected)")
     p.add_argument("--repulsion", choices=REPULSIONS, default="whole-body", help="where repulsion acts")
     p.add_argument("--no-obstacles", action="store_true", help="remove every obstacle")
+    p.add_argument(
+        "--engine", choices=ENGINES, default="auto",
+        help="pinocchio (reference), compiled (numba closed forms) or auto (compiled where it can be; default)",
+    )  # fmt: skip
     p.add_argument("--out", type=Path, default=Path("out"), help="output directory (default out/)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--meshcat", action="store_true", help="replay the run in the meshcat viewer (needs meshcat)")
@@ -76,6 +80,7 @@ def summary_table(run: Run) -> str:
         ("simulated time", f"{s['sim_time_s']:.3f} s"),
         ("wall time", f"{s['wall_time_s']:.2f} s"),
         ("real-time factor", f"{s['real_time_factor']:.2f}x" if s["real_time_factor"] else "-"),
+        ("engine", run.engine),
     ]
     width = max(len(r[0]) for r in rows)
     return "\n".join(f"  {k:<{width}}  {v}" for k, v in rows)
@@ -94,7 +99,8 @@ def write_outputs(run: Run, out: Path) -> dict:
     summary.update(
         scenario=run.scenario.name,
         law=run.controller.law,
-        repulsion=run.controller.repulsion,
+        repulsion=run.controller.repulsion_mode,
+        engine=run.engine,
         gains={"kp": run.scenario.kp, "kv": run.scenario.kv, "k0": run.scenario.k0, "rho0": run.scenario.rho0},
         X_s=run.X_s.tolist(),
         X_d=run.X_d.tolist(),
@@ -136,7 +142,7 @@ def main(argv: list[str] | None = None) -> int:
                 bar.update(k - last[0])
                 last[0] = k
 
-        run = run_scenario(scenario, law=ns.law, repulsion=ns.repulsion, progress=progress)
+        run = run_scenario(scenario, law=ns.law, repulsion=ns.repulsion, progress=progress, engine=ns.engine)
         if bar is not None:
             bar.close()
         write_outputs(run, ns.out)

@@ -130,6 +130,21 @@ def rk4_step(robot: MobileManipulator, q: np.ndarray, v: np.ndarray, tau: np.nda
     return q + dt / 6.0 * (k1q + 2 * k2q + 2 * k3q + k4q), v + dt / 6.0 * (k1v + 2 * k2v + 2 * k3v + k4v)
 
 
+class PinocchioEngine:
+    """RK4 step and energy from Pinocchio (the reference)."""
+
+    def __init__(self, robot: MobileManipulator) -> None:
+        self.robot = robot
+
+    def step(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        return rk4_step(self.robot, q, v, tau, dt)
+
+    def energy(self, q: np.ndarray, v: np.ndarray) -> float:
+        robot = self.robot
+        qdot = robot.drive.S(q) @ v
+        return pin.computeKineticEnergy(robot.model, robot.data, q, qdot) + pin.computePotentialEnergy(robot.model, robot.data, q)
+
+
 def simulate(
     robot: MobileManipulator,
     controller: Controller | None,
@@ -141,13 +156,15 @@ def simulate(
     stop: StopCriteria = StopCriteria(),
     obstacle_names: Sequence[str] = (),
     progress: Callable[[int], None] | None = None,
+    engine: "PinocchioEngine | None" = None,
 ) -> SimulationResult:
     """Integrate from (q0, v0) for ``duration`` [s] at step ``dt`` [s].
 
     ``controller(q, v)`` returns a :class:`ControlOutput`; None applies zero
     torque (a passive robot; then clearances are not computed). ``X_d`` enables
     the convergence and local-minimum checks. ``progress(k)`` is called every
-    100 steps.
+    100 steps. ``engine`` (step and energy) defaults to :class:`PinocchioEngine`;
+    :class:`mobman_pin.fast.CompiledEngine` is the compiled one.
 
     Raises:
         DivergenceError, CollisionError, LocalMinimumError: with ``.result``
@@ -172,6 +189,7 @@ def simulate(
     best_err, best_k = np.inf, 0
     status, message, error = "finished", f"ran the full {duration:g} s", None
     zero = np.zeros(robot.nv)
+    engine = PinocchioEngine(robot) if engine is None else engine
     start = time.perf_counter()
     k = 0
     for k in range(n_steps + 1):
@@ -187,24 +205,24 @@ def simulate(
         rec["t"][k], rec["q"][k], rec["v"][k], rec["tau"][k], rec["X"][k] = k * dt, q, v, tau, X
         rec["clearance"][k], rec["sigma_min"][k] = clear, smin
         rec["constraint_residual"][k] = abs(qdot[0] * np.sin(q[2]) - qdot[1] * np.cos(q[2]))
-        rec["energy"][k] = pin.computeKineticEnergy(robot.model, robot.data, q, qdot) + pin.computePotentialEnergy(
-            robot.model, robot.data, q
-        )
+        rec["energy"][k] = engine.energy(q, v)
         if progress is not None and k % 100 == 0:
             progress(k)
         # --- checks on the recorded state
-        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v)) and np.all(np.isfinite(tau))):
-            status, message, error = "diverged", f"non-finite state or torque at t = {k * dt:.3f} s", DivergenceError
+        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
+            status, message, error = "diverged", f"non-finite state at t = {k * dt:.3f} s", DivergenceError
+        elif n_obs and np.min(clear) <= 0.0:
+            i = int(np.argmin(clear))
+            status, error = "collision", CollisionError
+            message = f"collision with obstacle {obstacle_names[i]!r} at t = {k * dt:.3f} s (clearance {clear[i]:.3g} m)"
+        elif not np.all(np.isfinite(tau)):
+            status, message, error = "diverged", f"non-finite torque at t = {k * dt:.3f} s", DivergenceError
         elif np.max(np.abs(v)) > stop.max_speed or np.max(np.abs(tau)) > stop.max_torque:
             status, error = "diverged", DivergenceError
             message = (
                 f"blow-up at t = {k * dt:.3f} s: max |v| = {np.max(np.abs(v)):.3g} rad/s (limit {stop.max_speed:g}), "
                 f"max |tau| = {np.max(np.abs(tau)):.3g} N m (limit {stop.max_torque:g})"
             )
-        elif n_obs and np.min(clear) <= 0.0:
-            i = int(np.argmin(clear))
-            status, error = "collision", CollisionError
-            message = f"collision with obstacle {obstacle_names[i]!r} at t = {k * dt:.3f} s (clearance {clear[i]:.3g} m)"
         elif goal is not None:
             err, speed = float(np.linalg.norm(X - goal)), float(np.linalg.norm(Xdot))
             at_goal = at_goal + 1 if (err < stop.goal_tolerance and speed < stop.speed_tolerance) else 0
@@ -227,7 +245,7 @@ def simulate(
                 )
         if status != "finished" or k == n_steps:
             break
-        q, v = rk4_step(robot, q, v, tau, dt)
+        q, v = engine.step(q, v, tau, dt)
     wall = time.perf_counter() - start
     result = SimulationResult(
         **{name: a[: k + 1] for name, a in rec.items()},
@@ -238,4 +256,4 @@ def simulate(
     return result
 
 
-__all__ = ["SimulationResult", "StopCriteria", "rk4_step", "simulate", "SimulationError"]
+__all__ = ["PinocchioEngine", "SimulationResult", "StopCriteria", "rk4_step", "simulate", "SimulationError"]

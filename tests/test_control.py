@@ -116,3 +116,20 @@ def test_bad_choices(robot, kwargs, message):
 def test_goal_of_wrong_size(robot):
     with pytest.raises(ScenarioError, match=r"^X_d must have 5 entries, got 3$"):
         PotentialFieldController(robot, Attractive(np.zeros(3)), Firas(), [])
+
+
+def test_broad_phase_keeps_every_pair_that_matters(robot, rng):
+    """With a cutoff, every pair within it and every obstacle's exact clearance are still computed."""
+    from mobman_pin.scenario import paper_scenario
+
+    prox = _controller(robot, paper_scenario().obstacles).proximity
+    for _ in range(100):
+        q = np.concatenate([rng.uniform(-0.5, 5.5, 2), rng.uniform(-np.pi, np.pi, 4)])
+        full = prox.pairs(q)
+        culled = prox.pairs(q, cutoff=0.5)
+        assert len(full) == 12 and len(culled) <= 12
+        np.testing.assert_array_equal(prox.clearances(full), prox.clearances(culled))
+        kept = {(p.obstacle, p.link): p.distance for p in culled}
+        for p in full:
+            if p.distance < 0.5:
+                assert kept[(p.obstacle, p.link)] == p.distance

@@ -109,7 +109,7 @@ def test_local_minimum_at_rest(robot):
         simulate(robot, idle, Q0, duration=2.0, X_d=X_d, stop=StopCriteria(stall_time=0.2))
 
 
-@pytest.mark.parametrize("bad, expected", [(np.nan, "non-finite state or torque at t = 0.005 s"), (1e9, "blow-up at t = 0.005 s")])
+@pytest.mark.parametrize("bad, expected", [(np.nan, "non-finite torque at t = 0.005 s"), (1e9, "blow-up at t = 0.005 s")])
 def test_divergence_detected(robot, bad, expected):
     calls = []
 

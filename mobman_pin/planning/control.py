@@ -30,6 +30,7 @@ from dataclasses import dataclass
 from typing import NamedTuple, Sequence
 
 import numpy as np
+import pinocchio as pin
 
 from ..exceptions import ScenarioError
 from ..model import MobileManipulator
@@ -104,7 +105,7 @@ class PotentialFieldController:
         if attractive.X_d.shape != (robot.nv,):
             raise ScenarioError(f"X_d must have {robot.nv} entries, got {attractive.X_d.shape[0]}")
         self.robot, self.attractive, self.firas = robot, attractive, firas
-        self.repulsion, self.law, self.inverse = repulsion, law, inverse
+        self.repulsion_mode, self.law, self.inverse = repulsion, law, inverse
         self.proximity = RobotProximity(robot, obstacles)
         self.obstacles = self.proximity.obstacles
         self._scale = np.ones(robot.nv)
@@ -114,35 +115,55 @@ class PotentialFieldController:
     def __call__(self, q: np.ndarray, v: np.ndarray) -> ControlOutput:
         """The torque at state (q, v) (unchecked: the simulation's hot path)."""
         robot = self.robot
-        qdot = robot.drive.S(q) @ v
-        X, J, Jdot = robot._output_kinematics(q, v, qdot)
-        Xdot = J @ v
-        pairs = self.proximity.pairs(q, update_kinematics=False)
-        F = self.attractive.force(X, Xdot)
         S = robot.drive.S(q)
-        gamma = np.zeros(robot.nv)
-        rho0 = self.firas.rho0
-        if self.repulsion == "whole-body":
-            for p in pairs:
-                if p.distance < rho0:
-                    n = _normal(p.robot_point, p.obstacle_point, p.distance)
-                    f = self.firas.force(p.distance, n)
-                    gamma += (robot._point_jacobian(p.joint, p.robot_point) @ S).T @ f
-        elif self.obstacles:
-            base = np.array([X[3], X[4], 0.0])
-            for obs in self.obstacles:
-                for point, radius, sl in ((X[:3], 0.0, slice(0, 3)), (base, self.base_radius, slice(3, 5))):
-                    pr = obs.distance_to_point(point, radius)
-                    if pr.distance < rho0:
-                        n = _normal(pr.robot_point, pr.obstacle_point, pr.distance)
-                        F[sl] += self.firas.force(pr.distance, n)[: sl.stop - sl.start]
+        qdot = S @ v
+        X, J, Jdot = robot._output_kinematics(q, v, qdot)  # also sets the joint placements and Jacobians
+        Xdot = J @ v
+        gamma, F_extra, clearance = self.repulsion(q, X, S)
+        F = self.attractive.force(X, Xdot) + F_extra
         vdot_des, smin, lam = self.inverse.solve(J, F - Jdot @ v, self._scale)
         rd = robot._reduced(q, v, qdot)
         rhs = rd.Mbar @ vdot_des + rd.Vbar + gamma
         if self.law == "corrected":
             rhs = rhs + rd.Gbar
         tau = np.linalg.solve(rd.Bbar, rhs)
-        return ControlOutput(tau, X, Xdot, self.proximity.clearances(pairs), smin, lam)
+        return ControlOutput(tau, X, Xdot, clearance, smin, lam)
+
+    def repulsion(self, q: np.ndarray, X: np.ndarray, S: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The obstacles' share at q: (Gamma_rep (nv,) [N m], F on X (nv,) [m/s^2], clearances [m]).
+
+        Needs the joint placements and Jacobians of q on ``robot.data``
+        (computed by the caller's kinematics).
+        """
+        robot = self.robot
+        gamma = np.zeros(robot.nv)
+        F_extra = np.zeros(robot.nv)
+        if not self.obstacles:
+            return gamma, F_extra, np.zeros(0)
+        rho0 = self.firas.rho0
+        pairs = self.proximity.pairs(q, update_kinematics=False, cutoff=rho0)
+        if self.repulsion_mode == "whole-body":
+            # sum (J_p S)^T f over the pairs, with J_p = Jv - [p]x Jw, so J_p^T f = Jv^T f + Jw^T (p x f):
+            # one Jacobian per joint carries the summed force and moment of its pairs
+            wrench: dict[int, np.ndarray] = {}
+            for p in pairs:
+                if p.distance < rho0:
+                    f = self.firas.force(p.distance, _normal(p.robot_point, p.obstacle_point, p.distance))
+                    w = wrench.setdefault(p.joint, np.zeros(6))
+                    w[:3] += f
+                    w[3:] += np.cross(p.robot_point, f)
+            for joint, w in wrench.items():
+                Jw = pin.getJointJacobian(robot.model, robot.data, joint, pin.ReferenceFrame.WORLD)
+                gamma += S.T @ (Jw.T @ w)
+        else:
+            base = np.array([X[3], X[4], 0.0])
+            for obs in self.obstacles:
+                for point, radius, sl in ((X[:3], 0.0, slice(0, 3)), (base, self.base_radius, slice(3, 5))):
+                    pr = obs.distance_to_point(point, radius)
+                    if pr.distance < rho0:
+                        n = _normal(pr.robot_point, pr.obstacle_point, pr.distance)
+                        F_extra[sl] += self.firas.force(pr.distance, n)[: sl.stop - sl.start]
+        return gamma, F_extra, self.proximity.clearances(pairs)
 
 
 def _normal(robot_point: np.ndarray, obstacle_point: np.ndarray, distance: float) -> np.ndarray:
@@ -153,8 +174,6 @@ def _normal(robot_point: np.ndarray, obstacle_point: np.ndarray, distance: float
 
 def _base_radius(robot: MobileManipulator) -> float:
     """Radius of the circle about the base point that holds the base's geometry (paper mode)."""
-    import pinocchio as pin
-
     q = pin.neutral(robot.model)
     pin.forwardKinematics(robot.model, robot.data, q)
     gd = robot.collision_model.createData()

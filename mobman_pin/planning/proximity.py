@@ -1,8 +1,15 @@
 """Distances between the robot's collision geometry and the obstacles (coal).
 
 Each collision geometry of the URDF (the platform, the wheels, links 1-3) is a
-"link" here. For every (link, obstacle) pair, coal gives the distance and the
-two closest points, in the world frame.
+"link" here. For every (link, obstacle) pair that matters, coal gives the
+distance and the two closest points, in the world frame.
+
+A broad phase with bounding spheres keeps the exact queries few: a pair is
+computed when its lower bound (centre distance minus both radii) is below the
+cutoff (the influence distance rho0: the pair may push), or below the smallest
+exact distance found so far for its obstacle (it may be the closest). So every
+pair within the cutoff, and the exact clearance of every obstacle, are always
+computed; only pairs provably farther than both are skipped.
 """
 
 from __future__ import annotations
@@ -28,6 +35,11 @@ class Pair(NamedTuple):
     obstacle_point: np.ndarray  #: (3,) [m], world
 
 
+def _bounding_sphere(geometry: coal.CollisionGeometry) -> tuple[np.ndarray, float]:
+    geometry.computeLocalAABB()
+    return np.array(geometry.aabb_center, dtype=float), float(geometry.aabb_radius)
+
+
 class RobotProximity:
     """Link-to-obstacle distances for one robot and a fixed set of obstacles."""
 
@@ -39,28 +51,48 @@ class RobotProximity:
         self.link_names = [g.name for g in self.geom_model.geometryObjects]
         self._geoms = [g.geometry for g in self.geom_model.geometryObjects]
         self._joints = [int(g.parentJoint) for g in self.geom_model.geometryObjects]
+        link_spheres = [_bounding_sphere(g) for g in self._geoms]
+        self._link_centers = np.array([c for c, _ in link_spheres])  # local frames
+        self._link_radii = np.array([r for _, r in link_spheres])
+        obs_spheres = [_bounding_sphere(o.geometry) for o in self.obstacles]
+        self._obs_centers = np.array([o.transform.transform(c) for o, (c, _) in zip(self.obstacles, obs_spheres)]).reshape(-1, 3)
+        self._obs_radii = np.array([r for _, r in obs_spheres])
         self._req = DISTANCE_REQUEST
         self._res = coal.DistanceResult()
 
-    def pairs(self, q: np.ndarray, update_kinematics: bool = True) -> list[Pair]:
-        """Every (obstacle, link) pair at configuration q.
+    def pairs(self, q: np.ndarray, update_kinematics: bool = True, cutoff: float = np.inf) -> list[Pair]:
+        """The pairs at configuration q that are within ``cutoff`` [m] or closest to their obstacle.
 
-        With ``update_kinematics=False`` the joint placements of the last
+        With the default cutoff every pair is computed. With
+        ``update_kinematics=False`` the joint placements of the last
         kinematics call on ``robot.data`` are reused.
         """
         model, data = self.robot.model, self.robot.data
         if update_kinematics:
             pin.forwardKinematics(model, data, q)
         pin.updateGeometryPlacements(model, data, self.geom_model, self.geom_data)
-        tfs = [coal.Transform3s(M.rotation, M.translation) for M in self.geom_data.oMg]
+        oMg = self.geom_data.oMg
+        n_links = len(self._geoms)
+        rotations = [oMg[i].rotation for i in range(n_links)]
+        translations = [oMg[i].translation for i in range(n_links)]
+        centers = np.array([R @ c + t for R, c, t in zip(rotations, self._link_centers, translations)])
+        tfs: list[coal.Transform3s | None] = [None] * n_links
         out = []
         res = self._res
         for k, obs in enumerate(self.obstacles):
+            lower = np.linalg.norm(centers - self._obs_centers[k], axis=1) - self._link_radii - self._obs_radii[k]
             og, otf = obs.geometry, obs.transform
-            for i, (g, tf) in enumerate(zip(self._geoms, tfs)):
+            best = np.inf
+            for i in np.argsort(lower):
+                if lower[i] >= cutoff and lower[i] >= best:
+                    break  # sorted: every remaining pair is farther than both
+                if tfs[i] is None:
+                    tfs[i] = coal.Transform3s(rotations[i], translations[i])
                 res.clear()
-                coal.distance(g, tf, og, otf, self._req, res)
-                out.append(Pair(k, i, self._joints[i], res.min_distance, res.getNearestPoint1().copy(), res.getNearestPoint2().copy()))
+                coal.distance(self._geoms[i], tfs[i], og, otf, self._req, res)
+                d = res.min_distance
+                best = min(best, d)
+                out.append(Pair(k, int(i), self._joints[i], d, res.getNearestPoint1().copy(), res.getNearestPoint2().copy()))
         return out
 
     def clearances(self, pairs: Sequence[Pair]) -> np.ndarray:

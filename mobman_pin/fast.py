@@ -1,0 +1,225 @@
+"""Compiled closed forms (numba): the reduced dynamics, the torque law and RK4 without Python glue.
+
+The generated closed forms (``closed_form/_generated.py``) are plain Python
+with ``math`` and ``numpy``; here numba compiles them together with the
+projection through S(q), the damped least-squares torque law of
+:mod:`mobman_pin.planning.control` and the RK4 step, so that one call does what
+the Pinocchio path does in a dozen. It is the paper robot only (the closed
+forms are), with the corrected forms.
+
+Import needs numba (``pip install 'mobman-pin[fast]'``); the first call of each
+function compiles it (a few seconds, cached on disk afterwards).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .exceptions import DependencyError
+
+try:
+    import numba as nb
+except ImportError as exc:  # pragma: no cover
+    raise DependencyError("the compiled path needs numba: pip install 'mobman-pin[fast]' (or pip install numba)") from exc
+
+from .closed_form import _generated as gen
+
+_jit = nb.njit(cache=True, fastmath=False)
+
+mass_matrix = _jit(gen.mass_matrix_corrected)
+coriolis = _jit(gen.coriolis_corrected)
+gravity = _jit(gen.gravity_corrected)
+kinetic_energy = _jit(gen.kinetic_energy_corrected)
+potential_energy = _jit(gen.potential_energy)
+output = _jit(gen.output_corrected)
+output_jacobian_q = _jit(gen.output_jacobian_q_corrected)
+output_jacobian_q_dot = _jit(gen.output_jacobian_q_dot_corrected)
+
+
+@_jit
+def S(q, R, D):
+    """S(q) (eq. 3), (6, 5)."""
+    c, s = np.cos(q[2]), np.sin(q[2])
+    out = np.zeros((6, 5))
+    out[0, 0] = out[0, 1] = 0.5 * R * c
+    out[1, 0] = out[1, 1] = 0.5 * R * s
+    out[2, 0] = 0.5 * R / D
+    out[2, 1] = -0.5 * R / D
+    out[3, 2] = out[4, 3] = out[5, 4] = 1.0
+    return out
+
+
+@_jit
+def S_dot(q, v, R, D):
+    """dS/dt at (q, v), (6, 5)."""
+    c, s = np.cos(q[2]), np.sin(q[2])
+    phid = 0.5 * R / D * (v[0] - v[1])
+    out = np.zeros((6, 5))
+    out[0, 0] = out[0, 1] = -0.5 * R * s * phid
+    out[1, 0] = out[1, 1] = 0.5 * R * c * phid
+    return out
+
+
+@_jit
+def reduced(q, v, p):
+    """Eq. 7 at (q, v): (Mbar, Vbar, Gbar); Bbar = S^T B is the identity."""
+    R, D = p[0], p[1]
+    Sq = S(q, R, D)
+    qd = Sq @ v
+    M = mass_matrix(q, p)
+    a = S_dot(q, v, R, D) @ v
+    Vp = coriolis(q, qd, p) + M @ a
+    St = Sq.T
+    return St @ M @ Sq, St @ Vp, St @ gravity(q, p)
+
+
+@_jit
+def forward_dynamics(q, v, tau, p):
+    """v' from eq. 7, (5,)."""
+    Mbar, Vbar, Gbar = reduced(q, v, p)
+    return np.linalg.solve(Mbar, tau - Vbar - Gbar)
+
+
+@_jit
+def rk4_step(q, v, tau, dt, p):
+    """One RK4 step of q' = S v, v' = forward dynamics, tau held."""
+    R, D = p[0], p[1]
+    k1q = S(q, R, D) @ v
+    k1v = forward_dynamics(q, v, tau, p)
+    q2, v2 = q + 0.5 * dt * k1q, v + 0.5 * dt * k1v
+    k2q = S(q2, R, D) @ v2
+    k2v = forward_dynamics(q2, v2, tau, p)
+    q3, v3 = q + 0.5 * dt * k2q, v + 0.5 * dt * k2v
+    k3q = S(q3, R, D) @ v3
+    k3v = forward_dynamics(q3, v3, tau, p)
+    q4, v4 = q + dt * k3q, v + dt * k3v
+    k4q = S(q4, R, D) @ v4
+    k4v = forward_dynamics(q4, v4, tau, p)
+    return q + dt / 6.0 * (k1q + 2.0 * k2q + 2.0 * k3q + k4q), v + dt / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v)
+
+
+@_jit
+def kinematics(q, v, p, L):
+    """X, J and Jdot at (q, v) (eq. 4-5 with the look-ahead L)."""
+    R, D = p[0], p[1]
+    Sq = S(q, R, D)
+    qd = Sq @ v
+    Jq = output_jacobian_q(q, p, L)
+    J = Jq @ Sq
+    Jdot = output_jacobian_q_dot(q, qd, p, L) @ Sq + Jq @ S_dot(q, v, R, D)
+    return output(q, p, L), J, Jdot
+
+
+@_jit
+def torque_law(q, v, gamma, F_extra, X_d, kp, kv, epsilon, lambda_max, L, p, with_gravity):
+    """tau = Mbar J#(F_art - Jdot v) + Vbar + Gbar + gamma (see planning/control.py).
+
+    ``gamma`` (5,) is the whole-body repulsion in the reduced space [N m];
+    ``F_extra`` (5,) is added to F_art (the paper's repulsion on X).
+    Returns (tau, X, Xdot, sigma_min, lambda).
+    """
+    X, J, Jdot = kinematics(q, v, p, L)
+    Xdot = J @ v
+    F = -kp * (X - X_d) - kv * Xdot + F_extra
+    b = F - Jdot @ v
+    scale = np.ones(5)
+    scale[0] = scale[1] = 1.0 / p[0]
+    Js = J * scale  # columns scaled: wheels as rim speed
+    U, s, Vt = np.linalg.svd(Js)
+    smin = s[4]
+    lam2 = 0.0
+    if smin < epsilon:
+        lam2 = lambda_max * lambda_max * (1.0 - (smin / epsilon) ** 2)
+    y = Vt.T @ ((s / (s * s + lam2)) * (U.T @ b))
+    vdot = scale * y
+    Mbar, Vbar, Gbar = reduced(q, v, p)
+    tau = Mbar @ vdot + Vbar + gamma
+    if with_gravity:
+        tau = tau + Gbar
+    return tau, X, Xdot, smin, np.sqrt(lam2)
+
+
+@_jit
+def energy(q, v, p):
+    """T + U [J] at qdot = S v."""
+    qd = S(q, p[0], p[1]) @ v
+    return kinetic_energy(q, qd, p) + potential_energy(q, p)
+
+
+@_jit
+def rollout(q0, v0, n_steps, dt, X_d, kp, kv, epsilon, lambda_max, L, p, with_gravity):
+    """A whole obstacle-free run in one compiled loop: records t, q, v, tau, X, Xdot, sigma_min, energy."""
+    q_rec = np.empty((n_steps + 1, 6))
+    v_rec = np.empty((n_steps + 1, 5))
+    tau_rec = np.empty((n_steps + 1, 5))
+    X_rec = np.empty((n_steps + 1, 5))
+    Xd_rec = np.empty((n_steps + 1, 5))
+    s_rec = np.empty(n_steps + 1)
+    e_rec = np.empty(n_steps + 1)
+    zero = np.zeros(5)
+    q, v = q0.copy(), v0.copy()
+    for k in range(n_steps + 1):
+        tau, X, Xdot, smin, lam = torque_law(q, v, zero, zero, X_d, kp, kv, epsilon, lambda_max, L, p, with_gravity)
+        q_rec[k], v_rec[k], tau_rec[k], X_rec[k], Xd_rec[k] = q, v, tau, X, Xdot
+        s_rec[k] = smin
+        e_rec[k] = energy(q, v, p)
+        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v)) and np.all(np.isfinite(tau))):
+            return q_rec[: k + 1], v_rec[: k + 1], tau_rec[: k + 1], X_rec[: k + 1], Xd_rec[: k + 1], s_rec[: k + 1], e_rec[: k + 1]
+        if k < n_steps:
+            q, v = rk4_step(q, v, tau, dt, p)
+    return q_rec, v_rec, tau_rec, X_rec, Xd_rec, s_rec, e_rec
+
+
+# ---------------------------------------------------------------- the compiled engine
+import pinocchio as pin  # noqa: E402
+
+from .exceptions import InputError  # noqa: E402
+from .planning.control import ControlOutput, PotentialFieldController  # noqa: E402
+
+
+def _check_paper_robot(robot) -> tuple:
+    if robot.params is None:
+        raise InputError("the compiled engine holds the paper robot's closed forms only; build the robot with MobileManipulator.from_params")
+    return tuple(robot.params.as_dict().values())
+
+
+class CompiledController(PotentialFieldController):
+    """The same torque law as :class:`PotentialFieldController`, compiled.
+
+    The obstacles' share (coal distances, whole-body Jacobians) is computed as
+    in the Pinocchio path and passed in; the rest is one compiled call.
+    """
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self.p = _check_paper_robot(self.robot)
+        self._zero = np.zeros(self.robot.nv)
+        self._none = np.zeros(0)
+
+    def __call__(self, q: np.ndarray, v: np.ndarray) -> ControlOutput:
+        robot = self.robot
+        if self.obstacles:
+            pin.computeJointJacobians(robot.model, robot.data, q)  # placements and Jacobians for the repulsion
+            X = output(q, self.p, robot.look_ahead)
+            gamma, F_extra, clearance = self.repulsion(q, X, robot.drive.S(q))
+        else:
+            gamma, F_extra, clearance = self._zero, self._zero, self._none
+        att, inv = self.attractive, self.inverse
+        tau, X, Xdot, smin, lam = torque_law(
+            q, v, gamma, F_extra, att.X_d, att.kp, att.kv, inv.epsilon, inv.lambda_max, robot.look_ahead, self.p,
+            self.law == "corrected",
+        )  # fmt: skip
+        return ControlOutput(tau, X, Xdot, clearance, float(smin), float(lam))
+
+
+class CompiledEngine:
+    """RK4 step and energy from the compiled closed forms (for :func:`mobman_pin.simulation.simulate`)."""
+
+    def __init__(self, robot) -> None:
+        self.p = _check_paper_robot(robot)
+
+    def step(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        return rk4_step(q, v, tau, dt, self.p)
+
+    def energy(self, q: np.ndarray, v: np.ndarray) -> float:
+        return float(energy(q, v, self.p))
