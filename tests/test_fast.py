@@ -1,0 +1,97 @@
+"""The compiled path gives the same numbers as the Pinocchio path (timings live in benchmarks/)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+pytest.importorskip("numba", reason="numba is not installed (pip install 'mobman-pin[fast]')")
+
+from mobman_pin import fast  # noqa: E402
+from mobman_pin.pipeline import build_controller, run_scenario  # noqa: E402
+from mobman_pin.scenario import paper_scenario  # noqa: E402
+from mobman_pin.simulation import rk4_step  # noqa: E402
+from mobman_pin.verify import random_state  # noqa: E402
+
+
+def test_compiled_terms_match_pinocchio(robot, closed, rng):
+    """Reduced dynamics, forward dynamics, kinematics and one RK4 step: <= 1e-10 relative."""
+    p = closed.p
+    for _ in range(200):
+        q, v, tau = random_state(rng)
+        Mbar, Vbar, Gbar = fast.reduced(q, v, p)
+        rd = robot.reduced_dynamics(q, v)
+        for a, b in ((Mbar, rd.Mbar), (Vbar, rd.Vbar), (Gbar, rd.Gbar)):
+            assert np.max(np.abs(a - b)) <= 1e-10 * np.max(np.abs(b))
+        vd = robot.forward_dynamics(q, v, tau)
+        assert np.max(np.abs(fast.forward_dynamics(q, v, tau, p) - vd)) <= 1e-10 * max(1.0, np.max(np.abs(vd)))
+        X, J, Jdot = fast.kinematics(q, v, p, robot.look_ahead)
+        np.testing.assert_allclose(X, robot.output(q), rtol=0, atol=1e-12)
+        np.testing.assert_allclose(J, robot.output_jacobian(q), rtol=0, atol=1e-12)
+        np.testing.assert_allclose(Jdot, robot.output_jacobian_dot(q, v), rtol=0, atol=1e-11)
+        qa, va = fast.rk4_step(q, v, tau, 1e-3, p)
+        qb, vb = rk4_step(robot, q, v, tau, 1e-3)
+        np.testing.assert_allclose(qa, qb, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(va, vb, rtol=0, atol=1e-10 * max(1.0, np.max(np.abs(vb))))
+
+
+def test_compiled_law_matches_the_controller(robot, rng):
+    sc = paper_scenario()
+    ref = build_controller(robot, sc.replace(obstacles=()))
+    att, inv = ref.attractive, ref.inverse
+    zero = np.zeros(5)
+    for _ in range(100):
+        q, v, _ = random_state(rng)
+        out = ref(q, v)
+        tau, X, Xdot, smin, lam = fast.torque_law(q, v, zero, zero, att.X_d, att.kp, att.kv, inv.epsilon, inv.lambda_max, robot.look_ahead, tuple(robot.params.as_dict().values()), True)
+        np.testing.assert_allclose(tau, out.tau, rtol=1e-9, atol=1e-9 * max(1.0, np.max(np.abs(out.tau))))
+        assert smin == pytest.approx(out.sigma_min, rel=1e-9) and lam == pytest.approx(out.damping, abs=1e-12)
+
+
+def test_compiled_run_is_the_pinocchio_run(robot):
+    """Without obstacles the whole run agrees to <= 1e-9 (measured: 1e-14), converging at the same step."""
+    sc = paper_scenario().replace(obstacles=())
+    a = run_scenario(sc, robot=robot, engine="pinocchio").result
+    b = run_scenario(sc, robot=robot, engine="compiled").result
+    assert a.status == b.status == "converged" and len(a.t) == len(b.t)
+    np.testing.assert_allclose(b.q, a.q, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(b.v, a.v, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(b.tau, a.tau, rtol=0, atol=1e-9)
+
+
+def test_compiled_run_with_obstacles_until_the_run_is_ill_conditioned(robot):
+    """With the obstacles: <= 1e-9 for the first 2.5 s. Later no two implementations can agree that well:
+    the Pinocchio run itself, started 1e-15 rad apart, drifts by more than 1e-9 by t = 3 s."""
+    sc = paper_scenario().replace(duration=2.5)
+    a = run_scenario(sc, robot=robot, engine="pinocchio").result
+    b = run_scenario(sc, robot=robot, engine="compiled").result
+    np.testing.assert_allclose(b.q, a.q, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(b.clearance, a.clearance, rtol=0, atol=1e-9)
+    sc3 = paper_scenario().replace(duration=3.2)
+    q_start = sc3.q_start.copy()
+    q_start[5] += 1e-15
+    ref = run_scenario(sc3, robot=robot, engine="pinocchio").result
+    nudged = run_scenario(sc3.replace(q_start=q_start), robot=robot, engine="pinocchio").result
+    assert np.abs(nudged.q - ref.q).max() > 1e-9
+
+
+def test_compiled_rollout_is_the_stepwise_run(robot):
+    """The whole obstacle-free loop in numba equals the compiled engine driven from Python."""
+    sc = paper_scenario().replace(obstacles=(), duration=2.0)
+    ref = run_scenario(sc, robot=robot, engine="compiled").result
+    att = build_controller(robot, sc).attractive
+    q, v, tau, X, Xdot, smin, energy = fast.rollout(
+        sc.q_start, np.zeros(5), len(ref.t) - 1, sc.dt, att.X_d, att.kp, att.kv, 0.03, 0.03, robot.look_ahead,
+        tuple(robot.params.as_dict().values()), True,
+    )  # fmt: skip
+    np.testing.assert_array_equal(q, ref.q)
+    np.testing.assert_array_equal(tau, ref.tau)
+    np.testing.assert_allclose(energy, ref.energy, rtol=1e-12)
+
+
+def test_compiled_engine_needs_the_paper_robot():
+    from mobman_pin import InputError, MobileManipulator, description
+
+    other = MobileManipulator.from_urdf(description.default_urdf_path())
+    with pytest.raises(InputError, match="the compiled engine holds the paper robot's closed forms only"):
+        fast.CompiledEngine(other)
