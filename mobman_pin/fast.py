@@ -140,6 +140,24 @@ def torque_law(q, v, gamma, F_extra, X_d, kp, kv, epsilon, lambda_max, L, p, wit
 
 
 @_jit
+def task_space(q, v, p, L):
+    """Eq. 8 (corrected): (M, V, G) = (Mbar J^-1, Vbar - Mbar J^-1 Jdot v, Gbar); B is the identity."""
+    Mbar, Vbar, Gbar = reduced(q, v, p)
+    _, J, Jdot = kinematics(q, v, p, L)
+    MJ = np.linalg.solve(J.T, Mbar.T).T
+    return MJ, Vbar - MJ @ (Jdot @ v), Gbar
+
+
+@nb.njit(cache=True, parallel=True)
+def forward_dynamics_batch(Q, V, T, p):
+    """v' for N states at once, (N, 5), over every core (numba prange)."""
+    out = np.empty((Q.shape[0], 5))
+    for i in nb.prange(Q.shape[0]):
+        out[i] = forward_dynamics(Q[i], V[i], T[i], p)
+    return out
+
+
+@_jit
 def energy(q, v, p):
     """T + U [J] at qdot = S v."""
     qd = S(q, p[0], p[1]) @ v

@@ -110,7 +110,7 @@ def paper_scenario(params: PaperParams | None = None) -> Scenario:
     pillar = Cylinder(center=np.array([2.55, 2.15, 0.4]), radius=0.3, height=1.0, name="pillar")
     ball = Sphere(center=np.array([3.75, 3.65, 0.7]), radius=0.22, name="ball")
     scan = ScannedObstacle(
-        ball, sensor=[0.2, 0.0, 0.8], box=((-10.0, 10.0), (-10.0, 10.0), (0.55, 10.0)), resolution=0.05, name="ball (scanned)"
+        ball, sensor=[0.2, 0.0, 0.8], box=((-10.0, 10.0), (-10.0, 10.0), (0.55, 10.0)), resolution=0.08, name="ball (scanned)"
     )
     return Scenario(
         name="Guo & Hu 2005, section 5",

@@ -59,20 +59,17 @@ def test_compiled_run_is_the_pinocchio_run(robot):
     np.testing.assert_allclose(b.tau, a.tau, rtol=0, atol=1e-9)
 
 
-def test_compiled_run_with_obstacles_until_the_run_is_ill_conditioned(robot):
-    """With the obstacles: <= 1e-9 for the first 2.5 s. Later no two implementations can agree that well:
-    the Pinocchio run itself, started 1e-15 rad apart, drifts by more than 1e-9 by t = 3 s."""
-    sc = paper_scenario().replace(duration=2.5)
-    a = run_scenario(sc, robot=robot, engine="pinocchio").result
-    b = run_scenario(sc, robot=robot, engine="compiled").result
-    np.testing.assert_allclose(b.q, a.q, rtol=0, atol=1e-9)
-    np.testing.assert_allclose(b.clearance, a.clearance, rtol=0, atol=1e-9)
-    sc3 = paper_scenario().replace(duration=3.2)
-    q_start = sc3.q_start.copy()
-    q_start[5] += 1e-15
-    ref = run_scenario(sc3, robot=robot, engine="pinocchio").result
-    nudged = run_scenario(sc3.replace(q_start=q_start), robot=robot, engine="pinocchio").result
-    assert np.abs(nudged.q - ref.q).max() > 1e-9
+def test_compiled_run_with_obstacles(robot):
+    """With the obstacles: <= 1e-9 for the first 2.5 s; then the repulsion peaks (|tau| ~ 1e3 N m, where
+    the closed forms and Pinocchio differ by ~1e-13 N m) and the near-singular passages amplify the
+    rounding: over the whole run the largest |dq| is 1.2e-9 here, asserted <= 1e-8."""
+    a = run_scenario(paper_scenario(), robot=robot, engine="pinocchio").result
+    b = run_scenario(paper_scenario(), robot=robot, engine="compiled").result
+    assert a.status == b.status == "converged" and len(a.t) == len(b.t)
+    early = a.t <= 2.5
+    np.testing.assert_allclose(b.q[early], a.q[early], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(b.clearance[early], a.clearance[early], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(b.q, a.q, rtol=0, atol=1e-8)
 
 
 def test_compiled_rollout_is_the_stepwise_run(robot):
@@ -95,3 +92,19 @@ def test_compiled_engine_needs_the_paper_robot():
     other = MobileManipulator.from_urdf(description.default_urdf_path())
     with pytest.raises(InputError, match="the compiled engine holds the paper robot's closed forms only"):
         fast.CompiledEngine(other)
+
+
+def test_compiled_task_space_and_batch(robot, rng):
+    p = tuple(robot.params.as_dict().values())
+    Q = np.array([random_state(rng)[0] for _ in range(50)])
+    V, T = rng.normal(size=(50, 5)), rng.normal(size=(50, 5))
+    batch = fast.forward_dynamics_batch(Q, V, T, p)
+    for q, v, tau, vd in zip(Q, V, T, batch):
+        ref = robot.forward_dynamics(q, v, tau)
+        assert np.abs(vd - ref).max() <= 1e-10 * max(1.0, np.abs(ref).max())
+        if np.linalg.svd(robot.output_jacobian(q), compute_uv=False)[-1] < 1e-3:
+            continue
+        ts = robot.task_space_dynamics(q, v)
+        M, Vv, G = fast.task_space(q, v, p, robot.look_ahead)
+        for a, b in ((M, ts.M), (Vv, ts.V), (G, ts.G)):
+            assert np.abs(a - b).max() <= 1e-9 * np.abs(b).max()

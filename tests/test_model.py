@@ -224,3 +224,22 @@ def test_from_urdf_asymmetric_wheels(tmp_path):
     path.write_text(text)
     with pytest.raises(DescriptionError, match=r"must sit at \(0, -D\) and \(0, \+D\)"):
         MobileManipulator.from_urdf(path)
+
+
+def test_mujoco_agrees_on_the_same_urdf(robot, rng):
+    """A second engine: MuJoCo's M and bias forces on the URDF with the planar root (1e-12 relative)."""
+    mujoco = pytest.importorskip("mujoco")
+    from mobman_pin._mujoco import mujoco_model
+
+    model = mujoco_model(description.default_urdf_path())
+    data = mujoco.MjData(model)
+    M = np.zeros((6, 6))
+    for _ in range(100):
+        q, v, _ = random_state(rng)
+        qdot = robot.S(q) @ v + rng.normal(size=6)  # any qdot: MuJoCo knows no constraint
+        data.qpos[:], data.qvel[:] = q, qdot
+        mujoco.mj_forward(model, data)
+        mujoco.mj_fullM(model, data, M)
+        Mp, hp = robot.mass_matrix(q), robot.nonlinear_effects(q, qdot)
+        assert np.abs(M - Mp).max() <= 1e-12 * np.abs(Mp).max()
+        assert np.abs(data.qfrc_bias - hp).max() <= 1e-12 * max(1.0, np.abs(hp).max())

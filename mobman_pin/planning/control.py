@@ -26,6 +26,7 @@ Repulsion (``repulsion=``):
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import NamedTuple, Sequence
 
@@ -145,16 +146,25 @@ class PotentialFieldController:
         if self.repulsion_mode == "whole-body":
             # sum (J_p S)^T f over the pairs, with J_p = Jv - [p]x Jw, so J_p^T f = Jv^T f + Jw^T (p x f):
             # one Jacobian per joint carries the summed force and moment of its pairs
-            wrench: dict[int, np.ndarray] = {}
+            wrench = np.zeros((robot.model.njoints, 6))
             for p in pairs:
                 if p.distance < rho0:
-                    f = self.firas.force(p.distance, _normal(p.robot_point, p.obstacle_point, p.distance))
-                    w = wrench.setdefault(p.joint, np.zeros(6))
-                    w[:3] += f
-                    w[3:] += np.cross(p.robot_point, f)
-            for joint, w in wrench.items():
-                Jw = pin.getJointJacobian(robot.model, robot.data, joint, pin.ReferenceFrame.WORLD)
-                gamma += S.T @ (Jw.T @ w)
+                    r = p.robot_point
+                    d = r - p.obstacle_point
+                    norm = math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
+                    if norm == 0.0:
+                        continue
+                    f = (self.firas.magnitude(p.distance) / norm) * d
+                    w = wrench[p.joint]
+                    w[0] += f[0]
+                    w[1] += f[1]
+                    w[2] += f[2]
+                    w[3] += r[1] * f[2] - r[2] * f[1]  # r x f
+                    w[4] += r[2] * f[0] - r[0] * f[2]
+                    w[5] += r[0] * f[1] - r[1] * f[0]
+            for joint in np.flatnonzero(np.any(wrench != 0.0, axis=1)):
+                Jw = pin.getJointJacobian(robot.model, robot.data, int(joint), pin.ReferenceFrame.WORLD)
+                gamma += S.T @ (Jw.T @ wrench[joint])
         else:
             base = np.array([X[3], X[4], 0.0])
             for obs in self.obstacles:

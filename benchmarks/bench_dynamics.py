@@ -1,0 +1,179 @@
+"""Analytic closed forms against Pinocchio's CRBA/RNEA (and MuJoCo on the same URDF).
+
+For M, V + G, the reduced step (v' from q, v, tau) and the task-space terms:
+the median time per call and its spread over repeated runs, and the largest
+difference from Pinocchio over sample states. Then the batch throughput
+(states per second) of a loop of Pinocchio calls against the compiled closed
+form, for N = 1 to 1e5 states.
+
+    python benchmarks/bench_dynamics.py [--quick] [--json FILE]
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+sys.path.insert(0, str(Path(__file__).parent))
+from _timing import machine, per_call, table, write_json  # noqa: E402
+
+from mobman_pin import ClosedFormModel, MobileManipulator, description  # noqa: E402
+from mobman_pin.verify import random_state  # noqa: E402
+
+
+def naive_reduced_step(robot: MobileManipulator, q, v, tau):
+    """The textbook glue: crba + nle, S^T M S, np.linalg.solve (with Sdot v through M)."""
+    S = robot.drive.S(q)
+    qd = S @ v
+    M = pin.crba(robot.model, robot.data, q)
+    M = np.triu(M) + np.triu(M, 1).T
+    h = pin.nonLinearEffects(robot.model, robot.data, q, qd)
+    a = robot.drive.S_dot(q, v) @ v
+    return np.linalg.solve(S.T @ M @ S, tau - S.T @ (h + M @ a))
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--quick", action="store_true", help="fewer calls and runs (under a minute)")
+    ap.add_argument("--json", help="write the results to this file")
+    ns = ap.parse_args(argv)
+    n, repeats = (300, 5) if ns.quick else (3000, 9)
+    n_states = 50 if ns.quick else 500
+
+    robot = MobileManipulator.from_params()
+    cf = ClosedFormModel(robot.params)
+    p = cf.p
+    rng = np.random.default_rng(1)
+    states = [random_state(rng) for _ in range(n_states)]
+    q, v, tau = states[0]
+    qd = robot.S(q) @ v
+    model, data = robot.model, robot.data
+
+    try:
+        from mobman_pin import fast
+    except Exception:  # numba missing
+        fast = None
+    try:
+        import mujoco
+
+        from mobman_pin._mujoco import mujoco_model
+
+        mj_model = mujoco_model(description.default_urdf_path())
+        mj_data = mujoco.MjData(mj_model)
+    except ImportError:
+        mujoco = None
+
+    # name -> (term, callable(q, v, tau) -> value comparable with the Pinocchio API, call for timing)
+    impl: dict[str, tuple[str, object, object]] = {
+        "pinocchio crba": ("M", None, lambda: pin.crba(model, data, q)),
+        "pinocchio rnea": ("V+G", None, lambda: pin.rnea(model, data, q, qd, qd)),
+        "pinocchio nonLinearEffects": ("V+G", None, lambda: pin.nonLinearEffects(model, data, q, qd)),
+        "pinocchio aba": ("full v'", None, lambda: pin.aba(model, data, q, qd, qd)),
+        "API mass_matrix": ("M", lambda q, v, t: robot.mass_matrix(q), lambda: robot.mass_matrix(q)),
+        "API nonlinear_effects": ("V+G", lambda q, v, t: robot.nonlinear_effects(q, robot.S(q) @ v), lambda: robot.nonlinear_effects(q, qd)),
+        "naive glue reduced step": ("v'", lambda q, v, t: naive_reduced_step(robot, q, v, t), lambda: naive_reduced_step(robot, q, v, tau)),
+        "API forward_dynamics": ("v'", lambda q, v, t: robot.forward_dynamics(q, v, t), lambda: robot.forward_dynamics(q, v, tau)),
+        "API task_space_dynamics": ("task M", lambda q, v, t: robot.task_space_dynamics(q, v).M, lambda: robot.task_space_dynamics(q, v)),
+        "closed form (Python) M": ("M", lambda q, v, t: cf.mass_matrix(q), lambda: cf.mass_matrix(q)),
+        "closed form (Python) V+G": ("V+G", lambda q, v, t: cf.nonlinear_effects(q, cf.S(q) @ v), lambda: cf.nonlinear_effects(q, qd)),
+        "closed form (Python) v'": ("v'", lambda q, v, t: cf.forward_dynamics(q, v, t), lambda: cf.forward_dynamics(q, v, tau)),
+        "closed form (Python) task space": ("task M", lambda q, v, t: cf.task_space_dynamics(q, v).M, lambda: cf.task_space_dynamics(q, v)),
+    }
+    if fast is not None:
+        impl.update({
+            "closed form (numba) M": ("M", lambda q, v, t: fast.mass_matrix(q, p), lambda: fast.mass_matrix(q, p)),
+            "closed form (numba) V+G": ("V+G", lambda q, v, t: fast.coriolis(q, cf.S(q) @ v, p) + fast.gravity(q, p), lambda: (fast.coriolis(q, qd, p), fast.gravity(q, p))),
+            "closed form (numba) v'": ("v'", lambda q, v, t: fast.forward_dynamics(q, v, t, p), lambda: fast.forward_dynamics(q, v, tau, p)),
+            "closed form (numba) task space": ("task M", lambda q, v, t: fast.task_space(q, v, p, robot.look_ahead)[0], lambda: fast.task_space(q, v, p, robot.look_ahead)),
+            "closed form (numba) RK4 step": ("RK4", None, lambda: fast.rk4_step(q, v, tau, 1e-3, p)),
+        })  # fmt: skip
+    if mujoco is not None:
+        Mm = np.zeros((6, 6))
+
+        def mj_M(q, v, t):
+            mj_data.qpos[:], mj_data.qvel[:] = q, 0.0
+            mujoco.mj_forward(mj_model, mj_data)
+            mujoco.mj_fullM(mj_model, mj_data, Mm)
+            return Mm.copy()
+
+        def mj_h(q, v, t):
+            mj_data.qpos[:], mj_data.qvel[:] = q, robot.S(q) @ v
+            mujoco.mj_forward(mj_model, mj_data)
+            return mj_data.qfrc_bias.copy()
+
+        mj_data.qpos[:], mj_data.qvel[:] = q, qd
+        impl.update({
+            "MuJoCo mj_forward (M, V+G)": ("M", mj_M, lambda: mujoco.mj_forward(mj_model, mj_data)),
+            "MuJoCo mj_forward bias": ("V+G", mj_h, lambda: mujoco.mj_forward(mj_model, mj_data)),
+            "MuJoCo mj_step (RK4)": ("RK4", None, lambda: mujoco.mj_step(mj_model, mj_data)),
+        })  # fmt: skip
+
+    reference = {
+        "M": lambda q, v, t: robot.mass_matrix(q),
+        "V+G": lambda q, v, t: robot.nonlinear_effects(q, robot.S(q) @ v),
+        "v'": lambda q, v, t: robot.forward_dynamics(q, v, t),
+        "task M": lambda q, v, t: robot.task_space_dynamics(q, v).M,
+    }
+    results, rows = {}, []
+    base = None
+    for name, (term, value, call) in impl.items():
+        timing = per_call(call, n, repeats)
+        err = None
+        if value is not None and term in reference:
+            err = 0.0
+            for qq, vv, tt in states:
+                if term == "task M" and np.linalg.svd(robot.output_jacobian(qq), compute_uv=False)[-1] < 1e-3:
+                    continue
+                a, b = np.asarray(value(qq, vv, tt)), reference[term](qq, vv, tt)
+                err = max(err, float(np.max(np.abs(a - b)) / np.max(np.abs(b))))
+        if name == "naive glue reduced step":
+            base = timing["median_us"]
+        results[name] = {"term": term, **timing, "max_rel_diff_vs_pinocchio": err}
+    for name, r in results.items():
+        ratio = f"{base / r['median_us']:.2f}x" if base and r["term"] == "v'" else ""
+        err = "-" if r["max_rel_diff_vs_pinocchio"] is None else f"{r['max_rel_diff_vs_pinocchio']:.1e}"
+        rows.append((name, r["term"], f"{r['median_us']:.2f}", f"{r['iqr_us']:.2f}", err, ratio))
+    print(f"per call, median of {repeats} runs x {n} calls; differences over {n_states} random states")
+    print(table(rows, ("implementation", "term", "median [us]", "IQR [us]", "max rel diff", "vs naive glue")))
+
+    # batch throughput
+    batch = {}
+    sizes = [1, 10, 100, 1000] + ([] if ns.quick else [10_000, 100_000])
+    rows = []
+    for N in sizes:
+        Q = np.array([random_state(rng)[0] for _ in range(N)])
+        V, T = rng.normal(size=(N, 5)), rng.normal(size=(N, 5))
+        reps = 3 if N >= 10_000 else 5
+
+        def loop():
+            for i in range(N):
+                robot.forward_dynamics(Q[i], V[i], T[i])
+
+        def loop_naive():
+            for i in range(N):
+                naive_reduced_step(robot, Q[i], V[i], T[i])
+
+        entry = {}
+        for label, fn in (("pinocchio API loop", loop), ("naive glue loop", loop_naive)) + (
+            (("numba batch (all cores)", lambda: fast.forward_dynamics_batch(Q, V, T, p)),) if fast is not None else ()
+        ):
+            if N >= 100_000 and label != "numba batch (all cores)":
+                t = per_call(fn, 1, 1)  # one run: a loop of 1e5 Python calls takes seconds
+            else:
+                t = per_call(fn, 1, reps)
+            entry[label] = N / (t["median_us"] * 1e-6)
+        batch[N] = entry
+        rows.append((N, *(f"{entry[k]:.3g}" for k in entry)))
+    print("\nbatch throughput of v' [states/s]")
+    print(table(rows, ("N", *batch[sizes[0]].keys())))
+    write_json(ns.json, {"machine": machine(), "quick": ns.quick, "per_call": results, "batch_states_per_s": batch})
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

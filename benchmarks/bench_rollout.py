@@ -1,0 +1,167 @@
+"""Rollouts of the paper's scenario: per-step cost, real-time factor, and batch throughput on both cores.
+
+1. One run of the scenario (with its obstacles) per engine, in the same process:
+   - naive glue: every term through the public Pinocchio API, all
+     link-obstacle pairs every step, RK4 through ``forward_dynamics``;
+   - the package's Pinocchio engine (broad phase, one kinematics pass);
+   - the compiled engine (numba closed forms; distances still by coal);
+   and MuJoCo stepping the bare model (RK4, no controller) for comparison.
+2. Batch rollouts of a sweep over gains, over a process pool on every core:
+   robot-steps per second, with and without obstacles.
+
+    python benchmarks/bench_rollout.py [--quick] [--json FILE]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).parent))
+from _timing import machine, table, write_json  # noqa: E402
+
+from mobman_pin import MobileManipulator, description  # noqa: E402
+from mobman_pin.pipeline import build_controller, run_scenario  # noqa: E402
+from mobman_pin.planning.control import ControlOutput  # noqa: E402
+from mobman_pin.scenario import paper_scenario  # noqa: E402
+from mobman_pin.simulation import PinocchioEngine, simulate  # noqa: E402
+
+
+class NaiveController:
+    """The torque law glued from public API calls, with every pair queried every step."""
+
+    def __init__(self, robot, scenario):
+        self.ref = build_controller(robot, scenario)
+        self.robot = robot
+
+    def __call__(self, q, v):
+        r, c = self.robot, self.ref
+        X, J, Jdot = r.output(q), r.output_jacobian(q), r.output_jacobian_dot(q, v)
+        rd = r.reduced_dynamics(q, v)
+        S = r.S(q)
+        Xdot = J @ v
+        pairs = c.proximity.pairs(q)  # all 12 pairs, kinematics again
+        gamma = np.zeros(5)
+        for p in pairs:
+            if p.distance < c.firas.rho0:
+                d = p.robot_point - p.obstacle_point
+                f = c.firas.force(p.distance, d / np.linalg.norm(d))
+                gamma += (r.point_jacobian(q, p.joint, p.robot_point) @ S).T @ f
+        F = c.attractive.force(X, Xdot)
+        vdot, smin, lam = c.inverse.solve(J, F - Jdot @ v, c._scale)
+        tau = np.linalg.solve(rd.Bbar, rd.Mbar @ vdot + rd.Vbar + rd.Gbar + gamma)
+        return ControlOutput(tau, X, Xdot, c.proximity.clearances(pairs), smin, lam)
+
+
+class NaiveEngine(PinocchioEngine):
+    def step(self, q, v, tau, dt):
+        r = self.robot
+        f = lambda q_, v_: (r.S(q_) @ v_, r.forward_dynamics(q_, v_, tau))  # noqa: E731
+        k1 = f(q, v)
+        k2 = f(q + 0.5 * dt * k1[0], v + 0.5 * dt * k1[1])
+        k3 = f(q + 0.5 * dt * k2[0], v + 0.5 * dt * k2[1])
+        k4 = f(q + dt * k3[0], v + dt * k3[1])
+        return q + dt / 6 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0]), v + dt / 6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
+
+
+def _sweep_job(args):
+    """One rollout of a gains sweep (in a worker process): returns the number of steps."""
+    kp, with_obstacles, duration = args
+    from mobman_pin import fast
+
+    sc = paper_scenario().replace(kp=kp, kv=kp, duration=duration)
+    robot = MobileManipulator.from_params(sc.params)
+    if with_obstacles:
+        return len(run_scenario(sc, robot=robot, engine="compiled").result.t) - 1
+    att = build_controller(robot, sc.replace(obstacles=())).attractive
+    n = int(round(duration / sc.dt))
+    q, *_ = fast.rollout(sc.q_start, np.zeros(5), n, sc.dt, att.X_d, att.kp, att.kv, 0.03, 0.03, robot.look_ahead,
+                         tuple(robot.params.as_dict().values()), True)  # fmt: skip
+    return len(q) - 1
+
+
+def _warm(_):
+    from mobman_pin import fast  # noqa: F401  (compiles or loads the cache in the worker)
+
+    return _sweep_job((2.0, False, 0.01))
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--quick", action="store_true", help="shorter runs (under a minute)")
+    ap.add_argument("--json", help="write the results to this file")
+    ns = ap.parse_args(argv)
+    duration = 2.0 if ns.quick else 10.0
+    robot = MobileManipulator.from_params()
+    sc = paper_scenario().replace(duration=duration)
+    names = [o.name for o in sc.obstacles]
+    X_d = robot.output(sc.q_goal)
+    run_scenario(sc.replace(duration=0.01), robot=robot, engine="compiled")  # compile / load the cache
+
+    results = {}
+    naive = simulate(robot, NaiveController(robot, sc), sc.q_start, None, duration, sc.dt, X_d=X_d,
+                     obstacle_names=names, engine=NaiveEngine(robot))  # fmt: skip
+    results["naive glue"] = naive
+    results["pinocchio engine"] = run_scenario(sc, robot=robot, engine="pinocchio").result
+    results["compiled engine"] = run_scenario(sc, robot=robot, engine="compiled").result
+    rows, out = [], {}
+    base = naive.wall_time / len(naive.t)
+    for name, r in results.items():
+        per_step = r.wall_time / len(r.t) * 1e6
+        out[name] = {"steps": len(r.t), "wall_s": r.wall_time, "per_step_us": per_step,
+                     "real_time_factor": r.t[-1] / r.wall_time, "vs_naive": base * 1e6 / per_step,
+                     "max_dq_vs_pinocchio_engine": float(np.abs(r.q - results["pinocchio engine"].q[: len(r.q)]).max())}  # fmt: skip
+        rows.append((name, len(r.t), f"{per_step:.1f}", f"{out[name]['real_time_factor']:.2f}x", f"{out[name]['vs_naive']:.2f}x",
+                     f"{out[name]['max_dq_vs_pinocchio_engine']:.1e}"))  # fmt: skip
+    try:
+        import mujoco
+
+        from mobman_pin._mujoco import mujoco_model
+
+        model = mujoco_model(description.default_urdf_path())
+        data = mujoco.MjData(model)
+        data.qpos[:] = sc.q_start
+        n = int(round(duration / sc.dt))
+        for _ in range(200):
+            mujoco.mj_step(model, data)
+        t0 = time.perf_counter()
+        for _ in range(n):
+            mujoco.mj_step(model, data)
+        wall = time.perf_counter() - t0
+        out["mujoco bare model"] = {"steps": n, "wall_s": wall, "per_step_us": wall / n * 1e6, "real_time_factor": duration / wall}
+        rows.append(("MuJoCo, bare model (no controller)", n, f"{wall / n * 1e6:.1f}", f"{duration / wall:.2f}x", "", ""))
+    except ImportError:
+        pass
+    print(f"the paper's scenario, {duration:g} s at dt = 1 ms, with obstacles")
+    print(table(rows, ("engine", "steps", "per step [us]", "real time", "vs naive", "max |dq| vs pinocchio")))
+
+    # batch rollouts over every core
+    workers = os.cpu_count() or 1
+    sweep_duration = 1.0 if ns.quick else 5.0
+    kps = np.linspace(1.0, 4.0, 2 * workers if ns.quick else 8 * workers)
+    batch = {}
+    rows = []
+    with ProcessPoolExecutor(workers) as pool:
+        list(pool.map(_warm, range(workers)))
+        for with_obs in (False, True):
+            jobs = [(float(kp), with_obs, sweep_duration) for kp in kps]
+            t0 = time.perf_counter()
+            steps = sum(pool.map(_sweep_job, jobs))
+            wall = time.perf_counter() - t0
+            key = "with obstacles (compiled engine)" if with_obs else "without obstacles (compiled loop)"
+            batch[key] = {"rollouts": len(jobs), "robot_steps": steps, "wall_s": wall, "robot_steps_per_s": steps / wall, "workers": workers}
+            rows.append((key, len(jobs), steps, f"{wall:.2f}", f"{steps / wall:.3g}"))
+    print(f"\nbatch rollouts of a kp sweep on {workers} worker processes")
+    print(table(rows, ("rollouts", "count", "robot-steps", "wall [s]", "robot-steps/s")))
+    write_json(ns.json, {"machine": machine(), "quick": ns.quick, "scenario": out, "batch": batch})
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
