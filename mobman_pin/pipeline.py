@@ -100,6 +100,10 @@ def run_scenario(
             scenario.obstacles, repulsion=repulsion, law=law,
         )  # fmt: skip
         stepper = fast.CompiledEngine(robot)
+        # compile (or load from numba's cache) before the clock of the run starts
+        tau = controller(scenario.q_start, np.zeros(robot.nv)).tau
+        stepper.step(scenario.q_start, np.zeros(robot.nv), tau, scenario.dt)
+        stepper.energy(scenario.q_start, np.zeros(robot.nv))
     else:
         controller = build_controller(robot, scenario, law, repulsion)
         stepper = PinocchioEngine(robot)

@@ -10,6 +10,7 @@ minimum.
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -189,6 +190,7 @@ def simulate(
     best_err, best_k = np.inf, 0
     status, message, error = "finished", f"ran the full {duration:g} s", None
     zero = np.zeros(robot.nv)
+    half_R = 0.5 * robot.drive.R
     engine = PinocchioEngine(robot) if engine is None else engine
     start = time.perf_counter()
     k = 0
@@ -201,30 +203,33 @@ def simulate(
             X, J, _ = robot._output_kinematics(q, v, qd)
             tau, Xdot, clear = zero, J @ v, np.full(n_obs, np.inf)
             smin = float(np.linalg.svd(J, compute_uv=False)[-1])
-        qdot = robot.drive.S(q) @ v
         rec["t"][k], rec["q"][k], rec["v"][k], rec["tau"][k], rec["X"][k] = k * dt, q, v, tau, X
         rec["clearance"][k], rec["sigma_min"][k] = clear, smin
-        rec["constraint_residual"][k] = abs(qdot[0] * np.sin(q[2]) - qdot[1] * np.cos(q[2]))
+        c, s = math.cos(q[2]), math.sin(q[2])
+        speed_P = half_R * (v[0] + v[1])  # qdot = S v: xdot = speed_P cos phi, ydot = speed_P sin phi
+        rec["constraint_residual"][k] = abs((speed_P * c) * s - (speed_P * s) * c)
         rec["energy"][k] = engine.energy(q, v)
         if progress is not None and k % 100 == 0:
             progress(k)
         # --- checks on the recorded state
-        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
+        v_max, tau_max = float(np.abs(v).max()), float(np.abs(tau).max())
+        if not (math.isfinite(float(q.sum())) and math.isfinite(v_max)):
             status, message, error = "diverged", f"non-finite state at t = {k * dt:.3f} s", DivergenceError
         elif n_obs and np.min(clear) <= 0.0:
             i = int(np.argmin(clear))
             status, error = "collision", CollisionError
             message = f"collision with obstacle {obstacle_names[i]!r} at t = {k * dt:.3f} s (clearance {clear[i]:.3g} m)"
-        elif not np.all(np.isfinite(tau)):
+        elif not math.isfinite(tau_max):
             status, message, error = "diverged", f"non-finite torque at t = {k * dt:.3f} s", DivergenceError
-        elif np.max(np.abs(v)) > stop.max_speed or np.max(np.abs(tau)) > stop.max_torque:
+        elif v_max > stop.max_speed or tau_max > stop.max_torque:
             status, error = "diverged", DivergenceError
             message = (
-                f"blow-up at t = {k * dt:.3f} s: max |v| = {np.max(np.abs(v)):.3g} rad/s (limit {stop.max_speed:g}), "
-                f"max |tau| = {np.max(np.abs(tau)):.3g} N m (limit {stop.max_torque:g})"
+                f"blow-up at t = {k * dt:.3f} s: max |v| = {v_max:.3g} rad/s (limit {stop.max_speed:g}), "
+                f"max |tau| = {tau_max:.3g} N m (limit {stop.max_torque:g})"
             )
         elif goal is not None:
-            err, speed = float(np.linalg.norm(X - goal)), float(np.linalg.norm(Xdot))
+            e = X - goal
+            err, speed = math.sqrt(float(e @ e)), math.sqrt(float(Xdot @ Xdot))
             at_goal = at_goal + 1 if (err < stop.goal_tolerance and speed < stop.speed_tolerance) else 0
             at_rest = at_rest + 1 if (err >= stop.goal_tolerance and speed < stop.speed_tolerance and k > 0) else 0
             if err < best_err - min(stop.min_progress, 0.1 * best_err):

@@ -71,28 +71,29 @@ class RobotProximity:
         if update_kinematics:
             pin.forwardKinematics(model, data, q)
         pin.updateGeometryPlacements(model, data, self.geom_model, self.geom_data)
-        oMg = self.geom_data.oMg
-        n_links = len(self._geoms)
-        rotations = [oMg[i].rotation for i in range(n_links)]
-        translations = [oMg[i].translation for i in range(n_links)]
-        centers = np.array([R @ c + t for R, c, t in zip(rotations, self._link_centers, translations)])
-        tfs: list[coal.Transform3s | None] = [None] * n_links
+        placements = [(M.rotation, M.translation) for M in self.geom_data.oMg]
+        centers = np.array([R @ c + t for (R, t), c in zip(placements, self._link_centers)])
+        gaps = np.linalg.norm(centers[:, None, :] - self._obs_centers[None, :, :], axis=2)
+        lower_all = gaps - self._link_radii[:, None] - self._obs_radii[None, :]
+        tfs: list[coal.Transform3s | None] = [None] * len(placements)
         out = []
-        res = self._res
+        res, req, geoms, joints = self._res, self._req, self._geoms, self._joints
         for k, obs in enumerate(self.obstacles):
-            lower = np.linalg.norm(centers - self._obs_centers[k], axis=1) - self._link_radii - self._obs_radii[k]
+            lower = lower_all[:, k]
             og, otf = obs.geometry, obs.transform
             best = np.inf
             for i in np.argsort(lower):
-                if lower[i] >= cutoff and lower[i] >= best:
+                lb = lower[i]
+                if lb >= cutoff and lb >= best:
                     break  # sorted: every remaining pair is farther than both
-                if tfs[i] is None:
-                    tfs[i] = coal.Transform3s(rotations[i], translations[i])
+                tf = tfs[i]
+                if tf is None:
+                    tf = tfs[i] = coal.Transform3s(*placements[i])
                 res.clear()
-                coal.distance(self._geoms[i], tfs[i], og, otf, self._req, res)
-                d = res.min_distance
-                best = min(best, d)
-                out.append(Pair(k, int(i), self._joints[i], d, res.getNearestPoint1().copy(), res.getNearestPoint2().copy()))
+                d = coal.distance(geoms[i], tf, og, otf, req, res)
+                if d < best:
+                    best = d
+                out.append(Pair(k, int(i), joints[i], d, res.getNearestPoint1().copy(), res.getNearestPoint2().copy()))
         return out
 
     def clearances(self, pairs: Sequence[Pair]) -> np.ndarray:
