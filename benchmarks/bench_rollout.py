@@ -119,6 +119,21 @@ def main(argv: list[str] | None = None) -> int:
                      "max_dq_vs_pinocchio_engine": float(np.abs(r.q - results["pinocchio engine"].q[: len(r.q)]).max())}  # fmt: skip
         rows.append((name, len(r.t), f"{per_step:.1f}", f"{out[name]['real_time_factor']:.2f}x", f"{out[name]['vs_naive']:.2f}x",
                      f"{out[name]['max_dq_vs_pinocchio_engine']:.1e}"))  # fmt: skip
+    from mobman_pin import fast
+
+    att = build_controller(robot, sc.replace(obstacles=())).attractive
+    n = int(round(duration / sc.dt))
+    args = (sc.q_start, np.zeros(5), n, sc.dt, att.X_d, att.kp, att.kv, 0.03, 0.03, robot.look_ahead,
+            tuple(robot.params.as_dict().values()), True)  # fmt: skip
+    fast.rollout(*args)
+    walls = []
+    for _ in range(3):
+        t0 = time.perf_counter()
+        fast.rollout(*args)
+        walls.append(time.perf_counter() - t0)
+    wall = float(np.median(walls))
+    out["compiled loop, no obstacles"] = {"steps": n + 1, "wall_s": wall, "per_step_us": wall / (n + 1) * 1e6, "real_time_factor": duration / wall}
+    rows.append(("compiled loop (fast.rollout), no obstacles", n + 1, f"{wall / (n + 1) * 1e6:.1f}", f"{duration / wall:.2f}x", "", ""))
     try:
         import mujoco
 
