@@ -57,7 +57,6 @@ def link_torques(result: SimulationResult, path: str | Path) -> Path:
 
 
 def _draw_obstacle(ax, obs: Obstacle) -> None:
-    import matplotlib.patches as mp
 
     if isinstance(obs, ScannedObstacle):
         _draw_obstacle_outline(ax, obs.source, seen=False)
