@@ -73,8 +73,8 @@ def render(params: PaperParams | None = None) -> str:
     return render_xacro(xacro_path(), args)
 
 
-def validate_urdf(path: str | os.PathLike[str]) -> None:
-    """Load ``path`` with yourdfpy and raise :class:`DescriptionError` if it fails."""
+def validate_urdf(path: str | os.PathLike[str]):
+    """Load ``path`` with yourdfpy; return the ``yourdfpy.URDF``, or raise :class:`DescriptionError`."""
     path = Path(path)
     if not path.is_file():
         raise DescriptionError(f"URDF file not found: {path}")
@@ -92,6 +92,7 @@ def validate_urdf(path: str | os.PathLike[str]) -> None:
         raise DescriptionError(f"malformed URDF file {path}: {exc}") from exc
     if not robot.validate():
         raise DescriptionError(f"URDF file {path} fails yourdfpy validation")
+    return robot
 
 
 def write_temp_urdf(text: str) -> Path:

@@ -14,8 +14,10 @@ function compiles it (a few seconds, cached on disk afterwards).
 from __future__ import annotations
 
 import numpy as np
+import pinocchio as pin
 
-from .exceptions import DependencyError
+from .exceptions import DependencyError, InputError
+from .planning.control import ControlOutput, PotentialFieldController
 
 try:
     import numba as nb
@@ -189,10 +191,6 @@ def rollout(q0, v0, n_steps, dt, X_d, kp, kv, epsilon, lambda_max, L, p, with_gr
 
 
 # ---------------------------------------------------------------- the compiled engine
-import pinocchio as pin  # noqa: E402
-
-from .exceptions import InputError  # noqa: E402
-from .planning.control import ControlOutput, PotentialFieldController  # noqa: E402
 
 
 def _check_paper_robot(robot) -> tuple:

@@ -70,7 +70,7 @@ class MobileManipulator:
     ) -> None:
         self.urdf_path = Path(urdf_path)
         self.params = params
-        description.validate_urdf(self.urdf_path)
+        parsed = description.validate_urdf(self.urdf_path)
         try:
             full = pin.buildModelFromUrdf(str(self.urdf_path), _root_joint(), "root_joint")
         except Exception as exc:
@@ -90,7 +90,7 @@ class MobileManipulator:
         wheel_ids = [full.getJointId(n) for n in wheel_joints]
         self.full_model = full
         self.wheel_joints = tuple(wheel_joints)
-        R_urdf, D_urdf = _wheel_geometry(self.urdf_path, full, wheel_ids, wheel_joints)
+        R_urdf, D_urdf = _wheel_geometry(self.urdf_path, parsed, full, wheel_ids, wheel_joints)
         R = R_urdf if wheel_radius is None else wheel_radius
         D = D_urdf if half_track is None else half_track
         if R is None:
@@ -363,7 +363,7 @@ class MobileManipulator:
 
 
 def _wheel_geometry(
-    path: Path, full: pin.Model, wheel_ids: list[int], names: Sequence[str]
+    path: Path, robot, full: pin.Model, wheel_ids: list[int], names: Sequence[str]
 ) -> tuple[float | None, float]:
     """Wheel radius (from the wheel links' collision cylinders) and half track."""
     pr = full.jointPlacements[wheel_ids[0]].translation
@@ -376,9 +376,6 @@ def _wheel_geometry(
             f"the wheel joints {list(names)} of {path} must sit at (0, -D) and (0, +D) in the root link frame "
             f"(P is the axle midpoint), got {pr[:2].tolist()} and {pl[:2].tolist()}"
         )
-    import yourdfpy
-
-    robot = yourdfpy.URDF.load(str(path), load_meshes=False, build_scene_graph=False)
     radius = None
     for n in names:
         child = robot.joint_map[n].child

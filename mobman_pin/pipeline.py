@@ -44,9 +44,13 @@ def build_controller(
     law: str = "corrected",
     repulsion: str = "whole-body",
     inverse: DampedInverse = DampedInverse(),
+    compiled: bool = False,
 ) -> PotentialFieldController:
-    """The torque law of section 4 for ``scenario`` on ``robot``."""
-    return PotentialFieldController(
+    """The torque law of section 4 for ``scenario`` on ``robot`` (``compiled``: the numba one)."""
+    cls = PotentialFieldController
+    if compiled:
+        from .fast import CompiledController as cls  # type: ignore[assignment]
+    return cls(
         robot,
         Attractive(robot.output(scenario.q_goal), scenario.kp, scenario.kv),
         Firas(scenario.k0, scenario.rho0),
@@ -95,11 +99,8 @@ def run_scenario(
     if engine == "compiled":
         from . import fast
 
-        controller: PotentialFieldController = fast.CompiledController(
-            robot, Attractive(robot.output(scenario.q_goal), scenario.kp, scenario.kv), Firas(scenario.k0, scenario.rho0),
-            scenario.obstacles, repulsion=repulsion, law=law,
-        )  # fmt: skip
-        stepper = fast.CompiledEngine(robot)
+        controller = build_controller(robot, scenario, law, repulsion, compiled=True)
+        stepper: PinocchioEngine = fast.CompiledEngine(robot)  # type: ignore[assignment]
         # compile (or load from numba's cache) before the clock of the run starts
         tau = controller(scenario.q_start, np.zeros(robot.nv)).tau
         stepper.step(scenario.q_start, np.zeros(robot.nv), tau, scenario.dt)
