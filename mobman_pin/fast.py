@@ -63,23 +63,88 @@ def S_dot(q, v, R, D):
 
 
 @_jit
+def _project(M, h, c, s, R, D):
+    """S^T M S and S^T h without forming S: the wheel columns are a (c, s, +-k) mix of x, y, phi."""
+    a = 0.5 * R
+    k = 0.5 * R / D
+    # the two wheel columns of S in the (x, y, phi) block: (a c, a s, +k) and (a c, a s, -k)
+    u = np.empty((6, 2))
+    for j in range(6):
+        common = a * (c * M[0, j] + s * M[1, j])
+        u[j, 0] = common + k * M[2, j]
+        u[j, 1] = common - k * M[2, j]
+    Mbar = np.empty((5, 5))
+    for i in range(2):
+        for j in range(2):
+            Mbar[i, j] = a * (c * u[0, j] + s * u[1, j]) + (k if i == 0 else -k) * u[2, j]
+        for j in range(3):
+            Mbar[i, 2 + j] = u[3 + j, i]
+            Mbar[2 + j, i] = u[3 + j, i]
+    for i in range(3):
+        for j in range(3):
+            Mbar[2 + i, 2 + j] = M[3 + i, 3 + j]
+    hbar = np.empty(5)
+    common = a * (c * h[0] + s * h[1])
+    hbar[0] = common + k * h[2]
+    hbar[1] = common - k * h[2]
+    hbar[2:] = h[3:]
+    return Mbar, hbar
+
+
+@_jit
 def reduced(q, v, p):
     """Eq. 7 at (q, v): (Mbar, Vbar, Gbar); Bbar = S^T B is the identity."""
     R, D = p[0], p[1]
-    Sq = S(q, R, D)
-    qd = Sq @ v
+    c, s = np.cos(q[2]), np.sin(q[2])
+    a, k = 0.5 * R, 0.5 * R / D
+    rim = a * (v[0] + v[1])
+    phid = k * (v[0] - v[1])
+    qd = np.array([rim * c, rim * s, phid, v[2], v[3], v[4]])
     M = mass_matrix(q, p)
-    a = S_dot(q, v, R, D) @ v
-    Vp = coriolis(q, qd, p) + M @ a
-    St = Sq.T
-    return St @ M @ Sq, St @ Vp, St @ gravity(q, p)
+    Sdv = np.zeros(6)  # Sdot v: only x and y vary, with phi
+    Sdv[0] = -rim * s * phid
+    Sdv[1] = rim * c * phid
+    Vp = coriolis(q, qd, p) + M[:, 0] * Sdv[0] + M[:, 1] * Sdv[1]
+    Mbar, Vbar = _project(M, Vp, c, s, R, D)
+    G = gravity(q, p)
+    return Mbar, Vbar, _project(M, G, c, s, R, D)[1]
+
+
+@_jit
+def _cholesky_solve(A, b):
+    """x = A^-1 b for a small symmetric positive-definite A (Cholesky, no pivoting)."""
+    n = A.shape[0]
+    L = np.zeros((n, n))
+    for j in range(n):
+        d = A[j, j]
+        for k in range(j):
+            d -= L[j, k] * L[j, k]
+        L[j, j] = np.sqrt(d)
+        for i in range(j + 1, n):
+            t = A[i, j]
+            for k in range(j):
+                t -= L[i, k] * L[j, k]
+            L[i, j] = t / L[j, j]
+    y = np.empty(n)
+    for i in range(n):
+        t = b[i]
+        for k in range(i):
+            t -= L[i, k] * y[k]
+        y[i] = t / L[i, i]
+    x = np.empty(n)
+    for i in range(n - 1, -1, -1):
+        t = y[i]
+        for k in range(i + 1, n):
+            t -= L[k, i] * x[k]
+        x[i] = t / L[i, i]
+    return x
 
 
 @_jit
 def forward_dynamics(q, v, tau, p):
-    """v' from eq. 7, (5,)."""
+    """v' from eq. 7, (5,) (Mbar is symmetric positive definite: Cholesky)."""
     Mbar, Vbar, Gbar = reduced(q, v, p)
-    return np.linalg.solve(Mbar, tau - Vbar - Gbar)
+    return _cholesky_solve(Mbar, tau - Vbar - Gbar)
 
 
 @_jit
@@ -113,6 +178,39 @@ def kinematics(q, v, p, L):
 
 
 @_jit
+def _jacobi_svd(J):
+    """One-sided Jacobi (Hestenes) SVD of a small square J: returns (A, V) with J V = A, the columns
+    of A orthogonal (A_i = sigma_i u_i). Accurate to rounding, also for small singular values."""
+    n = J.shape[0]
+    A = J.copy()
+    V = np.eye(n)
+    for _ in range(60):
+        rotated = False
+        for i in range(n - 1):
+            for j in range(i + 1, n):
+                alpha = beta = gamma = 0.0
+                for k in range(n):
+                    alpha += A[k, i] * A[k, i]
+                    beta += A[k, j] * A[k, j]
+                    gamma += A[k, i] * A[k, j]
+                if gamma == 0.0 or abs(gamma) <= 1e-16 * np.sqrt(alpha * beta):
+                    continue
+                rotated = True
+                zeta = (beta - alpha) / (2.0 * gamma)
+                t = (1.0 if zeta >= 0.0 else -1.0) / (abs(zeta) + np.sqrt(1.0 + zeta * zeta))
+                cs = 1.0 / np.sqrt(1.0 + t * t)
+                sn = cs * t
+                for k in range(n):
+                    ai, aj = A[k, i], A[k, j]
+                    A[k, i], A[k, j] = cs * ai - sn * aj, sn * ai + cs * aj
+                    vi, vj = V[k, i], V[k, j]
+                    V[k, i], V[k, j] = cs * vi - sn * vj, sn * vi + cs * vj
+        if not rotated:
+            break
+    return A, V
+
+
+@_jit
 def torque_law(q, v, gamma, F_extra, X_d, kp, kv, epsilon, lambda_max, L, p, with_gravity):
     """tau = Mbar J#(F_art - Jdot v) + Vbar + Gbar + gamma (see planning/control.py).
 
@@ -126,14 +224,17 @@ def torque_law(q, v, gamma, F_extra, X_d, kp, kv, epsilon, lambda_max, L, p, wit
     b = F - Jdot @ v
     scale = np.ones(5)
     scale[0] = scale[1] = 1.0 / p[0]
-    Js = J * scale  # columns scaled: wheels as rim speed
-    U, s, Vt = np.linalg.svd(Js)
-    smin = s[4]
+    A, V = _jacobi_svd(J * scale)  # columns scaled: wheels as rim speed; A = U diag(sigma)
+    sigma2 = np.empty(5)
+    for i in range(5):
+        sigma2[i] = A[0, i] ** 2 + A[1, i] ** 2 + A[2, i] ** 2 + A[3, i] ** 2 + A[4, i] ** 2
+    smin = np.sqrt(sigma2.min())
     lam2 = 0.0
     if smin < epsilon:
         lam2 = lambda_max * lambda_max * (1.0 - (smin / epsilon) ** 2)
-    y = Vt.T @ ((s / (s * s + lam2)) * (U.T @ b))
-    vdot = scale * y
+    # J# b = V diag(sigma / (sigma^2 + lambda^2)) U^T b, with U_i sigma_i = A_i
+    y = (A.T @ b) / (sigma2 + lam2)
+    vdot = scale * (V @ y)
     Mbar, Vbar, Gbar = reduced(q, v, p)
     tau = Mbar @ vdot + Vbar + gamma
     if with_gravity:
