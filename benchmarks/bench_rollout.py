@@ -70,26 +70,20 @@ class NaiveEngine(PinocchioEngine):
         return q + dt / 6 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0]), v + dt / 6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
 
 
-def _sweep_job(args):
-    """One rollout of a gains sweep (in a worker process): returns the number of steps."""
-    kp, with_obstacles, duration = args
-    from mobman_pin import fast
-
-    sc = paper_scenario().replace(kp=kp, kv=kp, duration=duration)
-    robot = MobileManipulator.from_params(sc.params)
-    if with_obstacles:
-        return len(run_scenario(sc, robot=robot, engine="compiled").result.t) - 1
-    att = build_controller(robot, sc.replace(obstacles=())).attractive
-    n = int(round(duration / sc.dt))
-    q, *_ = fast.rollout(sc.q_start, np.zeros(5), n, sc.dt, att.X_d, att.kp, att.kv, 0.03, 0.03, robot.look_ahead,
-                         tuple(robot.params.as_dict().values()), True)  # fmt: skip
-    return len(q) - 1
+_WORKER: dict = {}
 
 
-def _warm(_):
-    from mobman_pin import fast  # noqa: F401  (compiles or loads the cache in the worker)
-
-    return _sweep_job((2.0, False, 0.01))
+def _obstacle_chunk(args):
+    """A chunk of a gains sweep with the obstacles, in a worker process (one robot per worker)."""
+    kps, duration = args
+    if "robot" not in _WORKER:
+        _WORKER["robot"] = MobileManipulator.from_params()
+    robot = _WORKER["robot"]
+    steps = 0
+    for kp in kps:
+        sc = paper_scenario().replace(kp=kp, kv=kp, duration=duration)
+        steps += len(run_scenario(sc, robot=robot, engine="compiled").result.t) - 1
+    return steps
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -159,20 +153,32 @@ def main(argv: list[str] | None = None) -> int:
     # batch rollouts over every core
     workers = os.cpu_count() or 1
     sweep_duration = 1.0 if ns.quick else 5.0
-    kps = np.linspace(1.0, 4.0, 2 * workers if ns.quick else 8 * workers)
-    batch = {}
-    rows = []
+    n_sweep = 4 * workers if ns.quick else 16 * workers
+    kps = np.linspace(1.0, 4.0, n_sweep)
+    batch, rows = {}, []
+    n_steps = int(round(sweep_duration / sc.dt))
+    X_d_all = np.tile(att.X_d, (n_sweep, 1))
+    Q0, V0 = np.tile(sc.q_start, (n_sweep, 1)), np.zeros((n_sweep, 5))
+    p = tuple(robot.params.as_dict().values())
+    fast.rollout_batch(Q0[:2], V0[:2], 10, sc.dt, X_d_all[:2], kps[:2], kps[:2], 0.03, 0.03, robot.look_ahead, p, True)
+    t0 = time.perf_counter()
+    fast.rollout_batch(Q0, V0, n_steps, sc.dt, X_d_all, kps, kps, 0.03, 0.03, robot.look_ahead, p, True)
+    wall = time.perf_counter() - t0
+    steps = n_sweep * n_steps
+    key = "without obstacles (numba prange over rollouts)"
+    batch[key] = {"rollouts": n_sweep, "robot_steps": steps, "wall_s": wall, "robot_steps_per_s": steps / wall, "threads": workers}
+    rows.append((key, n_sweep, steps, f"{wall:.2f}", f"{steps / wall:.3g}"))
+    n_obs = 2 * workers if ns.quick else 4 * workers
+    chunks = [(list(map(float, c)), sweep_duration) for c in np.array_split(np.linspace(1.0, 4.0, n_obs), workers)]
     with ProcessPoolExecutor(workers) as pool:
-        list(pool.map(_warm, range(workers)))
-        for with_obs in (False, True):
-            jobs = [(float(kp), with_obs, sweep_duration) for kp in kps]
-            t0 = time.perf_counter()
-            steps = sum(pool.map(_sweep_job, jobs))
-            wall = time.perf_counter() - t0
-            key = "with obstacles (compiled engine)" if with_obs else "without obstacles (compiled loop)"
-            batch[key] = {"rollouts": len(jobs), "robot_steps": steps, "wall_s": wall, "robot_steps_per_s": steps / wall, "workers": workers}
-            rows.append((key, len(jobs), steps, f"{wall:.2f}", f"{steps / wall:.3g}"))
-    print(f"\nbatch rollouts of a kp sweep on {workers} worker processes")
+        list(pool.map(_obstacle_chunk, [([2.0], 0.01)] * workers))  # build the robots, load numba's cache
+        t0 = time.perf_counter()
+        steps = sum(pool.map(_obstacle_chunk, chunks))
+        wall = time.perf_counter() - t0
+    key = "with obstacles (compiled engine, process pool)"
+    batch[key] = {"rollouts": n_obs, "robot_steps": steps, "wall_s": wall, "robot_steps_per_s": steps / wall, "workers": workers}
+    rows.append((key, n_obs, steps, f"{wall:.2f}", f"{steps / wall:.3g}"))
+    print(f"\nbatch rollouts of a kp sweep on {workers} cores")
     print(table(rows, ("rollouts", "count", "robot-steps", "wall [s]", "robot-steps/s")))
     write_json(ns.json, {"machine": machine(), "quick": ns.quick, "scenario": out, "batch": batch})
     return 0

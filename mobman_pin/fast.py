@@ -291,6 +291,22 @@ def rollout(q0, v0, n_steps, dt, X_d, kp, kv, epsilon, lambda_max, L, p, with_gr
     return q_rec, v_rec, tau_rec, X_rec, Xd_rec, s_rec, e_rec
 
 
+@nb.njit(cache=True, parallel=True)
+def rollout_batch(Q0, V0, n_steps, dt, X_d, kp, kv, epsilon, lambda_max, L, p, with_gravity):
+    """Many obstacle-free rollouts at once, one per row of Q0/V0/X_d/kp/kv, over every core.
+
+    Returns the final (q, v) of each, (N, 6) and (N, 5).
+    """
+    N = Q0.shape[0]
+    q_end = np.empty((N, 6))
+    v_end = np.empty((N, 5))
+    for i in nb.prange(N):
+        q, v, tau, X, Xdot, s, e = rollout(Q0[i], V0[i], n_steps, dt, X_d[i], kp[i], kv[i], epsilon, lambda_max, L, p, with_gravity)
+        q_end[i] = q[-1]
+        v_end[i] = v[-1]
+    return q_end, v_end
+
+
 # ---------------------------------------------------------------- the compiled engine
 
 

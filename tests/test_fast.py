@@ -108,3 +108,16 @@ def test_compiled_task_space_and_batch(robot, rng):
         M, Vv, G = fast.task_space(q, v, p, robot.look_ahead)
         for a, b in ((M, ts.M), (Vv, ts.V), (G, ts.G)):
             assert np.abs(a - b).max() <= 1e-9 * np.abs(b).max()
+
+
+def test_batch_rollouts_equal_single_rollouts(robot):
+    p = tuple(robot.params.as_dict().values())
+    sc = paper_scenario()
+    X_d = np.array([robot.output(sc.q_goal)] * 3)
+    kp = np.array([1.0, 2.0, 3.0])
+    Q0, V0 = np.array([sc.q_start] * 3), np.zeros((3, 5))
+    q_end, v_end = fast.rollout_batch(Q0, V0, 300, 1e-3, X_d, kp, kp, 0.03, 0.03, robot.look_ahead, p, True)
+    for i in range(3):
+        q, v, *_ = fast.rollout(Q0[i], V0[i], 300, 1e-3, X_d[i], kp[i], kp[i], 0.03, 0.03, robot.look_ahead, p, True)
+        np.testing.assert_array_equal(q_end[i], q[-1])
+        np.testing.assert_array_equal(v_end[i], v[-1])
