@@ -60,16 +60,14 @@ def test_compiled_run_is_the_pinocchio_run(robot):
 
 
 def test_compiled_run_with_obstacles(robot):
-    """With the obstacles: <= 1e-9 for the first 2.5 s; then the repulsion peaks (|tau| ~ 1e3 N m, where
-    the closed forms and Pinocchio differ by ~1e-13 N m) and the near-singular passages amplify the
-    rounding: over the whole run the largest |dq| is 1.2e-9 here, asserted <= 1e-8."""
+    """With the obstacles the whole run agrees to <= 1e-9 (measured 3e-11; the repulsion peaks,
+    |tau| ~ 1e3 N m, and the near-singular passages are where the rounding grows)."""
     a = run_scenario(paper_scenario(), robot=robot, engine="pinocchio").result
     b = run_scenario(paper_scenario(), robot=robot, engine="compiled").result
     assert a.status == b.status == "converged" and len(a.t) == len(b.t)
-    early = a.t <= 2.5
-    np.testing.assert_allclose(b.q[early], a.q[early], rtol=0, atol=1e-9)
-    np.testing.assert_allclose(b.clearance[early], a.clearance[early], rtol=0, atol=1e-9)
-    np.testing.assert_allclose(b.q, a.q, rtol=0, atol=1e-8)
+    np.testing.assert_allclose(b.q, a.q, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(b.v, a.v, rtol=0, atol=1e-9 * np.abs(a.v).max())
+    np.testing.assert_allclose(b.clearance, a.clearance, rtol=0, atol=1e-9)
 
 
 def test_compiled_rollout_is_the_stepwise_run(robot):
