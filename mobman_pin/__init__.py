@@ -25,11 +25,36 @@ from .exceptions import (
 from .model import MobileManipulator
 from .nonholonomic import DifferentialDrive, ReducedDynamics, TaskSpaceDynamics
 from .params import PaperParams
+from .pipeline import Run, build_controller, run_scenario
+from .planning.control import ControlOutput, DampedInverse, PotentialFieldController
+from .planning.obstacles import Box, Cylinder, Obstacle, ScannedObstacle, Sphere
+from .planning.potentials import Attractive, Firas
+from .scenario import Scenario, load_scenario, paper_scenario
+from .simulation import SimulationResult, StopCriteria, simulate
 
 __version__ = "0.1.0"
 
 __all__ = [
+    "Attractive",
+    "Box",
     "ClosedFormModel",
+    "ControlOutput",
+    "Cylinder",
+    "DampedInverse",
+    "Firas",
+    "Obstacle",
+    "PotentialFieldController",
+    "Run",
+    "Scenario",
+    "ScannedObstacle",
+    "SimulationResult",
+    "Sphere",
+    "StopCriteria",
+    "build_controller",
+    "load_scenario",
+    "paper_scenario",
+    "run_scenario",
+    "simulate",
     "CollisionError",
     "DependencyError",
     "DescriptionError",
