@@ -171,15 +171,8 @@ class PotentialFieldController:
                 for point, radius, sl in ((X[:3], 0.0, slice(0, 3)), (base, self.base_radius, slice(3, 5))):
                     pr = obs.distance_to_point(point, radius)
                     if pr.distance < rho0:
-                        n = _normal(pr.robot_point, pr.obstacle_point, pr.distance)
-                        F_extra[sl] += self.firas.force(pr.distance, n)[: sl.stop - sl.start]
+                        F_extra[sl] += self.firas.force(pr.distance, pr.gradient)[: sl.stop - sl.start]
         return gamma, F_extra, self.proximity.clearances(pairs)
-
-
-def _normal(robot_point: np.ndarray, obstacle_point: np.ndarray, distance: float) -> np.ndarray:
-    d = robot_point - obstacle_point
-    n = float(np.linalg.norm(d))
-    return d / n if n > 0.0 else np.zeros(3)
 
 
 def _base_radius(robot: MobileManipulator) -> float:
