@@ -56,14 +56,15 @@ def test_inertias_physically_valid():
 
 
 def test_mujoco_loads_the_urdf():
-    mujoco = pytest.importorskip("mujoco")
-    text = description.default_urdf_path().read_text()
-    # MuJoCo rejects massless moving bodies: fix the (massless) wheels for this check.
-    text = text.replace('type="continuous"', 'type="fixed"')
-    model = mujoco.MjModel.from_xml_string(text)  # MuJoCo welds the joint-less root to the world
+    """Another engine loads the URDF (through the one adapter the benchmarks use) with the paper's masses."""
+    pytest.importorskip("mujoco")
+    from mobman_pin._mujoco import mujoco_model
+
+    model = mujoco_model(description.default_urdf_path())
     p = PaperParams()
     masses = {model.body(i).name: model.body_mass[i] for i in range(model.nbody)}
-    assert masses == pytest.approx({"world": 0.0, "link1": p.m1, "link2": p.m2, "link3": p.m3})
+    massless = ("world", "right_wheel", "left_wheel", "caster", "A")
+    assert masses == pytest.approx({**dict.fromkeys(massless, 0.0), "base_link": p.m0, "link1": p.m1, "link2": p.m2, "link3": p.m3})
 
 
 def test_missing_and_malformed_xacro(tmp_path):
