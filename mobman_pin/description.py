@@ -12,6 +12,7 @@ Command line (re-render the committed ``urdf/mobman.urdf`` with the defaults)::
 from __future__ import annotations
 
 import argparse
+import hashlib
 import os
 import sys
 import tempfile
@@ -95,12 +96,26 @@ def validate_urdf(path: str | os.PathLike[str]):
     return robot
 
 
-def write_temp_urdf(text: str) -> Path:
-    """Write URDF text to a fresh temporary file and return its path."""
-    fd, name = tempfile.mkstemp(prefix="mobman_", suffix=".urdf")
-    with os.fdopen(fd, "w") as f:
-        f.write(text)
-    return Path(name)
+def rendered_urdf(params: PaperParams | None = None) -> Path:
+    """A URDF file of the paper robot with ``params``, which stays on disk.
+
+    The defaults give the packaged ``mobman.urdf``; other parameters are
+    rendered once into ``<tempdir>/mobman_pin/`` under a name that hashes the
+    text, so the same parameters reuse the same file.
+    """
+    text = render(params)
+    packaged = default_urdf_path()
+    if packaged.is_file() and packaged.read_text() == text:
+        return packaged
+    folder = Path(tempfile.gettempdir()) / "mobman_pin"
+    folder.mkdir(exist_ok=True)
+    path = folder / f"mobman_{hashlib.sha256(text.encode()).hexdigest()[:16]}.urdf"
+    if not path.is_file() or path.read_text() != text:
+        fd, name = tempfile.mkstemp(dir=folder, suffix=".tmp")
+        with os.fdopen(fd, "w") as f:
+            f.write(text)
+        os.replace(name, path)  # atomic: parallel workers never read half a file
+    return path
 
 
 def main(argv: list[str] | None = None) -> int:

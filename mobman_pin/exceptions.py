@@ -34,6 +34,10 @@ class DependencyError(MobmanError, ImportError):
     """An optional dependency is missing; the message gives the install hint."""
 
 
+class InertiaWarning(UserWarning):
+    """A link of the URDF has an inertia that is not physical (see ``strict=``)."""
+
+
 class SimulationError(MobmanError):
     """A simulation that ended early. ``result`` keeps what was computed."""
 
@@ -65,4 +69,5 @@ __all__ = [
     "DivergenceError",
     "CollisionError",
     "LocalMinimumError",
+    "InertiaWarning",
 ]

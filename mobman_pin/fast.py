@@ -332,9 +332,10 @@ class CompiledController(PotentialFieldController):
     def __call__(self, q: np.ndarray, v: np.ndarray) -> ControlOutput:
         robot = self.robot
         if self.obstacles:
-            pin.computeJointJacobians(robot.model, robot.data, q)  # placements and Jacobians for the repulsion
+            # placements and Jacobians for the repulsion
+            pin.computeJointJacobians(robot.model, robot.data, robot.model_configuration(q))
             X = output(q, self.p, robot.look_ahead)
-            gamma, F_extra, clearance = self.repulsion(q, X, robot.drive.S(q))
+            gamma, F_extra, clearance = self.repulsion(q, X)
         else:
             gamma, F_extra, clearance = self._zero, self._zero, self._none
         att, inv = self.attractive, self.inverse

@@ -1,33 +1,56 @@
-"""The mobile manipulator on Pinocchio: full-model terms, frames, projected dynamics.
+"""The mobile manipulator on Pinocchio: the URDF with its spinning wheels, projected through S(q).
 
-:class:`MobileManipulator` wraps a Pinocchio model whose root is a composite
-PX-PY-RZ joint at the axle midpoint P, so that ``q = [x, y, phi, arm...]`` and
-``qdot`` is the world-frame time derivative of q (eq. 1 holds literally). The
-wheel joints of the URDF are locked: the wheels are massless and are not
-coordinates of the dynamic model. Everything here is computed by Pinocchio
-(CRBA, RNEA, frame Jacobians); the closed forms in :mod:`mobman_pin.closed_form`
-are an independent check.
+:class:`MobileManipulator` builds from any differential-drive URDF one
+Pinocchio model whose root is a composite PX-PY-RZ joint at the axle midpoint
+P, heading along the driving direction, with the **wheel joints kept as
+bodies**: their mass moves with the base and their spin inertia enters the
+reduced dynamics. Passive joints (casters, suspensions, mimic joints, joints
+without an actuator) are locked.
+
+Coordinates (the public ones):
+
+* ``q = [x, y, phi, joints...]`` (nq): (x, y) is P in the world, phi the
+  heading of the driving direction, then one coordinate per active joint, in
+  the order of :attr:`MobileManipulator.joint_names`. The wheel angles are not
+  state: an axisymmetric wheel's dynamics do not depend on them.
+* ``v = [w_r, w_l, joint rates...]`` (nv = nq - 1): the wheel rates are the
+  URDF wheel joints' own velocities (their axis and sign) [rad/s].
+* ``tau = [tau_r, tau_l, joint efforts...]`` (nv): wheel torques act on the
+  wheel joints, so commands map to the robot's motors [N m, N].
+
+The world z = 0 is the axle plane (P's height); the floor is at z = -R.
+
+Pinocchio's own model has more coordinates (the wheel angles, and cos/sin
+pairs for continuous joints): :meth:`~MobileManipulator.model_configuration`
+and :meth:`~MobileManipulator.velocity_map` translate. Everything is computed
+by Pinocchio (CRBA, RNEA, frame Jacobians); for the paper robot, the closed
+forms in :mod:`mobman_pin.closed_form` are an independent check.
 
 Not thread-safe: each instance owns one ``pinocchio.Data``.
 """
 
 from __future__ import annotations
 
+import math
 import os
 from pathlib import Path
-from typing import Sequence
+from typing import Mapping, Sequence
+from xml.etree import ElementTree
 
 import numpy as np
 import pinocchio as pin
 
-from . import description
+from . import description, urdf_tools
 from ._validation import as_vector
 from .exceptions import DescriptionError, InputError, ParameterError
-from .nonholonomic import DifferentialDrive, ReducedDynamics, TaskSpaceDynamics, project, task_space
+from .nonholonomic import DifferentialDrive, ReducedDynamics, TaskSpaceDynamics, task_space
 from .params import PaperParams
 
 WHEEL_JOINTS = ("right_wheel_joint", "left_wheel_joint")
 LOOK_AHEAD_FRAME = "look_ahead"
+P_LINK = "mobman_P"
+#: J below this smallest singular value (wheel columns as rim speed) makes eq. 8 ill-posed
+SINGULAR_THRESHOLD = 1e-9
 
 
 def _root_joint() -> pin.JointModelComposite:
@@ -42,18 +65,55 @@ def _skew(p: np.ndarray) -> np.ndarray:
     return np.array([[0.0, -p[2], p[1]], [p[2], 0.0, -p[0]], [-p[1], p[0], 0.0]])
 
 
+def _set_joint(model: pin.Model, q: np.ndarray, joint_id: int, value: float) -> None:
+    j = model.joints[joint_id]
+    if j.nq == 2:  # continuous: (cos, sin)
+        q[j.idx_q], q[j.idx_q + 1] = math.cos(value), math.sin(value)
+    elif j.nq == 1:
+        q[j.idx_q] = value
+    else:
+        raise DescriptionError(f"joint {model.names[joint_id]!r} has {j.nq} coordinates; only 1-DoF joints are supported")
+
+
 class MobileManipulator:
     """A differential-drive mobile manipulator: Pinocchio dynamics projected through S(q).
 
-    Build it with :meth:`from_params` (the paper robot) or :meth:`from_urdf`.
+    Build it with :meth:`from_params` (the paper robot), :meth:`from_urdf`, or
+    :func:`mobman_pin.robots.load` (named robots).
+
+    Args:
+        urdf_path: the URDF file.
+        wheel_joints: the (right, left) wheel joints, continuous or revolute.
+        ee_frame: the end-effector frame (a link or a frame of the URDF).
+        look_ahead: the base output point's distance ahead of P [m]; default:
+            the larger of the base's centre of mass ahead of P and D / 2 (so it
+            is always ahead of the axle).
+        wheel_radius: [m]; default: the wheel's cylinder, else its mesh bounds.
+        half_track: D [m]; default: half the distance between the wheel joints.
+        locked_joints: joint name to the value it is locked at [rad or m].
+            Merged with the default: every passive joint (a continuous joint
+            that is not a wheel, a mimic joint, a joint with effort limit 0, and
+            every movable joint between the root and a wheel) locked at 0
+            clipped into its range. Map a name to None to keep it free.
+        package_dirs: folders holding the ``package://`` packages (a path or a
+            list); the URDF's folder and its parents, ``ROS_PACKAGE_PATH`` and
+            the robot packages' folders are searched too.
+        gravity: [m/s^2], along -z.
+        strict: raise (rather than warn) on links with unphysical inertia.
+        params: the :class:`PaperParams`, for the paper robot.
+        name: a label for the repr.
 
     Attributes:
-        model: the Pinocchio model with the wheels locked (nq = nv = 3 + n_arm).
-        full_model: the Pinocchio model with the wheel joints (for visualisation).
-        drive: the :class:`DifferentialDrive` (R, D, n_arm) of the base.
+        model, data: the Pinocchio model (root at P, wheels as bodies, passive
+            joints locked) and its data.
+        drive: the :class:`DifferentialDrive` (R, D, n_arm, wheel signs).
+        joint_names: names of q[3:] (and of v[2:], tau[2:]).
+        locked_joints: the locked joints and their values.
+        joint_lower, joint_upper: position limits of q[3:] (+-inf if none).
+        effort_limit: effort limits of tau, (nv,) (inf where the URDF has none).
+        wheel_spin_inertia: each wheel's moment of inertia about its axis [kg m^2].
         look_ahead: distance of the base output point ahead of P [m].
         urdf_path: the URDF file the model was built from.
-        params: the :class:`PaperParams`, when built with :meth:`from_params`.
     """
 
     def __init__(
@@ -65,53 +125,114 @@ class MobileManipulator:
         look_ahead: float | None = None,
         wheel_radius: float | None = None,
         half_track: float | None = None,
+        locked_joints: Mapping[str, float | None] | None = None,
+        package_dirs: str | os.PathLike[str] | Sequence[str | os.PathLike[str]] | None = None,
         gravity: float = 9.81,
+        strict: bool = False,
         params: PaperParams | None = None,
+        name: str | None = None,
     ) -> None:
         self.urdf_path = Path(urdf_path)
         self.params = params
-        parsed = description.validate_urdf(self.urdf_path)
+        self.name = name or self.urdf_path.stem
+        description.validate_urdf(self.urdf_path)
+        root = ElementTree.parse(self.urdf_path).getroot()
+        urdf_tools.resolve_meshes(root, self.urdf_path, package_dirs)
+        urdf_tools.report_inertia(urdf_tools.inertia_problems(root), self.urdf_path, strict)
+        info = urdf_tools.joints(root)
+        wheel_joints = tuple(wheel_joints)
+        self.wheel_joints = wheel_joints
+        self._check_wheel_joints(info, wheel_joints)
+        locked = self._locked(info, wheel_joints, locked_joints)
+        self.locked_joints: dict[str, float] = locked
+
+        # --- where P is and which way the base drives, from the fixed-base model
+        xml = ElementTree.tostring(root, encoding="unicode")
         try:
-            full = pin.buildModelFromUrdf(str(self.urdf_path), _root_joint(), "root_joint")
+            fixed = pin.buildModelFromXML(xml)
         except Exception as exc:
             raise DescriptionError(f"Pinocchio cannot load URDF file {self.urdf_path}: {exc}") from exc
-        if len(wheel_joints) != 2:
-            raise DescriptionError(f"wheel_joints must name the right and the left wheel joint, got {list(wheel_joints)}")
-        missing = [n for n in wheel_joints if not full.existJointName(n)]
-        if missing:
-            raise DescriptionError(
-                f"URDF file {self.urdf_path} has no joint(s) {missing}; its joints are {list(full.names)[1:]}"
-            )
-        if not full.existFrame(ee_frame):
-            raise DescriptionError(
-                f"URDF file {self.urdf_path} has no frame {ee_frame!r} for the end effector; "
-                f"its frames are {[f.name for f in full.frames][1:]}"
-            )
-        wheel_ids = [full.getJointId(n) for n in wheel_joints]
-        self.full_model = full
-        self.wheel_joints = tuple(wheel_joints)
-        R_urdf, D_urdf = _wheel_geometry(self.urdf_path, parsed, full, wheel_ids, wheel_joints)
-        R = R_urdf if wheel_radius is None else wheel_radius
-        D = D_urdf if half_track is None else half_track
-        if R is None:
-            raise DescriptionError(
-                f"cannot read the wheel radius from {self.urdf_path}: the wheel links have no cylinder; "
-                "pass wheel_radius="
-            )
+        q0 = pin.neutral(fixed)
+        for n, value in locked.items():
+            _set_joint(fixed, q0, fixed.getJointId(n), value)
+        fdata = fixed.createData()
+        pin.forwardKinematics(fixed, fdata, q0)
+        axes_local = [self._axis(root, n) for n in wheel_joints]
+        centres = [fdata.oMi[fixed.getJointId(n)].translation.copy() for n in wheel_joints]
+        axes = [fdata.oMi[fixed.getJointId(n)].rotation @ a for n, a in zip(wheel_joints, axes_local)]
+        T_P, D_urdf, signs = self._base_frame(centres, axes)
 
-        model = pin.buildReducedModel(full, wheel_ids, pin.neutral(full))
-        if model.nq != model.nv:
-            bad = [n for j, n in zip(model.joints, model.names) if j.nq != j.nv]
-            raise DescriptionError(
-                f"joints {bad} of {self.urdf_path} have nq != nv (continuous joints?); "
-                "use revolute joints so that q has one angle per joint"
-            )
-        n_arm = model.nv - 3
-        self.drive = DifferentialDrive(R, D, n_arm)
+        # --- the dynamic model: a link at P, the root joint on it, passive joints locked
+        urdf_root = urdf_tools.root_link(root)
+        if any(link.get("name") == P_LINK for link in root.findall("link")):
+            raise DescriptionError(f"URDF file {self.urdf_path} already has a link named {P_LINK!r}, a name mobman_pin reserves")
+        ElementTree.SubElement(root, "link", name=P_LINK)
+        p_joint = ElementTree.SubElement(root, "joint", name=f"{P_LINK}_joint", type="fixed")
+        ElementTree.SubElement(p_joint, "parent", link=P_LINK)
+        ElementTree.SubElement(p_joint, "child", link=urdf_root)
+        inv = np.linalg.inv(T_P)
+        ElementTree.SubElement(
+            p_joint, "origin", xyz=" ".join(repr(float(x)) for x in inv[:3, 3]),
+            rpy=f"0 0 {math.atan2(inv[1, 0], inv[0, 0])!r}",
+        )  # fmt: skip
+        #: the URDF as built: meshes as absolute paths, the link at P added
+        self.urdf_xml = ElementTree.tostring(root, encoding="unicode")
+        try:
+            full = pin.buildModelFromXML(self.urdf_xml, _root_joint(), "root_joint")
+            geoms = [pin.buildGeomFromUrdfString(full, self.urdf_xml, kind) for kind in (pin.GeometryType.COLLISION, pin.GeometryType.VISUAL)]
+        except Exception as exc:
+            raise DescriptionError(f"Pinocchio cannot load URDF file {self.urdf_path}: {exc}") from exc
+        q_lock = pin.neutral(full)
+        for n, value in locked.items():
+            _set_joint(full, q_lock, full.getJointId(n), value)
+        lock_ids = [full.getJointId(n) for n in locked]
+        model, (self.collision_model, self.visual_model) = pin.buildReducedModel(full, geoms, lock_ids, q_lock)
         model.gravity = pin.Motion(np.array([0.0, 0.0, -float(gravity), 0.0, 0.0, 0.0]))
 
+        # --- wheels: radius, inertia, signs
+        wheel_ids = [model.getJointId(n) for n in wheel_joints]
+        links = {link.get("name"): link for link in root.findall("link")}
+        radii = []
+        for n, jid, a in zip(wheel_joints, wheel_ids, axes_local):
+            child = info[n].child
+            inertia = model.inertias[jid]
+            urdf_tools.check_wheel_inertia(child, float(inertia.mass), np.array(inertia.lever), np.array(inertia.inertia), a)
+            radii.append(urdf_tools.wheel_radius_from_geometry(links[child], a))
+        if wheel_radius is None:
+            if any(r is None for r in radii):
+                raise DescriptionError(
+                    f"cannot read the wheel radius from {self.urdf_path}: the wheel links {[info[n].child for n in wheel_joints]} "
+                    "have no cylinder and no mesh; pass wheel_radius="
+                )
+            if abs(radii[0] - radii[1]) > 1e-3 * max(radii):  # type: ignore[operator]
+                raise DescriptionError(f"the two wheels of {self.urdf_path} have different radii {radii} m; pass wheel_radius=")
+            wheel_radius = 0.5 * (radii[0] + radii[1])  # type: ignore[operator]
+        self.wheel_spin_inertia = tuple(float(a @ np.array(model.inertias[j].inertia) @ a / (a @ a)) for j, a in zip(wheel_ids, axes_local))
+
+        # --- index maps between the public (q, v) and Pinocchio's (q_model, v_model)
+        active = [i for i in range(2, model.njoints) if model.names[i] not in wheel_joints]
+        self.joint_names = tuple(model.names[i] for i in active)
+        self._active_ids = active
+        self._wheel_v = np.array([model.joints[j].idx_v for j in wheel_ids])
+        self._arm_v = np.array([model.joints[j].idx_v for j in active], dtype=int)
+        self._q_in_v = np.concatenate([[0, 1, 2], self._arm_v]).astype(int)  # q-space coordinates in v_model
+        self._q_template = pin.neutral(model)
+        self._lin_q = np.array([model.joints[j].idx_q for j in active if model.joints[j].nq == 1], dtype=int)
+        self._lin_pub = np.array([3 + k for k, j in enumerate(active) if model.joints[j].nq == 1], dtype=int)
+        self._cont_q = np.array([model.joints[j].idx_q for j in active if model.joints[j].nq == 2], dtype=int)
+        self._cont_pub = np.array([3 + k for k, j in enumerate(active) if model.joints[j].nq == 2], dtype=int)
+        self.joint_lower = np.array([info[n].lower for n in self.joint_names])
+        self.joint_upper = np.array([info[n].upper for n in self.joint_names])
+        self.effort_limit = np.array([info[n].effort for n in (*wheel_joints, *self.joint_names)])
+
+        R = float(wheel_radius)
+        D = D_urdf if half_track is None else half_track
+        self.drive = DifferentialDrive(R, D, len(active), signs)
+        self.model = model
+        self.data = model.createData()
+
         if look_ahead is None:
-            look_ahead = float(model.inertias[1].lever[0])  # the platform's centre of mass, d for the paper robot
+            look_ahead = max(float(model.inertias[1].lever[0]), 0.5 * self.drive.D)
         look_ahead = float(look_ahead)
         if not np.isfinite(look_ahead) or look_ahead == 0.0:
             raise ParameterError(
@@ -120,22 +241,88 @@ class MobileManipulator:
                 "heading, the x and y rows of J are proportional and rank J <= 4 (errata E8)"
             )
         self.look_ahead = look_ahead
-        base_frame = model.getFrameId("root_joint")
         model.addFrame(
-            pin.Frame(LOOK_AHEAD_FRAME, 1, base_frame, pin.SE3(np.eye(3), np.array([look_ahead, 0.0, 0.0])), pin.FrameType.OP_FRAME)
+            pin.Frame(LOOK_AHEAD_FRAME, 1, model.getFrameId(P_LINK), pin.SE3(np.eye(3), np.array([look_ahead, 0.0, 0.0])), pin.FrameType.OP_FRAME)
         )
-        self.model = model
         self.data = model.createData()
-        try:
-            #: collision geometry on the dynamic model (wheels attached to the base), for distances
-            self.collision_model = pin.buildGeomFromUrdf(model, str(self.urdf_path), pin.GeometryType.COLLISION)
-            #: visual geometry on the model with wheel joints, for viewers
-            self.visual_model = pin.buildGeomFromUrdf(full, str(self.urdf_path), pin.GeometryType.VISUAL)
-        except Exception as exc:
-            raise DescriptionError(f"Pinocchio cannot read the geometry of {self.urdf_path}: {exc}") from exc
+        if not model.existFrame(ee_frame):
+            raise DescriptionError(
+                f"URDF file {self.urdf_path} has no frame {ee_frame!r} for the end effector; "
+                f"its links are {[f.name for f in model.frames if f.type == pin.FrameType.BODY]}"
+            )
         self.ee_frame = ee_frame
-        self._ee_id = model.getFrameId(ee_frame)
-        self._la_id = model.getFrameId(LOOK_AHEAD_FRAME)
+        self.ee_frame_id = model.getFrameId(ee_frame)
+        self.look_ahead_frame_id = model.getFrameId(LOOK_AHEAD_FRAME)
+
+    # ------------------------------------------------------------------ construction helpers
+    def _check_wheel_joints(self, info: Mapping[str, urdf_tools.JointInfo], wheel_joints: tuple[str, ...]) -> None:
+        if len(wheel_joints) != 2 or len(set(wheel_joints)) != 2:
+            raise DescriptionError(f"wheel_joints must name the right and the left wheel joint, got {list(wheel_joints)}")
+        for n in wheel_joints:
+            if n not in info:
+                movable = [j.name for j in info.values() if j.type != "fixed"]
+                raise DescriptionError(f"URDF file {self.urdf_path} has no joint {n!r}; its movable joints are {movable}")
+            if info[n].type not in ("continuous", "revolute"):
+                raise DescriptionError(f"wheel joint {n!r} of {self.urdf_path} is {info[n].type}; expected continuous or revolute")
+
+    def _locked(
+        self, info: Mapping[str, urdf_tools.JointInfo], wheels: tuple[str, ...], given: Mapping[str, float | None] | None
+    ) -> dict[str, float]:
+        locked = {n: urdf_tools.default_lock_value(info[n]) for n in urdf_tools.passive_joints(info, wheels)}
+        must = {n for w in wheels for n in urdf_tools.path_to(info, info[w].child) if n not in wheels and info[n].type != "fixed"}
+        for n, value in (given or {}).items():
+            if n not in info or info[n].type == "fixed":
+                raise DescriptionError(f"locked_joints names {n!r}, which is not a movable joint of {self.urdf_path}")
+            if n in wheels:
+                raise DescriptionError(f"locked_joints names the wheel joint {n!r}; the wheels cannot be locked")
+            if value is None:
+                if n in must:
+                    raise DescriptionError(f"joint {n!r} lies between the root and a wheel and must stay locked")
+                locked.pop(n, None)
+                continue
+            if isinstance(value, bool) or not isinstance(value, (int, float, np.floating)) or not math.isfinite(value):
+                raise DescriptionError(f"locked_joints[{n!r}] must be a finite number (or None), got {value!r}")
+            locked[n] = float(value)
+        return {n: locked[n] for n in info if n in locked}  # file order
+
+    @staticmethod
+    def _axis(root: ElementTree.Element, joint: str) -> np.ndarray:
+        el = root.find(f"joint[@name='{joint}']/axis")
+        a = np.array([float(x) for x in (el.get("xyz", "1 0 0") if el is not None else "1 0 0").split()])
+        if not np.linalg.norm(a) > 0:
+            raise DescriptionError(f"wheel joint {joint!r} has a zero axis")
+        return a / np.linalg.norm(a)
+
+    def _base_frame(self, centres: list[np.ndarray], axes: list[np.ndarray]) -> tuple[np.ndarray, float, tuple[float, float]]:
+        """P, the heading and the wheel signs from the wheel centres and axes (root link frame)."""
+        names, tol = self.wheel_joints, urdf_tools.AXIS_TOLERANCE
+        a_r, a_l = axes
+        angle = math.asin(min(1.0, float(np.linalg.norm(np.cross(a_r, a_l)))))
+        if angle > tol:
+            raise DescriptionError(
+                f"the wheel axes of {names} are not parallel: {math.degrees(angle):.3g} deg apart "
+                f"(at most {math.degrees(tol):.3g} deg)"
+            )
+        axle = a_r if a_r @ (centres[1] - centres[0]) >= 0 else -a_r
+        tilt = abs(math.asin(max(-1.0, min(1.0, float(axle[2])))))
+        if tilt > tol:
+            raise DescriptionError(f"the wheel axes of {names} are tilted {math.degrees(tilt):.3g} deg from the floor (at most {math.degrees(tol):.3g} deg)")
+        sep = centres[1] - centres[0]
+        along = float(sep @ axle)
+        offset = float(np.linalg.norm(sep - along * axle))
+        if along <= 0.0 or offset > urdf_tools.WHEEL_OFFSET_TOLERANCE:
+            raise DescriptionError(
+                f"the wheels {names} do not share an axle: the left wheel is {offset:.3g} m off the right wheel's axis "
+                f"(at most {urdf_tools.WHEEL_OFFSET_TOLERANCE:g} m) and {along:.3g} m along it (expected > 0: right, then left)"
+            )
+        y = np.array([axle[0], axle[1], 0.0])
+        y /= np.linalg.norm(y)
+        z = np.array([0.0, 0.0, 1.0])
+        T = np.eye(4)
+        T[:3, :3] = np.column_stack([np.cross(y, z), y, z])
+        T[:3, 3] = 0.5 * (centres[0] + centres[1])
+        signs = (1.0 if a_r @ y > 0 else -1.0, 1.0 if a_l @ y > 0 else -1.0)
+        return T, 0.5 * along, signs
 
     # ------------------------------------------------------------------ builders
     @classmethod
@@ -149,29 +336,22 @@ class MobileManipulator:
         params = PaperParams() if params is None else params
         if not isinstance(params, PaperParams):
             raise ParameterError(f"params must be a PaperParams, got {type(params).__name__}")
-        path = description.write_temp_urdf(description.render(params))
-        try:
-            return cls(
-                path,
-                look_ahead=params.d if look_ahead is None else look_ahead,
-                gravity=params.g,
-                params=params,
-            )
-        finally:
-            path.unlink(missing_ok=True)
+        path = description.rendered_urdf(params)
+        return cls(path, look_ahead=params.d if look_ahead is None else look_ahead, gravity=params.g, params=params, name="paper")
 
     @classmethod
     def from_urdf(cls, path: str | os.PathLike[str], **kwargs: object) -> "MobileManipulator":
-        """Any differential-drive URDF whose root link is the base, with P at its origin.
-
-        Keyword args: ``wheel_joints`` (right, left), ``ee_frame``, ``look_ahead``
-        [m], ``wheel_radius`` [m] and ``half_track`` [m] (read from the URDF's
-        wheel cylinders and joint origins if omitted), ``gravity`` [m/s^2].
-        """
+        """Any differential-drive URDF (see the class for the keyword arguments)."""
         path = Path(path)
         if not path.is_file():
             raise DescriptionError(f"URDF file not found: {path}")
         return cls(path, **kwargs)  # type: ignore[arg-type]
+
+    def __repr__(self) -> str:
+        return (
+            f"MobileManipulator({self.name!r}, nq={self.nq}, nv={self.nv}, R={self.drive.R:.4g} m, D={self.drive.D:.4g} m, "
+            f"look_ahead={self.look_ahead:.4g} m ahead of P, ee_frame={self.ee_frame!r}, locked={len(self.locked_joints)} joints)"
+        )
 
     # ------------------------------------------------------------------ sizes
     @property
@@ -187,36 +367,142 @@ class MobileManipulator:
     def _q(self, q: object) -> np.ndarray:
         return as_vector("q", q, self.nq)
 
-    def _qv(self, q: object, v: object) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        q = self._q(q)
-        v = as_vector("v", v, self.nv)
-        return q, v, self.drive.S(q) @ v
+    def _qv(self, q: object, v: object) -> tuple[np.ndarray, np.ndarray]:
+        return self._q(q), as_vector("v", v, self.nv)
 
-    # ------------------------------------------------------------------ full model
+    # ------------------------------------------------------------------ unchecked layer
+    # The methods below take float arrays of the right shapes and check nothing:
+    # they are the hot path of controllers and simulators. Callers validate once.
+    def model_configuration(self, q: np.ndarray) -> np.ndarray:
+        """Pinocchio's configuration (model.nq) of the public q, wheel angles 0. Unchecked."""
+        qm = self._q_template.copy()
+        qm[:3] = q[:3]
+        qm[self._lin_q] = q[self._lin_pub]
+        if len(self._cont_q):
+            qm[self._cont_q] = np.cos(q[self._cont_pub])
+            qm[self._cont_q + 1] = np.sin(q[self._cont_pub])
+        return qm
+
+    def velocity_map(self, q: np.ndarray) -> np.ndarray:
+        """E(q), (model.nv, nv): Pinocchio's velocity is E v (S(q) with the wheel rates added). Unchecked."""
+        E = np.zeros((self.model.nv, self.nv))
+        E[:3] = self.drive.S(q)[:3]
+        E[self._wheel_v, (0, 1)] = 1.0
+        E[self._arm_v, np.arange(2, self.nv)] = 1.0
+        return E
+
+    def velocity_map_dot(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """dE/dt along (q, v), (model.nv, nv); only the x and y rows vary. Unchecked."""
+        Ed = np.zeros((self.model.nv, self.nv))
+        Ed[:3] = self.drive.S_dot(q, v)[:3]
+        return Ed
+
+    def reduced_dynamics_unchecked(self, q: np.ndarray, v: np.ndarray) -> ReducedDynamics:
+        """Eq. 7 at (q, v) without input checks: Mbar = E^T M E, Vbar = E^T (C E v + M Edot v), Gbar = E^T G.
+
+        Vbar is one RNEA call with acceleration Edot v, minus gravity. Bbar is
+        the identity: the torques act on the wheel and arm joints, which E maps
+        one to one.
+        """
+        model, data = self.model, self.data
+        qm = self.model_configuration(q)
+        E = self.velocity_map(q)
+        vm = E @ v
+        M = pin.crba(model, data, qm)
+        M = np.triu(M) + np.triu(M, 1).T
+        G = pin.computeGeneralizedGravity(model, data, qm).copy()
+        a = self.velocity_map_dot(q, v) @ v
+        V_plus = pin.rnea(model, data, qm, vm, a) - G
+        Et = E.T
+        return ReducedDynamics(Et @ M @ E, Et @ V_plus, Et @ G, np.eye(self.nv))
+
+    def forward_dynamics_unchecked(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        """v' of eq. 7 without input checks (Cholesky of Mbar)."""
+        rd = self.reduced_dynamics_unchecked(q, v)
+        return _spd_solve(rd.Mbar, tau - rd.Vbar - rd.Gbar)
+
+    def output_kinematics_unchecked(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """X, J and Jdot at (q, v) without input checks.
+
+        Leaves ``data`` with the joint placements and the joint Jacobians of q
+        (what the whole-body repulsion needs).
+        """
+        qm = self.model_configuration(q)
+        E = self.velocity_map(q)
+        vm = E @ v
+        pin.computeJointJacobiansTimeVariation(self.model, self.data, qm, vm)
+        pin.updateFramePlacements(self.model, self.data)
+        rows, drows = [], []
+        for fid, n in ((self.ee_frame_id, 3), (self.look_ahead_frame_id, 2)):
+            Jw = pin.getFrameJacobian(self.model, self.data, fid, pin.ReferenceFrame.WORLD)
+            dJw = pin.getFrameJacobianTimeVariation(self.model, self.data, fid, pin.ReferenceFrame.WORLD)
+            # The world-frame columns of the root's x and y translations are the
+            # constant unit twists, so their time variation is zero. Pinocchio 4.1
+            # reports a spurious phi_dot term there, because its time variation
+            # ignores the q-dependence of the composite joint's motion subspace
+            # (tests/test_model.py checks Jdot against finite differences).
+            dJw[:, :2] = 0.0
+            p = self.data.oMf[fid].translation
+            Jp = Jw[:3] - _skew(p) @ Jw[3:]
+            pdot = Jp @ vm
+            dJp = dJw[:3] - _skew(pdot) @ Jw[3:] - _skew(p) @ dJw[3:]
+            rows.append(Jp[:n])
+            drows.append(dJp[:n])
+        Jm, dJm = np.vstack(rows), np.vstack(drows)
+        X = np.concatenate([self.data.oMf[self.ee_frame_id].translation, self.data.oMf[self.look_ahead_frame_id].translation[:2]])
+        return X, Jm @ E, dJm @ E + Jm @ self.velocity_map_dot(q, v)
+
+    def energy_unchecked(self, q: np.ndarray, v: np.ndarray) -> float:
+        """T + U [J] at (q, v) without input checks (wheel spin included)."""
+        qm = self.model_configuration(q)
+        vm = self.velocity_map(q) @ v
+        return float(pin.computeKineticEnergy(self.model, self.data, qm, vm) + pin.computePotentialEnergy(self.model, self.data, qm))
+
+    def joint_jacobian_unchecked(self, joint_id: int, point: np.ndarray, E: np.ndarray) -> np.ndarray:
+        """(3, nv): the velocity of the world point ``point`` moving with ``joint_id`` is this times v.
+
+        Uses the joint Jacobians of the last kinematics call on ``data`` and E = velocity_map(q).
+        """
+        Jw = pin.getJointJacobian(self.model, self.data, joint_id, pin.ReferenceFrame.WORLD)
+        return (Jw[:3] - _skew(point) @ Jw[3:]) @ E
+
+    # ------------------------------------------------------------------ q-space terms
     def mass_matrix(self, q: object) -> np.ndarray:
-        """M(q), (nq, nq), full and symmetric [kg, kg m, kg m^2] (eq. 6)."""
-        q = self._q(q)
-        M = pin.crba(self.model, self.data, q)
-        return np.triu(M) + np.triu(M, 1).T
+        """M(q) over q, (nq, nq), full and symmetric [kg, kg m, kg m^2] (eq. 6).
+
+        The wheels' mass and yaw inertia are in it; their spin inertia is not
+        (it acts on the wheel rates: :attr:`wheel_spin_inertia`).
+        """
+        qm = self.model_configuration(self._q(q))
+        M = pin.crba(self.model, self.data, qm)
+        M = np.triu(M) + np.triu(M, 1).T
+        return M[np.ix_(self._q_in_v, self._q_in_v)]
 
     def nonlinear_effects(self, q: object, qdot: object) -> np.ndarray:
-        """V(q, qdot) + G(q), (nq,) [N, N m] (eq. 6)."""
-        q = self._q(q)
-        qdot = as_vector("qdot", qdot, self.nq)
-        return pin.nonLinearEffects(self.model, self.data, q, qdot).copy()
+        """V(q, qdot) + G(q) over q, (nq,) [N, N m] (eq. 6); an axisymmetric wheel's spin adds nothing here."""
+        qm = self.model_configuration(self._q(q))
+        vm = np.zeros(self.model.nv)
+        vm[self._q_in_v] = as_vector("qdot", qdot, self.nq)
+        return pin.nonLinearEffects(self.model, self.data, qm, vm)[self._q_in_v].copy()
 
     def gravity(self, q: object) -> np.ndarray:
-        """G(q), (nq,) [N, N m] (eq. 6; appendix)."""
-        return pin.computeGeneralizedGravity(self.model, self.data, self._q(q)).copy()
+        """G(q) over q, (nq,) [N, N m] (eq. 6; appendix)."""
+        qm = self.model_configuration(self._q(q))
+        return pin.computeGeneralizedGravity(self.model, self.data, qm)[self._q_in_v].copy()
 
     def kinetic_energy(self, q: object, v: object) -> float:
-        """T [J] at qdot = S v (eq. 19, corrected)."""
-        q, v, qdot = self._qv(q, v)
-        return float(pin.computeKineticEnergy(self.model, self.data, q, qdot))
+        """T [J] at (q, v), the wheels' spin included (eq. 19, corrected)."""
+        q, v = self._qv(q, v)
+        return float(pin.computeKineticEnergy(self.model, self.data, self.model_configuration(q), self.velocity_map(q) @ v))
 
     def potential_energy(self, q: object) -> float:
         """U [J], zero at z = 0 (eq. 20, corrected; constants included)."""
-        return float(pin.computePotentialEnergy(self.model, self.data, self._q(q)))
+        return float(pin.computePotentialEnergy(self.model, self.data, self.model_configuration(self._q(q))))
+
+    def energy(self, q: object, v: object) -> float:
+        """T + U [J] at (q, v)."""
+        q, v = self._qv(q, v)
+        return self.energy_unchecked(q, v)
 
     # ------------------------------------------------------------------ constraint
     def constraint_matrix(self, q: object) -> np.ndarray:
@@ -229,70 +515,47 @@ class MobileManipulator:
 
     def S_dot(self, q: object, v: object) -> np.ndarray:
         """dS/dt at (q, v), (nq, nv)."""
-        q = self._q(q)
-        return self.drive.S_dot(q, as_vector("v", v, self.nv))
+        q, v = self._qv(q, v)
+        return self.drive.S_dot(q, v)
 
     def B(self, q: object) -> np.ndarray:
-        """B(q), (nq, nv), corrected with its phi row (errata E6)."""
+        """B(q), (nq, nv): the generalised forces over q of tau, corrected with its phi row (errata E6)."""
         return self.drive.B(self._q(q))
 
     # ------------------------------------------------------------------ dynamics
     def reduced_dynamics(self, q: object, v: object) -> ReducedDynamics:
-        """Eq. 7 at (q, v): Mbar, Vbar, Gbar, Bbar.
-
-        Vbar = S^T (V + M Sdot v) is one RNEA call with acceleration Sdot v,
-        minus gravity.
-        """
-        q, v, qdot = self._qv(q, v)
-        return self._reduced(q, v, qdot)
-
-    def _reduced(self, q: np.ndarray, v: np.ndarray, qdot: np.ndarray) -> ReducedDynamics:
-        """Unchecked eq. 7 (the hot path of simulations)."""
-        M = pin.crba(self.model, self.data, q)
-        M = np.triu(M) + np.triu(M, 1).T
-        G = pin.computeGeneralizedGravity(self.model, self.data, q).copy()
-        a = self.drive.S_dot(q, v) @ v
-        V_plus = pin.rnea(self.model, self.data, q, qdot, a) - G
-        return project(M, V_plus, G, self.drive.S(q), self.drive.B(q))
+        """Eq. 7 at (q, v): Mbar, Vbar, Gbar, Bbar (see :meth:`reduced_dynamics_unchecked`)."""
+        q, v = self._qv(q, v)
+        return self.reduced_dynamics_unchecked(q, v)
 
     def forward_dynamics(self, q: object, v: object, tau: object) -> np.ndarray:
-        """v' from eq. 7: Mbar v' = Bbar tau - Vbar - Gbar, (nv,) [rad/s^2]."""
-        tau = as_vector("tau", tau, self.nv)
-        rd = self.reduced_dynamics(q, v)
-        return np.linalg.solve(rd.Mbar, rd.Bbar @ tau - rd.Vbar - rd.Gbar)
+        """v' from eq. 7: Mbar v' = Bbar tau - Vbar - Gbar, (nv,) [rad/s^2, m/s^2]."""
+        q, v = self._qv(q, v)
+        return self.forward_dynamics_unchecked(q, v, as_vector("tau", tau, self.nv))
 
     # ------------------------------------------------------------------ output X
     def _frames(self, q: np.ndarray) -> None:
-        pin.framesForwardKinematics(self.model, self.data, q)
+        pin.framesForwardKinematics(self.model, self.data, self.model_configuration(q))
 
     def end_effector(self, q: object) -> np.ndarray:
-        """Position of A, (3,) [m], in the world frame (eq. 4, corrected)."""
+        """Position of the end effector A, (3,) [m], in the world frame (eq. 4, corrected)."""
         self._frames(self._q(q))
-        return self.data.oMf[self._ee_id].translation.copy()
+        return self.data.oMf[self.ee_frame_id].translation.copy()
 
     def base_point(self, q: object) -> np.ndarray:
         """The base output point P + L (cos phi, sin phi), (2,) [m], world frame."""
         self._frames(self._q(q))
-        return self.data.oMf[self._la_id].translation[:2].copy()
+        return self.data.oMf[self.look_ahead_frame_id].translation[:2].copy()
 
     def output(self, q: object) -> np.ndarray:
         """X = [x_A, y_A, z_A, x_L, y_L], (5,) [m] (eq. 5, with the look-ahead point)."""
         self._frames(self._q(q))
-        return np.concatenate([self.data.oMf[self._ee_id].translation, self.data.oMf[self._la_id].translation[:2]])
-
-    def _point_jacobian_q(self, q: np.ndarray) -> np.ndarray:
-        """dX/dq, (nv + 0, nq): rows of the classical point Jacobians of A and L."""
-        pin.computeJointJacobians(self.model, self.data, q)
-        pin.updateFramePlacements(self.model, self.data)
-        rf = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-        JA = pin.getFrameJacobian(self.model, self.data, self._ee_id, rf)[:3]
-        JL = pin.getFrameJacobian(self.model, self.data, self._la_id, rf)[:2]
-        return np.vstack([JA, JL])
+        return np.concatenate([self.data.oMf[self.ee_frame_id].translation, self.data.oMf[self.look_ahead_frame_id].translation[:2]])
 
     def output_jacobian(self, q: object) -> np.ndarray:
         """J(q), (5, nv), with X' = J v (eq. 5)."""
         q = self._q(q)
-        return self._point_jacobian_q(q) @ self.drive.S(q)
+        return self.output_kinematics_unchecked(q, np.zeros(self.nv))[1]
 
     def output_jacobian_dot(self, q: object, v: object) -> np.ndarray:
         """dJ/dt at (q, v), (5, nv), exact (no finite difference).
@@ -302,85 +565,42 @@ class MobileManipulator:
         then has d/dt Jp = dJv - [p']x Jw - [p]x dJw. (LOCAL_WORLD_ALIGNED's
         time variation is not d/dt of the point Jacobian.)
         """
-        q, v, qdot = self._qv(q, v)
-        return self._output_kinematics(q, v, qdot)[2]
-
-    def _output_kinematics(
-        self, q: np.ndarray, v: np.ndarray, qdot: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Unchecked X, J and Jdot at (q, v); leaves data.oMi and the joint Jacobians set."""
-        Jq, dJq = self._point_jacobian_q_dot(q, qdot)
-        S = self.drive.S(q)
-        X = np.concatenate([self.data.oMf[self._ee_id].translation, self.data.oMf[self._la_id].translation[:2]])
-        return X, Jq @ S, dJq @ S + Jq @ self.drive.S_dot(q, v)
+        q, v = self._qv(q, v)
+        return self.output_kinematics_unchecked(q, v)[2]
 
     def point_jacobian(self, q: object, joint_id: int, point: object) -> np.ndarray:
-        """Classical Jacobian (3, nq) of the world point ``point`` [m] moving with joint ``joint_id`` at q.
-
-        Multiply by S(q) for the reduced velocities: the point's velocity is J S v.
-        """
+        """(3, nv): the world point ``point`` [m] moving with joint ``joint_id`` has velocity J v at q."""
         q = self._q(q)
-        if not 0 < int(joint_id) < self.model.njoints:
-            raise InputError(f"joint_id must be in 1..{self.model.njoints - 1}, got {joint_id!r}")
-        pin.computeJointJacobians(self.model, self.data, q)
-        return self._point_jacobian(int(joint_id), as_vector("point", point, 3))
-
-    def _point_jacobian(self, joint_id: int, point: np.ndarray) -> np.ndarray:
-        """Unchecked: uses the joint Jacobians of the last kinematics call."""
-        Jw = pin.getJointJacobian(self.model, self.data, joint_id, pin.ReferenceFrame.WORLD)
-        return Jw[:3] - _skew(point) @ Jw[3:]
-
-    def _point_jacobian_q_dot(self, q: np.ndarray, qdot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        pin.computeJointJacobiansTimeVariation(self.model, self.data, q, qdot)
-        pin.updateFramePlacements(self.model, self.data)
-        rows, drows = [], []
-        for fid, n in ((self._ee_id, 3), (self._la_id, 2)):
-            Jw = pin.getFrameJacobian(self.model, self.data, fid, pin.ReferenceFrame.WORLD)
-            dJw = pin.getFrameJacobianTimeVariation(self.model, self.data, fid, pin.ReferenceFrame.WORLD)
-            # The world-frame columns of the root's x and y translations are the
-            # constant unit twists, so their time variation is zero. Pinocchio 4.1
-            # reports a spurious phi_dot term there, because its time variation
-            # ignores the q-dependence of the composite joint's motion subspace
-            # (tests/test_model.py checks Jdot against finite differences).
-            dJw[:, :2] = 0.0
-            p = self.data.oMf[fid].translation
-            Jp = Jw[:3] - _skew(p) @ Jw[3:]
-            pdot = Jp @ qdot
-            dJp = dJw[:3] - _skew(pdot) @ Jw[3:] - _skew(p) @ dJw[3:]
-            rows.append(Jp[:n])
-            drows.append(dJp[:n])
-        return np.vstack(rows), np.vstack(drows)
+        if isinstance(joint_id, bool) or not isinstance(joint_id, (int, np.integer)) or not 0 < int(joint_id) < self.model.njoints:
+            raise InputError(f"joint_id must be an integer in 1..{self.model.njoints - 1}, got {joint_id!r}")
+        pin.computeJointJacobians(self.model, self.data, self.model_configuration(q))
+        return self.joint_jacobian_unchecked(int(joint_id), as_vector("point", point, 3), self.velocity_map(q))
 
     def task_space_dynamics(self, q: object, v: object) -> TaskSpaceDynamics:
-        """Eq. 8 (corrected) at (q, v): M = Mbar J^-1, V = Vbar - Mbar J^-1 Jdot v, G, B."""
-        q, v, qdot = self._qv(q, v)
-        rd = self._reduced(q, v, qdot)
-        _, J, Jdot = self._output_kinematics(q, v, qdot)
-        try:
-            return task_space(rd, J, Jdot, v)
-        except np.linalg.LinAlgError as exc:
-            raise InputError(f"the output Jacobian J is singular at q={q.tolist()}: eq. 8 cannot be formed") from exc
+        """Eq. 8 (corrected) at (q, v): M = Mbar J^-1, V = Vbar - Mbar J^-1 Jdot v, G, B.
+
+        Raises:
+            InputError: if J is not square, or its smallest singular value
+                (wheel columns as rim speed) is below ``SINGULAR_THRESHOLD``.
+        """
+        q, v = self._qv(q, v)
+        X, J, Jdot = self.output_kinematics_unchecked(q, v)
+        if J.shape[0] != J.shape[1]:
+            raise InputError(
+                f"eq. 8 needs a square J: the output has {J.shape[0]} entries and the robot {J.shape[1]} reduced velocities"
+            )
+        scale = np.ones(self.nv)
+        scale[:2] = self.drive.R
+        smin = float(np.linalg.svd(J / scale, compute_uv=False)[-1])
+        if not smin > SINGULAR_THRESHOLD:
+            raise InputError(
+                f"the output Jacobian J is singular at q={q.tolist()} (sigma_min = {smin:.3g}, "
+                f"threshold {SINGULAR_THRESHOLD:g}): eq. 8 cannot be formed"
+            )
+        return task_space(self.reduced_dynamics_unchecked(q, v), J, Jdot, v)
 
 
-def _wheel_geometry(
-    path: Path, robot, full: pin.Model, wheel_ids: list[int], names: Sequence[str]
-) -> tuple[float | None, float]:
-    """Wheel radius (from the wheel links' collision cylinders) and half track."""
-    pr = full.jointPlacements[wheel_ids[0]].translation
-    pl = full.jointPlacements[wheel_ids[1]].translation
-    for i, n in zip(wheel_ids, names):
-        if full.parents[i] != 1:
-            raise DescriptionError(f"wheel joint {n!r} in {path} must be a child of the root link")
-    if abs(pr[0]) > 1e-9 or abs(pl[0]) > 1e-9 or abs(pr[1] + pl[1]) > 1e-9 or pr[1] >= 0.0:
-        raise DescriptionError(
-            f"the wheel joints {list(names)} of {path} must sit at (0, -D) and (0, +D) in the root link frame "
-            f"(P is the axle midpoint), got {pr[:2].tolist()} and {pl[:2].tolist()}"
-        )
-    radius = None
-    for n in names:
-        child = robot.joint_map[n].child
-        for c in list(robot.link_map[child].collisions) + list(robot.link_map[child].visuals):
-            if c.geometry.cylinder is not None:
-                radius = float(c.geometry.cylinder.radius)
-                break
-    return radius, float(pl[1])
+def _spd_solve(A: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """A^-1 b for a symmetric positive-definite A (Cholesky)."""
+    L = np.linalg.cholesky(A)
+    return np.linalg.solve(L.T, np.linalg.solve(L, b))

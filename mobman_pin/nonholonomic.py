@@ -48,17 +48,23 @@ class DifferentialDrive:
         R: wheel radius [m].
         D: distance from the axle midpoint P to each wheel, half the track [m].
         n_arm: number of arm joints after the three base coordinates.
+        signs: (sigma_r, sigma_l), +1 where a positive rate of the wheel joint
+            drives the base forward, -1 where its URDF axis points the other way.
     """
 
     R: float
     D: float
     n_arm: int
+    signs: tuple[float, float] = (1.0, 1.0)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "R", as_positive("wheel radius R", self.R))
         object.__setattr__(self, "D", as_positive("half track D", self.D))
-        if not isinstance(self.n_arm, (int, np.integer)) or self.n_arm < 0:
+        if isinstance(self.n_arm, bool) or not isinstance(self.n_arm, (int, np.integer)) or self.n_arm < 0:
             raise InputError(f"n_arm must be a non-negative integer, got {self.n_arm!r}")
+        if len(self.signs) != 2 or any(s not in (1.0, -1.0) for s in self.signs):
+            raise InputError(f"signs must be two entries of +1 or -1, got {self.signs!r}")
+        object.__setattr__(self, "signs", (float(self.signs[0]), float(self.signs[1])))
 
     @property
     def nq(self) -> int:
@@ -81,10 +87,11 @@ class DifferentialDrive:
         """S(q), (nq, nv), a basis of the null space of A(q): qdot = S v (eq. 3)."""
         c, s = np.cos(q[2]), np.sin(q[2])
         h, k = self.R / 2.0, self.R / (2.0 * self.D)
+        sr, sl = self.signs
         S = np.zeros((self.nq, self.nv))
-        S[0, :2] = h * c
-        S[1, :2] = h * s
-        S[2, 0], S[2, 1] = k, -k
+        S[0, 0], S[0, 1] = h * c * sr, h * c * sl
+        S[1, 0], S[1, 1] = h * s * sr, h * s * sl
+        S[2, 0], S[2, 1] = k * sr, -k * sl
         S[3:, 2:] = np.eye(self.n_arm)
         return S
 
@@ -92,10 +99,11 @@ class DifferentialDrive:
         """dS/dt along qdot = S v, (nq, nv); only the x and y rows vary (with phi)."""
         c, s = np.cos(q[2]), np.sin(q[2])
         h = self.R / 2.0
-        phi_dot = self.R / (2.0 * self.D) * (v[0] - v[1])
+        sr, sl = self.signs
+        phi_dot = self.R / (2.0 * self.D) * (sr * v[0] - sl * v[1])
         Sd = np.zeros((self.nq, self.nv))
-        Sd[0, :2] = -h * s * phi_dot
-        Sd[1, :2] = h * c * phi_dot
+        Sd[0, 0], Sd[0, 1] = -h * s * phi_dot * sr, -h * s * phi_dot * sl
+        Sd[1, 0], Sd[1, 1] = h * c * phi_dot * sr, h * c * phi_dot * sl
         return Sd
 
     def B(self, q: np.ndarray) -> np.ndarray:
@@ -105,10 +113,11 @@ class DifferentialDrive:
         is singular (errata E6). With the row, S^T B = I (virtual work).
         """
         c, s = np.cos(q[2]), np.sin(q[2])
+        sr, sl = self.signs
         B = np.zeros((self.nq, self.nv))
-        B[0, :2] = c / self.R
-        B[1, :2] = s / self.R
-        B[2, 0], B[2, 1] = self.D / self.R, -self.D / self.R
+        B[0, 0], B[0, 1] = sr * c / self.R, sl * c / self.R
+        B[1, 0], B[1, 1] = sr * s / self.R, sl * s / self.R
+        B[2, 0], B[2, 1] = sr * self.D / self.R, -sl * self.D / self.R
         B[3:, 2:] = np.eye(self.n_arm)
         return B
 

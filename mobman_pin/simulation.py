@@ -120,9 +120,7 @@ def rk4_step(robot: MobileManipulator, q: np.ndarray, v: np.ndarray, tau: np.nda
     drive = robot.drive
 
     def f(q_: np.ndarray, v_: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        qd = drive.S(q_) @ v_
-        rd = robot._reduced(q_, v_, qd)
-        return qd, np.linalg.solve(rd.Mbar, rd.Bbar @ tau - rd.Vbar - rd.Gbar)
+        return drive.S(q_) @ v_, robot.forward_dynamics_unchecked(q_, v_, tau)
 
     k1q, k1v = f(q, v)
     k2q, k2v = f(q + 0.5 * dt * k1q, v + 0.5 * dt * k1v)
@@ -141,9 +139,7 @@ class PinocchioEngine:
         return rk4_step(self.robot, q, v, tau, dt)
 
     def energy(self, q: np.ndarray, v: np.ndarray) -> float:
-        robot = self.robot
-        qdot = robot.drive.S(q) @ v
-        return pin.computeKineticEnergy(robot.model, robot.data, q, qdot) + pin.computePotentialEnergy(robot.model, robot.data, q)
+        return self.robot.energy_unchecked(q, v)
 
 
 def simulate(
@@ -199,8 +195,7 @@ def simulate(
             out = controller(q, v)
             tau, X, Xdot, clear, smin = out.tau, out.X, out.Xdot, out.clearance, out.sigma_min
         else:
-            qd = robot.drive.S(q) @ v
-            X, J, _ = robot._output_kinematics(q, v, qd)
+            X, J, _ = robot.output_kinematics_unchecked(q, v)
             tau, Xdot, clear = zero, J @ v, np.full(n_obs, np.inf)
             smin = float(np.linalg.svd(J, compute_uv=False)[-1])
         rec["t"][k], rec["q"][k], rec["v"][k], rec["tau"][k], rec["X"][k] = k * dt, q, v, tau, X

@@ -103,25 +103,20 @@ var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
 
 
 def _full_configurations(run: "Run", times: np.ndarray) -> list[np.ndarray]:
-    """Configurations of the model with wheel joints at ``times``: q and the integrated wheel angles."""
+    """Pinocchio configurations at ``times``: q with the wheels turned by their integrated angles."""
     robot, r = run.robot, run.result
-    full = robot.full_model
     wheel_angle = np.concatenate([np.zeros((1, 2)), np.cumsum(0.5 * (r.v[1:, :2] + r.v[:-1, :2]) * np.diff(r.t)[:, None], axis=0)])
+    wheel_q = [robot.model.joints[robot.model.getJointId(n)] for n in robot.wheel_joints]
     out = []
     for t in times:
         k = min(int(np.searchsorted(r.t, t)), len(r.t) - 1)
-        q = r.q[k]
-        qf = pin.neutral(full)
-        for j in range(1, full.njoints):
-            name, iq = full.names[j], full.joints[j].idx_q
-            if name == "root_joint":
-                qf[iq : iq + 3] = q[:3]
-            elif name in robot.wheel_joints:
-                angle = wheel_angle[k, robot.wheel_joints.index(name)]
-                qf[iq : iq + 2] = np.cos(angle), np.sin(angle)
+        qf = robot.model_configuration(r.q[k])
+        for i, j in enumerate(wheel_q):
+            angle = wheel_angle[k, i]
+            if j.nq == 2:
+                qf[j.idx_q : j.idx_q + 2] = np.cos(angle), np.sin(angle)
             else:
-                jr = robot.model.getJointId(name)
-                qf[iq] = q[robot.model.joints[jr].idx_q]
+                qf[j.idx_q] = angle
         out.append(qf)
     return out
 
@@ -195,7 +190,7 @@ def build_scene(root: Any, run: "Run") -> tuple[Any, Any]:
     root["/Cameras/default/rotated/<object>"].set_property("position", [0.42 * span, 0.5 * span, 0.42 * span])
     root["/Grid"].set_property("visible", False)
     root["/Axes"].set_property("visible", False)
-    viz = MeshcatVisualizer(robot.full_model, robot.visual_model, robot.visual_model)
+    viz = MeshcatVisualizer(robot.model, robot.visual_model, robot.visual_model)
     viz.initViewer(viewer=vis)
     viz.loadViewerModel(rootNodeName="mobman")
     viz.display(_full_configurations(run, np.array([0.0]))[0])

@@ -23,7 +23,7 @@ def printed() -> ClosedFormModel:
 
 def _link_com(robot: MobileManipulator, q: np.ndarray, joint: str) -> np.ndarray:
     """World position of the centre of mass of the body of ``joint``, from Pinocchio."""
-    pin.forwardKinematics(robot.model, robot.data, q)
+    pin.forwardKinematics(robot.model, robot.data, robot.model_configuration(q))
     j = robot.model.getJointId(joint)
     return robot.data.oMi[j].act(robot.model.inertias[j].lever)
 
@@ -222,7 +222,7 @@ def test_E16_eq14_gradient_is_3d_but_X_is_5d(robot):
     """
     q = np.zeros(6)
     q[4:] = 0.5, 0.4
-    JpS = robot.point_jacobian(q, robot.model.getJointId("theta3"), robot.end_effector(q)) @ robot.S(q)
+    JpS = robot.point_jacobian(q, robot.model.getJointId("theta3"), robot.end_effector(q))
     np.testing.assert_allclose(JpS, robot.output_jacobian(q)[:3], atol=1e-14)  # A's rows of J
     F_oi = np.array([1.0, -2.0, 0.5])
     assert (JpS.T @ F_oi).shape == (5,)  # a 3-D force enters the 5-D reduced space through J_p S

@@ -59,15 +59,38 @@ def test_compiled_run_is_the_pinocchio_run(robot):
     np.testing.assert_allclose(b.tau, a.tau, rtol=0, atol=1e-9)
 
 
-def test_compiled_run_with_obstacles(robot):
-    """With the obstacles the whole run agrees to <= 1e-9 (measured 3e-11; the repulsion peaks,
-    |tau| ~ 1e3 N m, and the near-singular passages are where the rounding grows)."""
+def test_compiled_controller_per_query_with_obstacles(robot):
+    """Per query: at 200 states of the Pinocchio run with obstacles, the compiled law gives the same torque.
+
+    Both paths ask coal the same distance queries, so the difference is the
+    closed forms' rounding against Pinocchio's: <= 1e-9 relative to max |tau|.
+    """
+    sc = paper_scenario()
+    a = run_scenario(sc, robot=robot, engine="pinocchio").result
+    ref = build_controller(robot, sc)
+    comp = build_controller(robot, sc, compiled=True)
+    rows = np.linspace(0, len(a.t) - 1, 200).astype(int)
+    pushed = 0
+    for k in rows:
+        x, y = ref(a.q[k], a.v[k]), comp(a.q[k], a.v[k])
+        scale = max(1.0, float(np.abs(x.tau).max()))
+        assert np.abs(y.tau - x.tau).max() <= 1e-9 * scale, k
+        np.testing.assert_array_equal(y.clearance, x.clearance)
+        pushed += bool(np.min(x.clearance) < sc.rho0)
+    assert pushed >= 50  # the comparison covers states where the repulsion acts
+
+
+def test_compiled_run_with_obstacles_same_outcome(robot):
+    """The whole run with obstacles: the same status and step count, clearances within 1e-5 m, |dq| <= 1e-3.
+
+    Not 1e-9 over the run: near-singular passages amplify rounding (a change from
+    LU to Cholesky moves the run by 3e-8), as does coal's own tolerance (1.7e-4).
+    """
     a = run_scenario(paper_scenario(), robot=robot, engine="pinocchio").result
     b = run_scenario(paper_scenario(), robot=robot, engine="compiled").result
     assert a.status == b.status == "converged" and len(a.t) == len(b.t)
-    np.testing.assert_allclose(b.q, a.q, rtol=0, atol=1e-9)
-    np.testing.assert_allclose(b.v, a.v, rtol=0, atol=1e-9 * np.abs(a.v).max())
-    np.testing.assert_allclose(b.clearance, a.clearance, rtol=0, atol=1e-9)
+    assert np.abs(b.q - a.q).max() <= 1e-3
+    np.testing.assert_allclose(b.clearance.min(axis=0), a.clearance.min(axis=0), rtol=0, atol=1e-5)
 
 
 def test_compiled_rollout_is_the_stepwise_run(robot):
@@ -97,15 +120,18 @@ def test_compiled_task_space_and_batch(robot, rng):
     Q = np.array([random_state(rng)[0] for _ in range(50)])
     V, T = rng.normal(size=(50, 5)), rng.normal(size=(50, 5))
     batch = fast.forward_dynamics_batch(Q, V, T, p)
+    compared = 0
     for q, v, tau, vd in zip(Q, V, T, batch):
         ref = robot.forward_dynamics(q, v, tau)
         assert np.abs(vd - ref).max() <= 1e-10 * max(1.0, np.abs(ref).max())
         if np.linalg.svd(robot.output_jacobian(q), compute_uv=False)[-1] < 1e-3:
-            continue
+            continue  # eq. 8 is ill-conditioned there; the relative comparison says nothing
         ts = robot.task_space_dynamics(q, v)
         M, Vv, G = fast.task_space(q, v, p, robot.look_ahead)
         for a, b in ((M, ts.M), (Vv, ts.V), (G, ts.G)):
             assert np.abs(a - b).max() <= 1e-9 * np.abs(b).max()
+        compared += 1
+    assert compared >= 40
 
 
 def test_batch_rollouts_equal_single_rollouts(robot):

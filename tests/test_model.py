@@ -60,7 +60,7 @@ def test_point_jacobian_against_finite_differences(robot, rng):
     local = np.array([0.1, 0.02, -0.03])
 
     def point(q):
-        pin.forwardKinematics(robot.model, robot.data, q)
+        pin.forwardKinematics(robot.model, robot.data, robot.model_configuration(q))
         return robot.data.oMi[j].act(local)
 
     h = 1e-6
@@ -68,8 +68,8 @@ def test_point_jacobian_against_finite_differences(robot, rng):
         q, v, _ = random_state(rng)
         qdot = robot.S(q) @ v
         fd = (point(q + h * qdot) - point(q - h * qdot)) / (2 * h)
-        np.testing.assert_allclose(robot.point_jacobian(q, j, point(q)) @ robot.S(q) @ v, fd, atol=1e-7)
-    with pytest.raises(InputError, match=r"^joint_id must be in 1..4, got 9$"):
+        np.testing.assert_allclose(robot.point_jacobian(q, j, point(q)) @ v, fd, atol=1e-7)
+    with pytest.raises(InputError, match=r"^joint_id must be an integer in 1..6, got 9$"):
         robot.point_jacobian(q, 9, np.zeros(3))
 
 
@@ -212,18 +212,27 @@ def test_from_urdf_missing_joints_and_frames(tmp_path):
     path.write_text(description.default_urdf_path().read_text().replace("left_wheel_joint", "port_wheel_joint"))
     with pytest.raises(DescriptionError) as err:
         MobileManipulator.from_urdf(path)
-    assert str(err.value).startswith(f"URDF file {path} has no joint(s) ['left_wheel_joint']; its joints are")
+    assert str(err.value) == (
+        f"URDF file {path} has no joint 'left_wheel_joint'; its movable joints are "
+        "['right_wheel_joint', 'port_wheel_joint', 'theta1', 'theta2', 'theta3']"
+    )
     with pytest.raises(DescriptionError) as err:
         MobileManipulator.from_urdf(description.default_urdf_path(), ee_frame="gripper")
     assert "has no frame 'gripper' for the end effector" in str(err.value)
 
 
-def test_from_urdf_asymmetric_wheels(tmp_path):
+def test_from_urdf_asymmetric_wheels_put_P_at_their_midpoint(tmp_path, robot):
+    """Wheels at y = -0.25 and +0.30: P is their midpoint, D = 0.275, and q's (x, y) is that P."""
     path = tmp_path / "skew.urdf"
-    text = description.default_urdf_path().read_text().replace('xyz="0 0.25 0"', 'xyz="0 0.3 0"')
-    path.write_text(text)
-    with pytest.raises(DescriptionError, match=r"must sit at \(0, -D\) and \(0, \+D\)"):
-        MobileManipulator.from_urdf(path)
+    path.write_text(description.default_urdf_path().read_text().replace('xyz="0 0.25 0"', 'xyz="0 0.3 0"'))
+    skew = MobileManipulator.from_urdf(path, look_ahead=0.2)
+    assert skew.drive.D == pytest.approx(0.275, abs=1e-15)
+    q = np.array([0.3, -0.2, 0.4, 1.0, 0.5, -0.7])
+    # the arm sits 0.025 m to the right of the new P: shift the paper robot's P by that, in the heading frame
+    offset = np.array([np.sin(q[2]), -np.cos(q[2])]) * 0.025
+    q_paper = q.copy()
+    q_paper[:2] += offset
+    np.testing.assert_allclose(skew.end_effector(q), robot.end_effector(q_paper), rtol=0, atol=1e-14)
 
 
 def test_mujoco_agrees_on_the_same_urdf(robot, rng):

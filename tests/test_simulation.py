@@ -100,8 +100,7 @@ def test_local_minimum_at_rest(robot):
     """A robot that does not move at all, away from its goal, is at rest: detected after stall_time."""
 
     def idle(q, v):
-        qd = robot.S(q) @ v
-        X, J, _ = robot._output_kinematics(q, v, qd)
+        X, J, _ = robot.output_kinematics_unchecked(q, v)
         return ControlOutput(robot.reduced_dynamics(q, v).Gbar, X, J @ v, np.zeros(0), 1.0, 0.0)
 
     X_d = robot.output(Q0) + 1.0
@@ -115,8 +114,7 @@ def test_divergence_detected(robot, bad, expected):
 
     def controller(q, v):
         calls.append(1)
-        qd = robot.S(q) @ v
-        X, J, _ = robot._output_kinematics(q, v, qd)
+        X, J, _ = robot.output_kinematics_unchecked(q, v)
         tau = np.zeros(5) if len(calls) <= 5 else np.full(5, bad)
         return ControlOutput(tau, X, J @ v, np.zeros(0), 1.0, 0.0)
 

@@ -116,21 +116,19 @@ class PotentialFieldController:
     def __call__(self, q: np.ndarray, v: np.ndarray) -> ControlOutput:
         """The torque at state (q, v) (unchecked: the simulation's hot path)."""
         robot = self.robot
-        S = robot.drive.S(q)
-        qdot = S @ v
-        X, J, Jdot = robot._output_kinematics(q, v, qdot)  # also sets the joint placements and Jacobians
+        X, J, Jdot = robot.output_kinematics_unchecked(q, v)  # also sets the joint placements and Jacobians
         Xdot = J @ v
-        gamma, F_extra, clearance = self.repulsion(q, X, S)
+        gamma, F_extra, clearance = self.repulsion(q, X)
         F = self.attractive.force(X, Xdot) + F_extra
         vdot_des, smin, lam = self.inverse.solve(J, F - Jdot @ v, self._scale)
-        rd = robot._reduced(q, v, qdot)
+        rd = robot.reduced_dynamics_unchecked(q, v)
         rhs = rd.Mbar @ vdot_des + rd.Vbar + gamma
         if self.law == "corrected":
             rhs = rhs + rd.Gbar
         tau = np.linalg.solve(rd.Bbar, rhs)
         return ControlOutput(tau, X, Xdot, clearance, smin, lam)
 
-    def repulsion(self, q: np.ndarray, X: np.ndarray, S: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def repulsion(self, q: np.ndarray, X: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The obstacles' share at q: (Gamma_rep (nv,) [N m], F on X (nv,) [m/s^2], clearances [m]).
 
         Needs the joint placements and Jacobians of q on ``robot.data``
@@ -162,9 +160,12 @@ class PotentialFieldController:
                     w[3] += r[1] * f[2] - r[2] * f[1]  # r x f
                     w[4] += r[2] * f[0] - r[0] * f[2]
                     w[5] += r[0] * f[1] - r[1] * f[0]
-            for joint in np.flatnonzero(np.any(wrench != 0.0, axis=1)):
-                Jw = pin.getJointJacobian(robot.model, robot.data, int(joint), pin.ReferenceFrame.WORLD)
-                gamma += S.T @ (Jw.T @ wrench[joint])
+            loaded = np.flatnonzero(np.any(wrench != 0.0, axis=1))
+            if len(loaded):
+                E = robot.velocity_map(q)
+                for joint in loaded:
+                    Jw = pin.getJointJacobian(robot.model, robot.data, int(joint), pin.ReferenceFrame.WORLD)
+                    gamma += E.T @ (Jw.T @ wrench[joint])
         else:
             base = np.array([X[3], X[4], 0.0])
             for obs in self.obstacles:
@@ -177,8 +178,7 @@ class PotentialFieldController:
 
 def _base_radius(robot: MobileManipulator) -> float:
     """Radius of the circle about the base point that holds the base's geometry (paper mode)."""
-    q = pin.neutral(robot.model)
-    pin.forwardKinematics(robot.model, robot.data, q)
+    pin.forwardKinematics(robot.model, robot.data, robot.model_configuration(np.zeros(robot.nq)))
     gd = robot.collision_model.createData()
     pin.updateGeometryPlacements(robot.model, robot.data, robot.collision_model, gd)
     r = 0.0

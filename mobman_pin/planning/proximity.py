@@ -69,7 +69,7 @@ class RobotProximity:
         """
         model, data = self.robot.model, self.robot.data
         if update_kinematics:
-            pin.forwardKinematics(model, data, q)
+            pin.forwardKinematics(model, data, self.robot.model_configuration(q))
         pin.updateGeometryPlacements(model, data, self.geom_model, self.geom_data)
         placements = [(M.rotation, M.translation) for M in self.geom_data.oMg]
         centers = np.array([R @ c + t for (R, t), c in zip(placements, self._link_centers)])
