@@ -26,14 +26,16 @@ from mobman_pin.verify import random_state  # noqa: E402
 
 
 def naive_reduced_step(robot: MobileManipulator, q, v, tau):
-    """The textbook glue: crba + nle, S^T M S, np.linalg.solve (with Sdot v through M)."""
-    S = robot.drive.S(q)
-    qd = S @ v
-    M = pin.crba(robot.model, robot.data, q)
+    """The textbook glue: crba + nle, E^T M E, np.linalg.solve (with Edot v through M).
+
+    E = velocity_map(q) is S(q) with the wheel rates added (the wheels are bodies).
+    """
+    qm, E = robot.model_configuration(q), robot.velocity_map(q)
+    M = pin.crba(robot.model, robot.data, qm)
     M = np.triu(M) + np.triu(M, 1).T
-    h = pin.nonLinearEffects(robot.model, robot.data, q, qd)
-    a = robot.drive.S_dot(q, v) @ v
-    return np.linalg.solve(S.T @ M @ S, tau - S.T @ (h + M @ a))
+    h = pin.nonLinearEffects(robot.model, robot.data, qm, E @ v)
+    a = robot.velocity_map_dot(q, v) @ v
+    return np.linalg.solve(E.T @ M @ E, tau - E.T @ (h + M @ a))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -52,6 +54,7 @@ def main(argv: list[str] | None = None) -> int:
     q, v, tau = states[0]
     qd = robot.S(q) @ v
     model, data = robot.model, robot.data
+    qm, vm = robot.model_configuration(q), robot.velocity_map(q) @ v  # Pinocchio's own coordinates
 
     try:
         from mobman_pin import fast
@@ -69,10 +72,10 @@ def main(argv: list[str] | None = None) -> int:
 
     # name -> (term, callable(q, v, tau) -> value comparable with the Pinocchio API, call for timing)
     impl: dict[str, tuple[str, object, object]] = {
-        "pinocchio crba": ("M", None, lambda: pin.crba(model, data, q)),
-        "pinocchio rnea": ("V+G", None, lambda: pin.rnea(model, data, q, qd, qd)),
-        "pinocchio nonLinearEffects": ("V+G", None, lambda: pin.nonLinearEffects(model, data, q, qd)),
-        "pinocchio aba": ("full v'", None, lambda: pin.aba(model, data, q, qd, qd)),
+        "pinocchio crba": ("M", None, lambda: pin.crba(model, data, qm)),
+        "pinocchio rnea": ("V+G", None, lambda: pin.rnea(model, data, qm, vm, vm)),
+        "pinocchio nonLinearEffects": ("V+G", None, lambda: pin.nonLinearEffects(model, data, qm, vm)),
+        "pinocchio aba": ("full v'", None, lambda: pin.aba(model, data, qm, vm, vm)),
         "API mass_matrix": ("M", lambda q, v, t: robot.mass_matrix(q), lambda: robot.mass_matrix(q)),
         "API nonlinear_effects": ("V+G", lambda q, v, t: robot.nonlinear_effects(q, robot.S(q) @ v), lambda: robot.nonlinear_effects(q, qd)),
         "naive glue reduced step": ("v'", lambda q, v, t: naive_reduced_step(robot, q, v, t), lambda: naive_reduced_step(robot, q, v, tau)),

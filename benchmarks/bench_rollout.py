@@ -44,7 +44,6 @@ class NaiveController:
         r, c = self.robot, self.ref
         X, J, Jdot = r.output(q), r.output_jacobian(q), r.output_jacobian_dot(q, v)
         rd = r.reduced_dynamics(q, v)
-        S = r.S(q)
         Xdot = J @ v
         pairs = c.proximity.pairs(q)  # all 12 pairs, kinematics again
         gamma = np.zeros(5)
@@ -52,7 +51,7 @@ class NaiveController:
             if p.distance < c.firas.rho0:
                 d = p.robot_point - p.obstacle_point
                 f = c.firas.force(p.distance, d / np.linalg.norm(d))
-                gamma += (r.point_jacobian(q, p.joint, p.robot_point) @ S).T @ f
+                gamma += r.point_jacobian(q, p.joint, p.robot_point).T @ f
         F = c.attractive.force(X, Xdot)
         vdot, smin, lam = c.inverse.solve(J, F - Jdot @ v, c._scale)
         tau = np.linalg.solve(rd.Bbar, rd.Mbar @ vdot + rd.Vbar + rd.Gbar + gamma)
@@ -118,7 +117,7 @@ def main(argv: list[str] | None = None) -> int:
     att = build_controller(robot, sc.replace(obstacles=())).attractive
     n = int(round(duration / sc.dt))
     args = (sc.q_start, np.zeros(5), n, sc.dt, att.X_d, att.kp, att.kv, 0.03, 0.03, robot.look_ahead,
-            tuple(robot.params.as_dict().values()), True)  # fmt: skip
+            robot.params.as_tuple(), True)  # fmt: skip
     fast.rollout(*args)
     walls = []
     for _ in range(3):
@@ -159,7 +158,7 @@ def main(argv: list[str] | None = None) -> int:
     n_steps = int(round(sweep_duration / sc.dt))
     X_d_all = np.tile(att.X_d, (n_sweep, 1))
     Q0, V0 = np.tile(sc.q_start, (n_sweep, 1)), np.zeros((n_sweep, 5))
-    p = tuple(robot.params.as_dict().values())
+    p = robot.params.as_tuple()
     fast.rollout_batch(Q0[:2], V0[:2], 10, sc.dt, X_d_all[:2], kps[:2], kps[:2], 0.03, 0.03, robot.look_ahead, p, True)
     t0 = time.perf_counter()
     fast.rollout_batch(Q0, V0, n_steps, sc.dt, X_d_all, kps, kps, 0.03, 0.03, robot.look_ahead, p, True)

@@ -26,18 +26,10 @@ import pinocchio as pin
 sys.path.insert(0, str(Path(__file__).parent))
 from _timing import machine, per_call, table, write_json  # noqa: E402
 
-from mobman_pin import DifferentialDrive, MobileManipulator  # noqa: E402
-from mobman_pin.nonholonomic import project  # noqa: E402
+from mobman_pin import MobileManipulator  # noqa: E402
 from mobman_pin.pipeline import build_controller  # noqa: E402
 from mobman_pin.planning.obstacles import Box, Cylinder, ScannedObstacle, Sphere  # noqa: E402
 from mobman_pin.scenario import paper_scenario  # noqa: E402
-
-
-def _planar_root():
-    root = pin.JointModelComposite(3)
-    for j in (pin.JointModelPX(), pin.JointModelPY(), pin.JointModelRZ()):
-        root.addJoint(j)
-    return root
 
 
 def dof_scaling(n: int, repeats: int) -> list[dict]:
@@ -65,26 +57,20 @@ def dof_scaling(n: int, repeats: int) -> list[dict]:
             return np.linalg.solve(M, tau - pin.nonLinearEffects(model, data, q, v))
 
         rows.append({"robot": name, "nv_full": model.nv, "nv_reduced": model.nv, **per_call(step, n, repeats)})
-    # TIAGo: planar root at base_footprint, wheels (and other unbounded joints) locked, projected through S
-    tiago = erd.load("tiago_no_hand")
-    full = pin.buildModelFromUrdf(tiago.urdf, _planar_root())
-    lock = [j for j in range(1, full.njoints) if full.joints[j].nq != full.joints[j].nv]
-    model = pin.buildReducedModel(full, lock, pin.neutral(full))
-    data = model.createData()
-    drive = DifferentialDrive(R=0.0985, D=0.2022, n_arm=model.nv - 3)  # TIAGo's wheel radius and half track
-    q = pin.neutral(model)
-    v, tau = np.full(drive.nv, 0.1), np.full(drive.nv, 0.1)
+    # the named mobile manipulators: the package API (wheels as bodies, projected through S)
+    import warnings
 
-    def projected(model=model, data=data, q=q, v=v, tau=tau):
-        S = drive.S(q)
-        qd = S @ v
-        M = pin.crba(model, data, q)
-        M = np.triu(M) + np.triu(M, 1).T
-        G = pin.computeGeneralizedGravity(model, data, q).copy()
-        rd = project(M, pin.rnea(model, data, q, qd, drive.S_dot(q, v) @ v) - G, G, S, drive.B(q))
-        return np.linalg.solve(rd.Mbar, rd.Bbar @ tau - rd.Vbar - rd.Gbar)
+    from mobman_pin import robots
 
-    rows.append({"robot": "tiago_no_hand (projected)", "nv_full": model.nv, "nv_reduced": drive.nv, **per_call(projected, n, repeats)})
+    for name in ("tiago", "stretch", "albert"):
+        if not robots.available()[name]:
+            continue
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            r = robots.load(name)
+        qh, vh, th = robots.home(r), np.full(r.nv, 0.1), np.full(r.nv, 0.1)
+        rows.append({"robot": f"{name} (projected)", "nv_full": r.model.nv, "nv_reduced": r.nv,
+                     **per_call(lambda r=r, qh=qh, vh=vh, th=th: r.forward_dynamics(qh, vh, th), n, repeats)})  # fmt: skip
     return rows
 
 
@@ -105,13 +91,12 @@ def obstacle_scaling(quick: bool, n: int, repeats: int) -> tuple[list[dict], lis
             )
         obstacles[0] = Sphere(center=np.array([3.3, 2.4, 0.5]), radius=0.2)  # one always near the robot
         ctrl = build_controller(robot, sc.replace(obstacles=tuple(obstacles)))
-        pin.computeJointJacobians(robot.model, robot.data, q)
+        qm = robot.model_configuration(q)
         X = robot.output(q)
-        S = robot.S(q)
 
         def repel(ctrl=ctrl):
-            pin.computeJointJacobians(robot.model, robot.data, q)
-            return ctrl.repulsion(q, X, S)
+            pin.computeJointJacobians(robot.model, robot.data, qm)
+            return ctrl.repulsion(q, X)
 
         prims.append({"obstacles": k, **per_call(repel, max(10, n // k), repeats)})
     scans = []
@@ -122,11 +107,11 @@ def obstacle_scaling(quick: bool, n: int, repeats: int) -> tuple[list[dict], lis
         scan = ScannedObstacle(ball, sensor=[0.0, 0.0, 0.8], resolution=res)
         build = time.perf_counter() - t0
         ctrl = build_controller(robot, sc.replace(obstacles=(scan,)))
-        X, S = robot.output(q), robot.S(q)
+        X, qm = robot.output(q), robot.model_configuration(q)
 
         def repel(ctrl=ctrl):
-            pin.computeJointJacobians(robot.model, robot.data, q)
-            return ctrl.repulsion(q, X, S)
+            pin.computeJointJacobians(robot.model, robot.data, qm)
+            return ctrl.repulsion(q, X)
 
         scans.append({"points": len(scan.points), "triangles": len(scan.triangles), "build_s": build,
                       **per_call(repel, 20 if len(scan.points) < 1e5 else 3, 3)})  # fmt: skip

@@ -25,6 +25,9 @@ except ImportError as exc:  # pragma: no cover
     raise DependencyError("the compiled path needs numba: pip install 'mobman-pin[fast]' (or pip install numba)") from exc
 
 from .closed_form import _generated as gen
+from .params import PARAM_INDEX
+
+_M_W = PARAM_INDEX["m_w"]
 
 _jit = nb.njit(cache=True, fastmath=False)
 
@@ -106,6 +109,9 @@ def reduced(q, v, p):
     Sdv[1] = rim * c * phid
     Vp = coriolis(q, qd, p) + M[:, 0] * Sdv[0] + M[:, 1] * Sdv[1]
     Mbar, Vbar = _project(M, Vp, c, s, R, D)
+    spin = 0.5 * p[_M_W] * R * R  # each wheel's spin inertia, on its own rate only
+    Mbar[0, 0] += spin
+    Mbar[1, 1] += spin
     G = gravity(q, p)
     return Mbar, Vbar, _project(M, G, c, s, R, D)[1]
 
@@ -262,9 +268,10 @@ def forward_dynamics_batch(Q, V, T, p):
 
 @_jit
 def energy(q, v, p):
-    """T + U [J] at qdot = S v."""
+    """T + U [J] at qdot = S v, the wheels' spin included."""
     qd = S(q, p[0], p[1]) @ v
-    return kinetic_energy(q, qd, p) + potential_energy(q, p)
+    spin = 0.5 * p[_M_W] * p[0] * p[0]
+    return kinetic_energy(q, qd, p) + 0.5 * spin * (v[0] * v[0] + v[1] * v[1]) + potential_energy(q, p)
 
 
 @_jit
@@ -313,7 +320,7 @@ def rollout_batch(Q0, V0, n_steps, dt, X_d, kp, kv, epsilon, lambda_max, L, p, w
 def _check_paper_robot(robot) -> tuple:
     if robot.params is None:
         raise InputError("the compiled engine holds the paper robot's closed forms only; build the robot with MobileManipulator.from_params")
-    return tuple(robot.params.as_dict().values())
+    return robot.params.as_tuple()
 
 
 class CompiledController(PotentialFieldController):

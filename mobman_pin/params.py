@@ -12,6 +12,12 @@ Geometry (see the README's conventions):
   D the distance between the wheels, but its S(q) (eq. 3) needs half of it
   (errata E7).
 * ``r_i`` is the distance from the proximal end of link i to its centre of mass.
+* The wheels are massless by default, as in the paper. With ``m_w > 0`` each
+  wheel is a uniform solid cylinder of radius R and width ``WHEEL_WIDTH_RATIO * R``
+  (the xacro's): spin inertia m_w R^2 / 2, diametral m_w (3 R^2 + w^2) / 12.
+
+The order of the fields is the order of the parameter tuple ``p`` that the
+generated closed forms and the compiled engine take (:data:`PARAM_ORDER`).
 """
 
 from __future__ import annotations
@@ -26,6 +32,8 @@ from .exceptions import ParameterError
 _LENGTHS = ("R", "D", "l1", "l2", "l3")
 _MASSES = ("m0", "m1", "m2", "m3")
 _INERTIAS = ("J0", "J1", "J2", "J3")
+#: wheel width / wheel radius of the paper robot's wheels (the xacro's)
+WHEEL_WIDTH_RATIO = 0.4
 
 
 @dataclass(frozen=True)
@@ -43,6 +51,7 @@ class PaperParams:
         J0: platform yaw inertia about C [kg m^2]; J1: link 1 yaw inertia about
             its axis [kg m^2]; J2, J3: isotropic inertias of links 2 and 3 about
             their centres of mass [kg m^2] (eq. 19 is exact only then).
+        m_w: mass of each wheel [kg] (>= 0; 0, massless, is the paper's model).
         g: gravitational acceleration [m/s^2], acting along -z.
     """
 
@@ -63,6 +72,7 @@ class PaperParams:
     J1: float = 0.02
     J2: float = 0.05
     J3: float = 0.02
+    m_w: float = 0.0
     g: float = 9.81
 
     def __post_init__(self) -> None:
@@ -80,6 +90,7 @@ class PaperParams:
         for name in _INERTIAS:
             _require(getattr(self, name) > 0.0, name, getattr(self, name), "an inertia > 0 [kg m^2]")
         _require(self.d >= 0.0, "d", self.d, "a distance >= 0 [m] from P forward to C")
+        _require(self.m_w >= 0.0, "m_w", self.m_w, "a wheel mass >= 0 [kg]")
         _require(self.g >= 0.0, "g", self.g, "a gravitational acceleration >= 0 [m/s^2]")
         for i in (1, 2, 3):
             r, l = getattr(self, f"r{i}"), getattr(self, f"l{i}")
@@ -107,10 +118,30 @@ class PaperParams:
         """The parameters as an ordered ``{symbol: value}`` dict."""
         return {f.name: getattr(self, f.name) for f in fields(self)}
 
+    def as_tuple(self) -> tuple[float, ...]:
+        """The parameter tuple ``p`` of the closed forms and the compiled engine, in :data:`PARAM_ORDER`."""
+        return tuple(getattr(self, n) for n in PARAM_ORDER)
+
     @property
     def total_mass(self) -> float:
-        """M0 = m0 + m1 + m2 + m3 [kg] (appendix)."""
-        return self.m0 + self.m1 + self.m2 + self.m3
+        """M0 = m0 + m1 + m2 + m3 + 2 m_w [kg] (appendix, with the wheels)."""
+        return self.m0 + self.m1 + self.m2 + self.m3 + 2.0 * self.m_w
+
+    @property
+    def wheel_spin_inertia(self) -> float:
+        """Each wheel's moment of inertia about its axle, m_w R^2 / 2 [kg m^2]."""
+        return 0.5 * self.m_w * self.R**2
+
+    @property
+    def wheel_diametral_inertia(self) -> float:
+        """Each wheel's moment of inertia about a diameter, m_w (3 R^2 + w^2) / 12 [kg m^2]."""
+        return self.m_w * (3.0 * self.R**2 + (WHEEL_WIDTH_RATIO * self.R) ** 2) / 12.0
+
+
+#: the order of the parameter tuple ``p`` (the dataclass's field order), defined once
+PARAM_ORDER: tuple[str, ...] = tuple(f.name for f in fields(PaperParams))
+#: index of each parameter in ``p``
+PARAM_INDEX: dict[str, int] = {n: i for i, n in enumerate(PARAM_ORDER)}
 
 
 def _require(ok: bool, name: str, value: float, expected: str) -> None:

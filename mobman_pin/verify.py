@@ -51,8 +51,8 @@ def relative_error(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.max(np.abs(a - b))) / scale if scale > 0 else float(np.max(np.abs(a)))
 
 
-def random_params(rng: np.random.Generator) -> PaperParams:
-    """A physically valid random parameter set (lengths 0.1-1.5 m, masses 0.5-50 kg)."""
+def random_params(rng: np.random.Generator, wheel_mass: bool = False) -> PaperParams:
+    """A physically valid random parameter set (lengths 0.1-1.5 m, masses 0.5-50 kg; m_w 0.2-10 kg if ``wheel_mass``)."""
     l1, l2, l3 = rng.uniform(0.1, 1.5, 3)
     return PaperParams(
         R=rng.uniform(0.03, 0.4), D=rng.uniform(0.1, 0.8), d=rng.uniform(0.02, 0.6),
@@ -60,7 +60,7 @@ def random_params(rng: np.random.Generator) -> PaperParams:
         r1=l1 * rng.uniform(0.05, 1.0), r2=l2 * rng.uniform(0.05, 1.0), r3=l3 * rng.uniform(0.05, 1.0),
         m0=rng.uniform(5.0, 50.0), m1=rng.uniform(0.5, 10.0), m2=rng.uniform(0.5, 10.0), m3=rng.uniform(0.5, 10.0),
         J0=rng.uniform(0.05, 3.0), J1=rng.uniform(0.005, 0.5), J2=rng.uniform(0.005, 0.5), J3=rng.uniform(0.005, 0.5),
-        g=rng.uniform(0.0, 12.0),
+        g=rng.uniform(0.0, 12.0), m_w=rng.uniform(0.2, 10.0) if wheel_mass else 0.0,
     )  # fmt: skip
 
 
@@ -73,11 +73,12 @@ def random_state(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.n
 def compare(n_param_sets: int = 5, states_per_set: int = 250, seed: int = 2005) -> dict[str, float]:
     """Worst relative error per term, Pinocchio against the corrected closed forms.
 
-    The first parameter set is the default; the others are random. Every
-    other set uses a look-ahead point different from C.
+    The first parameter set is the default; the others are random, every
+    other one with massive wheels (m_w > 0). Every other set uses a
+    look-ahead point different from C.
     """
     rng = np.random.default_rng(seed)
-    sets = [PaperParams()] + [random_params(rng) for _ in range(n_param_sets - 1)]
+    sets = [PaperParams()] + [random_params(rng, wheel_mass=i % 2 == 1) for i in range(1, n_param_sets)]
     worst: dict[str, float] = {}
     for i, p in enumerate(sets):
         look = None if i % 2 == 0 else 0.5 * p.d + 0.3

@@ -16,6 +16,7 @@ BENCH = Path(__file__).resolve().parent.parent / "benchmarks"
     ("bench_dynamics.py", {"machine", "per_call", "batch_states_per_s"}),
     ("bench_rollout.py", {"machine", "scenario", "batch"}),
     ("bench_scaling.py", {"machine", "dof", "primitives", "scans"}),
+    ("bench_robots.py", {"machine", "robots"}),
 ])  # fmt: skip
 def test_quick_benchmark_writes_json(tmp_path, script, keys):
     pytest.importorskip("numba")

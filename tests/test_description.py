@@ -48,11 +48,31 @@ def test_inertias_physically_valid():
     import yourdfpy
 
     robot = yourdfpy.URDF.load(str(description.default_urdf_path()), load_meshes=False)
+    checked = 0
     for link in robot.robot.links:
-        if link.inertial is None:
+        if link.inertial is None or link.name.endswith("_wheel"):
             continue
         I1, I2, I3 = np.sort(np.linalg.eigvalsh(link.inertial.inertia))
         assert I1 > 0 and I1 + I2 >= I3, link.name
+        checked += 1
+    assert checked == 4  # the platform and links 1-3
+
+
+def test_wheels_say_their_mass_to_every_tool(tmp_path):
+    """m_w = 0: each wheel has an explicit zero <inertial> (no tool infers 1.26 kg from its cylinder);
+    m_w > 0: the inertia of a uniform solid cylinder of radius R and width 0.4 R about its axle (link y)."""
+    import yourdfpy
+
+    for m_w in (0.0, 2.0):
+        path = tmp_path / f"mw{m_w}.urdf"
+        path.write_text(description.render(PaperParams(m_w=m_w)))
+        urdf = yourdfpy.URDF.load(str(path), load_meshes=False)
+        for side in ("right", "left"):
+            inertial = urdf.link_map[f"{side}_wheel"].inertial
+            assert inertial is not None and inertial.mass == m_w
+            R, w = 0.1, 0.04
+            expected = np.diag([m_w * (3 * R * R + w * w) / 12, m_w * R * R / 2, m_w * (3 * R * R + w * w) / 12])
+            np.testing.assert_allclose(inertial.inertia, expected, rtol=1e-12, atol=0)
 
 
 def test_mujoco_loads_the_urdf():

@@ -43,7 +43,7 @@ def test_compiled_law_matches_the_controller(robot, rng):
     for _ in range(100):
         q, v, _ = random_state(rng)
         out = ref(q, v)
-        tau, X, Xdot, smin, lam = fast.torque_law(q, v, zero, zero, att.X_d, att.kp, att.kv, inv.epsilon, inv.lambda_max, robot.look_ahead, tuple(robot.params.as_dict().values()), True)
+        tau, X, Xdot, smin, lam = fast.torque_law(q, v, zero, zero, att.X_d, att.kp, att.kv, inv.epsilon, inv.lambda_max, robot.look_ahead, robot.params.as_tuple(), True)
         np.testing.assert_allclose(tau, out.tau, rtol=1e-9, atol=1e-9 * max(1.0, np.max(np.abs(out.tau))))
         assert smin == pytest.approx(out.sigma_min, rel=1e-9) and lam == pytest.approx(out.damping, abs=1e-12)
 
@@ -100,7 +100,7 @@ def test_compiled_rollout_is_the_stepwise_run(robot):
     att = build_controller(robot, sc).attractive
     q, v, tau, X, Xdot, smin, energy = fast.rollout(
         sc.q_start, np.zeros(5), len(ref.t) - 1, sc.dt, att.X_d, att.kp, att.kv, 0.03, 0.03, robot.look_ahead,
-        tuple(robot.params.as_dict().values()), True,
+        robot.params.as_tuple(), True,
     )  # fmt: skip
     np.testing.assert_array_equal(q, ref.q)
     np.testing.assert_array_equal(tau, ref.tau)
@@ -116,7 +116,7 @@ def test_compiled_engine_needs_the_paper_robot():
 
 
 def test_compiled_task_space_and_batch(robot, rng):
-    p = tuple(robot.params.as_dict().values())
+    p = robot.params.as_tuple()
     Q = np.array([random_state(rng)[0] for _ in range(50)])
     V, T = rng.normal(size=(50, 5)), rng.normal(size=(50, 5))
     batch = fast.forward_dynamics_batch(Q, V, T, p)
@@ -135,7 +135,7 @@ def test_compiled_task_space_and_batch(robot, rng):
 
 
 def test_batch_rollouts_equal_single_rollouts(robot):
-    p = tuple(robot.params.as_dict().values())
+    p = robot.params.as_tuple()
     sc = paper_scenario()
     X_d = np.array([robot.output(sc.q_goal)] * 3)
     kp = np.array([1.0, 2.0, 3.0])

@@ -12,8 +12,24 @@ from mobman_pin import PaperParams, ParameterError
 def test_defaults_valid_and_si():
     p = PaperParams()
     assert p.total_mass == pytest.approx(p.m0 + p.m1 + p.m2 + p.m3)
-    assert list(p.as_dict()) == "R D d l1 l2 l3 r1 r2 r3 m0 m1 m2 m3 J0 J1 J2 J3 g".split()
+    assert list(p.as_dict()) == "R D d l1 l2 l3 r1 r2 r3 m0 m1 m2 m3 J0 J1 J2 J3 m_w g".split()
     assert all(isinstance(v, float) for v in p.as_dict().values())
+
+
+def test_parameter_tuple_order_is_the_generated_code_order():
+    """p's order is defined once (PARAM_ORDER); the generated closed forms unpack the same order."""
+    from mobman_pin.closed_form import _generated
+    from mobman_pin.params import PARAM_ORDER
+
+    assert _generated.PARAMS == PARAM_ORDER
+    p = PaperParams(R=0.11, m_w=1.5)
+    assert p.as_tuple()[PARAM_ORDER.index("R")] == 0.11 and p.as_tuple()[PARAM_ORDER.index("m_w")] == 1.5
+
+
+def test_wheel_mass_validated():
+    with pytest.raises(ParameterError) as err:
+        PaperParams(m_w=-1.0)
+    assert str(err.value) == "parameter m_w=-1.0 is invalid: expected a wheel mass >= 0 [kg]"
 
 
 def test_frozen():

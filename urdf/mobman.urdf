@@ -10,7 +10,9 @@
     link2      pitches about -y at height l1 (theta2 > 0 raises the link).
     link3      pitches about -y at l2 along link 2.
     A          the end effector, at l3 along link 3.
-  The wheels are massless (as in the paper); the dynamic model locks their joints.
+  The wheels are massless by default (m_w = 0, as in the paper): each wheel link then
+  carries an explicit zero <inertial>, so that no tool infers a mass from its cylinder.
+  With m_w > 0 each wheel is a uniform solid cylinder of radius R and width 0.4 R.
   Only the yaw inertias of the platform (J0) and of link 1 (J1) enter the planar
   dynamics; their other moments are chosen to satisfy the triangle inequality.
   Links 2 and 3 have isotropic inertia J2*I and J3*I about their centres of mass.
@@ -58,6 +60,12 @@
     </collision>
   </link>
   <link name="right_wheel">
+    <!-- massless wheel (PaperParams.m_w = 0, the paper's model) -->
+    <inertial>
+      <origin rpy="0 0 0" xyz="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
     <visual>
       <origin rpy="1.5707963267948966 0 0" xyz="0 0 0"/>
       <geometry>
@@ -87,6 +95,12 @@
     <axis xyz="0 1 0"/>
   </joint>
   <link name="left_wheel">
+    <!-- massless wheel (PaperParams.m_w = 0, the paper's model) -->
+    <inertial>
+      <origin rpy="0 0 0" xyz="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
     <visual>
       <origin rpy="1.5707963267948966 0 0" xyz="0 0 0"/>
       <geometry>

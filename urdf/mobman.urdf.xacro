@@ -10,7 +10,9 @@
     link2      pitches about -y at height l1 (theta2 > 0 raises the link).
     link3      pitches about -y at l2 along link 2.
     A          the end effector, at l3 along link 3.
-  The wheels are massless (as in the paper); the dynamic model locks their joints.
+  The wheels are massless by default (m_w = 0, as in the paper): each wheel link then
+  carries an explicit zero <inertial>, so that no tool infers a mass from its cylinder.
+  With m_w > 0 each wheel is a uniform solid cylinder of radius R and width 0.4 R.
   Only the yaw inertias of the platform (J0) and of link 1 (J1) enter the planar
   dynamics; their other moments are chosen to satisfy the triangle inequality.
   Links 2 and 3 have isotropic inertia J2*I and J3*I about their centres of mass.
@@ -36,6 +38,7 @@
   <xacro:arg name="J1" default="0.02"/>
   <xacro:arg name="J2" default="0.05"/>
   <xacro:arg name="J3" default="0.02"/>
+  <xacro:arg name="m_w" default="0.0"/>
 
   <xacro:property name="R" value="$(arg R)"/>
   <xacro:property name="D" value="$(arg D)"/>
@@ -44,6 +47,7 @@
   <xacro:property name="l2" value="$(arg l2)"/>
   <xacro:property name="l3" value="$(arg l3)"/>
   <xacro:property name="J0" value="$(arg J0)"/>
+  <xacro:property name="m_w" value="$(arg m_w)"/>
 
   <!-- Visual-only dimensions, derived from the symbols. -->
   <xacro:property name="wheel_width" value="${0.4 * R}"/>
@@ -88,6 +92,23 @@
 
   <xacro:macro name="wheel" params="side y">
     <link name="${side}_wheel">
+      <xacro:if value="${m_w > 0}">
+        <!-- uniform solid cylinder about its axle (link y): spin m_w R^2 / 2, diametral m_w (3 R^2 + w^2) / 12 -->
+        <inertial>
+          <origin xyz="0 0 0" rpy="0 0 0"/>
+          <mass value="${m_w}"/>
+          <inertia ixx="${m_w * (3 * R * R + wheel_width * wheel_width) / 12}" ixy="0" ixz="0"
+                   iyy="${m_w * R * R / 2}" iyz="0" izz="${m_w * (3 * R * R + wheel_width * wheel_width) / 12}"/>
+        </inertial>
+      </xacro:if>
+      <xacro:unless value="${m_w > 0}">
+        <!-- massless wheel (PaperParams.m_w = 0, the paper's model) -->
+        <inertial>
+          <origin xyz="0 0 0" rpy="0 0 0"/>
+          <mass value="0"/>
+          <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+        </inertial>
+      </xacro:unless>
       <visual>
         <origin xyz="0 0 0" rpy="${pi / 2} 0 0"/>
         <geometry><cylinder radius="${R}" length="${wheel_width}"/></geometry>

@@ -28,7 +28,7 @@ FORMS = ("corrected", "printed", "eq19")
 
 
 class ClosedFormModel:
-    """Closed-form M, V, G, S, B, X, J and the projected dynamics of the paper robot.
+    """Closed-form M, V, G, S, B, X, J and the projected dynamics of the paper robot (wheel mass m_w included).
 
     Args:
         params: physical parameters (defaults if None).
@@ -44,7 +44,7 @@ class ClosedFormModel:
         self.look_ahead = self.params.d if look_ahead is None else float(look_ahead)
         if not np.isfinite(self.look_ahead) or self.look_ahead == 0.0:
             raise ParameterError(f"look_ahead={self.look_ahead!r} is invalid: it must be non-zero and finite (errata E8)")
-        self.p = tuple(self.params.as_dict().values())
+        self.p = self.params.as_tuple()
         self.drive = DifferentialDrive(self.params.R, self.params.D, 3)
         geo = "printed" if form == "printed" else "corrected"  # eq. 4, 18 and dU/dth2 are corrected in "eq19"
         self._M = getattr(gen, f"mass_matrix_{form}")
@@ -84,7 +84,7 @@ class ClosedFormModel:
     def kinetic_energy(self, q: object, v: object) -> float:
         """T (eq. 19) [J] at qdot = S v."""
         q, v, qdot = self._qv(q, v)
-        return float(self._T(q, qdot, self.p))
+        return float(self._T(q, qdot, self.p)) + 0.5 * self.params.wheel_spin_inertia * float(v[0] ** 2 + v[1] ** 2)
 
     def potential_energy(self, q: object) -> float:
         """U (eq. 20) [J]."""
@@ -117,11 +117,20 @@ class ClosedFormModel:
 
     # projected dynamics
     def reduced_dynamics(self, q: object, v: object) -> ReducedDynamics:
-        """Eq. 7: Mbar = S^T M S, Vbar = S^T (V + M Sdot v), Gbar = S^T G, Bbar = S^T B."""
+        """Eq. 7: Mbar = S^T M S + I_spin on the wheel rates, Vbar = S^T (V + M Sdot v), Gbar = S^T G, Bbar = S^T B.
+
+        The wheels' spin inertia m_w R^2 / 2 acts on their own rates and on
+        nothing else (an axisymmetric wheel), so it adds to Mbar's wheel diagonal
+        and leaves Vbar unchanged.
+        """
         q, v, qdot = self._qv(q, v)
         M = self._M(q, self.p)
         V_plus = self._V(q, qdot, self.p) + M @ (self.drive.S_dot(q, v) @ v)
-        return project(M, V_plus, self._G(q, self.p), self.drive.S(q), self.B(q))
+        rd = project(M, V_plus, self._G(q, self.p), self.drive.S(q), self.B(q))
+        Mbar = rd.Mbar.copy()
+        Mbar[0, 0] += self.params.wheel_spin_inertia
+        Mbar[1, 1] += self.params.wheel_spin_inertia
+        return rd._replace(Mbar=Mbar)
 
     def forward_dynamics(self, q: object, v: object, tau: object) -> np.ndarray:
         """v' from eq. 7, (5,)."""

@@ -1,0 +1,163 @@
+"""Bad URDFs and bad options: each raises a MobmanError subclass naming the value and what was expected."""
+
+from __future__ import annotations
+
+import re
+import warnings
+
+import numpy as np
+import pytest
+
+from mobman_pin import DependencyError, DescriptionError, MobileManipulator, description, robots
+from mobman_pin.exceptions import InertiaWarning
+
+
+def _variant(tmp_path, old: str, new: str, count: int = 1):
+    text = description.default_urdf_path().read_text()
+    assert text.count(old) >= count, old  # the edit applies
+    path = tmp_path / "variant.urdf"
+    path.write_text(text.replace(old, new, count))
+    return path
+
+
+def test_one_wheel(tmp_path):
+    with pytest.raises(DescriptionError) as err:
+        MobileManipulator.from_urdf(description.default_urdf_path(), wheel_joints=("right_wheel_joint",))
+    assert str(err.value) == "wheel_joints must name the right and the left wheel joint, got ['right_wheel_joint']"
+
+
+def test_wheel_joint_not_a_revolute(tmp_path):
+    path = _variant(tmp_path, '<joint name="left_wheel_joint" type="continuous">', '<joint name="left_wheel_joint" type="fixed">')
+    with pytest.raises(DescriptionError) as err:
+        MobileManipulator.from_urdf(path)
+    assert str(err.value) == f"wheel joint 'left_wheel_joint' of {path} is fixed; expected continuous or revolute"
+
+
+def test_wheel_axes_not_parallel(tmp_path):
+    text = description.default_urdf_path().read_text()
+    i = text.index('<joint name="left_wheel_joint"')
+    j = text.index('<axis xyz="0 1 0"/>', i)
+    path = tmp_path / "skew.urdf"
+    path.write_text(text[:j] + '<axis xyz="0.1 1 0"/>' + text[j + len('<axis xyz="0 1 0"/>') :])
+    with pytest.raises(DescriptionError) as err:
+        MobileManipulator.from_urdf(path)
+    assert str(err.value) == (
+        "the wheel axes of ('right_wheel_joint', 'left_wheel_joint') are not parallel: 5.71 deg apart (at most 0.0573 deg)"
+    )
+
+
+def test_wheel_axis_tilt_within_tolerance_is_accepted(tmp_path):
+    """Stretch's rpy of -1.5708 tilts its axes by 3.7e-6 rad: well inside the stated 1e-3 rad."""
+    path = _variant(tmp_path, '<origin rpy="0 0 0" xyz="0 0.25 0"/>', '<origin rpy="3.7e-6 0 0" xyz="0 0.25 0"/>')
+    MobileManipulator.from_urdf(path)
+
+
+def test_wheel_com_off_its_axis(tmp_path):
+    path = _variant(
+        tmp_path, '<mass value="0"/>', '<mass value="1.0"/>', count=2
+    )
+    text = path.read_text().replace(
+        '<inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>', '<inertia ixx="0.01" ixy="0" ixz="0" iyy="0.02" iyz="0" izz="0.01"/>'
+    )
+    text = text.replace('<origin rpy="0 0 0" xyz="0 0 0"/>\n      <mass value="1.0"/>', '<origin rpy="0 0 0" xyz="0.01 0 0"/>\n      <mass value="1.0"/>', 1)
+    path.write_text(text)
+    with pytest.raises(DescriptionError) as err:
+        MobileManipulator.from_urdf(path)
+    assert str(err.value) == (
+        "wheel link 'right_wheel': its centre of mass is 0.01 m off its axis (at most 0.0001 m): "
+        "the dynamics would depend on the wheel angle"
+    )
+
+
+def test_wheel_inertia_not_symmetric(tmp_path):
+    path = _variant(tmp_path, '<mass value="0"/>', '<mass value="1.0"/>', count=2)
+    path.write_text(
+        path.read_text().replace(
+            '<inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>',
+            '<inertia ixx="0.01" ixy="0" ixz="0" iyy="0.02" iyz="0" izz="0.012"/>',
+        )
+    )
+    with pytest.raises(DescriptionError, match=re.escape("wheel link 'right_wheel': its inertia is not symmetric about its axis (asymmetry 0.1 of")):
+        MobileManipulator.from_urdf(path)
+
+
+def test_missing_mesh_names_the_file_and_the_folders(tmp_path):
+    path = _variant(tmp_path, '<sphere radius="0.05"/>', '<mesh filename="package://nowhere_pkg/meshes/caster.stl"/>')
+    with pytest.raises(DescriptionError) as err:
+        MobileManipulator.from_urdf(path)
+    msg = str(err.value)
+    assert msg.startswith("mesh 'package://nowhere_pkg/meshes/caster.stl' not found: looked for package 'nowhere_pkg' in [")
+    assert str(tmp_path) in msg and msg.endswith("pass package_dirs= with the folder that holds the package")
+
+
+def test_relative_mesh_missing(tmp_path):
+    path = _variant(tmp_path, '<sphere radius="0.05"/>', '<mesh filename="meshes/caster.stl"/>')
+    with pytest.raises(DescriptionError) as err:
+        MobileManipulator.from_urdf(path)
+    assert str(err.value) == (
+        f"mesh 'meshes/caster.stl' not found: looked for {tmp_path / 'meshes/caster.stl'} (relative to the URDF's folder {tmp_path})"
+    )
+
+
+def test_package_dirs_finds_meshes(tmp_path):
+    import shutil
+
+    tiago = robots.spec("tiago")
+    if not robots.available()["tiago"]:
+        pytest.skip(tiago.install)
+    src = tiago.urdf()
+    # a copy of TIAGo far from its package: found only through package_dirs
+    copy = tmp_path / "tiago.urdf"
+    shutil.copy(src, copy)
+    share = src.parents[3]  # .../share, holding example-robot-data/
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", InertiaWarning)
+        robot = MobileManipulator.from_urdf(copy, wheel_joints=tiago.wheel_joints, ee_frame=tiago.ee_frame, package_dirs=str(share))
+        with pytest.raises(DescriptionError, match="package_dirs must be a path or a list of paths, got 3"):
+            MobileManipulator.from_urdf(copy, wheel_joints=tiago.wheel_joints, ee_frame=tiago.ee_frame, package_dirs=3)
+    assert robot.nv == 12
+
+
+def test_unknown_robot_and_missing_package(monkeypatch):
+    with pytest.raises(DescriptionError) as err:
+        robots.load("wall-e")
+    assert str(err.value) == "unknown robot 'wall-e'; the named robots are ['paper', 'tiago', 'stretch', 'albert']"
+    monkeypatch.setattr(robots, "_module_dir", lambda module: None)
+    with pytest.raises(DependencyError) as err:
+        robots.load("stretch")
+    assert str(err.value) == "robot 'stretch' needs its URDF package: pip install hello-robot-stretch-urdf"
+    assert robots.available() == {"paper": True, "tiago": False, "stretch": False, "albert": False}
+
+
+def test_locked_joints_checked():
+    with pytest.raises(DescriptionError) as err:
+        MobileManipulator.from_urdf(description.default_urdf_path(), locked_joints={"theta9": 0.0})
+    assert str(err.value) == f"locked_joints names 'theta9', which is not a movable joint of {description.default_urdf_path()}"
+    with pytest.raises(DescriptionError, match="locked_joints names the wheel joint 'right_wheel_joint'; the wheels cannot be locked"):
+        MobileManipulator.from_urdf(description.default_urdf_path(), locked_joints={"right_wheel_joint": 0.0})
+    with pytest.raises(DescriptionError, match=r"locked_joints\['theta2'\] must be a finite number \(or None\), got 'up'"):
+        MobileManipulator.from_urdf(description.default_urdf_path(), locked_joints={"theta2": "up"})
+    locked = MobileManipulator.from_urdf(description.default_urdf_path(), locked_joints={"theta3": 0.5})
+    assert locked.joint_names == ("theta1", "theta2") and locked.locked_joints == {"theta3": 0.5}
+    free = MobileManipulator.from_params()
+    q = np.array([0.1, 0.2, 0.3, 0.4, 0.6, 0.5])
+    np.testing.assert_allclose(locked.end_effector(q[:5]), free.end_effector(q), atol=1e-14)
+
+
+def test_tiago_inertia_warning_and_strict():
+    if not robots.available()["tiago"]:
+        pytest.skip(robots.spec("tiago").install)
+    with pytest.warns(InertiaWarning, match=r"5 link\(s\) with unphysical inertia: base_antenna_left_link \(not positive definite, by -3.53e-08 kg m\^2\)"):
+        robots.load("tiago")
+    with pytest.raises(DescriptionError, match=r"link\(s\) with unphysical inertia: .* \(strict=True\)$"):
+        robots.load("tiago", strict=True)
+
+
+def test_default_look_ahead_is_ahead_of_P():
+    """TIAGo's base centre of mass is 1.1 cm behind its axle: the rule takes D / 2 instead."""
+    if not robots.available()["tiago"]:
+        pytest.skip(robots.spec("tiago").install)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", InertiaWarning)
+        robot = robots.load("tiago", look_ahead=None)
+    assert robot.look_ahead == pytest.approx(0.5 * 0.2022, rel=1e-12)
