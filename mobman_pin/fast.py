@@ -155,7 +155,7 @@ def forward_dynamics(q, v, tau, p):
 
 @_jit
 def rk4_step(q, v, tau, dt, p):
-    """One RK4 step of q' = S v, v' = forward dynamics, tau held."""
+    """One RK4 step of q' = S v, v' = forward dynamics, tau held: (q_next, v_next, integral of v)."""
     R, D = p[0], p[1]
     k1q = S(q, R, D) @ v
     k1v = forward_dynamics(q, v, tau, p)
@@ -168,7 +168,11 @@ def rk4_step(q, v, tau, dt, p):
     q4, v4 = q + dt * k3q, v + dt * k3v
     k4q = S(q4, R, D) @ v4
     k4v = forward_dynamics(q4, v4, tau, p)
-    return q + dt / 6.0 * (k1q + 2.0 * k2q + 2.0 * k3q + k4q), v + dt / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v)
+    return (
+        q + dt / 6.0 * (k1q + 2.0 * k2q + 2.0 * k3q + k4q),
+        v + dt / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v),
+        dt / 6.0 * (v + 2.0 * v2 + 2.0 * v3 + v4),
+    )
 
 
 @_jit
@@ -294,7 +298,7 @@ def rollout(q0, v0, n_steps, dt, X_d, kp, kv, epsilon, lambda_max, L, p, with_gr
         if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v)) and np.all(np.isfinite(tau))):
             return q_rec[: k + 1], v_rec[: k + 1], tau_rec[: k + 1], X_rec[: k + 1], Xd_rec[: k + 1], s_rec[: k + 1], e_rec[: k + 1]
         if k < n_steps:
-            q, v = rk4_step(q, v, tau, dt, p)
+            q, v, _ = rk4_step(q, v, tau, dt, p)
     return q_rec, v_rec, tau_rec, X_rec, Xd_rec, s_rec, e_rec
 
 
@@ -319,7 +323,10 @@ def rollout_batch(Q0, V0, n_steps, dt, X_d, kp, kv, epsilon, lambda_max, L, p, w
 
 def _check_paper_robot(robot) -> tuple:
     if robot.params is None:
-        raise InputError("the compiled engine holds the paper robot's closed forms only; build the robot with MobileManipulator.from_params")
+        raise InputError(
+            "the compiled engine holds the paper robot's closed forms only; build the robot with "
+            "MobileManipulator.from_params, or use engine='pinocchio' for any robot"
+        )
     return robot.params.as_tuple()
 
 
@@ -359,7 +366,7 @@ class CompiledEngine:
     def __init__(self, robot) -> None:
         self.p = _check_paper_robot(robot)
 
-    def step(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    def step(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         return rk4_step(q, v, tau, dt, self.p)
 
     def energy(self, q: np.ndarray, v: np.ndarray) -> float:

@@ -75,7 +75,9 @@ def summary_table(run: Run) -> str:
     rows += [(f"min clearance: {k}", f"{v:.4f} m") for k, v in s["min_clearance"].items()]
     rows += [(f"max |{k}|", f"{v:.2f} N m") for k, v in s["max_abs_torque"].items()]
     rows += [
-        ("max constraint residual", f"{s['max_constraint_residual']:.2e} m/s"),
+        ("max lateral slip (integrated path)", f"{s['max_lateral_slip']:.2e} m/s"),
+        ("lateral drift", f"{s['lateral_drift']:.2e} m"),
+        ("energy balance E - E0 - work", f"{s['energy_balance']:.2e} J"),
         ("min sigma(J)", f"{s['min_singular_value']:.3e}"),
         ("simulated time", f"{s['sim_time_s']:.3f} s"),
         ("wall time", f"{s['wall_time_s']:.2f} s"),

@@ -14,7 +14,7 @@ import math
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable, Sequence
+from typing import Callable, Protocol, Sequence
 
 import numpy as np
 import pinocchio as pin
@@ -65,9 +65,13 @@ class SimulationResult:
     tau: np.ndarray  #: (n, 5) [N m], applied over [t_k, t_k+1)
     X: np.ndarray  #: (n, 5) [m]
     clearance: np.ndarray  #: (n, n_obstacles) [m]
-    constraint_residual: np.ndarray  #: (n,) |xdot sin phi - ydot cos phi| [m/s]
+    #: (n,) sideways slip of the integrated path over the step that ended at row k,
+    #: |A(q_mid) (q_k - q_{k-1})| / dt with q_mid the step's midpoint [m/s] (0 at row 0)
+    lateral_slip: np.ndarray
     sigma_min: np.ndarray  #: (n,) smallest singular value of J (wheel columns as rim speed)
     energy: np.ndarray  #: (n,) T + U [J]
+    #: (n,) E(t_k) - E(0) - (work of tau up to t_k) [J]; the work of step j is tau_j . (RK4 integral of v)
+    energy_balance: np.ndarray
     status: str  #: "converged", "finished", "diverged", "collision", "local minimum"
     message: str
     obstacle_names: tuple[str, ...] = ()
@@ -93,40 +97,75 @@ class SimulationResult:
             "converged": self.converged,
             "final_task_error": float(self.task_error[-1]) if len(self.t) else None,
             "min_clearance": min_clear,
-            "max_constraint_residual": float(np.max(self.constraint_residual)) if len(self.t) else None,
+            "max_lateral_slip": float(np.max(self.lateral_slip)) if len(self.t) else None,
+            "lateral_drift": float(np.sum(self.lateral_slip) * (self.t[1] - self.t[0])) if len(self.t) > 1 else 0.0,
             "max_abs_torque": dict(zip(("tau_r", "tau_l", "tau_1", "tau_2", "tau_3"), np.max(np.abs(self.tau), axis=0).tolist()))
             if len(self.t)
             else {},
             "min_singular_value": float(np.min(self.sigma_min)) if len(self.t) else None,
-            "energy_drift": float(np.max(np.abs(self.energy - self.energy[0]))) if len(self.t) else None,
+            "energy_balance": float(self.energy_balance[-1]) if len(self.t) else None,
+            "max_abs_energy_balance": float(np.max(np.abs(self.energy_balance))) if len(self.t) else None,
+            "work": float(self.energy[-1] - self.energy[0] - self.energy_balance[-1]) if len(self.t) else None,
             "all_finite": bool(all(np.all(np.isfinite(a)) for a in (self.q, self.v, self.tau, self.X))),
             "sim_time_s": sim_time,
             "wall_time_s": self.wall_time,
             "real_time_factor": sim_time / self.wall_time if self.wall_time > 0 else None,
             "steps": int(len(self.t)),
-        }
+            "units": {
+                "final_task_error": "m", "min_clearance": "m", "max_lateral_slip": "m/s", "lateral_drift": "m",
+                "max_abs_torque": "N m (N for prismatic joints)", "energy_balance": "J", "max_abs_energy_balance": "J",
+                "work": "J", "sim_time_s": "s", "wall_time_s": "s",
+            },
+        }  # fmt: skip
 
     def save_npz(self, path: str | Path) -> None:
         """Write t, q, v, tau, X (and the other records) to an ``.npz`` file."""
         np.savez_compressed(
             path, t=self.t, q=self.q, v=self.v, tau=self.tau, X=self.X, clearance=self.clearance,
-            constraint_residual=self.constraint_residual, sigma_min=self.sigma_min, energy=self.energy,
+            lateral_slip=self.lateral_slip, sigma_min=self.sigma_min, energy=self.energy, energy_balance=self.energy_balance,
             obstacle_names=np.array(self.obstacle_names, dtype=str),
         )  # fmt: skip
 
 
-def rk4_step(robot: MobileManipulator, q: np.ndarray, v: np.ndarray, tau: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
-    """One RK4 step of (q' = S v, v' = forward dynamics) with tau held constant."""
+def rk4_step(
+    robot: MobileManipulator, q: np.ndarray, v: np.ndarray, tau: np.ndarray, dt: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """One RK4 step of (q' = S v, v' = forward dynamics) with tau held constant.
+
+    Returns (q_next, v_next, v_int): v_int = integral of v over the step by the
+    same RK4 quadrature, dt/6 (v1 + 2 v2 + 2 v3 + v4), so that the work of the
+    step is tau . v_int [J].
+    """
     drive = robot.drive
 
     def f(q_: np.ndarray, v_: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         return drive.S(q_) @ v_, robot.forward_dynamics_unchecked(q_, v_, tau)
 
-    k1q, k1v = f(q, v)
-    k2q, k2v = f(q + 0.5 * dt * k1q, v + 0.5 * dt * k1v)
-    k3q, k3v = f(q + 0.5 * dt * k2q, v + 0.5 * dt * k2v)
-    k4q, k4v = f(q + dt * k3q, v + dt * k3v)
-    return q + dt / 6.0 * (k1q + 2 * k2q + 2 * k3q + k4q), v + dt / 6.0 * (k1v + 2 * k2v + 2 * k3v + k4v)
+    v1, v2 = v, v
+    k1q, k1v = f(q, v1)
+    v2 = v + 0.5 * dt * k1v
+    k2q, k2v = f(q + 0.5 * dt * k1q, v2)
+    v3 = v + 0.5 * dt * k2v
+    k3q, k3v = f(q + 0.5 * dt * k2q, v3)
+    v4 = v + dt * k3v
+    k4q, k4v = f(q + dt * k3q, v4)
+    return (
+        q + dt / 6.0 * (k1q + 2 * k2q + 2 * k3q + k4q),
+        v + dt / 6.0 * (k1v + 2 * k2v + 2 * k3v + k4v),
+        dt / 6.0 * (v1 + 2 * v2 + 2 * v3 + v4),
+    )
+
+
+class Engine(Protocol):
+    """What :func:`simulate` needs of an engine: one step and the energy."""
+
+    def step(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(q_next, v_next, integral of v over the step) with tau held."""
+        ...
+
+    def energy(self, q: np.ndarray, v: np.ndarray) -> float:
+        """T + U [J]."""
+        ...
 
 
 class PinocchioEngine:
@@ -135,7 +174,7 @@ class PinocchioEngine:
     def __init__(self, robot: MobileManipulator) -> None:
         self.robot = robot
 
-    def step(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    def step(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         return rk4_step(self.robot, q, v, tau, dt)
 
     def energy(self, q: np.ndarray, v: np.ndarray) -> float:
@@ -176,8 +215,8 @@ def simulate(
     rec = {
         "t": np.empty(n_steps + 1), "q": np.empty((n_steps + 1, robot.nq)), "v": np.empty((n_steps + 1, robot.nv)),
         "tau": np.empty((n_steps + 1, robot.nv)), "X": np.empty((n_steps + 1, robot.nv)),
-        "clearance": np.empty((n_steps + 1, n_obs)), "constraint_residual": np.empty(n_steps + 1),
-        "sigma_min": np.empty(n_steps + 1), "energy": np.empty(n_steps + 1),
+        "clearance": np.empty((n_steps + 1, n_obs)), "lateral_slip": np.zeros(n_steps + 1),
+        "sigma_min": np.empty(n_steps + 1), "energy": np.empty(n_steps + 1), "energy_balance": np.empty(n_steps + 1),
     }  # fmt: skip
     settle_steps = max(1, int(round(stop.settle_time / dt)))
     stall_steps = max(1, int(round(stop.stall_time / dt)))
@@ -186,7 +225,7 @@ def simulate(
     best_err, best_k = np.inf, 0
     status, message, error = "finished", f"ran the full {duration:g} s", None
     zero = np.zeros(robot.nv)
-    half_R = 0.5 * robot.drive.R
+    work = 0.0
     engine = PinocchioEngine(robot) if engine is None else engine
     start = time.perf_counter()
     k = 0
@@ -200,10 +239,8 @@ def simulate(
             smin = float(np.linalg.svd(J, compute_uv=False)[-1])
         rec["t"][k], rec["q"][k], rec["v"][k], rec["tau"][k], rec["X"][k] = k * dt, q, v, tau, X
         rec["clearance"][k], rec["sigma_min"][k] = clear, smin
-        c, s = math.cos(q[2]), math.sin(q[2])
-        speed_P = half_R * (v[0] + v[1])  # qdot = S v: xdot = speed_P cos phi, ydot = speed_P sin phi
-        rec["constraint_residual"][k] = abs((speed_P * c) * s - (speed_P * s) * c)
         rec["energy"][k] = engine.energy(q, v)
+        rec["energy_balance"][k] = rec["energy"][k] - rec["energy"][0] - work
         if progress is not None and k % 100 == 0:
             progress(k)
         # --- checks on the recorded state
@@ -245,7 +282,11 @@ def simulate(
                 )
         if status != "finished" or k == n_steps:
             break
-        q, v = engine.step(q, v, tau, dt)
+        q_next, v, v_int = engine.step(q, v, tau, dt)
+        work += float(tau @ v_int)
+        phi_mid = 0.5 * (q[2] + q_next[2])
+        rec["lateral_slip"][k + 1] = abs(math.sin(phi_mid) * (q_next[0] - q[0]) - math.cos(phi_mid) * (q_next[1] - q[1])) / dt
+        q = q_next
     wall = time.perf_counter() - start
     result = SimulationResult(
         **{name: a[: k + 1] for name, a in rec.items()},

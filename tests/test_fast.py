@@ -29,8 +29,9 @@ def test_compiled_terms_match_pinocchio(robot, closed, rng):
         np.testing.assert_allclose(X, robot.output(q), rtol=0, atol=1e-12)
         np.testing.assert_allclose(J, robot.output_jacobian(q), rtol=0, atol=1e-12)
         np.testing.assert_allclose(Jdot, robot.output_jacobian_dot(q, v), rtol=0, atol=1e-11)
-        qa, va = fast.rk4_step(q, v, tau, 1e-3, p)
-        qb, vb = rk4_step(robot, q, v, tau, 1e-3)
+        qa, va, wa = fast.rk4_step(q, v, tau, 1e-3, p)
+        qb, vb, wb = rk4_step(robot, q, v, tau, 1e-3)
+        np.testing.assert_allclose(wa, wb, rtol=0, atol=1e-13)
         np.testing.assert_allclose(qa, qb, rtol=0, atol=1e-12)
         np.testing.assert_allclose(va, vb, rtol=0, atol=1e-10 * max(1.0, np.max(np.abs(vb))))
 

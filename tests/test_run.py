@@ -26,7 +26,9 @@ def test_default_run_meets_the_done_criteria(default_run):
     assert s["converged"] is True and s["status"] == "converged"
     assert s["final_task_error"] < 0.01
     assert all(c > 0 for c in s["min_clearance"].values()) and len(s["min_clearance"]) == 2
-    assert s["max_constraint_residual"] <= 1e-12
+    assert 0 < s["max_lateral_slip"] <= 1e-3  # m/s; 2.1e-4 at the repulsion peaks
+    assert s["lateral_drift"] <= 1e-4  # m over the run (1.6e-5 measured)
+    assert abs(s["energy_balance"]) <= 1e-3  # J, against |work| of a few J (4.9e-5 measured)
     assert s["all_finite"] is True
     for key in ("max_abs_torque", "min_singular_value", "sim_time_s", "wall_time_s"):
         assert key in s

@@ -11,7 +11,7 @@ from mobman_pin.planning.control import ControlOutput
 from mobman_pin.planning.obstacles import Box
 from mobman_pin.pipeline import run_scenario
 from mobman_pin.scenario import paper_configuration, paper_scenario
-from mobman_pin.simulation import StopCriteria, simulate
+from mobman_pin.simulation import PinocchioEngine, StopCriteria, simulate
 
 Q0 = paper_configuration(0, 0, 0, (0, 60, 120))
 
@@ -30,7 +30,51 @@ def test_energy_conserved_without_torque(robot):
     fine = simulate(robot, None, Q0, v0, duration=3.0, dt=5e-4)
     assert np.max(np.abs(fine.energy - fine.energy[0])) < drift / 10
     assert np.max(np.abs(r.v - v0)) > 0.5  # the motion is not trivial: gravity swings the arm
-    assert np.max(r.constraint_residual) <= 1e-12
+    np.testing.assert_allclose(r.energy_balance, r.energy - r.energy[0], rtol=0, atol=0)  # tau = 0: no work
+
+
+def test_lateral_slip_is_the_integrators_and_second_order(robot):
+    """The slip of the integrated path is real (not zero by construction): 1e-7 m/s at 1 ms, /4 at 0.5 ms."""
+    v0 = np.array([1.0, -0.5, 0.3, -0.2, 0.4])
+    a = simulate(robot, None, Q0, v0, duration=3.0, dt=1e-3).summary()
+    b = simulate(robot, None, Q0, v0, duration=3.0, dt=5e-4).summary()
+    assert 1e-9 < a["max_lateral_slip"] < 1e-6
+    assert 3.5 < a["max_lateral_slip"] / b["max_lateral_slip"] < 4.5
+    assert a["lateral_drift"] < 1e-6
+
+
+class _SlippingEngine(PinocchioEngine):
+    """A broken engine: every step also moves P sideways at 1 m/s."""
+
+    def step(self, q, v, tau, dt):
+        qn, vn, vi = super().step(q, v, tau, dt)
+        qn = qn.copy()
+        qn[0] += -np.sin(q[2]) * dt
+        qn[1] += np.cos(q[2]) * dt
+        return qn, vn, vi
+
+
+def test_injected_slip_is_seen(robot):
+    r = simulate(robot, None, Q0, np.array([1.0, -0.5, 0.3, -0.2, 0.4]), duration=1.0, engine=_SlippingEngine(robot))
+    s = r.summary()
+    assert s["max_lateral_slip"] == pytest.approx(1.0, abs=1e-3)
+    assert s["lateral_drift"] == pytest.approx(1.0, abs=2e-3)
+
+
+def test_energy_balance_with_torque(robot):
+    """E(t) - E(0) - sum_k tau_k . (RK4 integral of v over step k) stays below 1e-6 of the work (357 J; measured
+    4.6e-5 J at 1 ms) and falls by > 8 when dt halves (the balance is RK4's error, fourth order)."""
+    tau = np.array([3.0, -2.0, 1.5, 8.0, -2.0])
+
+    def push(q, v):
+        X, J, _ = robot.output_kinematics_unchecked(q, v)
+        return ControlOutput(tau, X, J @ v, np.zeros(0), 1.0, 0.0)
+
+    a = simulate(robot, push, Q0, np.zeros(5), duration=2.0, dt=1e-3).summary()
+    b = simulate(robot, push, Q0, np.zeros(5), duration=2.0, dt=5e-4).summary()
+    assert abs(a["work"]) > 100.0
+    assert a["max_abs_energy_balance"] < 1e-6 * abs(a["work"])
+    assert b["max_abs_energy_balance"] < a["max_abs_energy_balance"] / 8
 
 
 def test_rk4_agrees_with_an_independent_integrator(robot):
