@@ -53,7 +53,6 @@ def test_whole_body_repulsion_is_minus_gradient_of_the_barrier(robot):
     pairs = with_rep.proximity.pairs(q)
     assert sum(p.distance < 1.0 for p in pairs) >= 6  # several links inside rho0 ...
     assert min(p.distance for p in pairs) > 0.1  # ... and none touching
-    Mbar = robot.reduced_dynamics(q, v).Mbar
     gamma = with_rep(q, v).tau - without(q, v).tau  # the repulsion's share of the torque
 
     def barrier(qq):
@@ -63,7 +62,6 @@ def test_whole_body_repulsion_is_minus_gradient_of_the_barrier(robot):
     h = 1e-6
     fd = -np.array([(barrier(q + h * S[:, j]) - barrier(q - h * S[:, j])) / (2 * h) for j in range(5)])
     np.testing.assert_allclose(gamma, fd, rtol=1e-4, atol=1e-6)
-    assert Mbar.shape == (5, 5)
 
 
 def test_corrected_law_holds_the_goal_printed_law_falls(robot):
@@ -80,23 +78,41 @@ def test_corrected_law_holds_the_goal_printed_law_falls(robot):
 def test_law_gives_commanded_output_acceleration(robot, rng):
     """Away from singularities, Xdd = F_art exactly (eq. 8 with tau = Bbar^-1 (M F + V + G))."""
     c = _controller(robot, [])
+    checked = 0
     for _ in range(20):
         q, v, _ = random_state(rng)
         out = c(q, v)
         if out.damping > 0:
-            continue
+            continue  # near a singularity the DLS law trades exactness for bounded torque
         vdot = robot.forward_dynamics(q, v, out.tau)
         Xdd = robot.output_jacobian(q) @ vdot + robot.output_jacobian_dot(q, v) @ v
         np.testing.assert_allclose(Xdd, c.attractive.force(out.X, out.Xdot), rtol=1e-8, atol=1e-8)
+        checked += 1
+    assert checked >= 15
 
 
-def test_paper_repulsion_acts_on_A_and_base(robot):
-    obstacle = [Cylinder(center=np.array([1.2, 0.0, 0.4]), radius=0.2, height=1.0, name="c")]
+def test_paper_repulsion_pushes_A_and_the_base_away(robot):
+    """Paper mode (eq. 10, sign corrected): the repulsion adds to X'' exactly the FIRAS acceleration away from
+    the obstacle, k0 (1/rho - 1/rho0) / rho^2 along the outward normal, at A (3-D) and at the base point (2-D).
+
+    A tall pillar at x = 1.2 (radius 0.2) beside A at x = 0.855: rho_A = 0.145 m and the normal is -x by
+    geometry; the base point is at x = 0.2, its disc of radius base_radius closer still.
+    """
+    obstacle = [Cylinder(center=np.array([1.2, 0.0, 0.4]), radius=0.2, height=2.0, name="c")]
     q = np.array([0.0, 0.0, 0.0, 0.0, 0.5, 0.5])
+    v = np.zeros(5)
     paper = _controller(robot, obstacle, repulsion="paper")
     free = _controller(robot, [], repulsion="paper")
-    tau_rep = paper(q, np.zeros(5)).tau - free(q, np.zeros(5)).tau
-    assert np.abs(tau_rep).max() > 0.0
+    a, b = paper(q, v), free(q, v)
+    assert a.damping == 0.0  # the exact inverse: X'' = F_art
+    J, Jdot = robot.output_jacobian(q), robot.output_jacobian_dot(q, v)
+    dXdd = J @ (robot.forward_dynamics(q, v, a.tau) - robot.forward_dynamics(q, v, b.tau))
+    A = robot.end_effector(q)
+    rho_A = 1.2 - 0.2 - A[0]
+    rho_base = 1.2 - 0.2 - robot.look_ahead - paper.base_radius
+    assert 0.1 < rho_A < 1.0 and 0.0 < rho_base < 1.0  # both inside rho0 = 1 m
+    push = lambda rho: 1.0 * (1.0 / rho - 1.0) / rho**2  # noqa: E731  k0 = 1, rho0 = 1
+    np.testing.assert_allclose(dXdd, [-push(rho_A), 0.0, 0.0, -push(rho_base), 0.0], rtol=1e-9, atol=1e-9)
     assert paper.base_radius > robot.look_ahead  # the platform's extent about the base point
 
 

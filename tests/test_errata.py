@@ -136,12 +136,14 @@ def test_E10_eq8_V_needs_the_factor_v(robot, rng):
     q, v, tau = random_state(rng)
     rd = robot.reduced_dynamics(q, v)
     J, Jdot = robot.output_jacobian(q), robot.output_jacobian_dot(q, v)
-    as_printed = rd.Vbar[:, None] - rd.Mbar @ np.linalg.solve(J, Jdot)  # what eq. 8 writes (broadcast)
-    assert as_printed.shape == (5, 5)
     ts = robot.task_space_dynamics(q, v)
     Xdd = J @ robot.forward_dynamics(q, v, tau) + Jdot @ v
     np.testing.assert_allclose(ts.M @ Xdd + ts.V + ts.G, tau, rtol=1e-8, atol=1e-8)
-    assert np.abs(ts.M @ Xdd + as_printed @ np.ones(5) + ts.G - tau).max() > 1e-3  # no vector fixes it
+    # as printed, Vbar - Mbar J^-1 Jdot: a vector minus a matrix; the only reading that closes eq. 8 is the
+    # matrix applied to v (and the Vbar term once): the printed term without v misses M J^-1 Jdot v
+    missing = rd.Mbar @ np.linalg.solve(J, Jdot @ v)
+    assert np.abs(missing).max() > 1e-3 * np.abs(tau).max()
+    np.testing.assert_allclose(ts.V, rd.Vbar - missing, rtol=1e-10, atol=1e-10)
 
 
 def test_E14_printed_X_unreachable():
@@ -224,5 +226,4 @@ def test_E16_eq14_gradient_is_3d_but_X_is_5d(robot):
     q[4:] = 0.5, 0.4
     JpS = robot.point_jacobian(q, robot.model.getJointId("theta3"), robot.end_effector(q))
     np.testing.assert_allclose(JpS, robot.output_jacobian(q)[:3], atol=1e-14)  # A's rows of J
-    F_oi = np.array([1.0, -2.0, 0.5])
-    assert (JpS.T @ F_oi).shape == (5,)  # a 3-D force enters the 5-D reduced space through J_p S
+

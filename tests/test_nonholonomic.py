@@ -51,19 +51,28 @@ def test_B_is_the_virtual_work_of_the_torques(drive, rng):
         assert tau @ v == pytest.approx((drive.B(q) @ tau) @ (drive.S(q) @ v), rel=1e-12, abs=1e-12)
 
 
-def test_sizes_for_other_arms():
-    d = DifferentialDrive(R=0.1, D=0.2, n_arm=6)
+def test_other_arms_and_flipped_wheel_axes(rng):
+    """Six arm joints, and a left wheel whose URDF axis points inward (sign -1): A S = 0, S^T B = I still,
+    and a positive rate of each wheel joint about its own axis drives the base the way its sign says."""
+    d = DifferentialDrive(R=0.1, D=0.2, n_arm=6, signs=(1.0, -1.0))
     assert (d.nq, d.nv) == (9, 8)
-    assert d.S(np.zeros(9)).shape == (9, 8) and d.B(np.zeros(9)).shape == (9, 8)
+    q = rng.normal(size=9)
+    np.testing.assert_allclose(d.constraint_matrix(q) @ d.S(q), 0.0, atol=1e-15)
+    np.testing.assert_allclose(d.S(q).T @ d.B(q), np.eye(8), atol=1e-15)
+    qd = d.S(q) @ np.array([1.0, -1.0, 0, 0, 0, 0, 0, 0])  # both wheels forward
+    assert qd[0] * np.cos(q[2]) + qd[1] * np.sin(q[2]) == pytest.approx(0.1, rel=1e-12) and abs(qd[2]) < 1e-15
 
 
-def test_project_and_task_space_shapes(drive, rng):
-    q, v, _ = random_state(rng)
-    M = np.diag(rng.uniform(1, 2, 6))
-    rd = project(M, np.ones(6), np.zeros(6), drive.S(q), drive.B(q))
-    ts = task_space(rd, np.eye(5), np.zeros((5, 5)), v)
-    np.testing.assert_allclose(ts.M, rd.Mbar)
-    np.testing.assert_allclose(ts.V, rd.Vbar)
+def test_task_space_closes_eq8(drive, rng):
+    """task_space on a random SPD Mbar and a random J: M X'' + V + G = B tau for X'' = J v' + Jdot v."""
+    q, v, tau = random_state(rng)
+    A = rng.normal(size=(6, 6))
+    M = A @ A.T + 6 * np.eye(6)
+    rd = project(M, rng.normal(size=6), rng.normal(size=6), drive.S(q), drive.B(q))
+    J, Jdot = rng.normal(size=(5, 5)), rng.normal(size=(5, 5))
+    ts = task_space(rd, J, Jdot, v)
+    vdot = np.linalg.solve(rd.Mbar, rd.Bbar @ tau - rd.Vbar - rd.Gbar)
+    np.testing.assert_allclose(ts.M @ (J @ vdot + Jdot @ v) + ts.V + ts.G, ts.B @ tau, rtol=1e-9, atol=1e-9)
 
 
 @pytest.mark.parametrize(
