@@ -14,7 +14,10 @@ def as_vector(name: str, value: object, size: int) -> np.ndarray:
         InputError: if the shape is not ``(size,)`` or an entry is NaN/inf.
     """
     try:
-        arr = np.asarray(value, dtype=float)
+        raw = np.asarray(value)
+        if raw.dtype.kind not in "biuf":  # strings, objects, complex: refused, not converted
+            raise TypeError(raw.dtype)
+        arr = raw.astype(float)
     except (TypeError, ValueError) as exc:
         raise InputError(f"{name} must be a numeric vector of shape ({size},), got {value!r}") from exc
     if arr.shape != (size,):

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from . import plots
-from .exceptions import MobmanError
+from .exceptions import MobmanError, ScenarioError
 from .pipeline import ENGINES, Run, run_scenario
 from .planning.control import LAWS, REPULSIONS
 from .planning.potentials import Attractive
@@ -45,23 +45,50 @@ def _positive(text: str) -> float:
     return value
 
 
+EXIT_CODES = """exit status:
+  0  the run converged without collision
+  1  the run ended without converging (local minimum, collision, divergence, or time out); an error: line says why
+  2  bad input (option, scenario file, output folder) or a missing dependency; nothing was simulated"""
+
+
+def _writable_dir(path: Path, option: str) -> None:
+    """Create ``path`` and check that a file can be written in it, before any simulation."""
+    import tempfile
+
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(dir=path):
+            pass
+    except OSError as exc:
+        raise ScenarioError(f"{option} {path}: cannot write there ({exc.strerror or exc})") from None
+
+
+def _compiled_is_cached() -> bool:
+    """Whether numba has the compiled engine on disk already (the first run after an install compiles it)."""
+    cache = Path(__file__).resolve().parent / "__pycache__"
+    return any(cache.glob("fast.torque_law-*.nbi")) and any(cache.glob("fast.rk4_step-*.nbi"))
+
+
 def parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="python -m mobman_pin.run", description=__doc__.split("\n")[0])
+    p = argparse.ArgumentParser(
+        prog="python -m mobman_pin.run", description=__doc__.split("\n")[0], epilog=EXIT_CODES,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )  # fmt: skip
     p.add_argument("--scenario", type=Path, help="a TOML or JSON scenario file (default: the paper's)")
     p.add_argument("--duration", type=_positive, help="simulated time [s] (default 20)")
     p.add_argument("--dt", type=_positive, help="integration step [s] (default 0.001)")
     p.add_argument("--kv", type=_kv, help="damping gain [1/s], or 'critical' for 2 sqrt(kp) (default kv = kp)")
     p.add_argument("--law", choices=LAWS, default="corrected", help="torque law (default corrected)")
-    p.add_argument("--repulsion", choices=REPULSIONS, default="whole-body", help="where repulsion acts")
-    p.add_argument("--no-obstacles", action="store_true", help="remove every obstacle")
+    p.add_argument("--repulsion", choices=REPULSIONS, default="whole-body", help="where repulsion acts (default whole-body)")
+    p.add_argument("--no-obstacles", action="store_true", help="remove every obstacle (default: keep them)")
     p.add_argument(
         "--engine", choices=ENGINES, default="auto",
         help="pinocchio (reference), compiled (numba closed forms) or auto (compiled where it can be; default)",
     )  # fmt: skip
     p.add_argument("--out", type=Path, default=Path("out"), help="output directory (default out/)")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
-    p.add_argument("--meshcat", action="store_true", help="replay the run in the meshcat viewer (needs meshcat)")
-    p.add_argument("--html", type=Path, help="write a self-contained HTML animation (needs meshcat)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar (none either when the output is not a terminal)")
+    p.add_argument("--meshcat", action="store_true", help="replay the run in the meshcat viewer (needs meshcat; default off)")
+    p.add_argument("--html", type=Path, help="write a self-contained HTML animation to this file (needs meshcat; default none)")
     return p
 
 
@@ -127,25 +154,36 @@ def main(argv: list[str] | None = None) -> int:
         if ns.no_obstacles:
             changes["obstacles"] = ()
         scenario = scenario.replace(**changes)
+        _writable_dir(ns.out, "--out")
+        if ns.html:
+            _writable_dir(ns.html.parent, "--html")
         if ns.meshcat or ns.html:
             from . import viewer  # fails early, with the install hint, if meshcat is missing
 
             viewer.require_meshcat()
-        n_steps = int(round(scenario.duration / scenario.dt))
+        from .model import MobileManipulator
+        from .pipeline import choose_engine
+
+        robot = MobileManipulator.from_params(scenario.params)
+        engine = choose_engine(ns.engine, robot)
+        if engine == "compiled" and not _compiled_is_cached():
+            print("compiling the engine (first run after an install only, about 15-30 s) ...", file=sys.stderr, flush=True)
         bar = None
         if not ns.quiet:
             from tqdm import tqdm
 
-            bar = tqdm(total=n_steps, unit="step", desc="simulating", leave=False)
-        last = [0]
+            # total: the simulated time [s]; no bar when stderr is not a terminal (disable=None)
+            bar = tqdm(total=scenario.duration, unit="s", desc="simulating", leave=False, disable=None,
+                       bar_format="{desc}: {percentage:3.0f}% |{bar}| {n:.1f}/{total:.1f} s simulated [{elapsed}]")  # fmt: skip
 
         def progress(k: int) -> None:
             if bar is not None:
-                bar.update(k - last[0])
-                last[0] = k
+                bar.update(k * scenario.dt - bar.n)
 
-        run = run_scenario(scenario, law=ns.law, repulsion=ns.repulsion, progress=progress, engine=ns.engine)
+        run = run_scenario(scenario, law=ns.law, repulsion=ns.repulsion, progress=progress, robot=robot, engine=engine)
         if bar is not None:
+            bar.total = bar.n = float(run.result.t[-1]) if len(run.result.t) else 0.0  # it ends where the run stopped
+            bar.refresh()
             bar.close()
         write_outputs(run, ns.out)
         print(f"{scenario.name}: {run.result.message}")
@@ -162,7 +200,10 @@ def main(argv: list[str] | None = None) -> int:
     if run.error is not None:
         print(f"error: {run.error}", file=sys.stderr)
         return 1
-    return 0 if run.result.converged else 1
+    if not run.result.converged:
+        print(f"error: the run did not converge: {run.result.message} (status {run.result.status})", file=sys.stderr)
+        return 1
+    return 0
 
 
 if __name__ == "__main__":

@@ -53,6 +53,10 @@ import numpy as np
 from .exceptions import MobmanError, ScenarioError
 from .params import PaperParams
 from .planning.obstacles import Box, Cylinder, Obstacle, ScannedObstacle, Sphere
+from .planning.potentials import DEFAULT_RHO0
+
+#: defaults of a scenario (the paper's section 5), defined once
+DEFAULTS: dict[str, float] = {"kp": 2.0, "k0": 1.0, "rho0": DEFAULT_RHO0, "duration": 20.0, "dt": 1e-3}
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -83,13 +87,13 @@ class Scenario:
     name: str
     q_start: np.ndarray
     q_goal: np.ndarray
-    kp: float = 2.0
-    kv: float = 2.0
-    k0: float = 1.0
-    rho0: float = 1.0
+    kp: float = DEFAULTS["kp"]
+    kv: float = DEFAULTS["kp"]  # the paper: kv = kp
+    k0: float = DEFAULTS["k0"]
+    rho0: float = DEFAULTS["rho0"]
     obstacles: tuple[Obstacle, ...] = ()
-    duration: float = 20.0
-    dt: float = 1e-3
+    duration: float = DEFAULTS["duration"]
+    dt: float = DEFAULTS["dt"]
     params: PaperParams = field(default_factory=PaperParams)
 
     def replace(self, **changes: Any) -> "Scenario":
@@ -116,10 +120,6 @@ def paper_scenario(params: PaperParams | None = None) -> Scenario:
         name="Guo & Hu 2005, section 5",
         q_start=paper_configuration(0.0, 0.0, 0.0, (0.0, 60.0, 120.0)),
         q_goal=paper_configuration(5.0, 4.0, 30.0, (60.0, 10.0, 20.0)),
-        kp=2.0,
-        kv=2.0,
-        k0=1.0,
-        rho0=1.0,
         obstacles=(pillar, scan),
         params=params,
     )
@@ -148,7 +148,7 @@ def scenario_from_dict(data: Mapping[str, Any], source: str = "scenario") -> Sce
     r = _Reader(source)
     r.mapping("", data)
     r.only("", data, ("name", "duration", "dt", "start", "goal", "gains", "params", "obstacles"))
-    base = paper_scenario()
+    base = DEFAULTS
     params_data = data.get("params", {})
     r.mapping("params", params_data)
     try:
@@ -158,7 +158,7 @@ def scenario_from_dict(data: Mapping[str, Any], source: str = "scenario") -> Sce
     gains = data.get("gains", {})
     r.mapping("gains", gains)
     r.only("gains", gains, ("kp", "kv", "k0", "rho0"))
-    kp = r.number("gains.kp", gains.get("kp", base.kp), positive=True)
+    kp = r.number("gains.kp", gains.get("kp", base["kp"]), positive=True)
     obstacles_data = data.get("obstacles", [])
     if not isinstance(obstacles_data, list):
         r.fail("obstacles", "expected a list of tables", obstacles_data)
@@ -168,11 +168,11 @@ def scenario_from_dict(data: Mapping[str, Any], source: str = "scenario") -> Sce
         q_goal=r.configuration("goal", data.get("goal")),
         kp=kp,
         kv=r.number("gains.kv", gains.get("kv", kp), nonnegative=True),
-        k0=r.number("gains.k0", gains.get("k0", base.k0), nonnegative=True),
-        rho0=r.number("gains.rho0", gains.get("rho0", base.rho0), positive=True),
+        k0=r.number("gains.k0", gains.get("k0", base["k0"]), nonnegative=True),
+        rho0=r.number("gains.rho0", gains.get("rho0", base["rho0"]), positive=True),
         obstacles=tuple(r.obstacle(f"obstacles[{i}]", o) for i, o in enumerate(obstacles_data)),
-        duration=r.number("duration", data.get("duration", base.duration), positive=True),
-        dt=r.number("dt", data.get("dt", base.dt), positive=True),
+        duration=r.number("duration", data.get("duration", base["duration"]), positive=True),
+        dt=r.number("dt", data.get("dt", base["dt"]), positive=True),
         params=params,
     )
 

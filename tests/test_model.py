@@ -151,8 +151,10 @@ def test_wheel_geometry_read_from_urdf(robot):
         (lambda r: r.forward_dynamics(np.zeros(6), np.zeros(5), np.zeros(6)), "tau must have shape (5,), got shape (6,)"),
         (lambda r: r.forward_dynamics(np.zeros(6), [0, np.inf, 0, 0, 0], np.zeros(5)), "v must be finite, got inf at index 1"),
         (lambda r: r.S("abc"), "q must be a numeric vector of shape (6,), got 'abc'"),
+        (lambda r: r.S(["0"] * 6), "q must be a numeric vector of shape (6,), got ['0', '0', '0', '0', '0', '0']"),
+        (lambda r: r.S(np.array([None] * 6)), "q must be a numeric vector of shape (6,), got array([None, None, None, None, None, None], dtype=object)"),
         (lambda r: r.S_dot(np.zeros(6), np.zeros(4)), "v must have shape (5,), got shape (4,)"),
-        (lambda r: r.B(None), "q must have shape (6,), got shape ()"),
+        (lambda r: r.B(None), "q must be a numeric vector of shape (6,), got None"),
         (lambda r: r.constraint_matrix(np.zeros(7)), "q must have shape (6,), got shape (7,)"),
         (lambda r: r.reduced_dynamics(np.zeros(6), np.ones(6)), "v must have shape (5,), got shape (6,)"),
         (lambda r: r.output(np.full(6, -np.inf)), "q must be finite, got -inf at index 0"),
@@ -170,8 +172,10 @@ def test_bad_vectors_rejected(robot, call, message):
 
 def test_singular_output_jacobian_in_task_space(robot):
     q = np.zeros(6)  # the arm fully stretched: th3 = 0 is singular
-    with pytest.raises(InputError, match=r"the output Jacobian J is singular at q=\[0.0, 0.0, 0.0, 0.0, 0.0, 0.0\]"):
+    with pytest.raises(InputError) as err:
         robot.task_space_dynamics(q, np.zeros(5))
+    assert str(err.value).startswith("the output Jacobian J is singular at q=[0.0, 0.0, 0.0, 0.0, 0.0, 0.0] (sigma_min = ")
+    assert str(err.value).endswith("threshold 1e-09): eq. 8 cannot be formed")
 
 
 def test_zero_look_ahead_says_why():

@@ -82,3 +82,27 @@ def test_core_never_imports_the_viewer():
     code = "import sys, mobman_pin, mobman_pin.run, mobman_pin.pipeline; assert 'meshcat' not in sys.modules; print('ok')"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert out.stdout.strip() == "ok", out.stderr
+
+
+def test_unwritable_out_fails_before_simulating(capsys, tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    start = __import__("time").perf_counter()
+    code = cli.main(["--out", str(blocker / "sub"), "--quiet"])
+    assert code == 2 and __import__("time").perf_counter() - start < 5.0  # nothing was simulated
+    err = capsys.readouterr().err
+    assert err.startswith(f"error: --out {blocker / 'sub'}: cannot write there (")
+
+
+def test_every_failure_says_why(capsys, tmp_path):
+    code = cli.main(["--out", str(tmp_path), "--quiet", "--duration", "0.2"])
+    assert code == 1
+    assert capsys.readouterr().err.strip() == "error: the run did not converge: ran the full 0.2 s (status finished)"
+
+
+def test_help_documents_exit_codes_and_defaults(capsys):
+    with pytest.raises(SystemExit):
+        cli.main(["--help"])
+    out = capsys.readouterr().out
+    assert "exit status:\n  0  the run converged without collision" in out
+    assert "(default whole-body)" in out and "(default corrected)" in out

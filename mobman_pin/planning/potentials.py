@@ -57,12 +57,16 @@ class Attractive:
         return 2.0 * float(np.sqrt(kp))
 
 
+#: the influence distance of the paper scenario and of Firas() [m] (not printed in the paper; chosen here)
+DEFAULT_RHO0 = 1.0
+
+
 @dataclass(frozen=True)
 class Firas:
     """Khatib's FIRAS repulsion with gain ``k0`` and influence distance ``rho0`` [m] (eq. 13-14)."""
 
     k0: float = 1.0
-    rho0: float = 0.5
+    rho0: float = DEFAULT_RHO0
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "k0", _check("k0", self.k0, allow_zero=True))
