@@ -74,9 +74,10 @@ def test_wheel_angle_is_not_state(name, rng):
 
 
 def test_tiago_wheel_asymmetry_is_bounded(rng):
-    """TIAGo's wheel inertias are symmetric to 2e-5 of their largest moment: the wheel angle moves v' by less than 1e-4."""
+    """TIAGo's wheel inertias are symmetric to 2e-5 of their largest moment: at random wheel angles v' moves by
+    7e-11 relative (measured), well inside 1e-9."""
     robot = _load("tiago")
-    assert _kkt_error(robot, KKTReference(robot), rng, wheel_angles_random=True, n=20) <= 1e-4
+    assert _kkt_error(robot, KKTReference(robot), rng, wheel_angles_random=True, n=20) <= 1e-9
 
 
 def test_locked_wheels_would_be_wrong(rng):
