@@ -66,7 +66,12 @@ class NaiveEngine(PinocchioEngine):
         k2 = f(q + 0.5 * dt * k1[0], v + 0.5 * dt * k1[1])
         k3 = f(q + 0.5 * dt * k2[0], v + 0.5 * dt * k2[1])
         k4 = f(q + dt * k3[0], v + dt * k3[1])
-        return q + dt / 6 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0]), v + dt / 6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
+        v2, v3, v4 = v + 0.5 * dt * k1[1], v + 0.5 * dt * k2[1], v + dt * k3[1]
+        return (
+            q + dt / 6 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0]),
+            v + dt / 6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1]),
+            dt / 6 * (v + 2 * v2 + 2 * v3 + v4),
+        )
 
 
 _WORKER: dict = {}
