@@ -41,6 +41,7 @@ class NaiveController:
         self.robot = robot
 
     def __call__(self, q, v):
+        """The torque law, glued by hand from the checked API."""
         r, c = self.robot, self.ref
         X, J, Jdot = r.output(q), r.output_jacobian(q), r.output_jacobian_dot(q, v)
         rd = r.reduced_dynamics(q, v)
@@ -60,6 +61,7 @@ class NaiveController:
 
 class NaiveEngine(PinocchioEngine):
     def step(self, q, v, tau, dt):
+        """RK4 written out over the checked API."""
         r = self.robot
         f = lambda q_, v_: (r.S(q_) @ v_, r.forward_dynamics(q_, v_, tau))  # noqa: E731
         k1 = f(q, v)

@@ -119,6 +119,7 @@ def rendered_urdf(params: PaperParams | None = None) -> Path:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """The ``python -m mobman_pin.description`` command; returns its exit code."""
     parser = argparse.ArgumentParser(prog="python -m mobman_pin.description", description=__doc__.split("\n")[0])
     sub = parser.add_subparsers(dest="cmd", required=True)
     r = sub.add_parser("render", help="render the xacro with the default parameters")

@@ -189,8 +189,11 @@ def kinematics(q, v, p, L):
 
 @_jit
 def _jacobi_svd(J):
-    """One-sided Jacobi (Hestenes) SVD of a small square J: returns (A, V) with J V = A, the columns
-    of A orthogonal (A_i = sigma_i u_i). Accurate to rounding, also for small singular values."""
+    """One-sided Jacobi (Hestenes) SVD of a small square J.
+
+    Returns (A, V) with J V = A, the columns of A orthogonal (A_i = sigma_i u_i). Accurate to
+    rounding, also for small singular values.
+    """
     n = J.shape[0]
     A = J.copy()
     V = np.eye(n)
@@ -344,6 +347,7 @@ class CompiledController(PotentialFieldController):
         self._none = np.zeros(0)
 
     def __call__(self, q: np.ndarray, v: np.ndarray) -> ControlOutput:
+        """The torque law at (q, v), as :meth:`PotentialFieldController.__call__`."""
         robot = self.robot
         if self.obstacles:
             # placements and Jacobians for the repulsion
@@ -367,7 +371,9 @@ class CompiledEngine:
         self.p = _check_paper_robot(robot)
 
     def step(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """One RK4 step of dt [s] with tau held: (q, v, the integral of v over the step)."""
         return rk4_step(q, v, tau, dt, self.p)
 
     def energy(self, q: np.ndarray, v: np.ndarray) -> float:
+        """Kinetic plus potential energy [J]."""
         return float(energy(q, v, self.p))

@@ -33,8 +33,8 @@ from __future__ import annotations
 
 import math
 import os
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Mapping, Sequence
 from xml.etree import ElementTree
 
 import numpy as np
@@ -159,7 +159,7 @@ class MobileManipulator:
         pin.forwardKinematics(fixed, fdata, q0)
         axes_local = [self._axis(root, n) for n in wheel_joints]
         centres = [fdata.oMi[fixed.getJointId(n)].translation.copy() for n in wheel_joints]
-        axes = [fdata.oMi[fixed.getJointId(n)].rotation @ a for n, a in zip(wheel_joints, axes_local)]
+        axes = [fdata.oMi[fixed.getJointId(n)].rotation @ a for n, a in zip(wheel_joints, axes_local, strict=True)]
         T_P, D_urdf, signs = self._base_frame(centres, axes)
 
         # --- the dynamic model: a link at P, the root joint on it, passive joints locked
@@ -193,7 +193,7 @@ class MobileManipulator:
         wheel_ids = [model.getJointId(n) for n in wheel_joints]
         links = {link.get("name"): link for link in root.findall("link")}
         radii = []
-        for n, jid, a in zip(wheel_joints, wheel_ids, axes_local):
+        for n, jid, a in zip(wheel_joints, wheel_ids, axes_local, strict=True):
             child = info[n].child
             inertia = model.inertias[jid]
             urdf_tools.check_wheel_inertia(child, float(inertia.mass), np.array(inertia.lever), np.array(inertia.inertia), a)
@@ -204,10 +204,11 @@ class MobileManipulator:
                     f"cannot read the wheel radius from {self.urdf_path}: the wheel links {[info[n].child for n in wheel_joints]} "
                     "have no cylinder and no mesh; pass wheel_radius="
                 )
-            if abs(radii[0] - radii[1]) > 1e-3 * max(radii):  # type: ignore[operator]
+            r_right, r_left = float(radii[0]), float(radii[1])  # type: ignore[arg-type]
+            if abs(r_right - r_left) > 1e-3 * max(r_right, r_left):
                 raise DescriptionError(f"the two wheels of {self.urdf_path} have different radii {radii} m; pass wheel_radius=")
-            wheel_radius = 0.5 * (radii[0] + radii[1])  # type: ignore[operator]
-        self.wheel_spin_inertia = tuple(float(a @ np.array(model.inertias[j].inertia) @ a / (a @ a)) for j, a in zip(wheel_ids, axes_local))
+            wheel_radius = 0.5 * (r_right + r_left)
+        self.wheel_spin_inertia = tuple(float(a @ np.array(model.inertias[j].inertia) @ a / (a @ a)) for j, a in zip(wheel_ids, axes_local, strict=True))
 
         # --- index maps between the public (q, v) and Pinocchio's (q_model, v_model)
         active = [i for i in range(2, model.njoints) if model.names[i] not in wheel_joints]
@@ -326,7 +327,7 @@ class MobileManipulator:
 
     # ------------------------------------------------------------------ builders
     @classmethod
-    def from_params(cls, params: PaperParams | None = None, look_ahead: float | None = None) -> "MobileManipulator":
+    def from_params(cls, params: PaperParams | None = None, look_ahead: float | None = None) -> MobileManipulator:
         """The paper robot: render the packaged xacro with ``params`` and build the model.
 
         Args:
@@ -340,7 +341,7 @@ class MobileManipulator:
         return cls(path, look_ahead=params.d if look_ahead is None else look_ahead, gravity=params.g, params=params, name="paper")
 
     @classmethod
-    def from_urdf(cls, path: str | os.PathLike[str], **kwargs: object) -> "MobileManipulator":
+    def from_urdf(cls, path: str | os.PathLike[str], **kwargs: object) -> MobileManipulator:
         """Any differential-drive URDF (see the class for the keyword arguments)."""
         path = Path(path)
         if not path.is_file():

@@ -18,8 +18,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .exceptions import InputError
 from ._validation import as_positive
+from .exceptions import InputError
 
 
 class ReducedDynamics(NamedTuple):

@@ -24,8 +24,9 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, fields
-from typing import Any, Mapping
+from typing import Any
 
 from .exceptions import ParameterError
 
@@ -98,7 +99,7 @@ class PaperParams:
                 raise ParameterError(f"parameter r{i}={r!r} must lie in (0, l{i}] = (0, {l!r}] [m]")
 
     @classmethod
-    def from_dict(cls, values: Mapping[str, Any]) -> "PaperParams":
+    def from_dict(cls, values: Mapping[str, Any]) -> PaperParams:
         """Build from a mapping, rejecting unknown names (defaults fill the rest)."""
         known = [f.name for f in fields(cls)]
         unknown = sorted(set(values) - set(known))
@@ -106,7 +107,7 @@ class PaperParams:
             raise ParameterError(f"unknown parameter(s) {unknown}; valid names are {known}")
         return cls(**dict(values))
 
-    def replace(self, **changes: Any) -> "PaperParams":
+    def replace(self, **changes: Any) -> PaperParams:
         """A copy with some fields changed, validated; unknown names are rejected."""
         base = self.as_dict()
         unknown = sorted(set(changes) - set(base))

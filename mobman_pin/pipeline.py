@@ -2,17 +2,16 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 
-from .exceptions import SimulationError
+from .exceptions import ScenarioError, SimulationError
 from .model import MobileManipulator
 from .planning.control import DampedInverse, PotentialFieldController
 from .planning.potentials import Attractive, Firas
 from .scenario import Scenario
-from .exceptions import ScenarioError
 from .simulation import PinocchioEngine, SimulationResult, StopCriteria, simulate
 
 
@@ -49,7 +48,7 @@ def build_controller(
     """The torque law of section 4 for ``scenario`` on ``robot`` (``compiled``: the numba one)."""
     cls = PotentialFieldController
     if compiled:
-        from .fast import CompiledController as cls  # type: ignore[assignment]
+        from .fast import CompiledController as cls
     return cls(
         robot,
         Attractive(robot.output(scenario.q_goal), scenario.kp, scenario.kv),

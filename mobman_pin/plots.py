@@ -5,8 +5,9 @@ Matplotlib is imported lazily (with the Agg backend), so the core never needs it
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
+from typing import Any
 
 import numpy as np
 
@@ -29,7 +30,7 @@ def _pyplot():
 def _torques(result: SimulationResult, cols: Sequence[int], labels: Sequence[str], title: str, path: Path) -> Path:
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(7, 4), constrained_layout=True)
-    for c, label in zip(cols, labels):
+    for c, label in zip(cols, labels, strict=True):
         ax.plot(result.t, result.tau[:, c], label=label, lw=1.2)
     ax.set_xlabel("time t [s]")
     ax.set_ylabel("torque [N m]")
@@ -68,15 +69,15 @@ def _draw_obstacle(ax, obs: Obstacle) -> None:
 def _draw_obstacle_outline(ax, obs: Obstacle, seen: bool) -> None:
     import matplotlib.patches as mp
 
-    style = dict(fc="0.6" if seen else "none", ec="0.3", lw=1.0, ls="-" if seen else "--", alpha=0.8)
+    style: dict[str, Any] = dict(fc="0.6" if seen else "none", ec="0.3", lw=1.0, ls="-" if seen else "--", alpha=0.8)
     label = obs.name if seen else f"{obs.name} (unseen outline)"
     if isinstance(obs, (Sphere, Cylinder)):
-        ax.add_patch(mp.Circle(obs.center[:2], obs.radius, label=label, **style))
+        ax.add_patch(mp.Circle((float(obs.center[0]), float(obs.center[1])), obs.radius, label=label, **style))
     elif isinstance(obs, Box):
         sx, sy = obs.size[0], obs.size[1]
         c, s = np.cos(obs.yaw), np.sin(obs.yaw)
         corner = obs.center[:2] - np.array([c * sx / 2 - s * sy / 2, s * sx / 2 + c * sy / 2])
-        ax.add_patch(mp.Rectangle(corner, sx, sy, angle=np.degrees(obs.yaw), label=label, **style))
+        ax.add_patch(mp.Rectangle((float(corner[0]), float(corner[1])), sx, sy, angle=np.degrees(obs.yaw), label=label, **style))
 
 
 def top_view(result: SimulationResult, obstacles: Sequence[Obstacle], path: str | Path) -> Path:

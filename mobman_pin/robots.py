@@ -14,9 +14,10 @@ joints, end-effector frame, look-ahead, the joints it locks and a home posture.
 from __future__ import annotations
 
 import importlib.util
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Mapping
+from typing import Any
 
 from .exceptions import DependencyError, DescriptionError
 
@@ -179,7 +180,7 @@ def load(name: str, **overrides: Any):
     return MobileManipulator(s.urdf(), **kwargs)
 
 
-def home(robot) -> "Any":
+def home(robot) -> Any:
     """The home configuration q of a named robot (x = y = phi = 0), or zeros clipped into the joint ranges."""
     import numpy as np
 

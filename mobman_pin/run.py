@@ -70,6 +70,7 @@ def _compiled_is_cached() -> bool:
 
 
 def parser() -> argparse.ArgumentParser:
+    """The command line of ``python -m mobman_pin.run``."""
     p = argparse.ArgumentParser(
         prog="python -m mobman_pin.run", description=__doc__.split("\n")[0], epilog=EXIT_CODES,
         formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -93,6 +94,7 @@ def parser() -> argparse.ArgumentParser:
 
 
 def summary_table(run: Run) -> str:
+    """The run's summary as the two-column table printed at the end of a run."""
     s = run.result.summary()
     rows = [
         ("status", s["status"]),
@@ -141,6 +143,7 @@ def write_outputs(run: Run, out: Path) -> dict:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """The ``python -m mobman_pin.run`` command; returns its exit code (see ``EXIT_CODES``)."""
     ns = parser().parse_args(argv)
     try:
         scenario = load_scenario(ns.scenario) if ns.scenario else paper_scenario()

@@ -44,9 +44,10 @@ from __future__ import annotations
 import json
 import math
 import sys
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 
@@ -96,7 +97,8 @@ class Scenario:
     dt: float = DEFAULTS["dt"]
     params: PaperParams = field(default_factory=PaperParams)
 
-    def replace(self, **changes: Any) -> "Scenario":
+    def replace(self, **changes: Any) -> Scenario:
+        """A copy with the given fields changed."""
         import dataclasses
 
         return dataclasses.replace(self, **changes)

@@ -12,15 +12,21 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable, Protocol, Sequence
+from typing import Protocol
 
 import numpy as np
-import pinocchio as pin
 
 from ._validation import as_positive, as_vector
-from .exceptions import CollisionError, DivergenceError, LocalMinimumError, SimulationError
+from .exceptions import (
+    CollisionError,
+    DivergenceError,
+    LocalMinimumError,
+    MobmanError,
+    SimulationError,
+)
 from .model import MobileManipulator
 from .planning.control import ControlOutput
 
@@ -80,6 +86,7 @@ class SimulationResult:
 
     @property
     def converged(self) -> bool:
+        """Whether the run stopped because it reached the goal."""
         return self.status == "converged"
 
     @property
@@ -99,7 +106,7 @@ class SimulationResult:
             "min_clearance": min_clear,
             "max_lateral_slip": float(np.max(self.lateral_slip)) if len(self.t) else None,
             "lateral_drift": float(np.sum(self.lateral_slip) * (self.t[1] - self.t[0])) if len(self.t) > 1 else 0.0,
-            "max_abs_torque": dict(zip(("tau_r", "tau_l", "tau_1", "tau_2", "tau_3"), np.max(np.abs(self.tau), axis=0).tolist()))
+            "max_abs_torque": dict(zip(("tau_r", "tau_l", "tau_1", "tau_2", "tau_3"), np.max(np.abs(self.tau), axis=0).tolist(), strict=False))
             if len(self.t)
             else {},
             "min_singular_value": float(np.min(self.sigma_min)) if len(self.t) else None,
@@ -164,7 +171,7 @@ class Engine(Protocol):
         ...
 
     def energy(self, q: np.ndarray, v: np.ndarray) -> float:
-        """T + U [J]."""
+        """Kinetic plus potential energy T + U [J]."""
         ...
 
 
@@ -175,9 +182,11 @@ class PinocchioEngine:
         self.robot = robot
 
     def step(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """One RK4 step of dt [s] with tau held: (q, v, the integral of v over the step)."""
         return rk4_step(self.robot, q, v, tau, dt)
 
     def energy(self, q: np.ndarray, v: np.ndarray) -> float:
+        """Kinetic plus potential energy [J]."""
         return self.robot.energy_unchecked(q, v)
 
 
@@ -192,7 +201,7 @@ def simulate(
     stop: StopCriteria = StopCriteria(),
     obstacle_names: Sequence[str] = (),
     progress: Callable[[int], None] | None = None,
-    engine: "PinocchioEngine | None" = None,
+    engine: PinocchioEngine | None = None,
 ) -> SimulationResult:
     """Integrate from (q0, v0) for ``duration`` [s] at step ``dt`` [s].
 
@@ -223,7 +232,8 @@ def simulate(
     window_steps = max(1, int(round(stop.progress_window / dt)))
     at_goal = at_rest = 0
     best_err, best_k = np.inf, 0
-    status, message, error = "finished", f"ran the full {duration:g} s", None
+    error: type[MobmanError] | None = None
+    status, message = "finished", f"ran the full {duration:g} s"
     zero = np.zeros(robot.nv)
     work = 0.0
     engine = PinocchioEngine(robot) if engine is None else engine

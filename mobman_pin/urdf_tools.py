@@ -14,9 +14,9 @@ from __future__ import annotations
 
 import os
 import warnings
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Iterable, Mapping, Sequence
 from xml.etree import ElementTree
 
 import numpy as np
@@ -47,7 +47,9 @@ def search_dirs(urdf_path: Path, package_dirs: str | os.PathLike[str] | Sequence
     dirs = list(given)
     dirs += list(urdf_path.resolve().parents)
     dirs += [Path(p) for p in os.environ.get("ROS_PACKAGE_PATH", "").split(os.pathsep) if p]
-    from .robots import package_search_dirs  # the robot packages' install folders (no import of them)
+    from .robots import (
+        package_search_dirs,  # the robot packages' install folders (no import of them)
+    )
 
     dirs += package_search_dirs()
     seen, out = set(), []
@@ -224,7 +226,7 @@ def wheel_radius_from_geometry(link: ElementTree.Element, axis: np.ndarray) -> f
                 raise DescriptionError(f"cannot read the wheel mesh {mesh.get('filename')}: {exc}") from exc
             scale = np.array([float(s) for s in mesh.get("scale", "1 1 1").split()])
             T = _origin(el.find("origin"))
-            pts = (np.asarray(m.vertices) * scale) @ T[:3, :3].T + T[:3, 3]
+            pts = (np.asarray(m.vertices) * scale) @ T[:3, :3].T + T[:3, 3]  # type: ignore[attr-defined]
             radial = pts - np.outer(pts @ a, a)
             return float(np.max(np.linalg.norm(radial, axis=1)))
     return None
@@ -235,8 +237,10 @@ def check_wheel_inertia(name: str, mass: float, lever: np.ndarray, inertia: np.n
 
     Args:
         name: the wheel link, for the message.
-        mass: [kg]; lever: centre of mass in the joint frame [m]; inertia: (3, 3)
-            about the centre of mass, joint frame [kg m^2]; axis: the joint axis.
+        mass: [kg].
+        lever: the centre of mass in the joint frame [m].
+        inertia: (3, 3) about the centre of mass, joint frame [kg m^2].
+        axis: the joint axis, joint frame.
     """
     a = axis / np.linalg.norm(axis)
     off_axis = float(np.linalg.norm(lever - (lever @ a) * a))

@@ -8,7 +8,8 @@ from __future__ import annotations
 
 import argparse
 import sys
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
@@ -40,8 +41,8 @@ TERMS: dict[str, Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray], tupl
 def evaluate(model: Any, name: str, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> dict[str, np.ndarray]:
     """Term ``name`` of ``model`` at (q, v, tau), as ``{field: array}`` ('' for plain arrays)."""
     out = getattr(model, name)(*TERMS[name](q, v, tau, model.drive.S(q) @ v))
-    if isinstance(out, tuple):
-        return {f: np.atleast_1d(getattr(out, f)) for f in out._fields}
+    if isinstance(out, tuple) and hasattr(out, "_fields"):  # a NamedTuple
+        return {f: np.atleast_1d(getattr(out, f)) for f in out._fields}  # a NamedTuple
     return {"": np.atleast_1d(out)}
 
 
@@ -94,6 +95,7 @@ def compare(n_param_sets: int = 5, states_per_set: int = 250, seed: int = 2005) 
 
 
 def main(argv: list[str] | None = None) -> int:
+    """The ``python -m mobman_pin.verify`` command; returns its exit code (1 if a check fails)."""
     parser = argparse.ArgumentParser(prog="python -m mobman_pin.verify", description=__doc__.split("\n")[0])
     parser.add_argument("--sets", type=int, default=5, help="parameter sets (default 5)")
     parser.add_argument("--states", type=int, default=250, help="random states per set (default 250)")

@@ -24,7 +24,6 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import pinocchio as pin
 
 from .exceptions import DependencyError
 from .planning.obstacles import Box, Cylinder, Obstacle, ScannedObstacle, Sphere
@@ -102,7 +101,7 @@ var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
 """
 
 
-def _full_configurations(run: "Run", times: np.ndarray) -> list[np.ndarray]:
+def _full_configurations(run: Run, times: np.ndarray) -> list[np.ndarray]:
     """Pinocchio configurations at ``times``: q with the wheels turned by their integrated angles."""
     robot, r = run.robot, run.result
     wheel_angle = np.concatenate([np.zeros((1, 2)), np.cumsum(0.5 * (r.v[1:, :2] + r.v[:-1, :2]) * np.diff(r.t)[:, None], axis=0)])
@@ -144,7 +143,7 @@ def _draw_obstacle(vis: Any, name: str, obs: Obstacle, unseen: bool = False) -> 
         vis[name].set_transform(tf.translation_matrix(obs.center) @ tf.rotation_matrix(obs.yaw, [0, 0, 1]))
 
 
-def build_scene(root: Any, run: "Run") -> tuple[Any, Any]:
+def build_scene(root: Any, run: Run) -> tuple[Any, Any]:
     """Draw the robot, obstacles, goal and paths under meshcat visualizer ``root``.
 
     Everything goes under ``root["scene"]``, shifted so that the middle of the
@@ -197,7 +196,7 @@ def build_scene(root: Any, run: "Run") -> tuple[Any, Any]:
     return vis, viz
 
 
-def _animate(vis: Any, viz: Any, run: "Run") -> None:
+def _animate(vis: Any, viz: Any, run: Run) -> None:
     from meshcat.animation import Animation
 
     times = np.arange(0.0, run.result.t[-1] + 1e-9, 1.0 / FPS)
@@ -210,7 +209,7 @@ def _animate(vis: Any, viz: Any, run: "Run") -> None:
     vis.set_animation(anim, play=True, repetitions=1)
 
 
-def export_html(run: "Run", path: str | Path) -> tuple[int, float]:
+def export_html(run: Run, path: str | Path) -> tuple[int, float]:
     """Write a self-contained HTML animation of ``run``; returns (size in bytes, seconds taken)."""
     meshcat = require_meshcat()
     start = time.perf_counter()
@@ -223,7 +222,7 @@ def export_html(run: "Run", path: str | Path) -> tuple[int, float]:
     return path.stat().st_size, time.perf_counter() - start
 
 
-def replay_live(run: "Run", hold: bool | None = None) -> None:
+def replay_live(run: Run, hold: bool | None = None) -> None:
     """Open a meshcat server on loopback, print its URL and replay the run at real-time speed.
 
     The server (meshcat's default) binds to 127.0.0.1 only. With ``hold``
@@ -237,7 +236,7 @@ def replay_live(run: "Run", hold: bool | None = None) -> None:
     vis, viz = build_scene(root, run)
     times = np.arange(0.0, run.result.t[-1] + 1e-9, 1.0 / FPS)
     t0 = time.perf_counter()
-    for t, qf in zip(times, _full_configurations(run, times)):
+    for t, qf in zip(times, _full_configurations(run, times), strict=True):
         viz.display(qf)
         delay = t - (time.perf_counter() - t0)
         if delay > 0:

@@ -48,7 +48,7 @@ class KKTReference:
         """The reference's q from a root pose (x, y, yaw of the URDF root), joint values and wheel angles."""
         q = pin.neutral(self.model)
         q[:3] = base
-        for jid, value in zip((*self.wheels, *self.active), (*wheel_angles, *joints)):
+        for jid, value in zip((*self.wheels, *self.active), (*wheel_angles, *joints), strict=True):
             j = self.model.joints[jid]
             if j.nq == 2:
                 q[j.idx_q : j.idx_q + 2] = np.cos(value), np.sin(value)
@@ -64,7 +64,7 @@ class KKTReference:
         pin.updateFramePlacements(model, data)
         rows, drift = [], []
         lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-        for jid, fid in zip(self.wheels, self.frames):
+        for _jid, fid in zip(self.wheels, self.frames, strict=True):
             J = pin.getFrameJacobian(model, data, fid, lwa)
             a = pin.getFrameClassicalAcceleration(model, data, fid, lwa)
             rows += [J[0] - self.R * J[4], J[1] + self.R * J[3]]

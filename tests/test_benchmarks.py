@@ -1,4 +1,7 @@
-"""The benchmark scripts run from the installed package and write their JSON (no timing is asserted)."""
+"""The benchmark scripts run from the installed package and write their JSON (no timing is asserted).
+
+Marked ``bench`` (about a minute): ``pytest -m "not bench"`` skips them while developing; CI runs them.
+"""
 
 from __future__ import annotations
 
@@ -12,6 +15,7 @@ import pytest
 BENCH = Path(__file__).resolve().parent.parent / "benchmarks"
 
 
+@pytest.mark.bench
 @pytest.mark.parametrize("script, keys", [
     ("bench_dynamics.py", {"machine", "per_call", "batch_states_per_s"}),
     ("bench_rollout.py", {"machine", "scenario", "batch"}),

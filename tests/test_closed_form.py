@@ -8,9 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from mobman_pin import ClosedFormModel, InputError, ParameterError, PaperParams
+from mobman_pin import ClosedFormModel, InputError, PaperParams, ParameterError
 from mobman_pin.closed_form import _generated
-
 from mobman_pin.verify import random_state
 
 GEN = Path(_generated.__file__).with_name("_generate.py")

@@ -10,7 +10,6 @@ from mobman_pin.planning.control import DampedInverse, PotentialFieldController
 from mobman_pin.planning.obstacles import Box, Cylinder
 from mobman_pin.planning.potentials import Attractive, Firas
 from mobman_pin.scenario import paper_configuration
-
 from mobman_pin.verify import random_state
 
 
@@ -105,7 +104,7 @@ def test_paper_repulsion_pushes_A_and_the_base_away(robot):
     free = _controller(robot, [], repulsion="paper")
     a, b = paper(q, v), free(q, v)
     assert a.damping == 0.0  # the exact inverse: X'' = F_art
-    J, Jdot = robot.output_jacobian(q), robot.output_jacobian_dot(q, v)
+    J, _Jdot = robot.output_jacobian(q), robot.output_jacobian_dot(q, v)
     dXdd = J @ (robot.forward_dynamics(q, v, a.tau) - robot.forward_dynamics(q, v, b.tau))
     A = robot.end_effector(q)
     rho_A = 1.2 - 0.2 - A[0]

@@ -60,7 +60,8 @@ def test_inertias_physically_valid():
 
 def test_wheels_say_their_mass_to_every_tool(tmp_path):
     """m_w = 0: each wheel has an explicit zero <inertial> (no tool infers 1.26 kg from its cylinder);
-    m_w > 0: the inertia of a uniform solid cylinder of radius R and width 0.4 R about its axle (link y)."""
+    m_w > 0: the inertia of a uniform solid cylinder of radius R and width 0.4 R about its axle (link y).
+    """
     import yourdfpy
 
     for m_w in (0.0, 2.0):
@@ -119,8 +120,8 @@ def test_wheel_ships_the_urdf_directory(tmp_path):
     zipfile.ZipFile(wheel).extractall(target)
     code = (
         "import mobman_pin, mobman_pin.description as d; "
-        "assert str(d.xacro_path()).startswith(%r), d.xacro_path(); "
-        "assert 'theta3' in d.render(); print('ok')" % str(target)
+        f"assert str(d.xacro_path()).startswith({str(target)!r}), d.xacro_path(); "
+        "assert 'theta3' in d.render(); print('ok')"
     )
     out = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env={"PYTHONPATH": str(target)}, capture_output=True, text=True)
     assert out.stdout.strip() == "ok", out.stderr

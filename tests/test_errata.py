@@ -12,7 +12,6 @@ import pytest
 from scipy.optimize import nnls
 
 from mobman_pin import ClosedFormModel, MobileManipulator, PaperParams
-
 from mobman_pin.verify import random_state
 
 

@@ -122,7 +122,7 @@ def test_compiled_task_space_and_batch(robot, rng):
     V, T = rng.normal(size=(50, 5)), rng.normal(size=(50, 5))
     batch = fast.forward_dynamics_batch(Q, V, T, p)
     compared = 0
-    for q, v, tau, vd in zip(Q, V, T, batch):
+    for q, v, tau, vd in zip(Q, V, T, batch, strict=True):
         ref = robot.forward_dynamics(q, v, tau)
         assert np.abs(vd - ref).max() <= 1e-10 * max(1.0, np.abs(ref).max())
         if np.linalg.svd(robot.output_jacobian(q), compute_uv=False)[-1] < 1e-3:

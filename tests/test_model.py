@@ -9,9 +9,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from mobman_pin import DescriptionError, InputError, MobileManipulator, ParameterError
-from mobman_pin import description
-
+from mobman_pin import DescriptionError, InputError, MobileManipulator, ParameterError, description
 from mobman_pin.verify import compare, random_state
 
 REL_TOL = 1e-10

@@ -7,7 +7,6 @@ import pytest
 
 from mobman_pin import DifferentialDrive, InputError
 from mobman_pin.nonholonomic import project, task_space
-
 from mobman_pin.verify import random_state
 
 
@@ -53,7 +52,8 @@ def test_B_is_the_virtual_work_of_the_torques(drive, rng):
 
 def test_other_arms_and_flipped_wheel_axes(rng):
     """Six arm joints, and a left wheel whose URDF axis points inward (sign -1): A S = 0, S^T B = I still,
-    and a positive rate of each wheel joint about its own axis drives the base the way its sign says."""
+    and a positive rate of each wheel joint about its own axis drives the base the way its sign says.
+    """
     d = DifferentialDrive(R=0.1, D=0.2, n_arm=6, signs=(1.0, -1.0))
     assert (d.nq, d.nv) == (9, 8)
     q = rng.normal(size=9)

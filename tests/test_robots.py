@@ -11,11 +11,10 @@ import warnings
 
 import numpy as np
 import pytest
+from kkt_reference import KKTReference
 
 from mobman_pin import PaperParams, robots
 from mobman_pin.exceptions import InertiaWarning
-
-from kkt_reference import KKTReference
 
 NAMES = ("paper", "tiago", "stretch", "albert")
 #: robots whose wheels are axisymmetric to rounding in their URDF (TIAGo's are to 2e-5)
@@ -75,7 +74,8 @@ def test_wheel_angle_is_not_state(name, rng):
 
 def test_tiago_wheel_asymmetry_is_bounded(rng):
     """TIAGo's wheel inertias are symmetric to 2e-5 of their largest moment: at random wheel angles v' moves by
-    7e-11 relative (measured), well inside 1e-9."""
+    7e-11 relative (measured), well inside 1e-9.
+    """
     robot = _load("tiago")
     assert _kkt_error(robot, KKTReference(robot), rng, wheel_angles_random=True, n=20) <= 1e-9
 

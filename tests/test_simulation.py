@@ -7,9 +7,9 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from mobman_pin import CollisionError, DivergenceError, LocalMinimumError, SimulationError
+from mobman_pin.pipeline import run_scenario
 from mobman_pin.planning.control import ControlOutput
 from mobman_pin.planning.obstacles import Box
-from mobman_pin.pipeline import run_scenario
 from mobman_pin.scenario import paper_configuration, paper_scenario
 from mobman_pin.simulation import PinocchioEngine, StopCriteria, simulate
 
@@ -63,7 +63,8 @@ def test_injected_slip_is_seen(robot):
 
 def test_energy_balance_with_torque(robot):
     """E(t) - E(0) - sum_k tau_k . (RK4 integral of v over step k) stays below 1e-6 of the work (357 J; measured
-    4.6e-5 J at 1 ms) and falls by > 8 when dt halves (the balance is RK4's error, fourth order)."""
+    4.6e-5 J at 1 ms) and falls by > 8 when dt halves (the balance is RK4's error, fourth order).
+    """
     tau = np.array([3.0, -2.0, 1.5, 8.0, -2.0])
 
     def push(q, v):
@@ -92,7 +93,8 @@ def test_rk4_agrees_with_an_independent_integrator(robot):
 
 def test_no_obstacle_run_records_the_corrected_law(robot):
     """--no-obstacles: tau = Bbar^-1 (M F + V + G) at every recorded state where J is well conditioned,
-    and v follows forward_dynamics with the recorded tau (checked by an independent integrator)."""
+    and v follows forward_dynamics with the recorded tau (checked by an independent integrator).
+    """
     sc = paper_scenario().replace(obstacles=(), duration=1.5)
     run = run_scenario(sc, robot=robot)
     r = run.result

@@ -20,7 +20,13 @@ import numpy as np
 
 from .._validation import as_vector
 from ..exceptions import InputError, ParameterError
-from ..nonholonomic import DifferentialDrive, ReducedDynamics, TaskSpaceDynamics, project, task_space
+from ..nonholonomic import (
+    DifferentialDrive,
+    ReducedDynamics,
+    TaskSpaceDynamics,
+    project,
+    task_space,
+)
 from ..params import PaperParams
 from . import _generated as gen
 

@@ -34,7 +34,7 @@ TARGET = Path(__file__).with_name("_generated.py")
 
 q = sp.symbols("q0:6", real=True)
 qd = sp.symbols("qd0:6", real=True)
-P = dict(zip(PARAMS, sp.symbols(PARAMS, real=True)))
+P = dict(zip(PARAMS, sp.symbols(PARAMS, real=True), strict=True))
 L = sp.Symbol("L", real=True)
 
 
@@ -56,7 +56,7 @@ def _model(variant: str) -> dict[str, sp.Matrix]:
     )
 
     def vel(p):
-        return [sum(sp.diff(c, qi) * qdi for qi, qdi in zip(q, qd)) for c in p]
+        return [sum(sp.diff(c, qi) * qdi for qi, qdi in zip(q, qd, strict=True)) for c in p]
 
     vC, v1, v2, v3 = vel((xC, yC, 0)), vel(p1), vel(p2), vel(p3)
     with_z = variant == "corrected"

@@ -9,7 +9,7 @@ import math as _m
 
 import numpy as np
 
-GENERATOR_SHA256 = "4771bf295642dad9ffe815b588925368cc79bc7133d1ecfabb2748c3fc78a2fe"
+GENERATOR_SHA256 = "8dfb1dc972f9639c4eda9ae75e7ccd1c189641bad866669167d5591431b4dad8"
 PARAMS = ('R', 'D', 'd', 'l1', 'l2', 'l3', 'r1', 'r2', 'r3', 'm0', 'm1', 'm2', 'm3', 'J0', 'J1', 'J2', 'J3', 'm_w', 'g')
 SYMPY_VERSION = "1.14.0"
 

@@ -27,8 +27,9 @@ Repulsion (``repulsion=``):
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import NamedTuple, Sequence
+from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -182,7 +183,7 @@ def _base_radius(robot: MobileManipulator) -> float:
     gd = robot.collision_model.createData()
     pin.updateGeometryPlacements(robot.model, robot.data, robot.collision_model, gd)
     r = 0.0
-    for g, M in zip(robot.collision_model.geometryObjects, gd.oMg):
+    for g, M in zip(robot.collision_model.geometryObjects, gd.oMg, strict=True):
         if g.parentJoint != 1:
             continue
         g.geometry.computeLocalAABB()

@@ -93,6 +93,7 @@ class _Primitive(Obstacle):
 
     @property
     def transform(self) -> coal.Transform3s:
+        """The obstacle's placement in the world frame."""
         return self._tf
 
 
@@ -109,9 +110,11 @@ class Sphere(_Primitive):
 
     @property
     def geometry(self) -> coal.CollisionGeometry:
+        """The coal shape, in the obstacle's own frame."""
         return self._geom  # type: ignore[attr-defined]
 
     def surface(self, resolution: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """A triangulation of the surface with edges of about ``resolution`` [m]: (vertices, triangles, normals)."""
         n_lat = max(4, int(np.ceil(np.pi * self.radius / resolution)))
         n_lon = max(8, int(np.ceil(2 * np.pi * self.radius / resolution)))
         th = np.linspace(0.0, np.pi, n_lat + 1)
@@ -139,11 +142,15 @@ class Box(_Primitive):
 
     @property
     def geometry(self) -> coal.CollisionGeometry:
+        """The coal shape, in the obstacle's own frame."""
         return self._geom  # type: ignore[attr-defined]
 
     def surface(self, resolution: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """A triangulation of the surface with edges of about ``resolution`` [m]: (vertices, triangles, normals)."""
         half = np.array(self.size) / 2
-        verts, tris, normals = [], [], []
+        verts: list[np.ndarray] = []
+        tris: list[np.ndarray] = []
+        normals: list[np.ndarray] = []
         for axis in range(3):
             for sign in (-1.0, 1.0):
                 u, w = [a for a in range(3) if a != axis]
@@ -176,9 +183,11 @@ class Cylinder(_Primitive):
 
     @property
     def geometry(self) -> coal.CollisionGeometry:
+        """The coal shape, in the obstacle's own frame."""
         return self._geom  # type: ignore[attr-defined]
 
     def surface(self, resolution: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """A triangulation of the surface with edges of about ``resolution`` [m]: (vertices, triangles, normals)."""
         n_lon = max(8, int(np.ceil(2 * np.pi * self.radius / resolution)))
         n_z = max(2, int(np.ceil(self.height / resolution)) + 1)
         ph = np.linspace(0.0, 2 * np.pi, n_lon, endpoint=False)
@@ -250,11 +259,14 @@ class ScannedObstacle(Obstacle):
 
     @property
     def geometry(self) -> coal.CollisionGeometry:
+        """The coal shape, in the obstacle's own frame."""
         return self._geom
 
     @property
     def transform(self) -> coal.Transform3s:
+        """The obstacle's placement in the world frame."""
         return self._tf
 
     def surface(self, resolution: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """A triangulation of the surface with edges of about ``resolution`` [m]: (vertices, triangles, normals)."""
         return self.source.surface(resolution)

@@ -14,7 +14,8 @@ computed; only pairs provably farther than both are skipped.
 
 from __future__ import annotations
 
-from typing import NamedTuple, Sequence
+from collections.abc import Sequence
+from typing import NamedTuple
 
 import coal
 import numpy as np
@@ -55,7 +56,7 @@ class RobotProximity:
         self._link_centers = np.array([c for c, _ in link_spheres])  # local frames
         self._link_radii = np.array([r for _, r in link_spheres])
         obs_spheres = [_bounding_sphere(o.geometry) for o in self.obstacles]
-        self._obs_centers = np.array([o.transform.transform(c) for o, (c, _) in zip(self.obstacles, obs_spheres)]).reshape(-1, 3)
+        self._obs_centers = np.array([o.transform.transform(c) for o, (c, _) in zip(self.obstacles, obs_spheres, strict=True)]).reshape(-1, 3)
         self._obs_radii = np.array([r for _, r in obs_spheres])
         self._req = DISTANCE_REQUEST
         self._res = coal.DistanceResult()
@@ -72,7 +73,7 @@ class RobotProximity:
             pin.forwardKinematics(model, data, self.robot.model_configuration(q))
         pin.updateGeometryPlacements(model, data, self.geom_model, self.geom_data)
         placements = [(M.rotation, M.translation) for M in self.geom_data.oMg]
-        centers = np.array([R @ c + t for (R, t), c in zip(placements, self._link_centers)])
+        centers = np.array([R @ c + t for (R, t), c in zip(placements, self._link_centers, strict=True)])
         gaps = np.linalg.norm(centers[:, None, :] - self._obs_centers[None, :, :], axis=2)
         lower_all = gaps - self._link_radii[:, None] - self._obs_radii[None, :]
         tfs: list[coal.Transform3s | None] = [None] * len(placements)
