@@ -19,6 +19,7 @@ the package works.
 from __future__ import annotations
 
 import base64
+import sys
 import time
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -288,26 +289,42 @@ def screenshot(html: str | Path, png: str | Path, t: float | None = None, size: 
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``python -m mobman_pin.viewer OUT.html [--png OUT.png --time T]``: export the paper's run."""
+    """``python -m mobman_pin.viewer RUN.html --png OUT.png [--time T]``: a screenshot of an export.
+
+    RUN.html is an input: an animation written by ``python -m mobman_pin.run --html RUN.html``.
+    It is read, never written. Exit 0 on success, 2 for bad arguments (a missing input, an
+    unwritable or clashing output) or a missing Chromium.
+    """
     import argparse
 
-    from .pipeline import run_scenario
-    from .scenario import paper_scenario
-
-    p = argparse.ArgumentParser(prog="python -m mobman_pin.viewer", description=main.__doc__)
-    p.add_argument("html", type=Path)
-    p.add_argument("--png", type=Path, help="also take a screenshot with headless Chromium")
-    p.add_argument("--time", type=float, default=None, help="animation time of the screenshot [s]")
+    p = argparse.ArgumentParser(
+        prog="python -m mobman_pin.viewer",
+        description="Screenshot an animation written by `python -m mobman_pin.run --html RUN.html` "
+        "(headless Chromium, software WebGL). RUN.html is read, never written.",
+    )
+    p.add_argument("html", type=Path, help="the animation to read (from python -m mobman_pin.run --html)")
+    p.add_argument("--png", type=Path, required=True, help="the screenshot to write")
+    p.add_argument("--time", type=float, default=None, help="animation time of the screenshot [s] (default: none, playing)")
     ns = p.parse_args(argv)
-    run = run_scenario(paper_scenario())
-    size, seconds = export_html(run, ns.html)
-    print(f"wrote {ns.html} ({size / 1e6:.2f} MB in {seconds:.2f} s)")
-    if ns.png:
+
+    def fail(message: str) -> int:
+        print(f"error: {message}", file=sys.stderr)
+        return 2
+
+    if not ns.html.is_file():
+        return fail(f"{ns.html}: no such file; write one with python -m mobman_pin.run --html {ns.html}")
+    if ns.png.resolve() == ns.html.resolve():
+        return fail(f"--png {ns.png} is the input animation; choose another file")
+    if ns.time is not None and not (np.isfinite(ns.time) and ns.time >= 0.0):
+        return fail(f"--time {ns.time}: expected a time >= 0 [s]")
+    if not ns.png.resolve().parent.is_dir():
+        return fail(f"--png {ns.png}: its folder {ns.png.resolve().parent} does not exist")
+    try:
         print(f"wrote {screenshot(ns.html, ns.png, ns.time)}")
+    except DependencyError as exc:
+        return fail(str(exc))
     return 0
 
 
 if __name__ == "__main__":
-    import sys
-
     sys.exit(main())

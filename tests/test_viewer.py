@@ -69,3 +69,23 @@ def test_without_meshcat_the_viewer_fails_with_a_hint(monkeypatch, tmp_path, cap
         viewer.require_meshcat()
     assert cli.main(["--html", str(tmp_path / "x.html"), "--out", str(tmp_path), "--quiet"]) == 2
     assert "the viewer needs meshcat" in capsys.readouterr().err
+
+
+def test_viewer_cli_reads_its_input_and_never_writes_it(exported, tmp_path, capsys):
+    _, path, _ = exported
+    before, stamp = path.read_bytes(), path.stat().st_mtime_ns
+    missing = tmp_path / "none.html"
+    assert viewer.main([str(missing), "--png", str(tmp_path / "a.png")]) == 2
+    assert capsys.readouterr().err == (
+        f"error: {missing}: no such file; write one with python -m mobman_pin.run --html {missing}\n"
+    )
+    assert not missing.exists()  # an input is never created
+    assert viewer.main([str(path), "--png", str(path)]) == 2
+    assert capsys.readouterr().err == f"error: --png {path} is the input animation; choose another file\n"
+    assert viewer.main([str(path), "--png", str(tmp_path / "a.png"), "--time", "-1"]) == 2
+    assert capsys.readouterr().err == "error: --time -1.0: expected a time >= 0 [s]\n"
+    assert path.read_bytes() == before
+    if viewer.find_chromium() is not None:
+        assert viewer.main([str(path), "--png", str(tmp_path / "a.png"), "--time", "1"]) == 0
+        assert (tmp_path / "a.png").stat().st_size > 10_000
+        assert path.read_bytes() == before and path.stat().st_mtime_ns == stamp  # read, not re-written
