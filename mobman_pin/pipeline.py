@@ -10,8 +10,10 @@ import numpy as np
 from .exceptions import ScenarioError, SimulationError
 from .model import MobileManipulator
 from .planning.control import DampedInverse, PotentialFieldController
+from .planning.limits import Limits
 from .planning.potentials import Attractive, Firas
-from .scenario import Scenario
+from .planning.tasks import PAPER_TASKS, ResolvedTasks
+from .scenario import Scenario, build_robot
 from .simulation import PinocchioEngine, SimulationResult, StopCriteria, simulate
 
 
@@ -24,52 +26,95 @@ class Run:
     controller: PotentialFieldController
     result: SimulationResult
     error: SimulationError | None  #: why it ended early, if it did
-    engine: str = "pinocchio"  #: "pinocchio" or "compiled"
+    engine_name: str = "pinocchio"  #: the engine that stepped it: "pinocchio" or "compiled"
 
     @property
     def X_s(self) -> np.ndarray:
         """The start output, from forward kinematics (the printed X_s is unreachable, errata E14)."""
-        return self.robot.output(self.scenario.q_start)
+        return self.controller.tasks.targets(self.scenario.q_start)
 
     @property
     def X_d(self) -> np.ndarray:
-        """The goal output, from forward kinematics of the printed goal angles."""
-        return self.robot.output(self.scenario.q_goal)
+        """The goal output: ``scenario.X_goal``, or forward kinematics of the goal configuration."""
+        return self.controller.attractive.X_d
+
+
+def goal_output(robot: MobileManipulator, scenario: Scenario, tasks: ResolvedTasks) -> np.ndarray:
+    """X_d: the scenario's ``X_goal``, else the task outputs at ``q_goal``."""
+    if scenario.X_goal is not None:
+        X_d = np.asarray(scenario.X_goal, dtype=float)
+        if X_d.shape != (tasks.dim,):
+            raise ScenarioError(f"X_goal must have {tasks.dim} entries (the task rows {tasks.names()}), got {X_d.shape}")
+        return X_d
+    if scenario.q_goal is None:
+        raise ScenarioError("the scenario has neither a goal configuration (q_goal) nor a task goal (X_goal)")
+    return tasks.targets(scenario.q_goal)
 
 
 def build_controller(
     robot: MobileManipulator,
     scenario: Scenario,
     law: str = "corrected",
-    repulsion: str = "whole-body",
+    repulsion: str | None = None,
     inverse: DampedInverse = DampedInverse(),
     compiled: bool = False,
 ) -> PotentialFieldController:
-    """The torque law of section 4 for ``scenario`` on ``robot`` (``compiled``: the numba one)."""
+    """The torque law for ``scenario`` on ``robot``: its tasks, limits and escape (``compiled``: the numba one).
+
+    ``repulsion``: None takes the scenario's.
+    """
+    from .robots import home
+
+    repulsion = scenario.repulsion if repulsion is None else repulsion
+    tasks = ResolvedTasks(robot, scenario.tasks, scenario.kp, scenario.kv)
+    X_d = goal_output(robot, scenario, tasks)
+    kwargs: dict = dict(repulsion=repulsion, law=law, inverse=inverse)
     cls = PotentialFieldController
     if compiled:
         from .fast import CompiledController as cls
-    return cls(
-        robot,
-        Attractive(robot.output(scenario.q_goal), scenario.kp, scenario.kv),
-        Firas(scenario.k0, scenario.rho0),
-        scenario.obstacles,
-        repulsion=repulsion,
-        law=law,
-        inverse=inverse,
-    )
+    else:
+        kwargs.update(
+            tasks=scenario.tasks, limits=Limits() if scenario.limits else None, escape=scenario.escape, dt=scenario.dt
+        )
+    controller = cls(robot, Attractive(X_d, scenario.kp, scenario.kv), Firas(scenario.k0, scenario.rho0), scenario.obstacles, **kwargs)
+    controller.set_goal_configuration(scenario.q_goal if scenario.q_goal is not None else home(robot))
+    return controller
 
 
 ENGINES = ("auto", "pinocchio", "compiled")
 
 
-def choose_engine(engine: str, robot: MobileManipulator) -> str:
-    """``auto`` is ``compiled`` for the paper robot when numba is installed, else ``pinocchio``."""
+def compiled_unsupported(robot: MobileManipulator, scenario: Scenario) -> str | None:
+    """Why the compiled engine cannot run ``scenario`` on ``robot`` (None: it can)."""
+    if robot.params is None:
+        return f"the compiled engine has the paper robot's closed forms only (this robot is {robot.name!r})"
+    if tuple(scenario.tasks) != tuple(PAPER_TASKS) or scenario.X_goal is not None:
+        return "the compiled engine runs the paper's tasks only"
+    if scenario.limits:
+        return "the compiled engine runs the unlimited law only (pass --no-limits, or limits = false)"
+    if scenario.escape != "none":
+        return "the compiled engine runs the plain field only (pass --escape none)"
+    if scenario.repulsion == "inertial":
+        return "the compiled engine has the whole-body and paper repulsions only"
+    return None
+
+
+def choose_engine(engine: str, robot: MobileManipulator, scenario: Scenario | None = None) -> str:
+    """``auto`` is ``compiled`` where it can run the scenario and numba is installed, else ``pinocchio``.
+
+    Raises:
+        ScenarioError: ``engine="compiled"`` where it cannot run; the message says why and what to use.
+    """
     if engine not in ENGINES:
         raise ScenarioError(f"engine={engine!r} is not an engine; choose one of {list(ENGINES)}")
-    if engine != "auto":
+    why = compiled_unsupported(robot, scenario) if scenario is not None else (
+        None if robot.params is not None else f"the compiled engine has the paper robot's closed forms only (this robot is {robot.name!r})"
+    )  # fmt: skip
+    if engine == "compiled":
+        if why is not None:
+            raise ScenarioError(f"engine 'compiled': {why}; use engine 'pinocchio' (any robot, any law)")
         return engine
-    if robot.params is None:
+    if engine == "pinocchio" or why is not None:
         return "pinocchio"
     try:
         import numba  # noqa: F401
@@ -78,10 +123,39 @@ def choose_engine(engine: str, robot: MobileManipulator) -> str:
     return "compiled"
 
 
+def check_start(robot: MobileManipulator, scenario: Scenario, controller: PotentialFieldController) -> None:
+    """Refuse a start outside the joint ranges or in collision, before any simulation.
+
+    Raises:
+        ScenarioError: naming the joint or the obstacle and by how much.
+    """
+    q = np.asarray(scenario.q_start, dtype=float)
+    if q.shape != (robot.nq,):
+        raise ScenarioError(f"q_start must have {robot.nq} entries for robot {robot.name!r}, got {q.shape}")
+    for which, qq in (("start", q), ("goal", scenario.q_goal)):
+        if qq is None:
+            continue
+        qq = np.asarray(qq, dtype=float)
+        if qq.shape != (robot.nq,):
+            raise ScenarioError(f"q_{which} must have {robot.nq} entries for robot {robot.name!r}, got {qq.shape}")
+        for i, name in enumerate(robot.joint_names):
+            lo, hi = robot.joint_lower[i], robot.joint_upper[i]
+            if not (lo - 1e-9 <= qq[3 + i] <= hi + 1e-9):
+                raise ScenarioError(f"the {which} puts joint {name!r} at {qq[3 + i]:.6g}, outside its range [{lo:.6g}, {hi:.6g}]")
+    if controller.obstacles:
+        clear = controller.proximity.clearances(controller.proximity.pairs(q))
+        i = int(np.argmin(clear))
+        if clear[i] <= 0.0:
+            raise ScenarioError(
+                f"the start is in collision with obstacle {controller.obstacles[i].name!r} "
+                f"(clearance {clear[i]:.3g} m); move the start or the obstacle"
+            )
+
+
 def run_scenario(
     scenario: Scenario,
     law: str = "corrected",
-    repulsion: str = "whole-body",
+    repulsion: str | None = None,
     stop: StopCriteria = StopCriteria(),
     progress: Callable[[int], None] | None = None,
     robot: MobileManipulator | None = None,
@@ -89,16 +163,23 @@ def run_scenario(
 ) -> Run:
     """Simulate ``scenario``; a run that diverges, collides or stalls keeps its partial result.
 
-    ``engine``: ``"pinocchio"`` (the reference: Pinocchio calls from Python),
-    ``"compiled"`` (the closed forms compiled with numba; the paper robot only)
-    or ``"auto"`` (compiled where it can be).
+    ``engine``: ``"pinocchio"`` (the reference: Pinocchio calls from Python; any robot and law),
+    ``"compiled"`` (the closed forms compiled with numba; the paper robot with the paper's tasks
+    and the unlimited plain field) or ``"auto"`` (compiled where it can be).
+
+    Raises:
+        ScenarioError: bad input (a start in collision or outside the joint ranges, an engine that
+            cannot run the scenario), before any simulation.
     """
-    robot = MobileManipulator.from_params(scenario.params) if robot is None else robot
-    engine = choose_engine(engine, robot)
+    if repulsion is not None:
+        scenario = scenario.replace(repulsion=repulsion)
+    robot = build_robot(scenario) if robot is None else robot
+    engine = choose_engine(engine, robot, scenario)
     if engine == "compiled":
         from . import fast
 
         controller = build_controller(robot, scenario, law, repulsion, compiled=True)
+        check_start(robot, scenario, controller)
         stepper: PinocchioEngine = fast.CompiledEngine(robot)  # type: ignore[assignment]
         # compile (or load from numba's cache) before the clock of the run starts
         tau = controller(scenario.q_start, np.zeros(robot.nv)).tau
@@ -106,12 +187,13 @@ def run_scenario(
         stepper.energy(scenario.q_start, np.zeros(robot.nv))
     else:
         controller = build_controller(robot, scenario, law, repulsion)
+        check_start(robot, scenario, controller)
         stepper = PinocchioEngine(robot)
     try:
         result = simulate(
             robot, controller, scenario.q_start, None, scenario.duration, scenario.dt,
             X_d=controller.attractive.X_d, stop=stop, obstacle_names=[o.name for o in scenario.obstacles],
-            progress=progress, engine=stepper,
+            progress=progress, engine=stepper, q_goal=scenario.q_goal,
         )  # fmt: skip
         error = None
     except SimulationError as exc:

@@ -122,8 +122,9 @@ ROBOTS: dict[str, RobotSpec] = {
             "tiago", "PAL TIAGo (no hand): PMB-2 base, torso lift, 7-DoF arm, pan-tilt head",
             "pip install example-robot-data-loaders", _tiago,
             ("wheel_right_joint", "wheel_left_joint"), "arm_tool_link", 0.2,
-            home={"torso_lift_joint": 0.15, "arm_1_joint": 0.2, "arm_2_joint": -1.34, "arm_3_joint": -0.2,
-                  "arm_4_joint": 1.94, "arm_5_joint": -1.57, "arm_6_joint": 1.37, "arm_7_joint": 0.0},
+            # PAL's tuck posture, moved off the joint limits it touches (arm_1 0.2, arm_2 -1.34, arm_6 1.37)
+            home={"torso_lift_joint": 0.15, "arm_1_joint": 0.4, "arm_2_joint": -1.2, "arm_3_joint": -0.2,
+                  "arm_4_joint": 1.94, "arm_5_joint": -1.57, "arm_6_joint": 1.1, "arm_7_joint": 0.0},
         ),
         RobotSpec(
             "stretch", "Hello Robot Stretch 3 (SE3, DexWrist 3, gripper)", "pip install hello-robot-stretch-urdf", _stretch,

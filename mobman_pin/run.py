@@ -1,4 +1,10 @@
-"""The main job: ``python -m mobman_pin.run`` simulates the paper's scenario (section 5).
+"""The main job: ``python -m mobman_pin.run`` simulates the paper's scenario (section 5), or any robot's.
+
+``--robot tiago`` (stretch, albert) runs the scenario shipped for that robot
+(``mobman_pin/scenarios/NAME.toml``); ``--robot FILE.urdf`` (with
+``--wheel-joints`` and ``--ee-frame``) drives any differential-drive URDF 2 m
+ahead with its arm in its home posture; ``--scenario FILE`` runs a file
+(``docs/scenario.md``), on its own ``robot`` unless ``--robot`` is given.
 
 Writes into ``--out`` (default ``out/``): ``fig2_wheel_torques.png``,
 ``fig3_link_torques.png``, ``top_view.png``, ``task_error_clearance.png``,
@@ -19,8 +25,14 @@ from . import plots
 from .exceptions import MobmanError, ScenarioError
 from .pipeline import ENGINES, Run, run_scenario
 from .planning.control import LAWS, REPULSIONS
+from .planning.escape import ESCAPES
 from .planning.potentials import Attractive
-from .scenario import load_scenario, paper_scenario
+from .scenario import (
+    paper_scenario,
+    read_scenario_file,
+    scenario_from_dict,
+    shipped_scenario,
+)
 
 
 def _kv(text: str) -> str | float:
@@ -75,13 +87,19 @@ def parser() -> argparse.ArgumentParser:
         prog="python -m mobman_pin.run", description=__doc__.split("\n")[0], epilog=EXIT_CODES,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )  # fmt: skip
-    p.add_argument("--scenario", type=Path, help="a TOML or JSON scenario file (default: the paper's)")
-    p.add_argument("--duration", type=_positive, help="simulated time [s] (default 20)")
+    p.add_argument("--robot", help="a named robot (paper, tiago, stretch, albert) or a URDF file (default: the scenario's, else paper)")
+    p.add_argument("--wheel-joints", nargs=2, metavar=("RIGHT", "LEFT"), help="the wheel joints of a URDF file (default: the model's)")
+    p.add_argument("--ee-frame", help="the end-effector frame of a URDF file (default: the model's)")
+    p.add_argument("--scenario", type=Path, help="a TOML or JSON scenario file (default: the paper's, or the robot's shipped one)")
+    p.add_argument("--duration", type=_positive, help="simulated time [s] (default: the scenario's; 30 for the paper's)")
     p.add_argument("--dt", type=_positive, help="integration step [s] (default 0.001)")
     p.add_argument("--kv", type=_kv, help="damping gain [1/s], or 'critical' for 2 sqrt(kp) (default kv = kp)")
     p.add_argument("--law", choices=LAWS, default="corrected", help="torque law (default corrected)")
-    p.add_argument("--repulsion", choices=REPULSIONS, default="whole-body", help="where repulsion acts (default whole-body)")
+    p.add_argument("--repulsion", choices=REPULSIONS, default=None,
+                   help="where repulsion acts: whole-body (forces on every link), inertial (accelerations of every link), paper (A and the base) (default: the scenario's; whole-body for the paper's)")  # fmt: skip
     p.add_argument("--no-obstacles", action="store_true", help="remove every obstacle (default: keep them)")
+    p.add_argument("--no-limits", action="store_true", help="the paper's unlimited law: no effort, range or speed limits (default: obey the URDF's)")
+    p.add_argument("--escape", choices=ESCAPES, default=None, help="local-minimum escape (default: the scenario's, circulation)")
     p.add_argument(
         "--engine", choices=ENGINES, default="auto",
         help="pinocchio (reference), compiled (numba closed forms) or auto (compiled where it can be; default)",
@@ -101,8 +119,16 @@ def summary_table(run: Run) -> str:
         ("converged", str(s["converged"])),
         ("final task error |X - X_d|", f"{s['final_task_error']:.3e} m"),
     ]
+    cfg = s["final_configuration_error"]
+    if cfg is not None:
+        rows += [("final heading error", f"{cfg['heading_deg']:.1f} deg"),
+                 ("final largest joint error", f"{cfg['max_abs_joint']:.3f} rad or m")]  # fmt: skip
     rows += [(f"min clearance: {k}", f"{v:.4f} m") for k, v in s["min_clearance"].items()]
-    rows += [(f"max |{k}|", f"{v:.2f} N m") for k, v in s["max_abs_torque"].items()]
+    ratios = s["limits"]["max_torque_ratio"]
+    rows += [(f"max |{k}|", f"{v:.2f} N m" + (f"  ({100 * ratios[k]:.0f} % of its limit)" if k in ratios else ""))
+             for k, v in s["max_abs_torque"].items()]  # fmt: skip
+    for kind in ("position_violations", "velocity_violations"):
+        rows += [(f"{kind.split('_')[0]} limit exceeded: {k}", f"{v:.3g}") for k, v in s["limits"][kind].items()]
     rows += [
         ("max lateral slip (integrated path)", f"{s['max_lateral_slip']:.2e} m/s"),
         ("lateral drift", f"{s['lateral_drift']:.2e} m"),
@@ -111,7 +137,7 @@ def summary_table(run: Run) -> str:
         ("simulated time", f"{s['sim_time_s']:.3f} s"),
         ("wall time", f"{s['wall_time_s']:.2f} s"),
         ("real-time factor", f"{s['real_time_factor']:.2f}x" if s["real_time_factor"] else "-"),
-        ("engine", run.engine),
+        ("engine", run.engine_name),
     ]
     width = max(len(r[0]) for r in rows)
     return "\n".join(f"  {k:<{width}}  {v}" for k, v in rows)
@@ -129,9 +155,14 @@ def write_outputs(run: Run, out: Path) -> dict:
     summary = r.summary()
     summary.update(
         scenario=run.scenario.name,
+        robot=run.robot.name,
+        joint_names=list(run.robot.joint_names),
+        tasks=run.controller.tasks.names(),
+        limits_enforced=run.controller.limits is not None,
+        escape=run.controller.escape,
         law=run.controller.law,
         repulsion=run.controller.repulsion_mode,
-        engine=run.engine,
+        engine=run.engine_name,
         gains={"kp": run.scenario.kp, "kv": run.scenario.kv, "k0": run.scenario.k0, "rho0": run.scenario.rho0},
         X_s=run.X_s.tolist(),
         X_d=run.X_d.tolist(),
@@ -142,11 +173,37 @@ def write_outputs(run: Run, out: Path) -> dict:
     return summary
 
 
+def _scenario(ns: argparse.Namespace):
+    """The scenario the options ask for (see the module doc)."""
+    robot_table: dict | None = None
+    if ns.robot is not None:
+        robot_table = {"urdf": ns.robot} if ns.robot.lower().endswith(".urdf") else {"name": ns.robot}
+        if ns.wheel_joints:
+            robot_table["wheel_joints"] = list(ns.wheel_joints)
+        if ns.ee_frame:
+            robot_table["ee_frame"] = ns.ee_frame
+    elif ns.wheel_joints or ns.ee_frame:
+        raise ScenarioError("--wheel-joints and --ee-frame describe a URDF file: pass it with --robot FILE.urdf")
+    if ns.scenario is not None:
+        data, source = read_scenario_file(ns.scenario), str(ns.scenario)
+    elif robot_table is not None and "name" in robot_table and robot_table["name"] != "paper":
+        path = shipped_scenario(robot_table["name"])
+        data, source = read_scenario_file(path), str(path)
+    elif robot_table is not None and "urdf" in robot_table:
+        data, source = {"name": f"{Path(ns.robot).stem}: 2 m ahead", "start": {"x": 0.0, "y": 0.0, "phi_deg": 0.0},
+                        "goal": {"x": 2.0, "y": 0.0, "phi_deg": 0.0}, "duration": 20.0}, ns.robot  # fmt: skip
+    else:
+        return paper_scenario()
+    if robot_table is not None:
+        data = {**data, "robot": robot_table}
+    return scenario_from_dict(data, source=source)
+
+
 def main(argv: list[str] | None = None) -> int:
     """The ``python -m mobman_pin.run`` command; returns its exit code (see ``EXIT_CODES``)."""
     ns = parser().parse_args(argv)
     try:
-        scenario = load_scenario(ns.scenario) if ns.scenario else paper_scenario()
+        scenario = _scenario(ns)
         changes: dict = {}
         if ns.duration is not None:
             changes["duration"] = ns.duration
@@ -156,6 +213,10 @@ def main(argv: list[str] | None = None) -> int:
             changes["kv"] = Attractive.critical_damping(scenario.kp) if ns.kv == "critical" else ns.kv
         if ns.no_obstacles:
             changes["obstacles"] = ()
+        if ns.no_limits:
+            changes["limits"] = False
+        if ns.escape is not None:
+            changes["escape"] = ns.escape
         scenario = scenario.replace(**changes)
         _writable_dir(ns.out, "--out")
         if ns.html:
@@ -164,11 +225,11 @@ def main(argv: list[str] | None = None) -> int:
             from . import viewer  # fails early, with the install hint, if meshcat is missing
 
             viewer.require_meshcat()
-        from .model import MobileManipulator
         from .pipeline import choose_engine
+        from .scenario import build_robot
 
-        robot = MobileManipulator.from_params(scenario.params)
-        engine = choose_engine(ns.engine, robot)
+        robot = build_robot(scenario)
+        engine = choose_engine(ns.engine, robot, scenario)
         if engine == "compiled" and not _compiled_is_cached():
             print("compiling the engine (first run after an install only, about 15-30 s) ...", file=sys.stderr, flush=True)
         bar = None

@@ -1,42 +1,9 @@
-"""Scenarios: start, goal, gains, obstacles, duration and step; the paper's (section 5) and files.
+"""Scenarios: robot, start, goal, tasks, gains, limits, obstacles, duration and step.
 
-A scenario file (TOML or JSON) has these fields; every one but ``start`` and
-``goal`` has a default (the paper's scenario)::
-
-    name = "my run"
-    duration = 20.0          # [s]
-    dt = 0.001               # [s]
-    [start]                  # the paper's q: (x, y) [m], phi and theta in degrees
-    x = 0.0
-    y = 0.0
-    phi_deg = 0.0
-    theta_deg = [0.0, 60.0, 120.0]
-    [goal]
-    x = 5.0
-    y = 4.0
-    phi_deg = 30.0
-    theta_deg = [60.0, 10.0, 20.0]
-    [gains]
-    kp = 2.0                 # [1/s^2]
-    kv = 2.0                 # [1/s] (the paper: kv = kp)
-    k0 = 1.0
-    rho0 = 1.0               # [m], the influence distance (not printed in the paper)
-    [params]                 # optional PaperParams overrides, e.g. l2 = 0.6
-    [[obstacles]]
-    kind = "cylinder"        # sphere | box | cylinder | scan
-    name = "pillar"
-    center = [2.6, 2.2, 0.4]
-    radius = 0.3
-    height = 1.0
-    [[obstacles]]
-    kind = "scan"            # a partly scanned obstacle (eq. 15)
-    name = "ball"
-    sensor = [0.2, 0.0, 0.8]
-    box = [[-10, 10], [-10, 10], [0.45, 10]]
-    resolution = 0.04
-    source = { kind = "sphere", center = [3.5, 3.6, 0.75], radius = 0.25 }
-
-A bad file raises :class:`~mobman_pin.ScenarioError` naming the field.
+:func:`paper_scenario` is the paper's (section 5). :func:`load_scenario`
+reads a TOML or JSON file; the format is documented, with tested examples, in
+``docs/scenario.md``. A bad file raises :class:`~mobman_pin.ScenarioError`
+naming the field, before any simulation.
 """
 
 from __future__ import annotations
@@ -47,14 +14,20 @@ import sys
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from .exceptions import MobmanError, ScenarioError
 from .params import PaperParams
+from .planning.control import REPULSIONS
+from .planning.escape import ESCAPES
 from .planning.obstacles import Box, Cylinder, Obstacle, ScannedObstacle, Sphere
 from .planning.potentials import DEFAULT_RHO0
+from .planning.tasks import PAPER_TASKS, TASK_KINDS, Task
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .model import MobileManipulator
 
 #: defaults of a scenario (the paper's section 5), defined once
 DEFAULTS: dict[str, float] = {"kp": 2.0, "k0": 1.0, "rho0": DEFAULT_RHO0, "duration": 20.0, "dt": 1e-3}
@@ -77,12 +50,22 @@ class Scenario:
     """Everything a run needs besides the robot model.
 
     Attributes:
-        q_start, q_goal: configurations (6,) [m, rad]; X_s and X_d follow from
-            forward kinematics.
+        q_start, q_goal: configurations (nq,) of the robot [m, rad]; X_s and X_d
+            follow from forward kinematics (unless ``X_goal`` is given).
         kp, kv, k0, rho0: gains (eq. 11-14); rho0 [m].
         obstacles: the obstacles.
         duration, dt: [s].
-        params: the robot's physical parameters.
+        params: the paper robot's physical parameters.
+        robot: a named robot (``mobman_pin.robots.ROBOTS``) or a URDF file.
+        robot_options: keyword arguments of the robot's constructor (wheel_joints,
+            ee_frame, look_ahead, locked_joints) for a URDF file, or overrides.
+        tasks: the task list (the paper's X by default).
+        X_goal: the task outputs' goal, when it is not the goal configuration's.
+        limits: obey the URDF's effort and joint limits (False: the paper's unlimited law).
+        escape: the local-minimum escape, ``"circulation"`` or ``"none"``.
+        repulsion: where and how the obstacles push: ``"whole-body"`` (forces [N] on every
+            link), ``"inertial"`` (accelerations of every link's closest point; for real
+            robots) or ``"paper"`` (A and the base point only).
     """
 
     name: str
@@ -96,6 +79,13 @@ class Scenario:
     duration: float = DEFAULTS["duration"]
     dt: float = DEFAULTS["dt"]
     params: PaperParams = field(default_factory=PaperParams)
+    robot: str = "paper"
+    robot_options: Mapping[str, Any] = field(default_factory=dict)
+    tasks: tuple[Task, ...] = PAPER_TASKS
+    X_goal: np.ndarray | None = None
+    limits: bool = True
+    escape: str = "detour"
+    repulsion: str = "whole-body"
 
     def replace(self, **changes: Any) -> Scenario:
         """A copy with the given fields changed."""
@@ -124,32 +114,75 @@ def paper_scenario(params: PaperParams | None = None) -> Scenario:
         q_goal=paper_configuration(5.0, 4.0, 30.0, (60.0, 10.0, 20.0)),
         obstacles=(pillar, scan),
         params=params,
+        duration=30.0,  # within its limits the robot is slower than the paper's unlimited law (10.6 s)
     )
 
 
 # ---------------------------------------------------------------- files
-def load_scenario(path: str | Path) -> Scenario:
-    """Read a TOML (``.toml``) or JSON (``.json``) scenario file (see the module doc)."""
+def read_scenario_file(path: str | Path) -> dict[str, Any]:
+    """The parsed contents of a TOML (``.toml``) or JSON (``.json``) scenario file."""
     path = Path(path)
     if not path.is_file():
         raise ScenarioError(f"scenario file not found: {path}")
     try:
         if path.suffix == ".toml":
-            data = tomllib.loads(path.read_text())
-        elif path.suffix == ".json":
+            return tomllib.loads(path.read_text())
+        if path.suffix == ".json":
             data = json.loads(path.read_text())
-        else:
-            raise ScenarioError(f"scenario file {path}: unknown format {path.suffix!r}; expected .toml or .json")
-    except (tomllib.TOMLDecodeError, json.JSONDecodeError) as exc:
+            if not isinstance(data, dict):
+                raise ScenarioError(f"scenario file {path}: expected a JSON object at the top level")
+            return data
+    except (tomllib.TOMLDecodeError, json.JSONDecodeError, UnicodeDecodeError) as exc:
         raise ScenarioError(f"scenario file {path} is malformed: {exc}") from exc
-    return scenario_from_dict(data, source=str(path))
+    raise ScenarioError(f"scenario file {path}: unknown format {path.suffix!r}; expected .toml or .json")
 
 
-def scenario_from_dict(data: Mapping[str, Any], source: str = "scenario") -> Scenario:
-    """Build a :class:`Scenario` from parsed TOML/JSON data; errors name the field."""
+def load_scenario(path: str | Path, robot: MobileManipulator | None = None) -> Scenario:
+    """Read a scenario file (``docs/scenario.md``); ``robot``: the file's robot, if already built."""
+    return scenario_from_dict(read_scenario_file(path), source=str(path), robot=robot)
+
+
+def shipped_scenario(name: str) -> Path:
+    """The scenario file shipped for a named robot (``mobman_pin/scenarios/NAME.toml``)."""
+    path = Path(__file__).resolve().parent / "scenarios" / f"{name}.toml"
+    if not path.is_file():
+        shipped = sorted(p.stem for p in path.parent.glob("*.toml"))
+        raise ScenarioError(f"no scenario is shipped for robot {name!r}; the shipped ones are {shipped}")
+    return path
+
+
+def build_robot(scenario: Scenario) -> MobileManipulator:
+    """The scenario's robot: the paper robot with ``params``, a named robot, or a URDF file."""
+    return _build_robot(scenario.robot, scenario.robot_options, scenario.params)
+
+
+def _build_robot(name: str, options: Mapping[str, Any], params: PaperParams) -> MobileManipulator:
+    from . import robots
+    from .model import MobileManipulator
+
+    if name == "paper":
+        return robots.load("paper", params=params, **dict(options))
+    if name in robots.ROBOTS:
+        return robots.load(name, **dict(options))
+    path = Path(name)
+    if path.suffix.lower() != ".urdf" or not path.is_file():
+        raise ScenarioError(f"robot {name!r} is neither a named robot {list(robots.ROBOTS)} nor a URDF file that exists")
+    return MobileManipulator.from_urdf(path, **dict(options))
+
+
+TOP_LEVEL = ("name", "robot", "duration", "dt", "start", "goal", "gains", "params", "obstacles", "tasks", "limits", "escape", "repulsion")
+ROBOT_FIELDS = ("name", "urdf", "wheel_joints", "ee_frame", "look_ahead", "locked_joints")
+
+
+def scenario_from_dict(data: Mapping[str, Any], source: str = "scenario", robot: MobileManipulator | None = None) -> Scenario:
+    """Build a :class:`Scenario` from parsed TOML/JSON data (``docs/scenario.md``); errors name the field.
+
+    ``robot``: the robot already built from the file's ``robot`` table (else it is built here,
+    to resolve joint names and check them against the joint ranges).
+    """
     r = _Reader(source)
     r.mapping("", data)
-    r.only("", data, ("name", "duration", "dt", "start", "goal", "gains", "params", "obstacles"))
+    r.only("", data, TOP_LEVEL)
     base = DEFAULTS
     params_data = data.get("params", {})
     r.mapping("params", params_data)
@@ -157,6 +190,16 @@ def scenario_from_dict(data: Mapping[str, Any], source: str = "scenario") -> Sce
         params = PaperParams.from_dict(params_data)
     except MobmanError as exc:
         raise ScenarioError(f"{source}: field 'params': {exc}") from exc
+    robot_name, options = r.robot_table(data.get("robot", {"name": "paper"}))
+    if params_data and robot_name != "paper":
+        r.fail("params", "only the paper robot takes params", params_data)
+    if robot is None:
+        try:
+            robot = _build_robot(robot_name, options, params)
+        except ScenarioError:
+            raise
+        except MobmanError as exc:
+            raise ScenarioError(f"{source}: field 'robot': {exc}") from exc
     gains = data.get("gains", {})
     r.mapping("gains", gains)
     r.only("gains", gains, ("kp", "kv", "k0", "rho0"))
@@ -164,10 +207,31 @@ def scenario_from_dict(data: Mapping[str, Any], source: str = "scenario") -> Sce
     obstacles_data = data.get("obstacles", [])
     if not isinstance(obstacles_data, list):
         r.fail("obstacles", "expected a list of tables", obstacles_data)
+    tasks = r.tasks("tasks", data.get("tasks")) if "tasks" in data else PAPER_TASKS
+    goal = data.get("goal")
+    X_goal = None
+    if isinstance(goal, Mapping) and "task" in goal:
+        X_goal = r.vector("goal.task", goal["task"], sum(t.dim for t in tasks))
+        goal = {k: v for k, v in goal.items() if k != "task"}
+        if not goal:
+            goal = None
+    elif goal is None:
+        r.fail("goal", "missing; expected a table with x, y, phi_deg and the joints, or task", None)
+    limits = data.get("limits", True)
+    if not isinstance(limits, bool):
+        r.fail("limits", "expected true or false", limits)
+    escape = data.get("escape", "detour")
+    if escape not in ESCAPES:
+        r.fail("escape", f"expected one of {list(ESCAPES)}", escape)
+    repulsion = data.get("repulsion", "whole-body")
+    if repulsion not in REPULSIONS:
+        r.fail("repulsion", f"expected one of {list(REPULSIONS)}", repulsion)
+    q_start = r.configuration("start", data.get("start"), robot)
+    q_goal = r.configuration("goal", goal, robot) if goal is not None else None
     return Scenario(
         name=str(data.get("name", Path(source).stem)),
-        q_start=r.configuration("start", data.get("start")),
-        q_goal=r.configuration("goal", data.get("goal")),
+        q_start=q_start,
+        q_goal=q_goal,  # type: ignore[arg-type]
         kp=kp,
         kv=r.number("gains.kv", gains.get("kv", kp), nonnegative=True),
         k0=r.number("gains.k0", gains.get("k0", base["k0"]), nonnegative=True),
@@ -176,6 +240,13 @@ def scenario_from_dict(data: Mapping[str, Any], source: str = "scenario") -> Sce
         duration=r.number("duration", data.get("duration", base["duration"]), positive=True),
         dt=r.number("dt", data.get("dt", base["dt"]), positive=True),
         params=params,
+        robot=robot_name,
+        robot_options=options,
+        tasks=tasks,
+        X_goal=X_goal,
+        limits=limits,
+        escape=escape,
+        repulsion=repulsion,
     )
 
 
@@ -210,19 +281,98 @@ class _Reader:
             self.fail(name, f"expected a list of {n} numbers", value)
         return np.array([self.number(f"{name}[{i}]", x) for i, x in enumerate(value)])
 
-    def configuration(self, name: str, value: Any) -> np.ndarray:
+    def configuration(self, name: str, value: Any, robot: MobileManipulator) -> np.ndarray:
+        """The configuration table ``name``: q (nq,).
+
+        x, y, phi_deg and the joints: ``joints`` (SI: rad or m) and/or ``joints_deg`` by name, or
+        the paper's ``theta_deg``; joints not given take the robot's home posture.
+        """
+        from .robots import home
+
         if value is None:
-            self.fail(name, "missing; expected a table with x, y, phi_deg, theta_deg", value)
+            self.fail(name, "missing; expected a table with x, y, phi_deg and the joints", value)
         self.mapping(name, value)
-        self.only(name, value, ("x", "y", "phi_deg", "theta_deg"))
-        for key in ("x", "y", "phi_deg", "theta_deg"):
+        self.only(name, value, ("x", "y", "phi_deg", "theta_deg", "joints", "joints_deg"))
+        for key in ("x", "y", "phi_deg"):
             if key not in value:
                 self.fail(f"{name}.{key}", "missing", None)
-        theta = self.vector(f"{name}.theta_deg", value["theta_deg"], 3)
-        return paper_configuration(
-            self.number(f"{name}.x", value["x"]), self.number(f"{name}.y", value["y"]),
-            self.number(f"{name}.phi_deg", value["phi_deg"]), tuple(theta),
-        )  # fmt: skip
+        q = home(robot)
+        q[0], q[1] = self.number(f"{name}.x", value["x"]), self.number(f"{name}.y", value["y"])
+        q[2] = math.radians(self.number(f"{name}.phi_deg", value["phi_deg"]))
+        names = list(robot.joint_names)
+        if "theta_deg" in value:
+            theta = self.vector(f"{name}.theta_deg", value["theta_deg"], len(names))
+            q[3:] = np.radians(theta)
+        for key, scale in (("joints", 1.0), ("joints_deg", math.pi / 180.0)):
+            table = value.get(key, {})
+            self.mapping(f"{name}.{key}", table)
+            for joint, x in table.items():
+                if joint not in names:
+                    self.fail(f"{name}.{key}.{joint}", f"the robot has no such joint; its joints are {names}", x)
+                q[3 + names.index(joint)] = self.number(f"{name}.{key}.{joint}", x) * scale
+        for i, joint in enumerate(names):
+            lo, hi = robot.joint_lower[i], robot.joint_upper[i]
+            if not (lo - 1e-9 <= q[3 + i] <= hi + 1e-9):
+                self.fail(f"{name}.{joint}", f"outside the joint's range [{lo:.6g}, {hi:.6g}]", float(q[3 + i]))
+        return q
+
+    def robot_table(self, value: Any) -> tuple[str, dict[str, Any]]:
+        """The ``robot`` table: ``name`` (a named robot) or ``urdf`` (a file) with its options."""
+        from . import robots
+
+        self.mapping("robot", value)
+        self.only("robot", value, ROBOT_FIELDS)
+        if ("name" in value) == ("urdf" in value):
+            self.fail("robot", "expected exactly one of name (a named robot) or urdf (a file)", dict(value))
+        options: dict[str, Any] = {}
+        if "wheel_joints" in value:
+            w = value["wheel_joints"]
+            if not (isinstance(w, list) and len(w) == 2 and all(isinstance(x, str) for x in w)):
+                self.fail("robot.wheel_joints", "expected [right, left] joint names", w)
+            options["wheel_joints"] = tuple(w)
+        if "ee_frame" in value:
+            if not isinstance(value["ee_frame"], str):
+                self.fail("robot.ee_frame", "expected a frame name", value["ee_frame"])
+            options["ee_frame"] = value["ee_frame"]
+        if "look_ahead" in value:
+            options["look_ahead"] = self.number("robot.look_ahead", value["look_ahead"], positive=True)
+        if "locked_joints" in value:
+            self.mapping("robot.locked_joints", value["locked_joints"])
+            options["locked_joints"] = {k: self.number(f"robot.locked_joints.{k}", x) for k, x in value["locked_joints"].items()}
+        if "name" in value:
+            if value["name"] not in robots.ROBOTS:
+                self.fail("robot.name", f"expected one of {list(robots.ROBOTS)}", value["name"])
+            return str(value["name"]), options
+        path = Path(str(value["urdf"]))
+        if not path.is_absolute():
+            path = (Path(self.source).parent / path) if Path(self.source).exists() else path
+        if not path.is_file():
+            self.fail("robot.urdf", "no such file", str(path))
+        return str(path), options
+
+    def tasks(self, name: str, value: Any) -> tuple[Task, ...]:
+        """The ``tasks`` list: tables with kind (position, orientation, base), frame, kp, kv."""
+        if not isinstance(value, list) or not value:
+            self.fail(name, "expected a non-empty list of tables", value)
+        out = []
+        for i, t in enumerate(value):
+            where = f"{name}[{i}]"
+            self.mapping(where, t)
+            kind = t.get("kind")
+            if kind not in TASK_KINDS:
+                self.fail(f"{where}.kind", f"expected one of {list(TASK_KINDS)}", kind)
+            allowed = ("kind", "kp", "kv") if kind == "base" else ("kind", "frame", "kp", "kv")
+            self.only(where, t, allowed)
+            kw: dict[str, Any] = {}
+            for g in ("kp", "kv"):
+                if g in t:
+                    kw[g] = self.number(f"{where}.{g}", t[g], positive=(g == "kp"), nonnegative=True)
+            if "frame" in t:
+                if not isinstance(t["frame"], str):
+                    self.fail(f"{where}.frame", "expected a frame name", t["frame"])
+                kw["frame"] = t["frame"]
+            out.append(TASK_KINDS[kind](**kw))
+        return tuple(out)
 
     def obstacle(self, name: str, value: Any) -> Obstacle:
         self.mapping(name, value)

@@ -55,7 +55,7 @@ class StopCriteria:
     speed_tolerance: float = 2e-3
     settle_time: float = 0.5
     stall_time: float = 1.0
-    progress_window: float = 3.0
+    progress_window: float = 8.0
     min_progress: float = 5e-3
     max_speed: float = 1e4
     max_torque: float = 1e7
@@ -66,10 +66,11 @@ class SimulationResult:
     """A recorded run; arrays have one row per recorded step (time t[k])."""
 
     t: np.ndarray  #: (n,) [s]
-    q: np.ndarray  #: (n, 6)
-    v: np.ndarray  #: (n, 5)
-    tau: np.ndarray  #: (n, 5) [N m], applied over [t_k, t_k+1)
-    X: np.ndarray  #: (n, 5) [m]
+    q: np.ndarray  #: (n, nq)
+    v: np.ndarray  #: (n, nv)
+    tau: np.ndarray  #: (n, nv) [N m], applied over [t_k, t_k+1)
+    X: np.ndarray  #: (n, m) the task outputs [m, rad]
+    task_error: np.ndarray  #: (n,) |X - X_d| (orientation rows as log(R R_d^T)) [m, rad]; NaN without a goal
     clearance: np.ndarray  #: (n, n_obstacles) [m]
     #: (n,) sideways slip of the integrated path over the step that ended at row k,
     #: |A(q_mid) (q_k - q_{k-1})| / dt with q_mid the step's midpoint [m/s] (0 at row 0)
@@ -83,16 +84,59 @@ class SimulationResult:
     obstacle_names: tuple[str, ...] = ()
     wall_time: float = 0.0  #: [s]
     X_d: np.ndarray | None = None
+    tau_request: np.ndarray | None = None  #: (n, nv) the law's torque before the limits [N m]
+    tau_names: tuple[str, ...] = ()  #: the names of tau's entries: the wheel joints, then robot.joint_names
+    effort_limit: np.ndarray | None = None  #: (nv,) the limits used [N m or N]; None: unlimited
+    joint_lower: np.ndarray | None = None  #: (nq - 3,) the joints' ranges [rad or m]
+    joint_upper: np.ndarray | None = None
+    velocity_limit: np.ndarray | None = None  #: (nv - 2,) the joints' speed limits [rad/s or m/s]
+    q_goal: np.ndarray | None = None  #: (nq,) the goal configuration, if the goal has one
 
     @property
     def converged(self) -> bool:
         """Whether the run stopped because it reached the goal."""
         return self.status == "converged"
 
-    @property
-    def task_error(self) -> np.ndarray:
-        """|X - X_d| per step [m]."""
-        return np.linalg.norm(self.X - self.X_d, axis=1) if self.X_d is not None else np.full(len(self.t), np.nan)
+    def configuration_error(self) -> dict | None:
+        """The final configuration against ``q_goal``: heading [deg] and each joint [deg, or m if prismatic-like].
+
+        None without a goal configuration.
+        """
+        if self.q_goal is None or not len(self.t):
+            return None
+        q = self.q[-1]
+        dphi = math.degrees(math.atan2(math.sin(q[2] - self.q_goal[2]), math.cos(q[2] - self.q_goal[2])))
+        names = self.tau_names[2:] if len(self.tau_names) == len(q) - 1 else tuple(f"q{i}" for i in range(3, len(q)))
+        joints = {n: float(q[3 + i] - self.q_goal[3 + i]) for i, n in enumerate(names)}
+        return {"heading_deg": dphi, "position_m": float(np.hypot(*(q[:2] - self.q_goal[:2]))), "joints": joints,
+                "max_abs_joint": float(max((abs(x) for x in joints.values()), default=0.0))}  # fmt: skip
+
+    def limits_report(self) -> dict:
+        """The largest |tau| / tau_max per joint, the fraction of steps saturated, and range or speed violations."""
+        out: dict = {"max_torque_ratio": {}, "saturated_fraction": {}, "position_violations": {}, "velocity_violations": {}}
+        if not len(self.t):
+            return out
+        names = self.tau_names or tuple(f"tau{i}" for i in range(self.tau.shape[1]))
+        if self.effort_limit is not None:
+            lim = self.effort_limit
+            with np.errstate(divide="ignore", invalid="ignore"):
+                ratio = np.where(np.isfinite(lim), np.abs(self.tau) / lim, 0.0)
+            for i, n in enumerate(names):
+                if np.isfinite(lim[i]):
+                    out["max_torque_ratio"][n] = float(ratio[:, i].max())
+                    out["saturated_fraction"][n] = float(np.mean(ratio[:, i] >= 1.0 - 1e-9))
+        if self.joint_lower is not None and self.joint_upper is not None:
+            joints = self.q[:, 3:]
+            over = np.maximum(self.joint_lower - joints, joints - self.joint_upper).max(axis=0)
+            for i, n in enumerate(names[2:]):
+                if over[i] > 1e-9:
+                    out["position_violations"][n] = float(over[i])
+        if self.velocity_limit is not None:
+            over_v = (np.abs(self.v[:, 2:]) - self.velocity_limit).max(axis=0)
+            for i, n in enumerate(names[2:]):
+                if over_v[i] > 1e-9:
+                    out["velocity_violations"][n] = float(over_v[i])
+        return out
 
     def summary(self) -> dict:
         """The numbers of the run, JSON-ready."""
@@ -106,9 +150,13 @@ class SimulationResult:
             "min_clearance": min_clear,
             "max_lateral_slip": float(np.max(self.lateral_slip)) if len(self.t) else None,
             "lateral_drift": float(np.sum(self.lateral_slip) * (self.t[1] - self.t[0])) if len(self.t) > 1 else 0.0,
-            "max_abs_torque": dict(zip(("tau_r", "tau_l", "tau_1", "tau_2", "tau_3"), np.max(np.abs(self.tau), axis=0).tolist(), strict=False))
+            "max_abs_torque": dict(zip(self.tau_names or tuple(f"tau{i}" for i in range(self.tau.shape[1])), np.max(np.abs(self.tau), axis=0).tolist(), strict=True))
             if len(self.t)
             else {},
+            "tau_names": list(self.tau_names),
+            "effort_limit": None if self.effort_limit is None else [None if not np.isfinite(x) else float(x) for x in self.effort_limit],
+            "limits": self.limits_report(),
+            "final_configuration_error": self.configuration_error(),
             "min_singular_value": float(np.min(self.sigma_min)) if len(self.t) else None,
             "energy_balance": float(self.energy_balance[-1]) if len(self.t) else None,
             "max_abs_energy_balance": float(np.max(np.abs(self.energy_balance))) if len(self.t) else None,
@@ -202,12 +250,16 @@ def simulate(
     obstacle_names: Sequence[str] = (),
     progress: Callable[[int], None] | None = None,
     engine: PinocchioEngine | None = None,
+    q_goal: object | None = None,
 ) -> SimulationResult:
     """Integrate from (q0, v0) for ``duration`` [s] at step ``dt`` [s].
 
     ``controller(q, v)`` returns a :class:`ControlOutput`; None applies zero
-    torque (a passive robot; then clearances are not computed). ``X_d`` enables
-    the convergence and local-minimum checks. ``progress(k)`` is called every
+    torque (a passive robot; then clearances are not computed, and X is the
+    paper's output). ``X_d`` (the task outputs' goal; its error uses the
+    controller's ``tasks.error`` when it has one) enables the convergence and
+    local-minimum checks; ``q_goal`` adds the final configuration error to the
+    summary. ``progress(k)`` is called every
     100 steps. ``engine`` (step and energy) defaults to :class:`PinocchioEngine`;
     :class:`mobman_pin.fast.CompiledEngine` is the compiled one.
 
@@ -218,15 +270,21 @@ def simulate(
     q = as_vector("q0", q0, robot.nq)
     v = np.zeros(robot.nv) if v0 is None else as_vector("v0", v0, robot.nv)
     duration, dt = as_positive("duration", duration), as_positive("dt", dt)
-    goal = None if X_d is None else as_vector("X_d", X_d, robot.nv)
+    tasks = getattr(controller, "tasks", None)
+    m = tasks.dim if tasks is not None else 5
+    goal = None if X_d is None else as_vector("X_d", X_d, m)
+    q_goal_arr = None if q_goal is None else as_vector("q_goal", q_goal, robot.nq)
+    task_error = tasks.error if tasks is not None else (lambda X_, g_: X_ - g_)
     n_steps = int(round(duration / dt))
     n_obs = len(obstacle_names)
     rec = {
         "t": np.empty(n_steps + 1), "q": np.empty((n_steps + 1, robot.nq)), "v": np.empty((n_steps + 1, robot.nv)),
-        "tau": np.empty((n_steps + 1, robot.nv)), "X": np.empty((n_steps + 1, robot.nv)),
+        "tau": np.empty((n_steps + 1, robot.nv)), "X": np.empty((n_steps + 1, m)), "task_error": np.full(n_steps + 1, np.nan),
         "clearance": np.empty((n_steps + 1, n_obs)), "lateral_slip": np.zeros(n_steps + 1),
         "sigma_min": np.empty(n_steps + 1), "energy": np.empty(n_steps + 1), "energy_balance": np.empty(n_steps + 1),
+        "tau_request": np.empty((n_steps + 1, robot.nv)),
     }  # fmt: skip
+    has_request = False
     settle_steps = max(1, int(round(stop.settle_time / dt)))
     stall_steps = max(1, int(round(stop.stall_time / dt)))
     window_steps = max(1, int(round(stop.progress_window / dt)))
@@ -243,6 +301,8 @@ def simulate(
         if controller is not None:
             out = controller(q, v)
             tau, X, Xdot, clear, smin = out.tau, out.X, out.Xdot, out.clearance, out.sigma_min
+            if out.tau_request is not None:
+                rec["tau_request"][k], has_request = out.tau_request, True
         else:
             X, J, _ = robot.output_kinematics_unchecked(q, v)
             tau, Xdot, clear = zero, J @ v, np.full(n_obs, np.inf)
@@ -270,8 +330,9 @@ def simulate(
                 f"max |tau| = {tau_max:.3g} N m (limit {stop.max_torque:g})"
             )
         elif goal is not None:
-            e = X - goal
+            e = task_error(X, goal)
             err, speed = math.sqrt(float(e @ e)), math.sqrt(float(Xdot @ Xdot))
+            rec["task_error"][k] = err
             at_goal = at_goal + 1 if (err < stop.goal_tolerance and speed < stop.speed_tolerance) else 0
             at_rest = at_rest + 1 if (err >= stop.goal_tolerance and speed < stop.speed_tolerance and k > 0) else 0
             if err < best_err - min(stop.min_progress, 0.1 * best_err):
@@ -298,13 +359,28 @@ def simulate(
         rec["lateral_slip"][k + 1] = abs(math.sin(phi_mid) * (q_next[0] - q[0]) - math.cos(phi_mid) * (q_next[1] - q[1])) / dt
         q = q_next
     wall = time.perf_counter() - start
+    if not has_request:
+        rec["tau_request"] = None  # type: ignore[assignment]
+    if status == "local minimum":
+        message += _saturation_note(robot, rec["tau"][max(0, k - 100) : k + 1])
     result = SimulationResult(
-        **{name: a[: k + 1] for name, a in rec.items()},
+        **{name: (a[: k + 1] if a is not None else None) for name, a in rec.items()},
         status=status, message=message, obstacle_names=tuple(obstacle_names), wall_time=wall, X_d=goal,
+        tau_names=(*robot.wheel_joints, *robot.joint_names), effort_limit=robot.effort_limit.copy(),
+        joint_lower=robot.joint_lower.copy(), joint_upper=robot.joint_upper.copy(),
+        velocity_limit=robot.velocity_limit.copy(), q_goal=q_goal_arr,
     )  # fmt: skip
     if error is not None:
         raise error(message, result)
     return result
+
+
+def _saturation_note(robot: MobileManipulator, tau: np.ndarray) -> str:
+    """'; saturated: NAME (LIMIT N m), ...' for the joints at their effort limit over the last steps, or ''."""
+    names = (*robot.wheel_joints, *robot.joint_names)
+    lim = robot.effort_limit
+    hit = [f"{names[i]} ({lim[i]:g} N m)" for i in range(len(lim)) if np.isfinite(lim[i]) and np.mean(np.abs(tau[:, i]) >= lim[i] * (1 - 1e-6)) > 0.5]
+    return f"; saturated: {', '.join(hit)}" if hit else ""
 
 
 __all__ = ["PinocchioEngine", "SimulationResult", "StopCriteria", "rk4_step", "simulate", "SimulationError"]

@@ -93,6 +93,8 @@
     <child link="right_wheel"/>
     <origin rpy="0 0 0" xyz="0 -0.25 0"/>
     <axis xyz="0 1 0"/>
+    <!-- the paper prints no actuator limits: 60 N m (600 N at the rim) and 30 rad/s are chosen here -->
+    <limit effort="60" velocity="30"/>
   </joint>
   <link name="left_wheel">
     <!-- massless wheel (PaperParams.m_w = 0, the paper's model) -->
@@ -128,6 +130,8 @@
     <child link="left_wheel"/>
     <origin rpy="0 0 0" xyz="0 0.25 0"/>
     <axis xyz="0 1 0"/>
+    <!-- the paper prints no actuator limits: 60 N m (600 N at the rim) and 30 rad/s are chosen here -->
+    <limit effort="60" velocity="30"/>
   </joint>
   <!-- Passive caster, for looks only (massless, fixed). -->
   <link name="caster">

@@ -130,6 +130,8 @@
       <child link="${side}_wheel"/>
       <origin xyz="0 ${y} 0" rpy="0 0 0"/>
       <axis xyz="0 1 0"/>
+      <!-- the paper prints no actuator limits: 60 N m (600 N at the rim) and 30 rad/s are chosen here -->
+      <limit effort="60" velocity="30"/>
     </joint>
   </xacro:macro>
   <xacro:wheel side="right" y="${-D}"/>
