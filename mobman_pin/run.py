@@ -99,7 +99,7 @@ def parser() -> argparse.ArgumentParser:
                    help="where repulsion acts: whole-body (forces on every link), inertial (accelerations of every link), paper (A and the base) (default: the scenario's; whole-body for the paper's)")  # fmt: skip
     p.add_argument("--no-obstacles", action="store_true", help="remove every obstacle (default: keep them)")
     p.add_argument("--no-limits", action="store_true", help="the paper's unlimited law: no effort, range or speed limits (default: obey the URDF's)")
-    p.add_argument("--escape", choices=ESCAPES, default=None, help="local-minimum escape (default: the scenario's, circulation)")
+    p.add_argument("--escape", choices=ESCAPES, default=None, help="local-minimum escape (default: the scenario's, detour)")
     p.add_argument(
         "--engine", choices=ENGINES, default="auto",
         help="pinocchio (reference), compiled (numba closed forms) or auto (compiled where it can be; default)",

@@ -119,7 +119,7 @@ def test_paper_repulsion_pushes_A_and_the_base_away(robot):
     "kwargs, message",
     [
         ({"law": "exact"}, "law='exact' is not a torque law; choose one of ['corrected', 'printed']"),
-        ({"repulsion": "links"}, "repulsion='links' is not a repulsion model; choose one of ['whole-body', 'paper']"),
+        ({"repulsion": "links"}, "repulsion='links' is not a repulsion model; choose one of ['whole-body', 'inertial', 'paper']"),
     ],
 )
 def test_bad_choices(robot, kwargs, message):
@@ -129,7 +129,7 @@ def test_bad_choices(robot, kwargs, message):
 
 
 def test_goal_of_wrong_size(robot):
-    with pytest.raises(ScenarioError, match=r"^X_d must have 5 entries, got 3$"):
+    with pytest.raises(ScenarioError, match=r"^X_d must have 5 entries \(the task rows \['A.x', 'A.y', 'A.z', 'L.x', 'L.y'\]\), got 3$"):
         PotentialFieldController(robot, Attractive(np.zeros(3)), Firas(), [])
 
 

@@ -9,6 +9,9 @@ pytest.importorskip("numba", reason="numba is not installed (pip install 'mobman
 
 from mobman_pin import fast  # noqa: E402
 from mobman_pin.pipeline import build_controller, run_scenario  # noqa: E402
+
+#: the paper's unlimited law with the plain field: what the compiled engine runs
+PAPER_LAW = {"limits": False, "escape": "none"}
 from mobman_pin.scenario import paper_scenario  # noqa: E402
 from mobman_pin.simulation import rk4_step  # noqa: E402
 from mobman_pin.verify import random_state  # noqa: E402
@@ -37,7 +40,7 @@ def test_compiled_terms_match_pinocchio(robot, closed, rng):
 
 
 def test_compiled_law_matches_the_controller(robot, rng):
-    sc = paper_scenario()
+    sc = paper_scenario().replace(**PAPER_LAW)
     ref = build_controller(robot, sc.replace(obstacles=()))
     att, inv = ref.attractive, ref.inverse
     zero = np.zeros(5)
@@ -51,7 +54,7 @@ def test_compiled_law_matches_the_controller(robot, rng):
 
 def test_compiled_run_is_the_pinocchio_run(robot):
     """Without obstacles the whole run agrees to <= 1e-9 (measured: 1e-14), converging at the same step."""
-    sc = paper_scenario().replace(obstacles=())
+    sc = paper_scenario().replace(**PAPER_LAW).replace(obstacles=())
     a = run_scenario(sc, robot=robot, engine="pinocchio").result
     b = run_scenario(sc, robot=robot, engine="compiled").result
     assert a.status == b.status == "converged" and len(a.t) == len(b.t)
@@ -66,7 +69,7 @@ def test_compiled_controller_per_query_with_obstacles(robot):
     Both paths ask coal the same distance queries, so the difference is the
     closed forms' rounding against Pinocchio's: <= 1e-9 relative to max |tau|.
     """
-    sc = paper_scenario()
+    sc = paper_scenario().replace(**PAPER_LAW)
     a = run_scenario(sc, robot=robot, engine="pinocchio").result
     ref = build_controller(robot, sc)
     comp = build_controller(robot, sc, compiled=True)
@@ -87,8 +90,8 @@ def test_compiled_run_with_obstacles_same_outcome(robot):
     Not 1e-9 over the run: near-singular passages amplify rounding (a change from
     LU to Cholesky moves the run by 3e-8), as does coal's own tolerance (1.7e-4).
     """
-    a = run_scenario(paper_scenario(), robot=robot, engine="pinocchio").result
-    b = run_scenario(paper_scenario(), robot=robot, engine="compiled").result
+    a = run_scenario(paper_scenario().replace(**PAPER_LAW), robot=robot, engine="pinocchio").result
+    b = run_scenario(paper_scenario().replace(**PAPER_LAW), robot=robot, engine="compiled").result
     assert a.status == b.status == "converged" and len(a.t) == len(b.t)
     assert np.abs(b.q - a.q).max() <= 1e-3
     np.testing.assert_allclose(b.clearance.min(axis=0), a.clearance.min(axis=0), rtol=0, atol=1e-5)
@@ -96,7 +99,7 @@ def test_compiled_run_with_obstacles_same_outcome(robot):
 
 def test_compiled_rollout_is_the_stepwise_run(robot):
     """The whole obstacle-free loop in numba equals the compiled engine driven from Python."""
-    sc = paper_scenario().replace(obstacles=(), duration=2.0)
+    sc = paper_scenario().replace(**PAPER_LAW).replace(obstacles=(), duration=2.0)
     ref = run_scenario(sc, robot=robot, engine="compiled").result
     att = build_controller(robot, sc).attractive
     q, v, tau, X, Xdot, smin, energy = fast.rollout(
@@ -137,7 +140,7 @@ def test_compiled_task_space_and_batch(robot, rng):
 
 def test_batch_rollouts_equal_single_rollouts(robot):
     p = robot.params.as_tuple()
-    sc = paper_scenario()
+    sc = paper_scenario().replace(**PAPER_LAW)
     X_d = np.array([robot.output(sc.q_goal)] * 3)
     kp = np.array([1.0, 2.0, 3.0])
     Q0, V0 = np.array([sc.q_start] * 3), np.zeros((3, 5))

@@ -105,4 +105,6 @@ def test_help_documents_exit_codes_and_defaults(capsys):
         cli.main(["--help"])
     out = capsys.readouterr().out
     assert "exit status:\n  0  the run converged without collision" in out
-    assert "(default whole-body)" in out and "(default corrected)" in out
+    flat = " ".join(out.split())  # argparse wraps the help text
+    assert "(default: the scenario's; whole-body for the paper's)" in flat and "(default corrected)" in flat
+    assert "(default: obey the URDF's)" in flat and "(default: the scenario's, detour)" in flat

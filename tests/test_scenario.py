@@ -96,8 +96,15 @@ def test_toml_and_json_files(tmp_path):
 @pytest.mark.parametrize(
     "patch, message",
     [
-        ({"goal": None}, "field 'goal': missing; expected a table with x, y, phi_deg, theta_deg"),
-        ({"start": {"x": 0, "y": 0, "phi_deg": 0}}, "field 'start.theta_deg': missing"),
+        ({"goal": None}, "field 'goal': missing; expected a table with x, y, phi_deg and the joints, or task, got None"),
+        ({"start": {"x": 0, "y": 0}}, "field 'start.phi_deg': missing, got None"),
+        ({"start": {"x": 0, "y": 0, "phi_deg": 0, "joints": {"elbow": 1}}},
+         "field 'start.joints.elbow': the robot has no such joint; its joints are ['theta1', 'theta2', 'theta3'], got 1"),
+        ({"goal": {"x": 0, "y": 0, "phi_deg": 0, "joints_deg": {"theta2": 400}}},
+         "field 'goal.theta2': outside the joint's range [-6.28319, 6.28319], got 6.981317007977318"),
+        ({"robot": {"name": "r2d2"}}, "field 'robot.name': expected one of ['paper', 'tiago', 'stretch', 'albert'], got 'r2d2'"),
+        ({"escape": "teleport"}, "field 'escape': expected one of ['circulation', 'detour', 'none'], got 'teleport'"),
+        ({"tasks": [{"kind": "pose"}]}, "field 'tasks[0].kind': expected one of ['position', 'orientation', 'base'], got 'pose'"),
         ({"start": {"x": 0, "y": 0, "phi_deg": 0, "theta_deg": [1, 2]}}, "field 'start.theta_deg': expected a list of 3 numbers, got [1, 2]"),
         ({"start": {"x": "a", "y": 0, "phi_deg": 0, "theta_deg": [1, 2, 3]}}, "field 'start.x': expected a finite number, got 'a'"),
         ({"gains": {"kp": -2}}, "field 'gains.kp': expected a number > 0, got -2"),

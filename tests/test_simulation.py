@@ -95,7 +95,7 @@ def test_no_obstacle_run_records_the_corrected_law(robot):
     """--no-obstacles: tau = Bbar^-1 (M F + V + G) at every recorded state where J is well conditioned,
     and v follows forward_dynamics with the recorded tau (checked by an independent integrator).
     """
-    sc = paper_scenario().replace(obstacles=(), duration=1.5)
+    sc = paper_scenario().replace(obstacles=(), duration=1.5, limits=False, escape="none")
     run = run_scenario(sc, robot=robot)
     r = run.result
     att = run.controller.attractive

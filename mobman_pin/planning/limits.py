@@ -123,6 +123,8 @@ class Limits:
     def __post_init__(self) -> None:
         for name in ("task_speed", "brake", "speed_fraction", "buffer", "damping", "mu"):
             value = getattr(self, name)
+            if name == "buffer" and np.isfinite(value) and value >= 0.0:
+                continue
             if not (np.isfinite(value) and value > 0.0):
                 raise ScenarioError(f"Limits.{name} must be a finite number > 0, got {value!r}")
 
