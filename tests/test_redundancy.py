@@ -1,5 +1,6 @@
 """The law on a redundant robot (TIAGo, 12 velocities, 5 task rows): the posture lives in the null space,
-a square J is today's law, the limits change nothing when none binds, the escapes act where they should."""
+a square J is today's law, the limits change nothing when none binds, the escapes act where they should.
+"""
 
 from __future__ import annotations
 
@@ -7,7 +8,7 @@ import numpy as np
 import pytest
 
 from mobman_pin import robots
-from mobman_pin.planning.control import PotentialFieldController, Posture
+from mobman_pin.planning.control import Posture, PotentialFieldController
 from mobman_pin.planning.escape import Circulation, Detour
 from mobman_pin.planning.limits import Limits
 from mobman_pin.planning.potentials import Attractive, Firas
