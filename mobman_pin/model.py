@@ -112,6 +112,7 @@ class MobileManipulator:
         joint_lower, joint_upper: position limits of q[3:] (+-inf if none).
         effort_limit: effort limits of tau, (nv,) (inf where the URDF has none).
         velocity_limit: speed limits of the joints, (nv - 2,) (inf where none) [rad/s or m/s].
+        joint_types: the URDF type of each joint (revolute, continuous, prismatic).
         wheel_spin_inertia: each wheel's moment of inertia about its axis [kg m^2].
         look_ahead: distance of the base output point ahead of P [m].
         urdf_path: the URDF file the model was built from.
@@ -227,6 +228,7 @@ class MobileManipulator:
         self.joint_upper = np.array([info[n].upper for n in self.joint_names])
         self.effort_limit = np.array([info[n].effort for n in (*wheel_joints, *self.joint_names)])
         self.velocity_limit = np.array([info[n].velocity for n in self.joint_names])
+        self.joint_types = tuple(info[n].type for n in self.joint_names)
 
         R = float(wheel_radius)
         D = D_urdf if half_track is None else half_track

@@ -17,6 +17,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -125,7 +126,8 @@ def summary_table(run: Run) -> str:
                  ("final largest joint error", f"{cfg['max_abs_joint']:.3f} rad or m")]  # fmt: skip
     rows += [(f"min clearance: {k}", f"{v:.4f} m") for k, v in s["min_clearance"].items()]
     ratios = s["limits"]["max_torque_ratio"]
-    rows += [(f"max |{k}|", f"{v:.2f} N m" + (f"  ({100 * ratios[k]:.0f} % of its limit)" if k in ratios else ""))
+    units = dict(zip(s["tau_names"], ["N m", "N m"] + ["N" if t == "prismatic" else "N m" for t in run.robot.joint_types], strict=True))
+    rows += [(f"max |{k}|", f"{v:.2f} {units[k]}" + (f"  ({100 * ratios[k]:.0f} % of its limit)" if k in ratios else ""))
              for k, v in s["max_abs_torque"].items()]  # fmt: skip
     for kind in ("position_violations", "velocity_violations"):
         rows += [(f"{kind.split('_')[0]} limit exceeded: {k}", f"{v:.3g}") for k, v in s["limits"][kind].items()]
@@ -177,6 +179,10 @@ def _scenario(ns: argparse.Namespace):
     """The scenario the options ask for (see the module doc)."""
     robot_table: dict | None = None
     if ns.robot is not None:
+        from .robots import ROBOTS
+
+        if not ns.robot.lower().endswith(".urdf") and ns.robot not in ROBOTS:
+            raise ScenarioError(f"--robot {ns.robot}: neither a named robot {list(ROBOTS)} nor a .urdf file")
         robot_table = {"urdf": ns.robot} if ns.robot.lower().endswith(".urdf") else {"name": ns.robot}
         if ns.wheel_joints:
             robot_table["wheel_joints"] = list(ns.wheel_joints)
@@ -199,9 +205,20 @@ def _scenario(ns: argparse.Namespace):
     return scenario_from_dict(data, source=source)
 
 
+def _one_line(message: Warning | str, *args: object, **kwargs: object) -> None:
+    print(f"warning: {message}", file=sys.stderr)
+
+
 def main(argv: list[str] | None = None) -> int:
     """The ``python -m mobman_pin.run`` command; returns its exit code (see ``EXIT_CODES``)."""
     ns = parser().parse_args(argv)
+    with warnings.catch_warnings():
+        # our warnings (an URDF's unphysical inertias) as one line each, without a source line
+        warnings.showwarning = _one_line
+        return _main(ns)
+
+
+def _main(ns: argparse.Namespace) -> int:
     try:
         scenario = _scenario(ns)
         changes: dict = {}

@@ -108,3 +108,57 @@ def test_help_documents_exit_codes_and_defaults(capsys):
     flat = " ".join(out.split())  # argparse wraps the help text
     assert "(default: the scenario's; whole-body for the paper's)" in flat and "(default corrected)" in flat
     assert "(default: obey the URDF's)" in flat and "(default: the scenario's, detour)" in flat
+
+
+def test_default_run_reports_robot_joints_and_limits(default_run):
+    _, out = default_run
+    s = json.loads((out / "summary.json").read_text())
+    assert s["robot"] == "paper" and s["joint_names"] == ["theta1", "theta2", "theta3"]
+    assert s["limits_enforced"] is True and s["escape"] == "detour" and s["tasks"] == ["A.x", "A.y", "A.z", "L.x", "L.y"]
+    assert s["effort_limit"] == [60.0, 60.0, 200.0, 200.0, 200.0]  # the URDF's (urdf/mobman.urdf.xacro)
+    assert max(s["limits"]["max_torque_ratio"].values()) <= 1.0
+
+
+def test_no_limits_no_escape_is_todays_run(tmp_path):
+    code = cli.main(["--out", str(tmp_path), "--quiet", "--no-limits", "--escape", "none"])
+    s = json.loads((tmp_path / "summary.json").read_text())
+    assert code == 0 and s["message"].startswith("converged at t = 10.558 s") and s["engine"] == "compiled"
+    assert s["limits_enforced"] is False and s["limits"]["max_torque_ratio"]["theta2"] > 6.0
+
+
+def test_robot_option_runs_the_shipped_scenario(tmp_path, capsys):
+    pytest.importorskip("example_robot_data")
+    code = cli.main(["--robot", "tiago", "--out", str(tmp_path), "--quiet", "--duration", "0.3"])
+    assert code == 1  # 0.3 s is not enough to arrive
+    s = json.loads((tmp_path / "summary.json").read_text())
+    assert s["robot"] == "tiago" and s["scenario"] == "TIAGo: around a crate, torso up"
+    assert s["joint_names"][:2] == ["torso_lift_joint", "arm_1_joint"] and len(s["tau_names"]) == 12
+    err = capsys.readouterr().err
+    assert err.startswith("warning: ") and "unphysical inertia" in err  # TIAGo's antenna links, one line each
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--robot", "tiago", "--engine", "compiled"],
+         "error: engine 'compiled': the compiled engine has the paper robot's closed forms only (this robot is 'tiago'); use engine 'pinocchio' (any robot, any law)"),
+        (["--robot", "nowhere.urdf"], "error: nowhere.urdf: field 'robot.urdf': no such file, got 'nowhere.urdf'"),
+        (["--robot", "r2d2"], "error: --robot r2d2: neither a named robot ['paper', 'tiago', 'stretch', 'albert'] nor a .urdf file"),
+        (["--ee-frame", "A"], "error: --wheel-joints and --ee-frame describe a URDF file: pass it with --robot FILE.urdf"),
+        (["--engine", "compiled"],
+         "error: engine 'compiled': the compiled engine runs the unlimited law only (pass --no-limits, or limits = false); use engine 'pinocchio' (any robot, any law)"),
+    ],
+)  # fmt: skip
+def test_robot_and_engine_errors(args, message, tmp_path, capsys):
+    assert cli.main([*args, "--out", str(tmp_path), "--quiet"]) == 2
+    assert capsys.readouterr().err.strip().splitlines()[-1] == message
+
+
+def test_any_urdf_with_its_wheels_and_end_effector(tmp_path):
+    """--robot FILE.urdf: the packaged paper URDF, named by hand, drives 2 m ahead."""
+    from mobman_pin.description import default_urdf_path
+
+    code = cli.main(["--robot", str(default_urdf_path()), "--wheel-joints", "right_wheel_joint", "left_wheel_joint",
+                     "--ee-frame", "A", "--out", str(tmp_path), "--quiet", "--duration", "0.2"])  # fmt: skip
+    s = json.loads((tmp_path / "summary.json").read_text())
+    assert code == 1 and s["scenario"] == "mobman: 2 m ahead" and s["joint_names"] == ["theta1", "theta2", "theta3"]
