@@ -53,8 +53,12 @@ def wheel_torques(result: SimulationResult, path: str | Path) -> Path:
 
 
 def link_torques(result: SimulationResult, path: str | Path) -> Path:
-    """Fig. 3: tau_1, tau_2, tau_3 against t."""
-    return _torques(result, (2, 3, 4), (r"$\tau_1$", r"$\tau_2$", r"$\tau_3$"), "Link torques (paper Fig. 3)", Path(path))
+    """Fig. 3: the joint torques (tau_1, tau_2, tau_3 for the paper robot) against t."""
+    cols = tuple(range(2, result.tau.shape[1]))
+    if len(cols) == 3 and tuple(result.tau_names[2:]) in ((), ("theta1", "theta2", "theta3")):
+        return _torques(result, cols, (r"$\tau_1$", r"$\tau_2$", r"$\tau_3$"), "Link torques (paper Fig. 3)", Path(path))
+    labels = result.tau_names[2:] if len(result.tau_names) == result.tau.shape[1] else tuple(f"tau{c}" for c in cols)
+    return _torques(result, cols, labels, "Joint efforts [N m, or N for prismatic joints]", Path(path))
 
 
 def _draw_obstacle(ax, obs: Obstacle) -> None:
@@ -80,23 +84,31 @@ def _draw_obstacle_outline(ax, obs: Obstacle, seen: bool) -> None:
         ax.add_patch(mp.Rectangle((float(corner[0]), float(corner[1])), sx, sy, angle=np.degrees(obs.yaw), label=label, **style))
 
 
-def top_view(result: SimulationResult, obstacles: Sequence[Obstacle], path: str | Path) -> Path:
-    """The paths of A, of the base output point and of P, with the obstacles and the scan."""
+def top_view(
+    result: SimulationResult, obstacles: Sequence[Obstacle], path: str | Path,
+    ee_row: int | None = 0, base_row: int | None = 3, title: str = "Top view",
+) -> Path:  # fmt: skip
+    """The paths of the end effector (rows ``ee_row``, +1 of X), of the base point (``base_row``, +1) and of P."""
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(7, 6), constrained_layout=True)
     for obs in obstacles:
         _draw_obstacle(ax, obs)
-    ax.plot(result.X[:, 0], result.X[:, 1], color="tab:orange", lw=1.5, label="end effector A")
-    ax.plot(result.X[:, 3], result.X[:, 4], color="tab:blue", lw=1.5, label="base output point")
-    ax.plot(result.q[:, 0], result.q[:, 1], color="tab:blue", lw=0.8, ls=":", label="axle midpoint P")
-    ax.plot(*result.X[0, 3:5], "o", color="tab:blue", ms=6, label="start")
+    P = result.q[:, :2]
+    if ee_row is not None:
+        ax.plot(result.X[:, ee_row], result.X[:, ee_row + 1], color="tab:orange", lw=1.5, label="end effector")
+    if base_row is not None:
+        ax.plot(result.X[:, base_row], result.X[:, base_row + 1], color="tab:blue", lw=1.5, label="base output point")
+    ax.plot(P[:, 0], P[:, 1], color="tab:blue", lw=0.8, ls=":", label="axle midpoint P")
+    ax.plot(*P[0], "o", color="tab:blue", ms=6, label="start")
     if result.X_d is not None:
-        ax.plot(*result.X_d[0:2], "*", color="tab:orange", ms=12, label="goal of A")
-        ax.plot(*result.X_d[3:5], "*", color="tab:blue", ms=12, label="goal of base")
+        if ee_row is not None:
+            ax.plot(*result.X_d[ee_row : ee_row + 2], "*", color="tab:orange", ms=12, label="goal of the end effector")
+        if base_row is not None:
+            ax.plot(*result.X_d[base_row : base_row + 2], "*", color="tab:blue", ms=12, label="goal of base")
     ax.set_aspect("equal")
     ax.set_xlabel("x [m] (world)")
     ax.set_ylabel("y [m] (world)")
-    ax.set_title("Top view")
+    ax.set_title(title)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7, loc="upper left")
     fig.savefig(path, dpi=120)

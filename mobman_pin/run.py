@@ -145,13 +145,24 @@ def summary_table(run: Run) -> str:
     return "\n".join(f"  {k:<{width}}  {v}" for k, v in rows)
 
 
+def top_view_rows(run: Run) -> dict:
+    """The rows of X that the top view draws: the first position task's and the base point's."""
+    rows: dict = {"ee_row": None, "base_row": None, "title": f"Top view: {run.scenario.name}"}
+    for t, sl in zip(run.controller.tasks.tasks, run.controller.tasks.slices, strict=True):
+        if t.kind == "position" and rows["ee_row"] is None:
+            rows["ee_row"] = sl.start
+        if t.kind == "base":
+            rows["base_row"] = sl.start
+    return rows
+
+
 def write_outputs(run: Run, out: Path) -> dict:
     """Plots, summary.json and trajectory.npz of a run into ``out``."""
     out.mkdir(parents=True, exist_ok=True)
     r = run.result
     plots.wheel_torques(r, out / "fig2_wheel_torques.png")
     plots.link_torques(r, out / "fig3_link_torques.png")
-    plots.top_view(r, run.scenario.obstacles, out / "top_view.png")
+    plots.top_view(r, run.scenario.obstacles, out / "top_view.png", **top_view_rows(run))
     plots.task_error_and_clearance(r, out / "task_error_clearance.png")
     r.save_npz(out / "trajectory.npz")
     summary = r.summary()
