@@ -38,6 +38,17 @@ class Run:
         """The goal output: ``scenario.X_goal``, or forward kinematics of the goal configuration."""
         return self.controller.attractive.X_d
 
+    @property
+    def path_rows(self) -> tuple[int | None, int | None]:
+        """The first rows of X holding the end effector's position and the base point (None if no such task)."""
+        ee = base = None
+        for t, sl in zip(self.controller.tasks.tasks, self.controller.tasks.slices, strict=True):
+            if t.kind == "position" and ee is None:
+                ee = sl.start
+            if t.kind == "base" and base is None:
+                base = sl.start
+        return ee, base
+
 
 def goal_output(robot: MobileManipulator, scenario: Scenario, tasks: ResolvedTasks) -> np.ndarray:
     """X_d: the scenario's ``X_goal``, else the task outputs at ``q_goal``."""

@@ -146,14 +146,9 @@ def summary_table(run: Run) -> str:
 
 
 def top_view_rows(run: Run) -> dict:
-    """The rows of X that the top view draws: the first position task's and the base point's."""
-    rows: dict = {"ee_row": None, "base_row": None, "title": f"Top view: {run.scenario.name}"}
-    for t, sl in zip(run.controller.tasks.tasks, run.controller.tasks.slices, strict=True):
-        if t.kind == "position" and rows["ee_row"] is None:
-            rows["ee_row"] = sl.start
-        if t.kind == "base":
-            rows["base_row"] = sl.start
-    return rows
+    """The rows of X that the top view draws (:attr:`Run.path_rows`) and its title."""
+    ee, base = run.path_rows
+    return {"ee_row": ee, "base_row": base, "title": f"Top view: {run.scenario.name}"}
 
 
 def write_outputs(run: Run, out: Path) -> dict:

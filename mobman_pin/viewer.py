@@ -161,7 +161,8 @@ def build_scene(root: Any, run: Run) -> tuple[Any, Any]:
     vis = root["scene"]
     root["/Background"].set_property("top_color", [0.97, 0.97, 0.97])
     root["/Background"].set_property("bottom_color", [0.82, 0.84, 0.86])
-    lo, hi = np.min(r.X[:, [0, 1]], axis=0) - 1.5, np.max(r.X[:, [0, 1]], axis=0) + 1.5
+    ee, base = run.path_rows
+    lo, hi = np.min(r.q[:, :2], axis=0) - 1.5, np.max(r.q[:, :2], axis=0) + 1.5
     vis["floor"].set_object(g.Box([hi[0] - lo[0], hi[1] - lo[1], 0.01]), g.MeshLambertMaterial(color=_rgb(0.75, 0.77, 0.74)))
     vis["floor"].set_transform(tf.translation_matrix([(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, floor_z - 0.005]))
     for i, obs in enumerate(run.scenario.obstacles):
@@ -173,16 +174,20 @@ def build_scene(root: Any, run: Run) -> tuple[Any, Any]:
         else:
             _draw_obstacle(vis, f"obstacles/{i}", obs)
     step = max(1, len(r.t) // 800)
-    for name, pts, color in (
-        ("paths/A", r.X[::step, 0:3], _rgb(1.0, 0.45, 0.0)),
-        ("paths/base", np.column_stack([r.X[::step, 3:5], np.full(len(r.X[::step]), floor_z + 0.01)]), _rgb(0.1, 0.3, 0.9)),
-    ):
+    paths = []
+    if ee is not None:
+        paths.append(("paths/A", r.X[::step, ee : ee + 3], _rgb(1.0, 0.45, 0.0)))
+    base_xy = r.X[::step, base : base + 2] if base is not None else r.q[::step, :2]
+    paths.append(("paths/base", np.column_stack([base_xy, np.full(len(base_xy), floor_z + 0.01)]), _rgb(0.1, 0.3, 0.9)))
+    for name, pts, color in paths:
         vis[name].set_object(g.PointCloud(pts.T, np.tile(np.array([[(color >> 16) / 255], [((color >> 8) & 255) / 255], [(color & 255) / 255]]), len(pts)), size=0.03))
     X_d = run.X_d
-    vis["goal/A"].set_object(g.Sphere(0.05), g.MeshLambertMaterial(color=_rgb(0.1, 0.75, 0.2)))
-    vis["goal/A"].set_transform(tf.translation_matrix(X_d[:3]))
-    vis["goal/base"].set_object(g.Cylinder(0.01, 0.12), g.MeshLambertMaterial(color=_rgb(0.1, 0.75, 0.2)))
-    vis["goal/base"].set_transform(tf.translation_matrix([X_d[3], X_d[4], floor_z + 0.01]) @ tf.rotation_matrix(np.pi / 2, [1, 0, 0]))
+    if ee is not None:
+        vis["goal/A"].set_object(g.Sphere(0.05), g.MeshLambertMaterial(color=_rgb(0.1, 0.75, 0.2)))
+        vis["goal/A"].set_transform(tf.translation_matrix(X_d[ee : ee + 3]))
+    if base is not None:
+        vis["goal/base"].set_object(g.Cylinder(0.01, 0.12), g.MeshLambertMaterial(color=_rgb(0.1, 0.75, 0.2)))
+        vis["goal/base"].set_transform(tf.translation_matrix([X_d[base], X_d[base + 1], floor_z + 0.01]) @ tf.rotation_matrix(np.pi / 2, [1, 0, 0]))
     center = np.array([(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, 0.0])
     vis.set_transform(tf.translation_matrix(-center))
     span = float(max(hi - lo))
@@ -261,7 +266,7 @@ def find_chromium() -> str | None:
     return None
 
 
-def screenshot(html: str | Path, png: str | Path, t: float | None = None, size: tuple[int, int] = (1000, 750)) -> Path:
+def screenshot(html: str | Path, png: str | Path, t: float | None = None, size: tuple[int, int] = (1000, 750), timeout: float = 300.0) -> Path:
     """Render ``html`` (at animation time ``t`` [s], or playing) in headless Chromium to ``png``.
 
     Uses software WebGL (SwiftShader), a fresh profile and no network services.
@@ -282,7 +287,10 @@ def screenshot(html: str | Path, png: str | Path, t: float | None = None, size: 
             "--disable-component-update", "--disable-sync", f"--user-data-dir={profile}",
             f"--window-size={size[0]},{size[1]}", f"--screenshot={png}", "--virtual-time-budget=5000", url,
         ]  # fmt: skip
-        subprocess.run(cmd, capture_output=True, timeout=120, check=False)
+        try:
+            subprocess.run(cmd, capture_output=True, timeout=timeout, check=False)
+        except subprocess.TimeoutExpired:
+            raise DependencyError(f"Chromium ({binary}) took more than {timeout:g} s to render {html}") from None
     if not png.is_file():
         raise DependencyError(f"Chromium ({binary}) wrote no screenshot of {html}")
     return png
