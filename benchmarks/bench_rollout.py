@@ -32,6 +32,9 @@ from mobman_pin.planning.control import ControlOutput  # noqa: E402
 from mobman_pin.scenario import paper_scenario  # noqa: E402
 from mobman_pin.simulation import PinocchioEngine, simulate  # noqa: E402
 
+#: the paper's unlimited law with the plain field: what the compiled engine runs (the default law is limited)
+PAPER_LAW = {"limits": False, "escape": "none"}
+
 
 class NaiveController:
     """The torque law glued from public API calls, with every pair queried every step."""
@@ -87,7 +90,7 @@ def _obstacle_chunk(args):
     robot = _WORKER["robot"]
     steps = 0
     for kp in kps:
-        sc = paper_scenario().replace(kp=kp, kv=kp, duration=duration)
+        sc = paper_scenario().replace(**PAPER_LAW, kp=kp, kv=kp, duration=duration)
         steps += len(run_scenario(sc, robot=robot, engine="compiled").result.t) - 1
     return steps
 
@@ -99,7 +102,7 @@ def main(argv: list[str] | None = None) -> int:
     ns = ap.parse_args(argv)
     duration = 2.0 if ns.quick else 10.0
     robot = MobileManipulator.from_params()
-    sc = paper_scenario().replace(duration=duration)
+    sc = paper_scenario().replace(**PAPER_LAW, duration=duration)
     names = [o.name for o in sc.obstacles]
     X_d = robot.output(sc.q_goal)
     run_scenario(sc.replace(duration=0.01), robot=robot, engine="compiled")  # compile / load the cache

@@ -31,6 +31,9 @@ from mobman_pin.pipeline import build_controller  # noqa: E402
 from mobman_pin.planning.obstacles import Box, Cylinder, ScannedObstacle, Sphere  # noqa: E402
 from mobman_pin.scenario import paper_scenario  # noqa: E402
 
+#: the paper's unlimited law with the plain field: what the compiled engine runs (the default law is limited)
+PAPER_LAW = {"limits": False, "escape": "none"}
+
 
 def dof_scaling(n: int, repeats: int) -> list[dict]:
     rows = []
@@ -76,7 +79,7 @@ def dof_scaling(n: int, repeats: int) -> list[dict]:
 
 def obstacle_scaling(quick: bool, n: int, repeats: int) -> tuple[list[dict], list[dict]]:
     robot = MobileManipulator.from_params()
-    sc = paper_scenario()
+    sc = paper_scenario().replace(**PAPER_LAW)
     q = np.array([2.0, 1.5, 0.7, 0.3, 0.8, -0.6])
     rng = np.random.default_rng(0)
     prims = []

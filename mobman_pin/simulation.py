@@ -146,6 +146,8 @@ class SimulationResult:
             "status": self.status,
             "message": self.message,
             "converged": self.converged,
+            "converged_means": "the task outputs reached X_d (|X - X_d| below the goal tolerance, at rest); "
+            "final_configuration_error says how far the configuration is from q_goal",
             "final_task_error": float(self.task_error[-1]) if len(self.t) else None,
             "min_clearance": min_clear,
             "max_lateral_slip": float(np.max(self.lateral_slip)) if len(self.t) else None,
