@@ -96,18 +96,24 @@ def validate_urdf(path: str | os.PathLike[str]):
     return robot
 
 
+#: where rendered URDFs of non-default parameters are kept, under the temp directory
+CACHE_FOLDER = "mobman-pin-urdf"
+
+
 def rendered_urdf(params: PaperParams | None = None) -> Path:
     """A URDF file of the paper robot with ``params``, which stays on disk.
 
     The defaults give the packaged ``mobman.urdf``; other parameters are
-    rendered once into ``<tempdir>/mobman_pin/`` under a name that hashes the
-    text, so the same parameters reuse the same file.
+    rendered once into ``<tempdir>/mobman-pin-urdf/`` under a name that hashes the
+    text, so the same parameters reuse the same file. (The folder's name is not
+    an identifier: a ``mobman_pin`` folder in the temp directory would shadow
+    the package for anyone running Python there.)
     """
     text = render(params)
     packaged = default_urdf_path()
     if packaged.is_file() and packaged.read_text() == text:
         return packaged
-    folder = Path(tempfile.gettempdir()) / "mobman_pin"
+    folder = Path(tempfile.gettempdir()) / CACHE_FOLDER
     folder.mkdir(exist_ok=True)
     path = folder / f"mobman_{hashlib.sha256(text.encode()).hexdigest()[:16]}.urdf"
     if not path.is_file() or path.read_text() != text:

@@ -125,3 +125,14 @@ def test_wheel_ships_the_urdf_directory(tmp_path):
     )
     out = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env={"PYTHONPATH": str(target)}, capture_output=True, text=True)
     assert out.stdout.strip() == "ok", out.stderr
+
+
+def test_rendered_urdfs_do_not_shadow_the_package(tmp_path):
+    """The cache folder under the temp directory is not an importable name: Python started there still finds the package."""
+    from mobman_pin.params import PaperParams
+
+    path = description.rendered_urdf(PaperParams(l2=0.61))
+    assert path.parent.name == description.CACHE_FOLDER and not path.parent.name.isidentifier()
+    code = "import mobman_pin; assert mobman_pin.__file__ is not None, mobman_pin.__path__; print('ok')"
+    out = subprocess.run([sys.executable, "-c", code], cwd=path.parent.parent, capture_output=True, text=True)
+    assert out.stdout.strip() == "ok", out.stderr
