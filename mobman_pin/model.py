@@ -40,7 +40,7 @@ from xml.etree import ElementTree
 import numpy as np
 import pinocchio as pin
 
-from . import description, urdf_tools
+from . import description, kernels, urdf_tools
 from ._validation import as_vector
 from .exceptions import DescriptionError, InputError, ParameterError
 from .nonholonomic import DifferentialDrive, ReducedDynamics, TaskSpaceDynamics, task_space
@@ -534,9 +534,32 @@ class MobileManipulator:
         return self.reduced_dynamics_unchecked(q, v)
 
     def forward_dynamics(self, q: object, v: object, tau: object) -> np.ndarray:
-        """v' from eq. 7: Mbar v' = Bbar tau - Vbar - Gbar, (nv,) [rad/s^2, m/s^2]."""
-        q, v = self._qv(q, v)
-        return self.forward_dynamics_unchecked(q, v, as_vector("tau", tau, self.nv))
+        """v' from eq. 7: Mbar v' = Bbar tau - Vbar - Gbar, (nv,) [rad/s^2, m/s^2].
+
+        Two Pinocchio calls (crba, rnea) and one compiled kernel
+        (:func:`mobman_pin.kernels.reduced_solve`). Float arrays of the right
+        shapes pass a cheap check; anything else, or a result that is not finite,
+        goes through the full checks, which name the bad input.
+        """
+        if not (_is_float_vector(q, self.nq) and _is_float_vector(v, self.nv) and _is_float_vector(tau, self.nv)):
+            q, v = self._qv(q, v)
+            tau = as_vector("tau", tau, self.nv)
+        out = self._fast_forward_dynamics(q, v, tau)  # type: ignore[arg-type]
+        if not np.isfinite(out).all():
+            self._qv(q, v)
+            as_vector("tau", tau, self.nv)
+            raise InputError(f"forward_dynamics: the reduced mass matrix is not positive definite at q = {np.asarray(q).tolist()}")
+        return out
+
+    def _fast_forward_dynamics(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        d = self.drive
+        qm, vm, am = kernels.model_inputs(
+            q, v, self._q_template, self._lin_q, self._lin_pub, self._cont_q, self._cont_pub,
+            d.R, d.D, float(d.signs[0]), float(d.signs[1]), self._wheel_v, self._arm_v, self.model.nv,
+        )  # fmt: skip
+        M = pin.crba(self.model, self.data, qm)
+        h = pin.rnea(self.model, self.data, qm, vm, am)
+        return kernels.reduced_solve(M, h, tau, q[2], d.R, d.D, float(d.signs[0]), float(d.signs[1]), self._wheel_v, self._arm_v)
 
     # ------------------------------------------------------------------ output X
     def _frames(self, q: np.ndarray) -> None:
@@ -603,6 +626,10 @@ class MobileManipulator:
                 f"threshold {SINGULAR_THRESHOLD:g}): eq. 8 cannot be formed"
             )
         return task_space(self.reduced_dynamics_unchecked(q, v), J, Jdot, v)
+
+
+def _is_float_vector(x: object, n: int) -> bool:
+    return type(x) is np.ndarray and x.dtype == np.float64 and x.shape == (n,)
 
 
 def _spd_solve(A: np.ndarray, b: np.ndarray) -> np.ndarray:

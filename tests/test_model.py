@@ -148,6 +148,10 @@ def test_wheel_geometry_read_from_urdf(robot):
         (lambda r: r.nonlinear_effects(np.zeros(6), np.zeros(5)), "qdot must have shape (6,), got shape (5,)"),
         (lambda r: r.forward_dynamics(np.zeros(6), np.zeros(5), np.zeros(6)), "tau must have shape (5,), got shape (6,)"),
         (lambda r: r.forward_dynamics(np.zeros(6), [0, np.inf, 0, 0, 0], np.zeros(5)), "v must be finite, got inf at index 1"),
+        # float arrays of the right shapes take the fast path; a NaN is caught on its result and named
+        (lambda r: r.forward_dynamics(np.zeros(6), np.zeros(5), np.array([0.0, 0.0, np.nan, 0.0, 0.0])), "tau must be finite, got nan at index 2"),
+        (lambda r: r.forward_dynamics(np.array([0.0, 0.0, np.inf, 0.0, 0.0, 0.0]), np.zeros(5), np.zeros(5)), "q must be finite, got inf at index 2"),
+
         (lambda r: r.S("abc"), "q must be a numeric vector of shape (6,), got 'abc'"),
         (lambda r: r.S(["0"] * 6), "q must be a numeric vector of shape (6,), got ['0', '0', '0', '0', '0', '0']"),
         (lambda r: r.S(np.array([None] * 6)), "q must be a numeric vector of shape (6,), got array([None, None, None, None, None, None], dtype=object)"),

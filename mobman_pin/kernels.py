@@ -1,0 +1,146 @@
+"""Small numerical kernels, written once: plain numpy functions that numba compiles when it is installed.
+
+Each function here is the one definition of its computation. With numba
+(``pip install 'mobman-pin[fast]'``) the module compiles them (cached on disk);
+without it they run as the plain Python they are, with the same results
+(``tests/test_kernels.py`` holds the two equal).
+
+* :func:`model_inputs`: Pinocchio's (q, v, a) of the public (q, v): the
+  configuration with wheel angles 0, E v and Edot v (E the velocity map,
+  :meth:`mobman_pin.MobileManipulator.velocity_map`).
+* :func:`reduced_solve`: v' of eq. 7 from Pinocchio's M (upper triangle, as
+  ``crba`` leaves it) and h = C E v + M Edot v + G (one ``rnea``): Mbar =
+  E^T M E and E^T h without forming E, then a Cholesky solve.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+try:  # numba is optional: without it the same functions run as Python
+    import numba as _nb
+
+    _jit = _nb.njit(cache=True)
+    COMPILED = True
+except ImportError:  # pragma: no cover
+
+    def _jit(f):  # noqa: D103
+        return f
+
+    COMPILED = False
+
+
+def _base_columns(phi: float, R: float, D: float, sr: float, sl: float) -> np.ndarray:
+    """Rows x, y, phi of S(q) for the wheel rates (3, 2) (eq. 3; signs: each wheel axis's)."""
+    c, s = math.cos(phi), math.sin(phi)
+    h, k = R / 2.0, R / (2.0 * D)
+    out = np.empty((3, 2))
+    out[0, 0], out[0, 1] = h * c * sr, h * c * sl
+    out[1, 0], out[1, 1] = h * s * sr, h * s * sl
+    out[2, 0], out[2, 1] = k * sr, -k * sl
+    return out
+
+
+base_columns = _jit(_base_columns)
+
+
+@_jit
+def model_inputs(
+    q: np.ndarray, v: np.ndarray, template: np.ndarray, lin_q: np.ndarray, lin_pub: np.ndarray,
+    cont_q: np.ndarray, cont_pub: np.ndarray, R: float, D: float, sr: float, sl: float,
+    wheel_v: np.ndarray, arm_v: np.ndarray, nv_model: int,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
+    """(q_model, E v, Edot v) for Pinocchio from the public q (nq,) and v (nv,)."""
+    qm = template.copy()
+    qm[0], qm[1], qm[2] = q[0], q[1], q[2]
+    for i in range(lin_q.shape[0]):
+        qm[lin_q[i]] = q[lin_pub[i]]
+    for i in range(cont_q.shape[0]):
+        qm[cont_q[i]] = math.cos(q[cont_pub[i]])
+        qm[cont_q[i] + 1] = math.sin(q[cont_pub[i]])
+    Sb = base_columns(q[2], R, D, sr, sl)
+    vm = np.zeros(nv_model)
+    for r in range(3):
+        vm[r] = Sb[r, 0] * v[0] + Sb[r, 1] * v[1]
+    vm[wheel_v[0]] = v[0]
+    vm[wheel_v[1]] = v[1]
+    for j in range(arm_v.shape[0]):
+        vm[arm_v[j]] = v[2 + j]
+    # Edot v: only the x and y rows of E vary, with phi
+    phi_dot = vm[2]
+    am = np.zeros(nv_model)
+    am[0] = -Sb[1, 0] * phi_dot * v[0] - Sb[1, 1] * phi_dot * v[1]
+    am[1] = Sb[0, 0] * phi_dot * v[0] + Sb[0, 1] * phi_dot * v[1]
+    return qm, vm, am
+
+
+@_jit
+def reduced_solve(
+    M_upper: np.ndarray, h: np.ndarray, tau: np.ndarray, phi: float, R: float, D: float, sr: float, sl: float,
+    wheel_v: np.ndarray, arm_v: np.ndarray,
+) -> np.ndarray:  # fmt: skip
+    """v' (nv,) with (E^T M E) v' = tau - E^T h; M given by its upper triangle (Pinocchio's crba)."""
+    n_model = M_upper.shape[0]
+    M = np.empty((n_model, n_model))
+    for i in range(n_model):
+        for j in range(i, n_model):
+            M[i, j] = M_upper[i, j]
+            M[j, i] = M_upper[i, j]
+    nv = 2 + arm_v.shape[0]
+    Sb = base_columns(phi, R, D, sr, sl)
+    # T = M E, column by column: E's wheel columns are S's base rows plus the wheel joint, the others unit vectors
+    T = np.empty((n_model, nv))
+    for r in range(n_model):
+        for w in range(2):
+            T[r, w] = M[r, 0] * Sb[0, w] + M[r, 1] * Sb[1, w] + M[r, 2] * Sb[2, w] + M[r, wheel_v[w]]
+        for j in range(arm_v.shape[0]):
+            T[r, 2 + j] = M[r, arm_v[j]]
+    Mbar = np.empty((nv, nv))
+    b = np.empty(nv)
+    for a in range(nv):
+        if a < 2:
+            for c in range(nv):
+                Mbar[a, c] = Sb[0, a] * T[0, c] + Sb[1, a] * T[1, c] + Sb[2, a] * T[2, c] + T[wheel_v[a], c]
+            b[a] = tau[a] - (Sb[0, a] * h[0] + Sb[1, a] * h[1] + Sb[2, a] * h[2] + h[wheel_v[a]])
+        else:
+            for c in range(nv):
+                Mbar[a, c] = T[arm_v[a - 2], c]
+            b[a] = tau[a] - h[arm_v[a - 2]]
+    return spd_solve(Mbar, b)
+
+
+@_jit
+def spd_solve(A: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """A^-1 b for a symmetric positive-definite A (Cholesky; NaN if A is not positive definite)."""
+    n = A.shape[0]
+    L = np.zeros((n, n))
+    for j in range(n):
+        s = A[j, j]
+        for k in range(j):
+            s -= L[j, k] * L[j, k]
+        if not s > 0.0:
+            return np.full(n, np.nan)
+        L[j, j] = math.sqrt(s)
+        for i in range(j + 1, n):
+            t = A[i, j]
+            for k in range(j):
+                t -= L[i, k] * L[j, k]
+            L[i, j] = t / L[j, j]
+    y = np.empty(n)
+    for i in range(n):
+        t = b[i]
+        for k in range(i):
+            t -= L[i, k] * y[k]
+        y[i] = t / L[i, i]
+    x = np.empty(n)
+    for i in range(n - 1, -1, -1):
+        t = y[i]
+        for k in range(i + 1, n):
+            t -= L[k, i] * x[k]
+        x[i] = t / L[i, i]
+    return x
+
+
+__all__ = ["COMPILED", "base_columns", "model_inputs", "reduced_solve", "spd_solve"]

@@ -1,0 +1,67 @@
+"""The kernels written once: compiled and plain Python agree, and the fast forward dynamics is the Pinocchio path's."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+from mobman_pin import kernels, robots
+
+
+def _robots():
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the named robots' InertiaWarnings (tested in test_robots)
+        return [robots.load(n) for n, ok in robots.available().items() if ok]
+
+
+@pytest.fixture(scope="module")
+def all_robots():
+    return _robots()
+
+
+def _state(robot, rng):
+    q = robots.home(robot)
+    q[:3] = rng.normal(size=3)
+    q[3:] = np.clip(q[3:] + 0.2 * rng.normal(size=robot.nv - 2), robot.joint_lower, robot.joint_upper)
+    return q, rng.normal(size=robot.nv), rng.normal(size=robot.nv)
+
+
+def test_fast_forward_dynamics_is_the_pinocchio_projection(all_robots, rng):
+    """forward_dynamics (crba + rnea + the kernel) against E^T M E, E^T (C E v + M Edot v + G) and numpy's Cholesky."""
+    assert len(all_robots) == 4
+    for robot in all_robots:
+        for _ in range(20):
+            q, v, tau = _state(robot, rng)
+            a, b = robot.forward_dynamics(q, v, tau), robot.forward_dynamics_unchecked(q, v, tau)
+            assert np.abs(a - b).max() <= 1e-12 * max(1.0, np.abs(b).max()), robot.name
+
+
+def test_model_inputs_are_the_models_maps(all_robots, rng):
+    for robot in all_robots:
+        q, v, _ = _state(robot, rng)
+        d = robot.drive
+        qm, vm, am = kernels.model_inputs(
+            q, v, robot._q_template, robot._lin_q, robot._lin_pub, robot._cont_q, robot._cont_pub,
+            d.R, d.D, float(d.signs[0]), float(d.signs[1]), robot._wheel_v, robot._arm_v, robot.model.nv,
+        )  # fmt: skip
+        np.testing.assert_array_equal(qm, robot.model_configuration(q))
+        np.testing.assert_allclose(vm, robot.velocity_map(q) @ v, rtol=0, atol=1e-15)
+        np.testing.assert_allclose(am, robot.velocity_map_dot(q, v) @ v, rtol=0, atol=1e-15)
+
+
+@pytest.mark.skipif(not kernels.COMPILED, reason="numba is not installed: the kernels run as Python only")
+def test_compiled_kernels_equal_their_python(rng):
+    """The same source, compiled by numba and run by Python (the dispatcher's py_func), to rounding."""
+    for n in (3, 5, 9):
+        A = rng.normal(size=(n, n))
+        A = A @ A.T + n * np.eye(n)
+        b = rng.normal(size=n)
+        np.testing.assert_allclose(kernels.spd_solve(A, b), kernels.spd_solve.py_func(A, b), rtol=1e-13, atol=1e-14)
+        np.testing.assert_allclose(kernels.spd_solve(A, b), np.linalg.solve(A, b), rtol=1e-11, atol=1e-12)
+    np.testing.assert_array_equal(kernels.base_columns(0.3, 0.1, 0.25, 1.0, -1.0), kernels._base_columns(0.3, 0.1, 0.25, 1.0, -1.0))
+
+
+def test_spd_solve_flags_an_indefinite_matrix():
+    assert np.isnan(kernels.spd_solve(np.array([[1.0, 2.0], [2.0, 1.0]]), np.ones(2))).all()
