@@ -46,28 +46,42 @@ def _base_columns(phi: float, R: float, D: float, sr: float, sl: float) -> np.nd
 base_columns = _jit(_base_columns)
 
 
+def layout(template_nv: int, wheel_v, arm_v, lin_q, lin_pub, cont_q, cont_pub) -> np.ndarray:
+    """Pack a robot's index maps into one int array for :func:`model_inputs` and :func:`reduced_solve`.
+
+    [nv_model, n_arm, n_lin, n_cont, wheel_v (2), arm_v, lin_q, lin_pub, cont_q, cont_pub]: one
+    argument instead of seven (numba's call overhead grows with the number of arguments).
+    """
+    parts = [np.array([template_nv, len(arm_v), len(lin_q), len(cont_q)]), wheel_v, arm_v, lin_q, lin_pub, cont_q, cont_pub]
+    return np.concatenate([np.asarray(p, dtype=np.int64) for p in parts])
+
+
 @_jit
-def model_inputs(
-    q: np.ndarray, v: np.ndarray, template: np.ndarray, lin_q: np.ndarray, lin_pub: np.ndarray,
-    cont_q: np.ndarray, cont_pub: np.ndarray, R: float, D: float, sr: float, sl: float,
-    wheel_v: np.ndarray, arm_v: np.ndarray, nv_model: int,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
-    """(q_model, E v, Edot v) for Pinocchio from the public q (nq,) and v (nv,)."""
+def model_inputs(q: np.ndarray, v: np.ndarray, template: np.ndarray, lay: np.ndarray, drive: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(q_model, E v, Edot v) for Pinocchio from the public q (nq,) and v (nv,).
+
+    ``lay``: :func:`layout`; ``drive``: [R, D, sign_r, sign_l].
+    """
+    nv_model, n_arm, n_lin, n_cont = lay[0], lay[1], lay[2], lay[3]
+    o_arm = 6
+    o_lin = o_arm + n_arm
+    o_cont = o_lin + 2 * n_lin
     qm = template.copy()
     qm[0], qm[1], qm[2] = q[0], q[1], q[2]
-    for i in range(lin_q.shape[0]):
-        qm[lin_q[i]] = q[lin_pub[i]]
-    for i in range(cont_q.shape[0]):
-        qm[cont_q[i]] = math.cos(q[cont_pub[i]])
-        qm[cont_q[i] + 1] = math.sin(q[cont_pub[i]])
-    Sb = base_columns(q[2], R, D, sr, sl)
+    for i in range(n_lin):
+        qm[lay[o_lin + i]] = q[lay[o_lin + n_lin + i]]
+    for i in range(n_cont):
+        c, p = lay[o_cont + i], lay[o_cont + n_cont + i]
+        qm[c] = math.cos(q[p])
+        qm[c + 1] = math.sin(q[p])
+    Sb = base_columns(q[2], drive[0], drive[1], drive[2], drive[3])
     vm = np.zeros(nv_model)
     for r in range(3):
         vm[r] = Sb[r, 0] * v[0] + Sb[r, 1] * v[1]
-    vm[wheel_v[0]] = v[0]
-    vm[wheel_v[1]] = v[1]
-    for j in range(arm_v.shape[0]):
-        vm[arm_v[j]] = v[2 + j]
+    vm[lay[4]] = v[0]
+    vm[lay[5]] = v[1]
+    for j in range(n_arm):
+        vm[lay[o_arm + j]] = v[2 + j]
     # Edot v: only the x and y rows of E vary, with phi
     phi_dot = vm[2]
     am = np.zeros(nv_model)
@@ -77,10 +91,7 @@ def model_inputs(
 
 
 @_jit
-def reduced_solve(
-    M_upper: np.ndarray, h: np.ndarray, tau: np.ndarray, phi: float, R: float, D: float, sr: float, sl: float,
-    wheel_v: np.ndarray, arm_v: np.ndarray,
-) -> np.ndarray:  # fmt: skip
+def reduced_solve(M_upper: np.ndarray, h: np.ndarray, tau: np.ndarray, phi: float, lay: np.ndarray, drive: np.ndarray) -> np.ndarray:
     """v' (nv,) with (E^T M E) v' = tau - E^T h; M given by its upper triangle (Pinocchio's crba)."""
     n_model = M_upper.shape[0]
     M = np.empty((n_model, n_model))
@@ -88,26 +99,28 @@ def reduced_solve(
         for j in range(i, n_model):
             M[i, j] = M_upper[i, j]
             M[j, i] = M_upper[i, j]
-    nv = 2 + arm_v.shape[0]
-    Sb = base_columns(phi, R, D, sr, sl)
+    n_arm = lay[1]
+    nv = 2 + n_arm
+    wheel = (lay[4], lay[5])
+    Sb = base_columns(phi, drive[0], drive[1], drive[2], drive[3])
     # T = M E, column by column: E's wheel columns are S's base rows plus the wheel joint, the others unit vectors
     T = np.empty((n_model, nv))
     for r in range(n_model):
         for w in range(2):
-            T[r, w] = M[r, 0] * Sb[0, w] + M[r, 1] * Sb[1, w] + M[r, 2] * Sb[2, w] + M[r, wheel_v[w]]
-        for j in range(arm_v.shape[0]):
-            T[r, 2 + j] = M[r, arm_v[j]]
+            T[r, w] = M[r, 0] * Sb[0, w] + M[r, 1] * Sb[1, w] + M[r, 2] * Sb[2, w] + M[r, wheel[w]]
+        for j in range(n_arm):
+            T[r, 2 + j] = M[r, lay[6 + j]]
     Mbar = np.empty((nv, nv))
     b = np.empty(nv)
     for a in range(nv):
         if a < 2:
             for c in range(nv):
-                Mbar[a, c] = Sb[0, a] * T[0, c] + Sb[1, a] * T[1, c] + Sb[2, a] * T[2, c] + T[wheel_v[a], c]
-            b[a] = tau[a] - (Sb[0, a] * h[0] + Sb[1, a] * h[1] + Sb[2, a] * h[2] + h[wheel_v[a]])
+                Mbar[a, c] = Sb[0, a] * T[0, c] + Sb[1, a] * T[1, c] + Sb[2, a] * T[2, c] + T[wheel[a], c]
+            b[a] = tau[a] - (Sb[0, a] * h[0] + Sb[1, a] * h[1] + Sb[2, a] * h[2] + h[wheel[a]])
         else:
             for c in range(nv):
-                Mbar[a, c] = T[arm_v[a - 2], c]
-            b[a] = tau[a] - h[arm_v[a - 2]]
+                Mbar[a, c] = T[lay[6 + a - 2], c]
+            b[a] = tau[a] - h[lay[6 + a - 2]]
     return spd_solve(Mbar, b)
 
 
@@ -143,4 +156,4 @@ def spd_solve(A: np.ndarray, b: np.ndarray) -> np.ndarray:
     return x
 
 
-__all__ = ["COMPILED", "base_columns", "model_inputs", "reduced_solve", "spd_solve"]
+__all__ = ["COMPILED", "base_columns", "layout", "model_inputs", "reduced_solve", "spd_solve"]

@@ -233,6 +233,9 @@ class MobileManipulator:
         R = float(wheel_radius)
         D = D_urdf if half_track is None else half_track
         self.drive = DifferentialDrive(R, D, len(active), signs)
+        # the index maps and drive constants of the compiled forward dynamics (mobman_pin.kernels)
+        self._layout = kernels.layout(model.nv, self._wheel_v, self._arm_v, self._lin_q, self._lin_pub, self._cont_q, self._cont_pub)
+        self._drive_consts = np.array([R, D, float(signs[0]), float(signs[1])])
         self.model = model
         self.data = model.createData()
 
@@ -536,30 +539,32 @@ class MobileManipulator:
     def forward_dynamics(self, q: object, v: object, tau: object) -> np.ndarray:
         """v' from eq. 7: Mbar v' = Bbar tau - Vbar - Gbar, (nv,) [rad/s^2, m/s^2].
 
-        Two Pinocchio calls (crba, rnea) and one compiled kernel
-        (:func:`mobman_pin.kernels.reduced_solve`). Float arrays of the right
-        shapes pass a cheap check; anything else, or a result that is not finite,
-        goes through the full checks, which name the bad input.
+        Two Pinocchio calls (crba, rnea) and two compiled kernels
+        (:mod:`mobman_pin.kernels`). Float arrays of the right shapes pass a
+        cheap check; anything else, or a result that is not finite, goes
+        through the full checks, which name the bad input.
         """
-        if not (_is_float_vector(q, self.nq) and _is_float_vector(v, self.nv) and _is_float_vector(tau, self.nv)):
+        nq, nv = self.nq, self.nv
+        if not (
+            type(q) is np.ndarray and type(v) is np.ndarray and type(tau) is np.ndarray
+            and q.dtype == _F64 and v.dtype == _F64 and tau.dtype == _F64
+            and q.shape == (nq,) and v.shape == (nv,) and tau.shape == (nv,)
+        ):  # fmt: skip
             q, v = self._qv(q, v)
-            tau = as_vector("tau", tau, self.nv)
-        out = self._fast_forward_dynamics(q, v, tau)  # type: ignore[arg-type]
-        if not np.isfinite(out).all():
+            tau = as_vector("tau", tau, nv)
+        out = self.forward_dynamics_kernel(q, v, tau)  # type: ignore[arg-type]
+        if not math.isfinite(out.sum()):
             self._qv(q, v)
-            as_vector("tau", tau, self.nv)
+            as_vector("tau", tau, nv)
             raise InputError(f"forward_dynamics: the reduced mass matrix is not positive definite at q = {np.asarray(q).tolist()}")
         return out
 
-    def _fast_forward_dynamics(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
-        d = self.drive
-        qm, vm, am = kernels.model_inputs(
-            q, v, self._q_template, self._lin_q, self._lin_pub, self._cont_q, self._cont_pub,
-            d.R, d.D, float(d.signs[0]), float(d.signs[1]), self._wheel_v, self._arm_v, self.model.nv,
-        )  # fmt: skip
+    def forward_dynamics_kernel(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        """v' of eq. 7 without input checks, by crba, rnea and :mod:`mobman_pin.kernels` (NaN if Mbar is singular)."""
+        qm, vm, am = kernels.model_inputs(q, v, self._q_template, self._layout, self._drive_consts)
         M = pin.crba(self.model, self.data, qm)
         h = pin.rnea(self.model, self.data, qm, vm, am)
-        return kernels.reduced_solve(M, h, tau, q[2], d.R, d.D, float(d.signs[0]), float(d.signs[1]), self._wheel_v, self._arm_v)
+        return kernels.reduced_solve(M, h, tau, q[2], self._layout, self._drive_consts)
 
     # ------------------------------------------------------------------ output X
     def _frames(self, q: np.ndarray) -> None:
@@ -628,8 +633,7 @@ class MobileManipulator:
         return task_space(self.reduced_dynamics_unchecked(q, v), J, Jdot, v)
 
 
-def _is_float_vector(x: object, n: int) -> bool:
-    return type(x) is np.ndarray and x.dtype == np.float64 and x.shape == (n,)
+_F64 = np.dtype(np.float64)
 
 
 def _spd_solve(A: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -41,11 +41,9 @@ def test_fast_forward_dynamics_is_the_pinocchio_projection(all_robots, rng):
 def test_model_inputs_are_the_models_maps(all_robots, rng):
     for robot in all_robots:
         q, v, _ = _state(robot, rng)
+        lay = kernels.layout(robot.model.nv, robot._wheel_v, robot._arm_v, robot._lin_q, robot._lin_pub, robot._cont_q, robot._cont_pub)
         d = robot.drive
-        qm, vm, am = kernels.model_inputs(
-            q, v, robot._q_template, robot._lin_q, robot._lin_pub, robot._cont_q, robot._cont_pub,
-            d.R, d.D, float(d.signs[0]), float(d.signs[1]), robot._wheel_v, robot._arm_v, robot.model.nv,
-        )  # fmt: skip
+        qm, vm, am = kernels.model_inputs(q, v, robot._q_template, lay, np.array([d.R, d.D, *map(float, d.signs)]))
         np.testing.assert_array_equal(qm, robot.model_configuration(q))
         np.testing.assert_allclose(vm, robot.velocity_map(q) @ v, rtol=0, atol=1e-15)
         np.testing.assert_allclose(am, robot.velocity_map_dot(q, v) @ v, rtol=0, atol=1e-15)
