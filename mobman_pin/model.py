@@ -552,7 +552,7 @@ class MobileManipulator:
         ):  # fmt: skip
             q, v = self._qv(q, v)
             tau = as_vector("tau", tau, nv)
-        out = self.forward_dynamics_kernel(q, v, tau)  # type: ignore[arg-type]
+        out = self.forward_dynamics_kernel(q, v, tau)
         if not math.isfinite(out.sum()):
             self._qv(q, v)
             as_vector("tau", tau, nv)
