@@ -25,6 +25,7 @@ except ImportError as exc:  # pragma: no cover
     raise DependencyError("the compiled path needs numba: pip install 'mobman-pin[fast]' (or pip install numba)") from exc
 
 from .closed_form import _generated as gen
+from .kernels import spd_solve
 from .params import PARAM_INDEX
 
 _M_W = PARAM_INDEX["m_w"]
@@ -117,40 +118,10 @@ def reduced(q, v, p):
 
 
 @_jit
-def _cholesky_solve(A, b):
-    """x = A^-1 b for a small symmetric positive-definite A (Cholesky, no pivoting)."""
-    n = A.shape[0]
-    L = np.zeros((n, n))
-    for j in range(n):
-        d = A[j, j]
-        for k in range(j):
-            d -= L[j, k] * L[j, k]
-        L[j, j] = np.sqrt(d)
-        for i in range(j + 1, n):
-            t = A[i, j]
-            for k in range(j):
-                t -= L[i, k] * L[j, k]
-            L[i, j] = t / L[j, j]
-    y = np.empty(n)
-    for i in range(n):
-        t = b[i]
-        for k in range(i):
-            t -= L[i, k] * y[k]
-        y[i] = t / L[i, i]
-    x = np.empty(n)
-    for i in range(n - 1, -1, -1):
-        t = y[i]
-        for k in range(i + 1, n):
-            t -= L[k, i] * x[k]
-        x[i] = t / L[i, i]
-    return x
-
-
-@_jit
 def forward_dynamics(q, v, tau, p):
     """v' from eq. 7, (5,) (Mbar is symmetric positive definite: Cholesky)."""
     Mbar, Vbar, Gbar = reduced(q, v, p)
-    return _cholesky_solve(Mbar, tau - Vbar - Gbar)
+    return spd_solve(Mbar, tau - Vbar - Gbar)
 
 
 @_jit
