@@ -21,6 +21,7 @@ from .exceptions import (
     ParameterError,
     ScenarioError,
     SimulationError,
+    SweepError,
 )
 from .model import MobileManipulator
 from .nonholonomic import DifferentialDrive, ReducedDynamics, TaskSpaceDynamics
@@ -69,5 +70,6 @@ __all__ = [
     "ReducedDynamics",
     "ScenarioError",
     "SimulationError",
+    "SweepError",
     "TaskSpaceDynamics",
 ]

@@ -34,6 +34,10 @@ class DependencyError(MobmanError, ImportError):
     """An optional dependency is missing; the message gives the install hint."""
 
 
+class SweepError(MobmanError):
+    """A sweep that cannot start or go on: its output folder, its backend or its scheduler."""
+
+
 class InertiaWarning(UserWarning):
     """A link of the URDF has an inertia that is not physical (see ``strict=``)."""
 
@@ -69,5 +73,6 @@ __all__ = [
     "DivergenceError",
     "CollisionError",
     "LocalMinimumError",
+    "SweepError",
     "InertiaWarning",
 ]

@@ -16,7 +16,8 @@ from .planning.obstacles import Box, Cylinder, Obstacle, ScannedObstacle, Sphere
 from .simulation import SimulationResult
 
 
-def _pyplot():
+def pyplot():
+    """matplotlib.pyplot with the Agg backend, or a DependencyError with the install hint."""
     try:
         import matplotlib
 
@@ -28,7 +29,7 @@ def _pyplot():
 
 
 def _torques(result: SimulationResult, cols: Sequence[int], labels: Sequence[str], title: str, path: Path) -> Path:
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(7, 4), constrained_layout=True)
     for c, label in zip(cols, labels, strict=True):
         ax.plot(result.t, result.tau[:, c], label=label, lw=1.2)
@@ -89,7 +90,7 @@ def top_view(
     ee_row: int | None = 0, base_row: int | None = 3, title: str = "Top view",
 ) -> Path:  # fmt: skip
     """The paths of the end effector (rows ``ee_row``, +1 of X), of the base point (``base_row``, +1) and of P."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(7, 6), constrained_layout=True)
     for obs in obstacles:
         _draw_obstacle(ax, obs)
@@ -118,7 +119,7 @@ def top_view(
 
 def task_error_and_clearance(result: SimulationResult, path: str | Path) -> Path:
     """|X - X_d|, the clearance per obstacle and sigma_min(J) against t."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, axes = plt.subplots(3, 1, figsize=(7, 7), sharex=True, constrained_layout=True)
     axes[0].semilogy(result.t, result.task_error, color="k")
     axes[0].axhline(0.01, color="tab:green", ls="--", lw=0.8, label="1 cm")
