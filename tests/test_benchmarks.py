@@ -21,6 +21,7 @@ BENCH = Path(__file__).resolve().parent.parent / "benchmarks"
     ("bench_rollout.py", {"machine", "scenario", "batch"}),
     ("bench_scaling.py", {"machine", "dof", "primitives", "scans"}),
     ("bench_robots.py", {"machine", "robots"}),
+    ("bench_sweep.py", {"machine", "cases", "dask_over_pool"}),
 ])  # fmt: skip
 def test_quick_benchmark_writes_json(tmp_path, script, keys):
     pytest.importorskip("numba")

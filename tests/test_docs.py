@@ -58,3 +58,11 @@ def test_an_error_from_the_page_is_what_the_loader_says():
     with pytest.raises(ScenarioError) as err:
         scenario_from_dict(data, source="s.toml")
     assert str(err.value).startswith("s.toml: field 'goal.theta2': outside the joint's range [-6.28319, 6.28319], got 6.98")
+
+
+def test_the_sweep_page_lists_every_row_column():
+    from mobman_pin.sweep.runner import ROW_COLUMNS
+
+    page = (DOC.parent / "sweep.md").read_text()
+    listed = re.findall(r"^\| `(\w+)` \|", page, flags=re.M)
+    assert listed == list(ROW_COLUMNS)
