@@ -154,3 +154,39 @@ def test_compiled_equals_python():
             d_p, pa_p, pb_p = gjk.distance.py_func(*a, *b)
             assert abs(d_c - d_p) <= 1e-12
             np.testing.assert_allclose(pa_c, pa_p, atol=1e-9)
+
+
+def test_compiled_proximity_finds_coal_s_pairs_in_the_paper_scenario():
+    from mobman_pin import robots
+    from mobman_pin.planning.proximity import RobotProximity
+    from mobman_pin.scenario import paper_scenario
+
+    if not gjk.COMPILED:
+        pytest.skip("numba is not installed")
+    robot, sc = robots.load("paper"), paper_scenario()
+    ref = RobotProximity(robot, sc.obstacles, backend="coal")
+    fast = RobotProximity(robot, sc.obstacles, backend="compiled")
+    rng = np.random.default_rng(0)
+    compared = 0
+    for _ in range(300):
+        q = np.array([rng.uniform(0, 5), rng.uniform(0, 4), rng.uniform(-3, 3), *rng.uniform(-2, 2, 3)])
+        a, b = ref.pairs(q, cutoff=1.0), fast.pairs(q, cutoff=1.0)
+        assert [(p.obstacle, p.link) for p in a] == [(p.obstacle, p.link) for p in b]
+        for x, y in zip(a, b, strict=True):
+            if x.distance > 0.0:
+                assert abs(x.distance - y.distance) <= 1e-9
+                np.testing.assert_allclose(np.linalg.norm(y.robot_point - y.obstacle_point), y.distance, atol=1e-9)
+                compared += 1
+            else:
+                assert y.distance == 0.0
+    assert compared >= 1500
+
+
+def test_compiled_proximity_names_what_it_lacks():
+    from mobman_pin import InputError, robots
+    from mobman_pin.planning.proximity import RobotProximity
+
+    if not gjk.COMPILED:
+        pytest.skip("numba is not installed")
+    with pytest.raises(InputError, match=r"^proximity backend='bvh': expected one of \['coal', 'compiled'\]$"):
+        RobotProximity(robots.load("paper"), [], backend="bvh")

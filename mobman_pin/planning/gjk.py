@@ -43,21 +43,20 @@ GJK_TOLERANCE = 1e-11
 GJK_MAX_ITERATIONS = 200
 
 
-def _support(kind: int, size: np.ndarray, R: np.ndarray, t: np.ndarray, d: np.ndarray) -> np.ndarray:
-    """The point of the shape (its core, for a sphere) farthest along the world direction d."""
-    out = np.empty(3)
+def _support(kind: int, size: np.ndarray, R: np.ndarray, t: np.ndarray, dx: float, dy: float, dz: float, out: np.ndarray) -> None:
+    """Write into ``out`` the point of the shape (its core, for a sphere) farthest along the world direction d."""
     if kind == TRIANGLE:
         best, k = -np.inf, 0
         for i in range(3):
-            s = R[i, 0] * d[0] + R[i, 1] * d[1] + R[i, 2] * d[2]
+            s = R[i, 0] * dx + R[i, 1] * dy + R[i, 2] * dz
             if s > best:
                 best, k = s, i
         out[0], out[1], out[2] = R[k, 0], R[k, 1], R[k, 2]
-        return out
+        return
     # the direction in the shape's frame: R^T d
-    lx = R[0, 0] * d[0] + R[1, 0] * d[1] + R[2, 0] * d[2]
-    ly = R[0, 1] * d[0] + R[1, 1] * d[1] + R[2, 1] * d[2]
-    lz = R[0, 2] * d[0] + R[1, 2] * d[1] + R[2, 2] * d[2]
+    lx = R[0, 0] * dx + R[1, 0] * dy + R[2, 0] * dz
+    ly = R[0, 1] * dx + R[1, 1] * dy + R[2, 1] * dz
+    lz = R[0, 2] * dx + R[1, 2] * dy + R[2, 2] * dz
     px = py = pz = 0.0
     if kind == BOX:
         px = size[0] if lx >= 0.0 else -size[0]
@@ -70,7 +69,6 @@ def _support(kind: int, size: np.ndarray, R: np.ndarray, t: np.ndarray, d: np.nd
         pz = size[1] if lz >= 0.0 else -size[1]
     for i in range(3):
         out[i] = R[i, 0] * px + R[i, 1] * py + R[i, 2] * pz + t[i]
-    return out
 
 
 support = _jit(_support)
@@ -83,34 +81,31 @@ def _dot(a: np.ndarray, b: np.ndarray) -> float:
 dot = _jit(_dot)
 
 
-def _closest_segment(a: np.ndarray, b: np.ndarray, lam: np.ndarray) -> int:
-    """Barycentrics (into lam) of the point of segment ab closest to the origin; returns the support size."""
-    ab = b - a
-    denom = dot(ab, ab)
-    t = -dot(a, ab) / denom if denom > 0.0 else 0.0
-    if t <= 0.0:
-        lam[0], lam[1] = 1.0, 0.0
-        return 1
-    if t >= 1.0:
-        lam[0], lam[1] = 0.0, 1.0
-        return 2  # b alone: flagged by lam[0] == 0
+def _closest_segment(W: np.ndarray, i: int, j: int, lam: np.ndarray) -> None:
+    """Barycentrics (lam[0], lam[1]) of the point of segment W[i] W[j] closest to the origin."""
+    abx, aby, abz = W[j, 0] - W[i, 0], W[j, 1] - W[i, 1], W[j, 2] - W[i, 2]
+    denom = abx * abx + aby * aby + abz * abz
+    t = -(W[i, 0] * abx + W[i, 1] * aby + W[i, 2] * abz) / denom if denom > 0.0 else 0.0
+    t = min(max(t, 0.0), 1.0)
     lam[0], lam[1] = 1.0 - t, t
-    return 2
 
 
 closest_segment = _jit(_closest_segment)
 
 
-def _closest_triangle(a: np.ndarray, b: np.ndarray, c: np.ndarray, lam: np.ndarray) -> None:
-    """Barycentrics (into lam) of the point of triangle abc closest to the origin (Ericson 5.1.5)."""
-    ab, ac = b - a, c - a
-    ap = -a
-    d1, d2 = dot(ab, ap), dot(ac, ap)
+def _closest_triangle(W: np.ndarray, i: int, j: int, k: int, lam: np.ndarray) -> None:
+    """Barycentrics (lam[0:3]) of the point of triangle W[i] W[j] W[k] closest to the origin (Ericson 5.1.5)."""
+    ax, ay, az = W[i, 0], W[i, 1], W[i, 2]
+    abx, aby, abz = W[j, 0] - ax, W[j, 1] - ay, W[j, 2] - az
+    acx, acy, acz = W[k, 0] - ax, W[k, 1] - ay, W[k, 2] - az
+    d1 = -(abx * ax + aby * ay + abz * az)
+    d2 = -(acx * ax + acy * ay + acz * az)
     if d1 <= 0.0 and d2 <= 0.0:
         lam[0], lam[1], lam[2] = 1.0, 0.0, 0.0
         return
-    bp = -b
-    d3, d4 = dot(ab, bp), dot(ac, bp)
+    bx, by, bz = W[j, 0], W[j, 1], W[j, 2]
+    d3 = -(abx * bx + aby * by + abz * bz)
+    d4 = -(acx * bx + acy * by + acz * bz)
     if d3 >= 0.0 and d4 <= d3:
         lam[0], lam[1], lam[2] = 0.0, 1.0, 0.0
         return
@@ -119,8 +114,9 @@ def _closest_triangle(a: np.ndarray, b: np.ndarray, c: np.ndarray, lam: np.ndarr
         v = d1 / (d1 - d3)
         lam[0], lam[1], lam[2] = 1.0 - v, v, 0.0
         return
-    cp = -c
-    d5, d6 = dot(ab, cp), dot(ac, cp)
+    cx, cy, cz = W[k, 0], W[k, 1], W[k, 2]
+    d5 = -(abx * cx + aby * cy + abz * cz)
+    d6 = -(acx * cx + acy * cy + acz * cz)
     if d6 >= 0.0 and d5 <= d6:
         lam[0], lam[1], lam[2] = 0.0, 0.0, 1.0
         return
@@ -141,35 +137,42 @@ def _closest_triangle(a: np.ndarray, b: np.ndarray, c: np.ndarray, lam: np.ndarr
 
 closest_triangle = _jit(_closest_triangle)
 
+#: the tetrahedron's faces (i, j, k) and the vertex o opposite each
+_FACES = np.array([[0, 1, 2, 3], [0, 1, 3, 2], [0, 2, 3, 1], [1, 2, 3, 0]])
 
-def _reduce(W: np.ndarray, A: np.ndarray, B: np.ndarray, n: int, v: np.ndarray) -> int:
+
+def _reduce(W: np.ndarray, A: np.ndarray, B: np.ndarray, n: int, v: np.ndarray, lam: np.ndarray, fl: np.ndarray) -> int:
     """Replace the simplex W (n points of A - B) by the smallest face holding its point closest to the origin.
 
     Writes that point into v and returns the new size (0: the origin is inside the tetrahedron).
+    ``lam`` (4,) and ``fl`` (3,) are scratch.
     """
-    lam = np.zeros(4)
+    lam[:] = 0.0
     if n == 1:
         lam[0] = 1.0
     elif n == 2:
-        closest_segment(W[0], W[1], lam)
+        closest_segment(W, 0, 1, lam)
     elif n == 3:
-        closest_triangle(W[0], W[1], W[2], lam)
+        closest_triangle(W, 0, 1, 2, lam)
     else:
         # the origin is inside unless it lies beyond a face (seen from the opposite vertex)
-        best, faces = np.inf, ((0, 1, 2, 3), (0, 1, 3, 2), (0, 2, 3, 1), (1, 2, 3, 0))
+        best = np.inf
         inside = True
-        fl = np.zeros(3)
-        for f in faces:
-            i, j, k, o = f
-            nrm = np.cross(W[j] - W[i], W[k] - W[i])
-            s_origin, s_other = -dot(nrm, W[i]), dot(nrm, W[o] - W[i])
-            flat = abs(s_other) <= 1e-12 * math.sqrt(dot(nrm, nrm)) * (abs(dot(W[o] - W[i], W[o] - W[i])) ** 0.5 + 1e-300)
-            if s_origin * s_other >= 0.0 and not flat:
+        for f in range(4):
+            i, j, k, o = _FACES[f, 0], _FACES[f, 1], _FACES[f, 2], _FACES[f, 3]
+            ux, uy, uz = W[j, 0] - W[i, 0], W[j, 1] - W[i, 1], W[j, 2] - W[i, 2]
+            wx, wy, wz = W[k, 0] - W[i, 0], W[k, 1] - W[i, 1], W[k, 2] - W[i, 2]
+            nx, ny, nz = uy * wz - uz * wy, uz * wx - ux * wz, ux * wy - uy * wx
+            s_origin = -(nx * W[i, 0] + ny * W[i, 1] + nz * W[i, 2])
+            s_other = nx * (W[o, 0] - W[i, 0]) + ny * (W[o, 1] - W[i, 1]) + nz * (W[o, 2] - W[i, 2])
+            if s_origin * s_other > 0.0:
                 continue  # the origin is on the inner side of this face
             inside = False
-            closest_triangle(W[i], W[j], W[k], fl)
-            p = fl[0] * W[i] + fl[1] * W[j] + fl[2] * W[k]
-            d2 = dot(p, p)
+            closest_triangle(W, i, j, k, fl)
+            px = fl[0] * W[i, 0] + fl[1] * W[j, 0] + fl[2] * W[k, 0]
+            py = fl[0] * W[i, 1] + fl[1] * W[j, 1] + fl[2] * W[k, 1]
+            pz = fl[0] * W[i, 2] + fl[1] * W[j, 2] + fl[2] * W[k, 2]
+            d2 = px * px + py * py + pz * pz
             if d2 < best:
                 best = d2
                 lam[:] = 0.0
@@ -179,34 +182,49 @@ def _reduce(W: np.ndarray, A: np.ndarray, B: np.ndarray, n: int, v: np.ndarray) 
     m = 0
     for i in range(n):
         if lam[i] > 0.0:
-            W[m], A[m], B[m], lam[m] = W[i], A[i], B[i], lam[i]
+            for c in range(3):
+                W[m, c], A[m, c], B[m, c] = W[i, c], A[i, c], B[i, c]
+            lam[m] = lam[i]
             m += 1
     v[:] = 0.0
     for i in range(m):
-        v += lam[i] * W[i]
+        for c in range(3):
+            v[c] += lam[i] * W[i, c]
     return m
 
 
 reduce_simplex = _jit(_reduce)
 
 
-def _distance(
+def _workspace() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Scratch for :func:`distance_into`: simplices (6, 4, 3), vectors (4, 3), barycentrics (4,) and (3,)."""
+    return np.empty((6, 4, 3)), np.empty((4, 3)), np.empty(4), np.empty(3)
+
+
+workspace = _jit(_workspace)
+
+
+def _distance_into(
     kind_a: int, size_a: np.ndarray, R_a: np.ndarray, t_a: np.ndarray,
     kind_b: int, size_b: np.ndarray, R_b: np.ndarray, t_b: np.ndarray,
-) -> tuple[float, np.ndarray, np.ndarray]:  # fmt: skip
-    """The distance [m] between shapes a and b, and their closest points (world); 0 when they touch or overlap."""
-    W, A, B = np.zeros((4, 3)), np.zeros((4, 3)), np.zeros((4, 3))
-    v = np.empty(3)
+    ws: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray], pa: np.ndarray, pb: np.ndarray,
+) -> float:  # fmt: skip
+    """:func:`distance` without allocating: the closest points go into ``pa``, ``pb``; ``ws`` from :func:`workspace`."""
+    simplex, vectors, lam, fl = ws
+    W, A, B, W0, A0, B0 = simplex[0], simplex[1], simplex[2], simplex[3], simplex[4], simplex[5]
+    v, v0, a, b = vectors[0], vectors[1], vectors[2], vectors[3]
     # start along the offset of the shapes' centres
-    ca = (R_a[0] + R_a[1] + R_a[2]) / 3.0 if kind_a == TRIANGLE else t_a.copy()
-    cb = (R_b[0] + R_b[1] + R_b[2]) / 3.0 if kind_b == TRIANGLE else t_b.copy()
-    d = cb - ca
-    if dot(d, d) == 0.0:
-        d[0] = 1.0
-    A[0] = support(kind_a, size_a, R_a, t_a, d)
-    B[0] = support(kind_b, size_b, R_b, t_b, -d)
-    W[0] = A[0] - B[0]
-    v[:] = W[0]
+    for c in range(3):
+        ca = (R_a[0, c] + R_a[1, c] + R_a[2, c]) / 3.0 if kind_a == TRIANGLE else t_a[c]
+        cb = (R_b[0, c] + R_b[1, c] + R_b[2, c]) / 3.0 if kind_b == TRIANGLE else t_b[c]
+        v0[c] = cb - ca
+    if v0[0] == 0.0 and v0[1] == 0.0 and v0[2] == 0.0:
+        v0[0] = 1.0
+    support(kind_a, size_a, R_a, t_a, v0[0], v0[1], v0[2], a)
+    support(kind_b, size_b, R_b, t_b, -v0[0], -v0[1], -v0[2], b)
+    for c in range(3):
+        A[0, c], B[0, c] = a[c], b[c]
+        W[0, c] = v[c] = a[c] - b[c]
     n = 1
     touching = False
     for _ in range(GJK_MAX_ITERATIONS):
@@ -214,55 +232,150 @@ def _distance(
         if vv <= 1e-28:  # the cores touch (to 1e-14 m)
             touching = True
             break
-        a = support(kind_a, size_a, R_a, t_a, -v)
-        b = support(kind_b, size_b, R_b, t_b, v)
-        w = a - b
-        gap = vv - dot(v, w)
-        if gap <= GJK_TOLERANCE * vv:
+        support(kind_a, size_a, R_a, t_a, -v[0], -v[1], -v[2], a)
+        support(kind_b, size_b, R_b, t_b, v[0], v[1], v[2], b)
+        wx, wy, wz = a[0] - b[0], a[1] - b[1], a[2] - b[2]
+        vw = v[0] * wx + v[1] * wy + v[2] * wz
+        if vv - vw <= GJK_TOLERANCE * vv:
             break  # no support point is nearer: v is the closest point of A - B
         duplicate = False
         for i in range(n):
-            e = W[i] - w
-            if dot(e, e) <= 1e-30:
+            ex, ey, ez = W[i, 0] - wx, W[i, 1] - wy, W[i, 2] - wz
+            if ex * ex + ey * ey + ez * ez <= 1e-30:
                 duplicate = True
         if duplicate:
             break  # no progress left in floating point
-        W0, A0, B0, v0, n0 = W.copy(), A.copy(), B.copy(), v.copy(), n
-        W[n], A[n], B[n] = w, a, b
-        n = reduce_simplex(W, A, B, n + 1, v)
-        if (n == 0 and dot(v0, w) > 0.0) or (n > 0 and dot(v, v) >= vv):
+        n0 = n
+        for i in range(n):
+            for c in range(3):
+                W0[i, c], A0[i, c], B0[i, c] = W[i, c], A[i, c], B[i, c]
+        for c in range(3):
+            v0[c] = v[c]
+        W[n, 0], W[n, 1], W[n, 2] = wx, wy, wz
+        for c in range(3):
+            A[n, c], B[n, c] = a[c], b[c]
+        n = reduce_simplex(W, A, B, n + 1, v, lam, fl)
+        if (n == 0 and vw > 0.0) or (n > 0 and dot(v, v) >= vv):
             # no progress, or an "inside" that cannot be: every point of the last simplex has
             # v.x >= |v|^2 > 0, so the origin is in the new tetrahedron only if v.w <= 0 (a thin
             # tetrahedron's face tests are rounding noise): the last simplex was the answer
-            W[:], A[:], B[:], v[:], n = W0, A0, B0, v0, n0
+            n = n0
+            for i in range(n):
+                for c in range(3):
+                    W[i, c], A[i, c], B[i, c] = W0[i, c], A0[i, c], B0[i, c]
+            for c in range(3):
+                v[c] = v0[c]
             break
         if n == 0:  # the origin is inside the tetrahedron: the cores overlap
             touching = True
             break
-    pa, pb = np.zeros(3), np.zeros(3)
+    pa[:] = 0.0
+    pb[:] = 0.0
     if touching:
-        return 0.0, pa, pb
+        return 0.0
     # the closest points, from the barycentrics of v in the final simplex
-    lam = np.zeros(4)
+    lam[:] = 0.0
     if n == 1:
         lam[0] = 1.0
     elif n == 2:
-        closest_segment(W[0], W[1], lam)
+        closest_segment(W, 0, 1, lam)
     else:
-        closest_triangle(W[0], W[1], W[2], lam)
+        closest_triangle(W, 0, 1, 2, lam)
     for i in range(n):
-        pa += lam[i] * A[i]
-        pb += lam[i] * B[i]
+        for c in range(3):
+            pa[c] += lam[i] * A[i, c]
+            pb[c] += lam[i] * B[i, c]
     core = math.sqrt(dot(v, v))
     ra = size_a[0] if kind_a == SPHERE else 0.0
     rb = size_b[0] if kind_b == SPHERE else 0.0
     if core <= ra + rb:
-        return 0.0, pa, pb
+        return 0.0
     if ra > 0.0 or rb > 0.0:  # move the core points out to the spheres' surfaces
-        u = (pb - pa) / core
-        pa = pa + ra * u
-        pb = pb - rb * u
-    return core - ra - rb, pa, pb
+        for c in range(3):
+            u = (pb[c] - pa[c]) / core
+            pa[c] += ra * u
+            pb[c] -= rb * u
+    return core - ra - rb
+
+
+distance_into = _jit(_distance_into)
+
+
+def _distance(
+    kind_a: int, size_a: np.ndarray, R_a: np.ndarray, t_a: np.ndarray,
+    kind_b: int, size_b: np.ndarray, R_b: np.ndarray, t_b: np.ndarray,
+) -> tuple[float, np.ndarray, np.ndarray]:  # fmt: skip
+    """The distance [m] between shapes a and b, and their closest points (world); 0 when they touch or overlap."""
+    pa, pb = np.zeros(3), np.zeros(3)
+    d = distance_into(kind_a, size_a, R_a, t_a, kind_b, size_b, R_b, t_b, workspace(), pa, pb)
+    return d, pa, pb
 
 
 distance = _jit(_distance)
+
+
+def _link_obstacle_pairs(
+    link_kind: np.ndarray, link_size: np.ndarray, link_R: np.ndarray, link_t: np.ndarray, link_radius: np.ndarray,
+    link_center: np.ndarray, obs_kind: np.ndarray, obs_size: np.ndarray, obs_R: np.ndarray, obs_t: np.ndarray,
+    obs_center: np.ndarray, obs_radius: np.ndarray, tri_start: np.ndarray, tris: np.ndarray, tri_center: np.ndarray,
+    tri_radius: np.ndarray, cutoff: float,
+) -> tuple[int, np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
+    """Every (link, obstacle) pair within ``cutoff`` [m] or closest to its obstacle, as coal's path computes them.
+
+    Links: ``nl`` shapes at world placements (``link_R`` (nl, 3, 3), ``link_t`` (nl, 3)), each with a bounding
+    sphere (world centre ``link_center``, ``link_radius``). Obstacles: ``no`` shapes with bounding spheres; an
+    obstacle of kind TRIANGLE is the triangle mesh ``tris[tri_start[k]:tri_start[k + 1]]`` (rows: vertices),
+    each triangle with its bounding sphere. Per obstacle the links are taken in order of their lower bound
+    (centre distance minus both radii) until it exceeds both the cutoff and the smallest distance found.
+
+    Returns (count, index (count, 2) [obstacle, link], distance (count,), points (count, 2, 3) [robot, obstacle]).
+    """
+    nl, no = link_kind.shape[0], obs_kind.shape[0]
+    index = np.empty((nl * no, 2), dtype=np.int64)
+    dist = np.empty(nl * no)
+    points = np.empty((nl * no, 2, 3))
+    count = 0
+    lower = np.empty(nl)
+    zero = np.zeros(3)
+    ws = workspace()
+    pj, qj = np.empty(3), np.empty(3)
+    for k in range(no):
+        for i in range(nl):
+            e = link_center[i] - obs_center[k]
+            lower[i] = math.sqrt(dot(e, e)) - link_radius[i] - obs_radius[k]
+        order = np.argsort(lower)
+        best = np.inf
+        for i in order:
+            lb = lower[i]
+            if lb >= cutoff and lb >= best:
+                break  # sorted: every remaining pair is farther than both
+            if obs_kind[k] == TRIANGLE:
+                # the mesh's triangles nearest first, by their bounding spheres, until none can be nearer
+                d, pa, pb = np.inf, np.zeros(3), np.zeros(3)
+                j0, j1 = tri_start[k], tri_start[k + 1]
+                tri_lower = np.empty(j1 - j0)
+                for j in range(j0, j1):
+                    e = link_center[i] - tri_center[j]
+                    tri_lower[j - j0] = math.sqrt(dot(e, e)) - link_radius[i] - tri_radius[j]
+                for jj in np.argsort(tri_lower):
+                    if tri_lower[jj] >= d:
+                        break
+                    j = j0 + jj
+                    dj = distance_into(link_kind[i], link_size[i], link_R[i], link_t[i], TRIANGLE, zero, tris[j], zero, ws, pj, qj)
+                    if dj < d:
+                        d = dj
+                        pa[:] = pj
+                        pb[:] = qj
+            else:
+                pa, pb = np.zeros(3), np.zeros(3)
+                d = distance_into(link_kind[i], link_size[i], link_R[i], link_t[i], obs_kind[k], obs_size[k], obs_R[k], obs_t[k], ws, pa, pb)
+            if d < best:
+                best = d
+            index[count, 0], index[count, 1] = k, i
+            dist[count] = d
+            points[count, 0], points[count, 1] = pa, pb
+            count += 1
+    return count, index, dist, points
+
+
+link_obstacle_pairs = _jit(_link_obstacle_pairs)

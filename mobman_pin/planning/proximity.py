@@ -10,6 +10,15 @@ cutoff (the influence distance rho0: the pair may push), or below the smallest
 exact distance found so far for its obstacle (it may be the closest). So every
 pair within the cutoff, and the exact clearance of every obstacle, are always
 computed; only pairs provably farther than both are skipped.
+
+Two backends compute the same pairs: ``"coal"`` (coal's GJK, one Python call
+per pair; any geometry, meshes included) and ``"compiled"`` (:mod:`.gjk`, one
+numba call for every pair; spheres, boxes, cylinders and scans, which are all
+the paper robot and the scenes hold). The two agree per query to 1e-9 m
+(``tests/test_gjk.py``). coal stays the default: per step the compiled one
+costs about the same against primitives and more near a scan, whose
+triangles it tests one by one where coal's BVH culls them (measured in the
+closing note of the compiled-loop issue; temporal coherence is the next step).
 """
 
 from __future__ import annotations
@@ -21,8 +30,12 @@ import coal
 import numpy as np
 import pinocchio as pin
 
+from ..exceptions import InputError
 from ..model import MobileManipulator
-from .obstacles import DISTANCE_REQUEST, Obstacle
+from . import gjk
+from .obstacles import DISTANCE_REQUEST, Obstacle, ScannedObstacle
+
+BACKENDS = ("coal", "compiled")
 
 
 class Pair(NamedTuple):
@@ -41,10 +54,24 @@ def _bounding_sphere(geometry: coal.CollisionGeometry) -> tuple[np.ndarray, floa
     return np.array(geometry.aabb_center, dtype=float), float(geometry.aabb_radius)
 
 
-class RobotProximity:
-    """Link-to-obstacle distances for one robot and a fixed set of obstacles."""
+def _primitive(geometry: coal.CollisionGeometry) -> tuple[int, np.ndarray] | None:
+    """(gjk kind, size) of a coal primitive, or None if gjk has no such shape."""
+    if isinstance(geometry, coal.Sphere):
+        return gjk.SPHERE, np.array([geometry.radius, 0.0, 0.0])
+    if isinstance(geometry, coal.Box):
+        return gjk.BOX, np.array(geometry.halfSide, dtype=float)
+    if isinstance(geometry, coal.Cylinder):
+        return gjk.CYLINDER, np.array([geometry.radius, geometry.halfLength, 0.0])
+    return None
 
-    def __init__(self, robot: MobileManipulator, obstacles: Sequence[Obstacle]) -> None:
+
+class RobotProximity:
+    """Link-to-obstacle distances for one robot and a fixed set of obstacles.
+
+    ``backend``: ``"coal"`` (the default) or ``"compiled"`` (raises InputError naming what it lacks).
+    """
+
+    def __init__(self, robot: MobileManipulator, obstacles: Sequence[Obstacle], backend: str = "coal") -> None:
         self.robot = robot
         self.obstacles = list(obstacles)
         self.geom_model = robot.collision_model
@@ -60,6 +87,46 @@ class RobotProximity:
         self._obs_radii = np.array([r for _, r in obs_spheres])
         self._req = DISTANCE_REQUEST
         self._res = coal.DistanceResult()
+        if backend not in BACKENDS:
+            raise InputError(f"proximity backend={backend!r}: expected one of {list(BACKENDS)}")
+        self.backend = backend
+        if backend == "compiled":
+            why = self._compiled_arrays()
+            if why is not None:
+                raise InputError(f"the compiled proximity cannot run here: {why}; use backend 'coal'")
+
+    def _compiled_arrays(self) -> str | None:
+        """Pack the shapes for :func:`gjk.link_obstacle_pairs`; returns why it cannot, or None."""
+        if not gjk.COMPILED:
+            return "numba is not installed"
+        links = [_primitive(g) for g in self._geoms]
+        for name, got in zip(self.link_names, links, strict=True):
+            if got is None:
+                return f"link geometry {name!r} is not a sphere, box or cylinder"
+        self._link_kind = np.array([k for k, _ in links], dtype=np.int64)  # type: ignore[misc]
+        self._link_size = np.array([s for _, s in links]).reshape(-1, 3)  # type: ignore[misc]
+        no = len(self.obstacles)
+        kinds, sizes = np.zeros(no, dtype=np.int64), np.zeros((no, 3))
+        Rs, ts = np.zeros((no, 3, 3)), np.zeros((no, 3))
+        tri_start, tris = [0], []
+        for k, o in enumerate(self.obstacles):
+            if isinstance(o, ScannedObstacle):
+                kinds[k] = gjk.TRIANGLE
+                tris.append(o.points[o.triangles])
+                tri_start.append(tri_start[-1] + len(o.triangles))
+                continue
+            got = _primitive(o.geometry)
+            if got is None:
+                return f"obstacle {o.name!r} is not a sphere, box, cylinder or scan"
+            kinds[k], sizes[k] = got
+            Rs[k], ts[k] = o.transform.getRotation(), o.transform.getTranslation()
+            tri_start.append(tri_start[-1])
+        self._obs_arrays = (kinds, sizes, Rs, ts)
+        tri = np.concatenate(tris) if tris else np.zeros((0, 3, 3))
+        centers = tri.mean(axis=1)
+        radii = np.linalg.norm(tri - centers[:, None, :], axis=2).max(axis=1) if len(tri) else np.zeros(0)
+        self._tri_arrays = (np.array(tri_start, dtype=np.int64), tri, centers, radii)
+        return None
 
     def pairs(self, q: np.ndarray, update_kinematics: bool = True, cutoff: float = np.inf) -> list[Pair]:
         """The pairs at configuration q that are within ``cutoff`` [m] or closest to their obstacle.
@@ -74,6 +141,8 @@ class RobotProximity:
         pin.updateGeometryPlacements(model, data, self.geom_model, self.geom_data)
         placements = [(M.rotation, M.translation) for M in self.geom_data.oMg]
         centers = np.array([R @ c + t for (R, t), c in zip(placements, self._link_centers, strict=True)])
+        if self.backend == "compiled":
+            return self._compiled_pairs(placements, centers, cutoff)
         gaps = np.linalg.norm(centers[:, None, :] - self._obs_centers[None, :, :], axis=2)
         lower_all = gaps - self._link_radii[:, None] - self._obs_radii[None, :]
         tfs: list[coal.Transform3s | None] = [None] * len(placements)
@@ -96,6 +165,21 @@ class RobotProximity:
                     best = d
                 out.append(Pair(k, int(i), joints[i], d, res.getNearestPoint1().copy(), res.getNearestPoint2().copy()))
         return out
+
+    def _compiled_pairs(self, placements: list, centers: np.ndarray, cutoff: float) -> list[Pair]:
+        link_R = np.array([R for R, _ in placements])
+        link_t = np.array([t for _, t in placements])
+        kinds, sizes, Rs, ts = self._obs_arrays
+        tri_start, tris, tri_c, tri_r = self._tri_arrays
+        n, index, dist, points = gjk.link_obstacle_pairs(
+            self._link_kind, self._link_size, link_R, link_t, self._link_radii, centers,
+            kinds, sizes, Rs, ts, self._obs_centers, self._obs_radii, tri_start, tris, tri_c, tri_r, float(cutoff),
+        )  # fmt: skip
+        joints = self._joints
+        return [
+            Pair(int(index[j, 0]), int(index[j, 1]), joints[index[j, 1]], float(dist[j]), points[j, 0], points[j, 1])
+            for j in range(n)
+        ]  # fmt: skip
 
     def clearances(self, pairs: Sequence[Pair]) -> np.ndarray:
         """The smallest link distance to each obstacle, (n_obstacles,) [m]."""
