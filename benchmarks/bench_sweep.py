@@ -62,14 +62,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--workers", type=int, default=2)
     ns = ap.parse_args(argv)
     repeats = 1 if ns.quick else 3
-    duration = 2.0 if ns.quick else 20.0
-    scenes = 4 if ns.quick else 40
+    duration = 1.0 if ns.quick else 20.0
+    scenes = 2 if ns.quick else 40
     plain = Variant(limits=False, escape="none")
     paper = SceneSpec(duration=duration)
     cases = [
         case("paper, plain law (compiled), pool", "pool", paper, plain, scenes, ns.workers, repeats),
         case("paper, plain law (compiled), pool, 1 run per task", "pool", paper, plain, scenes, ns.workers, repeats, batch=1),
-        case("paper, default law (limits, detour), pool", "pool", paper, Variant(), scenes // 2, ns.workers, repeats),
+        case("paper, default law (limits, detour), pool", "pool", paper, Variant(), max(2, scenes // 2), ns.workers, repeats),
     ]
     try:
         import distributed  # noqa: F401
@@ -81,7 +81,9 @@ def main(argv: list[str] | None = None) -> int:
         warnings.simplefilter("ignore")
         have_tiago = robots.available().get("tiago", False)
     if have_tiago:
-        cases.append(case("tiago, its default law, pool", "pool", SceneSpec(robot="tiago", duration=duration), Variant(), scenes // 2, ns.workers, repeats))
+        # TIAGo's links are meshes (coal's mesh distances): a run costs minutes, so a few scenes, once
+        tiago = SceneSpec(robot="tiago", duration=duration)
+        cases.append(case("tiago, its default law, pool", "pool", tiago, Variant(), max(2, scenes // 10), ns.workers, 1))
     print(table([(c["case"], c["runs"], f"{c['runs_per_s']:.2f}", f"{c['mean_run_s']:.2f}", f"{100 * c['overhead']:.1f} %",
                   f"{c['startup_s']:.1f}", f"{100 * c['steady_overhead']:.1f} %") for c in cases],
                 ("case", "runs", "runs/s", "mean run [s]", "overhead", "start-up [s]", "steady overhead")))  # fmt: skip

@@ -314,6 +314,49 @@ def _distance(
 distance = _jit(_distance)
 
 
+def _core_segment(kind: int, size: np.ndarray, R: np.ndarray, t: np.ndarray, seg: np.ndarray) -> None:
+    """A segment (seg[0], seg[1], world) and a radius seg[2, 0] [m] such that every point of the shape is that close to it.
+
+    A sphere: its centre and radius; a cylinder: its axis and radius; a box: its longest axis and the
+    half diagonal of its cross-section.
+    """
+    m, h, r = 2, 0.0, size[0]
+    if kind == CYLINDER:
+        h = size[1]
+    elif kind == BOX:
+        m = 0
+        for c in range(1, 3):
+            if size[c] > size[m]:
+                m = c
+        h = size[m]
+        r2 = 0.0
+        for c in range(3):
+            if c != m:
+                r2 += size[c] * size[c]
+        r = math.sqrt(r2)
+    for c in range(3):
+        seg[0, c] = t[c] - h * R[c, m]
+        seg[1, c] = t[c] + h * R[c, m]
+    seg[2, 0] = r
+
+
+core_segment = _jit(_core_segment)
+
+
+def _point_segment_distance(p: np.ndarray, seg: np.ndarray) -> float:
+    """The distance [m] from point p to the segment seg[0] seg[1]."""
+    ux, uy, uz = seg[1, 0] - seg[0, 0], seg[1, 1] - seg[0, 1], seg[1, 2] - seg[0, 2]
+    wx, wy, wz = p[0] - seg[0, 0], p[1] - seg[0, 1], p[2] - seg[0, 2]
+    uu = ux * ux + uy * uy + uz * uz
+    s = (wx * ux + wy * uy + wz * uz) / uu if uu > 0.0 else 0.0
+    s = min(max(s, 0.0), 1.0)
+    dx, dy, dz = wx - s * ux, wy - s * uy, wz - s * uz
+    return math.sqrt(dx * dx + dy * dy + dz * dz)
+
+
+point_segment_distance = _jit(_point_segment_distance)
+
+
 def _link_obstacle_pairs(
     link_kind: np.ndarray, link_size: np.ndarray, link_R: np.ndarray, link_t: np.ndarray, link_radius: np.ndarray,
     link_center: np.ndarray, obs_kind: np.ndarray, obs_size: np.ndarray, obs_R: np.ndarray, obs_t: np.ndarray,
@@ -339,6 +382,7 @@ def _link_obstacle_pairs(
     zero = np.zeros(3)
     ws = workspace()
     pj, qj = np.empty(3), np.empty(3)
+    seg = np.empty((3, 3))
     for k in range(no):
         for i in range(nl):
             e = link_center[i] - obs_center[k]
@@ -350,13 +394,14 @@ def _link_obstacle_pairs(
             if lb >= cutoff and lb >= best:
                 break  # sorted: every remaining pair is farther than both
             if obs_kind[k] == TRIANGLE:
-                # the mesh's triangles nearest first, by their bounding spheres, until none can be nearer
+                # the mesh's triangles nearest first, until none can be nearer: a triangle's bound is the
+                # distance from the link's core segment to its bounding sphere, less the core's radius
                 d, pa, pb = np.inf, np.zeros(3), np.zeros(3)
                 j0, j1 = tri_start[k], tri_start[k + 1]
                 tri_lower = np.empty(j1 - j0)
+                core_segment(link_kind[i], link_size[i], link_R[i], link_t[i], seg)
                 for j in range(j0, j1):
-                    e = link_center[i] - tri_center[j]
-                    tri_lower[j - j0] = math.sqrt(dot(e, e)) - link_radius[i] - tri_radius[j]
+                    tri_lower[j - j0] = point_segment_distance(tri_center[j], seg) - seg[2, 0] - tri_radius[j]
                 for jj in np.argsort(tri_lower):
                     if tri_lower[jj] >= d:
                         break
