@@ -259,3 +259,49 @@ def test_cli_bad_input_exits_2_with_the_reason(tmp_path, args, message):
     p = _cli(*args, "--out", str(tmp_path / "x"), cwd=tmp_path)
     assert p.returncode == 2
     assert p.stderr.strip().splitlines()[-1] == message
+
+
+@pytest.mark.parametrize("group", [True, False], ids=["ctrl-c to the process group", "sigint to the client only"])
+def test_ctrl_c_keeps_the_rows_and_the_same_command_resumes(tmp_path, group):
+    import signal
+
+    out = tmp_path / "cut"
+    # 80 runs of up to 20 s simulated (about half a second each): the rest of the sweep would take 20 s or more
+    args = [sys.executable, "-m", "mobman_pin.sweep", "--scenes", "40", "--densities", "0.3", "--duration", "20", "--dt", "0.005",
+            "--workers", "2", "--batch", "1", "--vary", "repulsion=whole-body,paper", "--set", "limits=false", "--set", "escape=none",
+            "--out", str(out), "--quiet"]  # fmt: skip
+    p = subprocess.Popen(args, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and len(list((out / "rows").glob("part-*"))) < 2:
+        time.sleep(0.05)
+    if group:
+        os.killpg(p.pid, signal.SIGINT)  # what Ctrl-C sends: the whole process group
+    else:
+        p.send_signal(signal.SIGINT)  # the client alone: it must not wait for the rest of the sweep
+    signalled = time.monotonic()
+    _, err = p.communicate(timeout=60)
+    assert p.returncode == 130, err
+    assert time.monotonic() - signalled < 12.0  # the runs under way (a few) finish; the others are dropped
+    assert err.strip().splitlines()[-1] == f"error: interrupted; the rows written so far are kept in {out}/: run the same command to resume"
+    kept = len(list((out / "rows").glob("part-*")))
+    assert 2 <= kept < 80
+    if group:
+        done = subprocess.run(args, cwd=tmp_path, capture_output=True, text=True, timeout=600)
+        assert done.returncode == 0, done.stderr
+        assert f"ran {80 - kept} runs ({kept} already done)" in done.stdout
+
+
+def test_outcome_map_keeps_critical_damping_in_one_column():
+    from mobman_pin.sweep.report import outcome_grid
+
+    keys = {(kp, kv): Variant(kp=kp, kv=kv).key for kp in (1.0, 4.0) for kv in (1.0, "critical")}
+    rows = pd.DataFrame(
+        [{"variant": keys[kp, kv], "kp": kp, "kv": 2.0 * math.sqrt(kp) if kv == "critical" else kv, "status": s}
+         for (kp, kv), statuses in {(1.0, 1.0): ["converged", "collision"], (1.0, "critical"): ["converged"] * 3,
+                                    (4.0, 1.0): ["local minimum"], (4.0, "critical"): ["converged", "local minimum"]}.items()
+         for s in statuses]
+    )  # fmt: skip
+    xs, ys, rate, runs = outcome_grid(rows, "kp", "kv")
+    assert xs == [1.0, 4.0] and ys == [1.0, "critical"]
+    np.testing.assert_array_equal(runs, [[2, 1], [3, 2]])
+    np.testing.assert_array_equal(rate, [[0.5, 0.0], [1.0, 0.5]])

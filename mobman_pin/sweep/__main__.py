@@ -29,7 +29,8 @@ DEFAULT_SET = ("limits=false", "escape=none")
 EXIT_CODES = """exit status:
   0  every run of the sweep has a row (whatever its outcome)
   1  some runs were lost (their worker died three times); they are error rows
-  2  bad input (option, density, variant, output folder, scheduler) or a missing dependency"""
+  2  bad input (option, density, variant, output folder, scheduler) or a missing dependency
+  130  interrupted (Ctrl-C); the rows written so far are kept, the same command resumes"""
 
 
 def _floats(text: str) -> list[float]:
@@ -105,6 +106,9 @@ def main(argv: list[str] | None = None) -> int:
     except MobmanError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print(f"error: interrupted; the rows written so far are kept in {ns.out}/: run the same command to resume", file=sys.stderr)
+        return 130
     print(markdown(summary(result.rows)))
     rate = f"{result.ran / result.elapsed:.2f} runs/s" if result.elapsed > 0 and result.ran else "nothing to run"
     print(

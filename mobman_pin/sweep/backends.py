@@ -74,7 +74,9 @@ def _pool_round(batches: list[list[Task]], workers: int, fn, on_done: OnDone) ->
     from multiprocessing import get_context
 
     failed = []
-    with _single_threaded_children(), ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
+    with _single_threaded_children():
+        pool = ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"))
+    try:
         futures = {pool.submit(fn, b): b for b in batches}
         for fut in as_completed(futures):
             try:
@@ -83,6 +85,12 @@ def _pool_round(batches: list[list[Task]], workers: int, fn, on_done: OnDone) ->
                 failed.append(futures[fut])
                 continue
             on_done(futures[fut], rows)
+    except BaseException:
+        # Ctrl-C (the workers, in the same process group, get it too): drop what has not started
+        # instead of waiting for the whole sweep; the rows written so far stay
+        pool.shutdown(wait=False, cancel_futures=True)
+        raise
+    pool.shutdown(wait=True)
     return failed
 
 

@@ -16,6 +16,7 @@ import numpy as np
 
 from ..plots import pyplot
 from .store import pandas
+from .variants import from_key
 
 #: the outcomes a row's status can take, in the order the summary lists them
 OUTCOMES = ("converged", "local minimum", "collision", "diverged", "finished", "error")
@@ -32,7 +33,10 @@ def wilson(k: int, n: int, z: float = 1.959963984540054) -> tuple[float, float]:
     denom = 1.0 + z * z / n
     centre = (p + z * z / (2 * n)) / denom
     half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
-    return max(0.0, centre - half), min(1.0, centre + half)
+    # the bounds are exactly 0 at k = 0 and 1 at k = n (rounding would leave them a hair off)
+    lo = 0.0 if k == 0 else max(0.0, min(p, centre - half))
+    hi = 1.0 if k == n else min(1.0, max(p, centre + half))
+    return lo, hi
 
 
 def _varied(rows) -> list[str]:
@@ -104,12 +108,12 @@ def plot_density(rows, path: str | Path, outcome: str = "converged") -> Path:
     for _, group in table.groupby("variant", sort=False):
         group = group.sort_values("density")
         rate, lo, hi = group[outcome].to_numpy(), group[f"{outcome}_lo"].to_numpy(), group[f"{outcome}_hi"].to_numpy()
-        ax.errorbar(group["density"], 100 * rate, yerr=100 * np.vstack([rate - lo, hi - rate]), marker="o", capsize=3, label=group["label"].iloc[0])
+        ax.errorbar(group["density"], 100 * rate, yerr=100 * np.clip(np.vstack([rate - lo, hi - rate]), 0.0, None), marker="o", capsize=3, label=group["label"].iloc[0])
     n = int(table["n"].min()) if len(table) else 0
     ax.set_xlabel("obstacle density [1/m^2]")
     ax.set_ylabel(f"{outcome} [% of runs]")
     ax.set_ylim(-2, 102)
-    ax.set_title(f"{outcome} rate against density (95 % Wilson intervals; >= {n} scenes per point)")
+    ax.set_title(f"{outcome} rate against obstacle density\n(95 % Wilson intervals, at least {n} scenes per point)", fontsize=10)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     path = Path(path)
@@ -118,22 +122,48 @@ def plot_density(rows, path: str | Path, outcome: str = "converged") -> Path:
     return path
 
 
-def plot_outcome_map(rows, path: str | Path, x: str, y: str, outcome: str = "converged") -> Path:
-    """The rate of ``outcome`` over two swept gains ``x`` and ``y`` (every other field pooled)."""
-    plt = pyplot()
-    xs, ys = sorted(rows[x].unique()), sorted(rows[y].unique())
+def _requested(rows, field: str) -> list:
+    """The value of ``field`` each row's variant asked for (``"critical"`` stays itself), or the scene's if unset."""
+    out = []
+    for key, used in zip(rows["variant"], rows[field], strict=True):
+        asked = getattr(from_key(key), field)
+        out.append(used if asked is None else asked)
+    return out
+
+
+def _order(values: list) -> list:
+    """Numbers ascending, then words (such as 'critical')."""
+    uniq = list(dict.fromkeys(values))
+    return sorted(v for v in uniq if not isinstance(v, str)) + sorted(v for v in uniq if isinstance(v, str))
+
+
+def outcome_grid(rows, x: str, y: str, outcome: str = "converged") -> tuple[list, list, np.ndarray, np.ndarray]:
+    """(x values, y values, rate (ny, nx), runs (ny, nx)) of ``outcome`` over two fields as the variants name them.
+
+    ``kv="critical"`` is one column, whatever kp makes of it; every other field is pooled.
+    """
+    rows = rows.assign(**{f"_{x}": _requested(rows, x), f"_{y}": _requested(rows, y)})
+    xs, ys = _order(list(rows[f"_{x}"])), _order(list(rows[f"_{y}"]))
     grid = np.full((len(ys), len(xs)), np.nan)
     counts = np.zeros((len(ys), len(xs)), dtype=int)
-    for (xv, yv), group in rows.groupby([x, y]):
+    for (xv, yv), group in rows.groupby([f"_{x}", f"_{y}"]):
         i, j = ys.index(yv), xs.index(xv)
         grid[i, j] = float((group["status"] == outcome).mean())
         counts[i, j] = len(group)
+    return xs, ys, grid, counts
+
+
+def plot_outcome_map(rows, path: str | Path, x: str, y: str, outcome: str = "converged") -> Path:
+    """The rate of ``outcome`` over two swept gains ``x`` and ``y`` (:func:`outcome_grid`), as a map."""
+    plt = pyplot()
+    xs, ys, grid, counts = outcome_grid(rows, x, y, outcome)
     fig, ax = plt.subplots(figsize=(6, 4.5), constrained_layout=True)
     im = ax.imshow(100 * grid, origin="lower", cmap="viridis", vmin=0, vmax=100, aspect="auto")
     for i in range(len(ys)):
         for j in range(len(xs)):
             if counts[i, j]:
-                ax.text(j, i, f"{100 * grid[i, j]:.0f}%\nn={counts[i, j]}", ha="center", va="center", fontsize=8, color="w")
+                ink = "k" if grid[i, j] > 0.6 else "w"  # readable on viridis' yellow and on its purple
+                ax.text(j, i, f"{100 * grid[i, j]:.0f}%\nn={counts[i, j]}", ha="center", va="center", fontsize=8, color=ink)
     ax.set_xticks(range(len(xs)), [_fmt(v) for v in xs])
     ax.set_yticks(range(len(ys)), [_fmt(v) for v in ys])
     ax.set_xlabel(x)
@@ -159,7 +189,8 @@ def write_report(rows, folder: str | Path) -> dict[str, Path]:
     files["summary.md"] = folder / "summary.md"
     files["summary.md"].write_text(text + "\n")
     files["success_vs_density.png"] = plot_density(rows, folder / "success_vs_density.png")
-    gains = [g for g in GAINS if g in rows and rows[g].nunique() > 1]
+    swept = [from_key(k) for k in rows["variant"].unique()]
+    gains = [g for g in GAINS if len({getattr(v, g) for v in swept}) > 1]
     if len(gains) >= 2:
         files["outcome_map.png"] = plot_outcome_map(rows, folder / "outcome_map.png", gains[0], gains[1])
     return files

@@ -97,6 +97,15 @@ class Variant:
 VARIANT_FIELDS = tuple(f.name for f in dataclasses.fields(Variant))
 
 
+def from_key(key: str) -> Variant:
+    """The variant of a :attr:`Variant.key` (a row's ``variant`` column)."""
+    fields = {}
+    for item in key.split(";"):
+        name, _, value = item.partition("=")
+        fields[name] = json.loads(value)
+    return Variant(**fields)
+
+
 def _parse_value(name: str, text: str) -> Any:
     text = text.strip()
     if name in ("repulsion", "escape", "law"):
