@@ -7,9 +7,9 @@ folder; the figures are medians over ``--repeats`` sweeps:
 - ``overhead``: 1 - (sum of the runs' own times) / (workers x elapsed): start-up,
   scheduling, storing rows and idle workers at the end, as a fraction;
 - ``startup_s``: the elapsed time of a sweep of one near-empty run per worker
-  (spawning the workers, importing Pinocchio, loading numba's cache), so that
-  ``steady_overhead`` = 1 - run time / (workers x (elapsed - startup)) is what
-  batching and scheduling cost alone.
+  (spawning the workers, importing Pinocchio, building the robot, loading
+  numba's cache), for scale: part of it is paid inside each worker's first
+  run, so it is not subtracted from the overhead.
 
     python benchmarks/bench_sweep.py [--quick] [--json FILE]
 """
@@ -33,7 +33,8 @@ from mobman_pin.sweep import SceneSpec, Variant, run_sweep  # noqa: E402
 
 
 def _sweep(backend: str, spec: SceneSpec, variant: Variant, scenes: int, workers: int, batch: int | None, seed: int = 0):
-    with tempfile.TemporaryDirectory() as tmp:
+    with tempfile.TemporaryDirectory() as tmp, warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # TIAGo's URDF inertias (tested in test_robots)
         return run_sweep(scenes=scenes, out=Path(tmp) / "s", spec=spec, densities=[0.15, 0.3], variants=[variant],
                          backend=backend, workers=workers, batch=batch, seed=seed)  # fmt: skip
 
@@ -50,8 +51,7 @@ def case(name: str, backend: str, spec: SceneSpec, variant: Variant, scenes: int
         "case": name, "backend": backend, "robot": spec.robot, "variant": variant.key, "runs": results[0].ran,
         "workers": workers, "batch": batch, "elapsed_s": elapsed, "run_time_s": run_time,
         "runs_per_s": results[0].ran / elapsed, "mean_run_s": run_time / results[0].ran,
-        "overhead": float(np.median([r.overhead for r in results])), "startup_s": startup,
-        "steady_overhead": 1.0 - run_time / (workers * max(elapsed - startup, 1e-9)), "statuses": statuses,
+        "overhead": float(np.median([r.overhead for r in results])), "startup_s": startup, "statuses": statuses,
     }  # fmt: skip
 
 
@@ -85,8 +85,8 @@ def main(argv: list[str] | None = None) -> int:
         tiago = SceneSpec(robot="tiago", duration=duration)
         cases.append(case("tiago, its default law, pool", "pool", tiago, Variant(), max(2, scenes // 10), ns.workers, 1))
     print(table([(c["case"], c["runs"], f"{c['runs_per_s']:.2f}", f"{c['mean_run_s']:.2f}", f"{100 * c['overhead']:.1f} %",
-                  f"{c['startup_s']:.1f}", f"{100 * c['steady_overhead']:.1f} %") for c in cases],
-                ("case", "runs", "runs/s", "mean run [s]", "overhead", "start-up [s]", "steady overhead")))  # fmt: skip
+                  f"{c['startup_s']:.1f}") for c in cases],
+                ("case", "runs", "runs/s", "mean run [s]", "overhead", "start-up [s]")))  # fmt: skip
     pool = next(c for c in cases if c["case"] == "paper, plain law (compiled), pool")
     dask = next((c for c in cases if c["backend"] == "dask"), None)
     ratio = None if dask is None else dask["elapsed_s"] / pool["elapsed_s"]

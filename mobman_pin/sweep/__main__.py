@@ -1,4 +1,4 @@
-"""``python -m mobman_pin.sweep``: random scenes x planner variants, each simulated to its outcome.
+"""Random scenes x planner variants, each simulated to its outcome (``python -m mobman_pin.sweep``).
 
 Writes into ``--out`` (default ``sweep/``): ``sweep.json`` (the definition),
 ``rows/`` (one part per finished batch) and ``rows.parquet`` (every row),
@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import warnings
 from pathlib import Path
 
 from ..exceptions import MobmanError, ScenarioError
@@ -68,9 +69,20 @@ def parser() -> argparse.ArgumentParser:
     return p
 
 
+def _one_line(message: Warning | str, *args: object, **kwargs: object) -> None:
+    print(f"warning: {message}", file=sys.stderr)
+
+
 def main(argv: list[str] | None = None) -> int:
     """The ``python -m mobman_pin.sweep`` command; returns its exit code (see ``EXIT_CODES``)."""
     ns = parser().parse_args(argv)
+    with warnings.catch_warnings():
+        # our warnings (an URDF's unphysical inertias) as one line each, once, without a source line
+        warnings.showwarning = _one_line
+        return _main(ns)
+
+
+def _main(ns: argparse.Namespace) -> int:
     try:
         vary = parse_vary(ns.vary or list(DEFAULT_VARY))
         held = parse_vary(ns.set or (list(DEFAULT_SET) if ns.vary is None else []))
