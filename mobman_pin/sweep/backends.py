@@ -67,15 +67,23 @@ def run_pool(batches: Sequence[Sequence[Task]], workers: int, on_done: OnDone, o
         on_lost(b, "the worker process died while running it (three times)")
 
 
+def _note_pid(pids) -> None:
+    """A worker's initializer: tell the client its pid (so that an interrupt can stop it)."""
+    pids.put(os.getpid())
+
+
 def _pool_round(batches: list[list[Task]], workers: int, fn, on_done: OnDone) -> list[list[Task]]:
     """One pool over ``batches``; returns the batches lost to a broken pool."""
+    import signal
     from concurrent.futures import ProcessPoolExecutor, as_completed
     from concurrent.futures.process import BrokenProcessPool
     from multiprocessing import get_context
 
+    ctx = get_context("spawn")
+    pids = ctx.SimpleQueue()
     failed = []
     with _single_threaded_children():
-        pool = ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"))
+        pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_note_pid, initargs=(pids,))
     try:
         futures = {pool.submit(fn, b): b for b in batches}
         for fut in as_completed(futures):
@@ -86,9 +94,15 @@ def _pool_round(batches: list[list[Task]], workers: int, fn, on_done: OnDone) ->
                 continue
             on_done(futures[fut], rows)
     except BaseException:
-        # Ctrl-C (the workers, in the same process group, get it too): drop what has not started
-        # instead of waiting for the whole sweep; the rows written so far stay
+        # Ctrl-C: stop the workers (they may not have had the signal: ``kill -INT`` reaches the client
+        # alone) and drop what has not started, instead of waiting for the whole sweep; the rows
+        # written so far stay
         pool.shutdown(wait=False, cancel_futures=True)
+        while not pids.empty():
+            try:
+                os.kill(pids.get(), signal.SIGTERM)
+            except ProcessLookupError:
+                pass
         raise
     pool.shutdown(wait=True)
     return failed
