@@ -197,7 +197,10 @@ def test_sweep_resumes_extends_and_refuses_another_definition(tmp_path):
     first = run_sweep(scenes=2, out=out, spec=SHORT, densities=[0.1, 0.3], variants=VARIANTS, workers=2, batch=1)
     assert (first.ran, first.skipped, first.lost, len(first.rows)) == (4, 0, 0, 4)
     assert list(first.rows["density"]) == [0.1, 0.1, 0.3, 0.3] and (first.rows["status"] != "error").all()
+    stale = out / "rows" / ".part-000009-1.parquet.tmp"  # a write cut off by an interrupt
+    stale.write_bytes(b"half a parquet file")
     again = run_sweep(scenes=2, out=out, spec=SHORT, densities=[0.1, 0.3], variants=VARIANTS, workers=2)
+    assert not stale.exists()
     assert (again.ran, again.skipped) == (0, 4)
     _same_rows(first.rows, again.rows)
     more = run_sweep(scenes=3, out=out, spec=SHORT, densities=[0.1, 0.3], variants=VARIANTS, workers=2)
@@ -272,7 +275,7 @@ def test_ctrl_c_keeps_the_rows_and_the_same_command_resumes(tmp_path, group):
             "--out", str(out), "--quiet"]  # fmt: skip
     p = subprocess.Popen(args, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
     deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and len(list((out / "rows").glob("part-*"))) < 2:
+    while time.monotonic() < deadline and len(list((out / "rows").glob("part-*.parquet"))) < 2:
         time.sleep(0.05)
     if group:
         os.killpg(p.pid, signal.SIGINT)  # what Ctrl-C sends: the whole process group
@@ -283,7 +286,7 @@ def test_ctrl_c_keeps_the_rows_and_the_same_command_resumes(tmp_path, group):
     assert p.returncode == 130, err
     assert time.monotonic() - signalled < 12.0  # the runs under way (a few) finish; the others are dropped
     assert err.strip().splitlines()[-1] == f"error: interrupted; the rows written so far are kept in {out}/: run the same command to resume"
-    kept = len(list((out / "rows").glob("part-*")))
+    kept = len(list((out / "rows").glob("part-*.parquet")))  # complete parts: one run each
     assert 2 <= kept < 80
     if group:
         done = subprocess.run(args, cwd=tmp_path, capture_output=True, text=True, timeout=600)

@@ -88,6 +88,8 @@ class SweepStore:
             os.replace(tmp, meta)
         except OSError as exc:
             raise SweepError(f"cannot write the sweep to {str(self.folder)!r}: {exc.strerror or exc}") from exc
+        for stale in self.rows_dir.glob(".part-*.tmp"):  # a write interrupted in an earlier run
+            stale.unlink(missing_ok=True)
         self._parts = len(list(self.rows_dir.glob(f"part-*.{fmt}")))
 
     def read(self):
@@ -115,7 +117,7 @@ class SweepStore:
         frame = pd.DataFrame(list(rows), columns=list(columns))
         self._parts += 1
         path = self.rows_dir / f"part-{self._parts:06d}-{os.getpid()}.{self.fmt}"
-        tmp = path.with_suffix(".tmp")
+        tmp = self.rows_dir / f".{path.name}.tmp"  # hidden until complete: an interrupted write leaves no part
         if self.fmt == "parquet":
             frame.to_parquet(tmp, index=False)
         else:
