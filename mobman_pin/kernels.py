@@ -22,11 +22,12 @@ import numpy as np
 try:  # numba is optional: without it the same functions run as Python
     import numba as _nb
 
-    _jit = _nb.njit(cache=True)
+    #: compile with numba (cached on disk) when it is installed; the function itself otherwise
+    jit = _nb.njit(cache=True)
     COMPILED = True
 except ImportError:  # pragma: no cover
 
-    def _jit(f):  # noqa: D103
+    def jit(f):  # noqa: D103
         return f
 
     COMPILED = False
@@ -43,7 +44,7 @@ def _base_columns(phi: float, R: float, D: float, sr: float, sl: float) -> np.nd
     return out
 
 
-base_columns = _jit(_base_columns)
+base_columns = jit(_base_columns)
 
 
 def layout(template_nv: int, wheel_v, arm_v, lin_q, lin_pub, cont_q, cont_pub) -> np.ndarray:
@@ -56,7 +57,7 @@ def layout(template_nv: int, wheel_v, arm_v, lin_q, lin_pub, cont_q, cont_pub) -
     return np.concatenate([np.asarray(p, dtype=np.int64) for p in parts])
 
 
-@_jit
+@jit
 def model_inputs(q: np.ndarray, v: np.ndarray, template: np.ndarray, lay: np.ndarray, drive: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(q_model, E v, Edot v) for Pinocchio from the public q (nq,) and v (nv,).
 
@@ -90,7 +91,7 @@ def model_inputs(q: np.ndarray, v: np.ndarray, template: np.ndarray, lay: np.nda
     return qm, vm, am
 
 
-@_jit
+@jit
 def reduced_solve(M_upper: np.ndarray, h: np.ndarray, tau: np.ndarray, phi: float, lay: np.ndarray, drive: np.ndarray) -> np.ndarray:
     """v' (nv,) with (E^T M E) v' = tau - E^T h; M given by its upper triangle (Pinocchio's crba)."""
     n_model = M_upper.shape[0]
@@ -124,7 +125,7 @@ def reduced_solve(M_upper: np.ndarray, h: np.ndarray, tau: np.ndarray, phi: floa
     return spd_solve(Mbar, b)
 
 
-@_jit
+@jit
 def spd_solve(A: np.ndarray, b: np.ndarray) -> np.ndarray:
     """A^-1 b for a symmetric positive-definite A (Cholesky; NaN if A is not positive definite)."""
     n = A.shape[0]
@@ -156,4 +157,4 @@ def spd_solve(A: np.ndarray, b: np.ndarray) -> np.ndarray:
     return x
 
 
-__all__ = ["COMPILED", "base_columns", "layout", "model_inputs", "reduced_solve", "spd_solve"]
+__all__ = ["COMPILED", "base_columns", "jit", "layout", "model_inputs", "reduced_solve", "spd_solve"]

@@ -17,12 +17,12 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-import warnings
 from pathlib import Path
 
 import numpy as np
 
 from . import plots
+from .console import one_line_warnings
 from .exceptions import MobmanError, ScenarioError
 from .pipeline import ENGINES, Run, run_scenario
 from .planning.control import LAWS, REPULSIONS
@@ -211,16 +211,10 @@ def _scenario(ns: argparse.Namespace):
     return scenario_from_dict(data, source=source)
 
 
-def _one_line(message: Warning | str, *args: object, **kwargs: object) -> None:
-    print(f"warning: {message}", file=sys.stderr)
-
-
 def main(argv: list[str] | None = None) -> int:
     """The ``python -m mobman_pin.run`` command; returns its exit code (see ``EXIT_CODES``)."""
     ns = parser().parse_args(argv)
-    with warnings.catch_warnings():
-        # our warnings (an URDF's unphysical inertias) as one line each, without a source line
-        warnings.showwarning = _one_line
+    with one_line_warnings():
         return _main(ns)
 
 

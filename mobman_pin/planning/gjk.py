@@ -23,17 +23,8 @@ import math
 
 import numpy as np
 
-try:  # numba is optional: without it the same functions run as Python
-    import numba as _nb
-
-    _jit = _nb.njit(cache=True)
-    COMPILED = True
-except ImportError:  # pragma: no cover
-
-    def _jit(f):  # noqa: D103
-        return f
-
-    COMPILED = False
+from ..kernels import COMPILED as COMPILED  # re-exported: whether these functions are compiled
+from ..kernels import jit
 
 SPHERE, BOX, CYLINDER, TRIANGLE = 0, 1, 2, 3
 
@@ -71,14 +62,14 @@ def _support(kind: int, size: np.ndarray, R: np.ndarray, t: np.ndarray, dx: floa
         out[i] = R[i, 0] * px + R[i, 1] * py + R[i, 2] * pz + t[i]
 
 
-support = _jit(_support)
+support = jit(_support)
 
 
 def _dot(a: np.ndarray, b: np.ndarray) -> float:
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
-dot = _jit(_dot)
+dot = jit(_dot)
 
 
 def _closest_segment(W: np.ndarray, i: int, j: int, lam: np.ndarray) -> None:
@@ -90,7 +81,7 @@ def _closest_segment(W: np.ndarray, i: int, j: int, lam: np.ndarray) -> None:
     lam[0], lam[1] = 1.0 - t, t
 
 
-closest_segment = _jit(_closest_segment)
+closest_segment = jit(_closest_segment)
 
 
 def _closest_triangle(W: np.ndarray, i: int, j: int, k: int, lam: np.ndarray) -> None:
@@ -135,7 +126,7 @@ def _closest_triangle(W: np.ndarray, i: int, j: int, k: int, lam: np.ndarray) ->
     lam[0], lam[1], lam[2] = 1.0 - v - w, v, w
 
 
-closest_triangle = _jit(_closest_triangle)
+closest_triangle = jit(_closest_triangle)
 
 #: the tetrahedron's faces (i, j, k) and the vertex o opposite each
 _FACES = np.array([[0, 1, 2, 3], [0, 1, 3, 2], [0, 2, 3, 1], [1, 2, 3, 0]])
@@ -193,7 +184,7 @@ def _reduce(W: np.ndarray, A: np.ndarray, B: np.ndarray, n: int, v: np.ndarray, 
     return m
 
 
-reduce_simplex = _jit(_reduce)
+reduce_simplex = jit(_reduce)
 
 
 def _workspace() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -201,7 +192,7 @@ def _workspace() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     return np.empty((6, 4, 3)), np.empty((4, 3)), np.empty(4), np.empty(3)
 
 
-workspace = _jit(_workspace)
+workspace = jit(_workspace)
 
 
 def _distance_into(
@@ -298,7 +289,7 @@ def _distance_into(
     return core - ra - rb
 
 
-distance_into = _jit(_distance_into)
+distance_into = jit(_distance_into)
 
 
 def _distance(
@@ -311,7 +302,7 @@ def _distance(
     return d, pa, pb
 
 
-distance = _jit(_distance)
+distance = jit(_distance)
 
 
 def _core_segment(kind: int, size: np.ndarray, R: np.ndarray, t: np.ndarray, seg: np.ndarray) -> None:
@@ -340,7 +331,7 @@ def _core_segment(kind: int, size: np.ndarray, R: np.ndarray, t: np.ndarray, seg
     seg[2, 0] = r
 
 
-core_segment = _jit(_core_segment)
+core_segment = jit(_core_segment)
 
 
 def _point_segment_distance(p: np.ndarray, seg: np.ndarray) -> float:
@@ -354,7 +345,7 @@ def _point_segment_distance(p: np.ndarray, seg: np.ndarray) -> float:
     return math.sqrt(dx * dx + dy * dy + dz * dz)
 
 
-point_segment_distance = _jit(_point_segment_distance)
+point_segment_distance = jit(_point_segment_distance)
 
 
 def _link_obstacle_pairs(
@@ -423,4 +414,4 @@ def _link_obstacle_pairs(
     return count, index, dist, points
 
 
-link_obstacle_pairs = _jit(_link_obstacle_pairs)
+link_obstacle_pairs = jit(_link_obstacle_pairs)

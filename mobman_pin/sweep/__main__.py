@@ -12,9 +12,9 @@ from __future__ import annotations
 
 import argparse
 import sys
-import warnings
 from pathlib import Path
 
+from ..console import one_line_warnings
 from ..exceptions import MobmanError, ScenarioError
 from .api import run_sweep
 from .backends import BACKENDS
@@ -69,16 +69,10 @@ def parser() -> argparse.ArgumentParser:
     return p
 
 
-def _one_line(message: Warning | str, *args: object, **kwargs: object) -> None:
-    print(f"warning: {message}", file=sys.stderr)
-
-
 def main(argv: list[str] | None = None) -> int:
     """The ``python -m mobman_pin.sweep`` command; returns its exit code (see ``EXIT_CODES``)."""
     ns = parser().parse_args(argv)
-    with warnings.catch_warnings():
-        # our warnings (an URDF's unphysical inertias) as one line each, once, without a source line
-        warnings.showwarning = _one_line
+    with one_line_warnings():
         return _main(ns)
 
 

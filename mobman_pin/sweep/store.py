@@ -88,7 +88,7 @@ class SweepStore:
             os.replace(tmp, meta)
         except OSError as exc:
             raise SweepError(f"cannot write the sweep to {str(self.folder)!r}: {exc.strerror or exc}") from exc
-        for stale in self.rows_dir.glob(".part-*.tmp"):  # a write interrupted in an earlier run
+        for stale in self.rows_dir.glob(".part-*.tmp"):  # a write interrupted in an earlier run (hidden: never a part)
             stale.unlink(missing_ok=True)
         self._parts = len(list(self.rows_dir.glob(f"part-*.{fmt}")))
 
@@ -117,22 +117,21 @@ class SweepStore:
         frame = pd.DataFrame(list(rows), columns=list(columns))
         self._parts += 1
         path = self.rows_dir / f"part-{self._parts:06d}-{os.getpid()}.{self.fmt}"
-        tmp = self.rows_dir / f".{path.name}.tmp"  # hidden until complete: an interrupted write leaves no part
-        if self.fmt == "parquet":
-            frame.to_parquet(tmp, index=False)
-        else:
-            frame.to_csv(tmp, index=False)
-        os.replace(tmp, path)
+        self._write_atomically(frame, path)
         return path
 
     def consolidate(self) -> Path:
         """Write every row to one file, ``rows.parquet`` (or ``rows.csv``); return its path."""
         rows = self.read()
         path = self.folder / f"rows.{self.fmt}"
-        tmp = path.with_suffix(".tmp")
-        if self.fmt == "parquet":
-            rows.to_parquet(tmp, index=False)
-        else:
-            rows.to_csv(tmp, index=False)
-        os.replace(tmp, path)
+        self._write_atomically(rows, path)
         return path
+
+    def _write_atomically(self, frame, path: Path) -> None:
+        """Write ``frame`` to ``path`` through a hidden temporary file and a rename: never half a file."""
+        tmp = path.parent / f".{path.name}.tmp"
+        if self.fmt == "parquet":
+            frame.to_parquet(tmp, index=False)
+        else:
+            frame.to_csv(tmp, index=False)
+        os.replace(tmp, path)
