@@ -50,7 +50,7 @@ def test_limit_torque_is_the_law_when_within_limits(rng):
     J = rng.normal(size=(3, 5))
     tau_star = rng.normal(size=5)
     tau, iters = limit_torque(tau_star, M, J, np.full(5, 10.0), 0.1)
-    assert tau is tau_star and iters == 0
+    assert np.array_equal(tau, tau_star) and iters == 0
 
 
 def test_limit_torque_keeps_the_task_better_than_clipping(rng):

@@ -24,9 +24,80 @@ the two ways around.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
+from ..kernels import jit
+
 ESCAPES = ("circulation", "detour", "none")
+
+
+def _tangent(sense: np.ndarray, obstacle: int, nx: float, ny: float, gx: float, gy: float) -> tuple[float, float]:
+    """The unit tangent around ``obstacle`` for an outward normal (nx, ny) and the direction to the goal (gx, gy).
+
+    The one definition of :meth:`Circulation.tangent` (numba-compatible); ``sense`` (n_obstacles,)
+    is updated the first time an obstacle is met.
+    """
+    nn = math.hypot(nx, ny)
+    if nn == 0.0:
+        return 0.0, 0.0
+    ux, uy = nx / nn, ny / nn
+    along = gx * ux + gy * uy
+    tx, ty = gx - along * ux, gy - along * uy
+    nt, ng = math.hypot(tx, ty), math.hypot(gx, gy)
+    hx, hy = -uy, ux  # z x n, counter-clockwise
+    if sense[obstacle] == 0.0:
+        sense[obstacle] = 1.0 if (hx * tx + hy * ty) >= 0.0 else -1.0
+    if nt > 0.2 * ng:
+        return tx / nt, ty / nt
+    return sense[obstacle] * hx, sense[obstacle] * hy
+
+
+tangent = jit(_tangent)
+
+#: the slots of a detour's state vector (:func:`detour_update`)
+K, BEST, BEST_K, OFFSET_X, OFFSET_Y, UNTIL, TARGET_X, TARGET_Y, COUNT = range(9)
+DETOUR_STATE = 9
+
+
+def _detour_update(
+    state: np.ndarray, sense: np.ndarray, error: float, bx: float, by: float, gx: float, gy: float,
+    pair_obstacle: np.ndarray, pair_normal: np.ndarray, pair_distance: np.ndarray, n_pairs: int,
+    dt: float, step: float, stall_time: float, min_progress: float, timeout: float,
+) -> None:  # fmt: skip
+    """One control step of :class:`Detour` on its state vector (the one definition; numba-compatible).
+
+    ``state``: the slots K ... COUNT; the shift of the base goal is (state[OFFSET_X], state[OFFSET_Y]).
+    The pairs: (obstacle, horizontal normal (n, 2), distance) of the obstacles near the base, n_pairs of them.
+    """
+    state[K] += 1.0
+    k = state[K]
+    if state[UNTIL] >= 0.0:
+        if math.hypot(bx - state[TARGET_X], by - state[TARGET_Y]) < 0.1 * step or k >= state[UNTIL]:
+            state[UNTIL] = -1.0
+            state[OFFSET_X] = state[OFFSET_Y] = 0.0
+            state[BEST], state[BEST_K] = error, k
+        return
+    if error < state[BEST] - min_progress:
+        state[BEST], state[BEST_K] = error, k
+    elif (k - state[BEST_K]) * dt >= stall_time and n_pairs > 0:
+        j = 0
+        for i in range(1, n_pairs):
+            if pair_distance[i] < pair_distance[j]:
+                j = i
+        nx, ny = pair_normal[j, 0], pair_normal[j, 1]
+        tx, ty = tangent(sense, pair_obstacle[j], nx, ny, gx - bx, gy - by)
+        nn = math.hypot(nx, ny)
+        ax, ay = (nx / nn, ny / nn) if nn > 0.0 else (0.0, 0.0)
+        state[TARGET_X] = bx + step * tx + 0.25 * step * ax
+        state[TARGET_Y] = by + step * ty + 0.25 * step * ay
+        state[OFFSET_X], state[OFFSET_Y] = state[TARGET_X] - gx, state[TARGET_Y] - gy
+        state[UNTIL] = k + float(round(timeout / dt))
+        state[COUNT] += 1.0
+
+
+detour_update = jit(_detour_update)
 
 
 class Circulation:
@@ -47,18 +118,8 @@ class Circulation:
 
     def tangent(self, obstacle: int, normal_xy: np.ndarray, to_goal_xy: np.ndarray) -> np.ndarray:
         """The unit tangent (2,) around ``obstacle`` for a base whose outward normal is ``normal_xy``."""
-        nn = float(np.hypot(normal_xy[0], normal_xy[1]))
-        if nn == 0.0:
-            return np.zeros(2)
-        n = normal_xy / nn
-        t = to_goal_xy - (to_goal_xy @ n) * n
-        nt, ng = float(np.hypot(t[0], t[1])), float(np.hypot(to_goal_xy[0], to_goal_xy[1]))
-        h = np.array([-n[1], n[0]])  # z x n, counter-clockwise
-        if self.sense[obstacle] == 0.0:
-            self.sense[obstacle] = 1.0 if (h @ t) >= 0.0 else -1.0
-        if nt > 0.2 * ng:
-            return t / nt
-        return self.sense[obstacle] * h
+        tx, ty = tangent(self.sense, int(obstacle), float(normal_xy[0]), float(normal_xy[1]), float(to_goal_xy[0]), float(to_goal_xy[1]))
+        return np.array([tx, ty])
 
     def bend(self, obstacle: int, f: np.ndarray, to_goal_xy: np.ndarray) -> np.ndarray:
         """A horizontal force (3,) [N] of |f| times ``gain`` along the tangent, for a repulsion ``f`` on the base's links."""
@@ -101,16 +162,23 @@ class Detour:
     def reset(self) -> None:
         """Forget the state (a new run)."""
         self.sense.reset()
-        self.k, self.best, self.best_k = 0, np.inf, 0
-        self.offset = np.zeros(2)  #: the current shift of the base goal [m]
-        self.until = -1  #: the step at which the active detour ends (-1: none active)
-        self.target = np.zeros(2)
-        self.count = 0  #: detours started
+        self.state = np.zeros(DETOUR_STATE)
+        self.state[BEST], self.state[UNTIL] = np.inf, -1.0
 
     @property
     def active(self) -> bool:
         """Whether a detour is under way."""
-        return self.until >= 0
+        return bool(self.state[UNTIL] >= 0.0)
+
+    @property
+    def count(self) -> int:
+        """The detours started."""
+        return int(self.state[COUNT])
+
+    @property
+    def offset(self) -> np.ndarray:
+        """The current shift of the base goal (2,) [m]."""
+        return self.state[OFFSET_X : OFFSET_Y + 1].copy()
 
     def update(self, error: float, base_xy: np.ndarray, goal_xy: np.ndarray, base_pairs: list[tuple[int, np.ndarray, float]]) -> np.ndarray:
         """One control step: returns the shift (2,) [m] of the base goal (zero when no detour is active).
@@ -118,21 +186,13 @@ class Detour:
         ``error``: |X - X_d| of the real goal; ``base_xy``: the base point; ``goal_xy``: its goal;
         ``base_pairs``: (obstacle, horizontal normal, distance) of the obstacles near the base.
         """
-        self.k += 1
-        if self.active:
-            if np.hypot(*(base_xy - self.target)) < 0.1 * self.step or self.k >= self.until:
-                self.until, self.offset = -1, np.zeros(2)
-                self.best, self.best_k = error, self.k
-            return self.offset
-        if error < self.best - self.min_progress:
-            self.best, self.best_k = error, self.k
-        elif (self.k - self.best_k) * self.dt >= self.stall_time and base_pairs:
-            obstacle, normal, _ = min(base_pairs, key=lambda p: p[2])
-            t = self.sense.tangent(obstacle, normal, goal_xy - base_xy)
-            nn = float(np.hypot(*normal))
-            away = normal / nn if nn > 0 else np.zeros(2)
-            self.target = base_xy + self.step * t + 0.25 * self.step * away
-            self.offset = self.target - goal_xy
-            self.until = self.k + int(round(self.timeout / self.dt))
-            self.count += 1
+        n = len(base_pairs)
+        obstacle = np.array([p[0] for p in base_pairs], dtype=np.int64)
+        normal = np.array([p[1][:2] for p in base_pairs], dtype=float).reshape(n, 2)
+        distance = np.array([p[2] for p in base_pairs], dtype=float)
+        detour_update(
+            self.state, self.sense.sense, float(error), float(base_xy[0]), float(base_xy[1]), float(goal_xy[0]), float(goal_xy[1]),
+            obstacle, normal, distance, n, float(self.dt), float(self.step), float(self.stall_time), float(self.min_progress),
+            float(self.timeout),
+        )  # fmt: skip
         return self.offset

@@ -32,20 +32,23 @@ accelerations above the tasks, so that the limits keep priority.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..exceptions import ScenarioError
+from ..kernels import jit, spd_solve
 
 
-def box_qp(H: np.ndarray, x_star: np.ndarray, lo: np.ndarray, hi: np.ndarray, max_iter: int = 100) -> tuple[np.ndarray, int]:
+def _box_qp(H: np.ndarray, x_star: np.ndarray, lo: np.ndarray, hi: np.ndarray, max_iter: int = 100) -> tuple[np.ndarray, int]:
     """argmin 1/2 (x - x*)^T H (x - x*) subject to lo <= x <= hi, for H symmetric positive definite.
 
     Returns (x, the number of iterations); x = x* when x* is feasible. A primal
     active-set method: each iteration either adds the first bound met on the way
     to the minimiser with the active set held, or frees the bound whose
-    multiplier has the wrong sign.
+    multiplier has the wrong sign. Plain loops and a Cholesky solve: numba
+    compiles it for the compiled run and the Python law calls the same code.
     """
     n = x_star.shape[0]
     x = np.minimum(np.maximum(x_star, lo), hi)
@@ -56,16 +59,32 @@ def box_qp(H: np.ndarray, x_star: np.ndarray, lo: np.ndarray, hi: np.ndarray, ma
             active[i] = -1
         elif x[i] >= hi[i] and x_star[i] > hi[i]:
             active[i] = 1
+    free = np.empty(n, dtype=np.int64)
+    target = np.empty(n)
+    step = np.empty(n)
     for it in range(max_iter):
-        free = np.flatnonzero(active == 0)
-        fixed = np.flatnonzero(active != 0)
-        target = x.copy()
-        if free.shape[0] > 0:
+        nf = 0
+        for i in range(n):
+            if active[i] == 0:
+                free[nf] = i
+                nf += 1
+        target[:] = x
+        if nf > 0:
             # minimiser over the free variables with the fixed ones held
-            rhs = H[free][:, fixed] @ (x[fixed] - x_star[fixed]) if fixed.shape[0] > 0 else np.zeros(free.shape[0])
-            target[free] = x_star[free] - np.linalg.solve(H[free][:, free], rhs)
-        step = target - x
+            Hff = np.empty((nf, nf))
+            rhs = np.zeros(nf)
+            for a in range(nf):
+                for b in range(nf):
+                    Hff[a, b] = H[free[a], free[b]]
+                for c in range(n):
+                    if active[c] != 0:
+                        rhs[a] += H[free[a], c] * (x[c] - x_star[c])
+            sol = spd_solve(Hff, rhs)
+            for a in range(nf):
+                target[free[a]] = x_star[free[a]] - sol[a]
         alpha, blocking = 1.0, -1
+        for i in range(n):
+            step[i] = target[i] - x[i]
         for i in range(n):
             if active[i] != 0:
                 continue
@@ -77,25 +96,123 @@ def box_qp(H: np.ndarray, x_star: np.ndarray, lo: np.ndarray, hi: np.ndarray, ma
                 a = (hi[i] - x[i]) / step[i]
                 if a < alpha:
                     alpha, blocking = a, i
-        x = x + alpha * step
+        for i in range(n):
+            x[i] += alpha * step[i]
         if blocking >= 0:
             x[blocking] = lo[blocking] if step[blocking] < 0.0 else hi[blocking]
             active[blocking] = -1 if step[blocking] < 0.0 else 1
             continue
         # at the minimiser of the working set: check the multipliers of the fixed bounds
-        grad = H @ (x - x_star)
         worst, release = 0.0, -1
         for i in range(n):
             if active[i] == 0:
                 continue
+            grad = 0.0
+            for c in range(n):
+                grad += H[i, c] * (x[c] - x_star[c])
             # at lo the multiplier is grad_i (must be >= 0); at hi it is -grad_i
-            m = grad[i] if active[i] < 0 else -grad[i]
+            m = grad if active[i] < 0 else -grad
             if m < worst:
                 worst, release = m, i
         if release < 0:
             return x, it + 1
         active[release] = 0
     return x, max_iter
+
+
+box_qp = jit(_box_qp)
+
+
+def _joint_holds(
+    q: np.ndarray, qdot: np.ndarray, lower: np.ndarray, upper: np.ndarray, speed: np.ndarray,
+    speed_fraction: float, brake: float, buffer: float, damping: float,
+) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    """:meth:`Limits.barrier` with the limits' numbers as arguments (the one definition; numba-compatible)."""
+    n = q.shape[0]
+    held = np.zeros(n, dtype=np.bool_)
+    out = np.zeros(n)
+    for i in range(n):
+        cap = speed_fraction * speed[i]
+        hi, lo = cap, -cap  # the allowed range of q'_i
+        ff_hi = ff_lo = 0.0  # the allowed speed's own rate of change, fed forward (else the hold lags by 1/damping)
+        if math.isfinite(upper[i]):
+            d = upper[i] - q[i] - buffer
+            v_stop = math.sqrt(2.0 * brake * d) if d > 0.0 else -math.sqrt(2.0 * brake * -d)
+            if v_stop < hi:
+                hi, ff_hi = v_stop, -brake
+        if math.isfinite(lower[i]):
+            d = q[i] - lower[i] - buffer
+            v_stop = -math.sqrt(2.0 * brake * d) if d > 0.0 else math.sqrt(2.0 * brake * -d)
+            if v_stop > lo:
+                lo, ff_lo = v_stop, brake
+        if qdot[i] > hi:
+            held[i], out[i] = True, -damping * (qdot[i] - hi) + ff_hi
+        elif qdot[i] < lo:
+            held[i], out[i] = True, -damping * (qdot[i] - lo) + ff_lo
+    return held, out
+
+
+joint_holds = jit(_joint_holds)
+
+
+def _limit_torque(
+    tau_star: np.ndarray, Mbar: np.ndarray, J: np.ndarray, tau_max: np.ndarray, mu: float, held: np.ndarray,
+    held_weight: float = 100.0,
+) -> tuple[np.ndarray, int]:  # fmt: skip
+    """The torque QP of the module doc: (tau, iterations). tau = tau* when |tau*| <= tau_max.
+
+    ``held``: the reduced velocities (nv,) whose acceleration the limits fix (bool); their rows
+    of Mbar^-1 join the task rows with weight ``held_weight``, so that the limits keep priority.
+    """
+    n = tau_star.shape[0]
+    within = True
+    for i in range(n):
+        if not abs(tau_star[i]) <= tau_max[i]:
+            within = False
+    if within:
+        return tau_star.copy(), 0
+    Minv = np.empty((n, n))
+    e = np.zeros(n)
+    for c in range(n):
+        e[:] = 0.0
+        e[c] = 1.0
+        Minv[:, c] = spd_solve(Mbar, e)
+    A = J @ Minv
+    H = A.T @ A
+    for r in range(n):
+        if held[r]:
+            for a in range(n):
+                for b in range(n):
+                    H[a, b] += held_weight * Minv[r, a] * Minv[r, b]
+    tr_h = tr_m = 0.0
+    for i in range(n):
+        tr_h += H[i, i]
+        tr_m += Minv[i, i]
+    w = mu * tr_h / tr_m
+    for a in range(n):
+        for b in range(n):
+            H[a, b] += w * Minv[a, b]
+    H = 0.5 * (H + H.T)
+    return box_qp(H, tau_star, -tau_max, tau_max)
+
+
+_limit_torque_kernel = jit(_limit_torque)
+
+
+def limit_torque(
+    tau_star: np.ndarray, Mbar: np.ndarray, J: np.ndarray, tau_max: np.ndarray, mu: float, held: np.ndarray | None = None,
+    held_weight: float = 100.0,
+) -> tuple[np.ndarray, int]:
+    """The torque QP of the module doc: (tau, iterations). tau = tau* when |tau*| <= tau_max.
+
+    ``held``: the reduced velocities (nv,) whose acceleration the limits fix; their rows of
+    Mbar^-1 join the task rows with weight ``held_weight``, so that the limits keep priority.
+    """
+    held_b = np.zeros(tau_star.shape[0], dtype=bool) if held is None else np.asarray(held, dtype=bool)
+    return _limit_torque_kernel(
+        np.ascontiguousarray(tau_star, dtype=float), np.ascontiguousarray(Mbar, dtype=float), np.ascontiguousarray(J, dtype=float),
+        np.ascontiguousarray(tau_max, dtype=float), float(mu), held_b, float(held_weight),
+    )  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -136,47 +253,5 @@ class Limits:
         sqrt(2 brake |d|)), or faster than ``speed_fraction`` of its speed limit. A held joint
         gets v' = -damping (q' - its allowed speed).
         """
-        n = q.shape[0]
-        held = np.zeros(n, dtype=bool)
-        out = np.zeros(n)
-        for i in range(n):
-            cap = self.speed_fraction * speed[i]
-            hi, lo = cap, -cap  # the allowed range of q'_i
-            ff_hi = ff_lo = 0.0  # the allowed speed's own rate of change, fed forward (else the hold lags by 1/damping)
-            if np.isfinite(upper[i]):
-                d = upper[i] - q[i] - self.buffer
-                v_stop = np.sqrt(2.0 * self.brake * d) if d > 0.0 else -np.sqrt(2.0 * self.brake * -d)
-                if v_stop < hi:
-                    hi, ff_hi = v_stop, -self.brake
-            if np.isfinite(lower[i]):
-                d = q[i] - lower[i] - self.buffer
-                v_stop = -np.sqrt(2.0 * self.brake * d) if d > 0.0 else np.sqrt(2.0 * self.brake * -d)
-                if v_stop > lo:
-                    lo, ff_lo = v_stop, self.brake
-            if qdot[i] > hi:
-                held[i], out[i] = True, -self.damping * (qdot[i] - hi) + ff_hi
-            elif qdot[i] < lo:
-                held[i], out[i] = True, -self.damping * (qdot[i] - lo) + ff_lo
-        return held, out
+        return joint_holds(q, qdot, lower, upper, speed, self.speed_fraction, self.brake, self.buffer, self.damping)
 
-
-def limit_torque(
-    tau_star: np.ndarray, Mbar: np.ndarray, J: np.ndarray, tau_max: np.ndarray, mu: float, held: np.ndarray | None = None,
-    held_weight: float = 100.0,
-) -> tuple[np.ndarray, int]:
-    """The torque QP of the module doc: (tau, iterations). tau = tau* when |tau*| <= tau_max.
-
-    ``held``: the reduced velocities (nv,) whose acceleration the limits fix; their rows of
-    Mbar^-1 join the task rows with weight ``held_weight``, so that the limits keep priority.
-    """
-    if np.all(np.abs(tau_star) <= tau_max):
-        return tau_star, 0
-    Minv = np.linalg.inv(Mbar)
-    A = J @ Minv
-    H = A.T @ A
-    if held is not None and np.any(held):
-        B = Minv[held]
-        H += held_weight * (B.T @ B)
-    H += (mu * np.trace(H) / np.trace(Minv)) * Minv
-    H = 0.5 * (H + H.T)
-    return box_qp(H, tau_star, -tau_max, tau_max)
