@@ -25,7 +25,7 @@ except ImportError as exc:  # pragma: no cover
     raise DependencyError("the compiled path needs numba: pip install 'mobman-pin[fast]' (or pip install numba)") from exc
 
 from .closed_form import _generated as gen
-from .kernels import spd_solve
+from .kernels import dls_solve, spd_solve
 from .params import PARAM_INDEX
 
 _M_W = PARAM_INDEX["m_w"]
@@ -159,42 +159,6 @@ def kinematics(q, v, p, L):
 
 
 @_jit
-def _jacobi_svd(J):
-    """One-sided Jacobi (Hestenes) SVD of a small square J.
-
-    Returns (A, V) with J V = A, the columns of A orthogonal (A_i = sigma_i u_i). Accurate to
-    rounding, also for small singular values.
-    """
-    n = J.shape[0]
-    A = J.copy()
-    V = np.eye(n)
-    for _ in range(60):
-        rotated = False
-        for i in range(n - 1):
-            for j in range(i + 1, n):
-                alpha = beta = gamma = 0.0
-                for k in range(n):
-                    alpha += A[k, i] * A[k, i]
-                    beta += A[k, j] * A[k, j]
-                    gamma += A[k, i] * A[k, j]
-                if gamma == 0.0 or abs(gamma) <= 1e-16 * np.sqrt(alpha * beta):
-                    continue
-                rotated = True
-                zeta = (beta - alpha) / (2.0 * gamma)
-                t = (1.0 if zeta >= 0.0 else -1.0) / (abs(zeta) + np.sqrt(1.0 + zeta * zeta))
-                cs = 1.0 / np.sqrt(1.0 + t * t)
-                sn = cs * t
-                for k in range(n):
-                    ai, aj = A[k, i], A[k, j]
-                    A[k, i], A[k, j] = cs * ai - sn * aj, sn * ai + cs * aj
-                    vi, vj = V[k, i], V[k, j]
-                    V[k, i], V[k, j] = cs * vi - sn * vj, sn * vi + cs * vj
-        if not rotated:
-            break
-    return A, V
-
-
-@_jit
 def torque_law(q, v, gamma, F_extra, X_d, kp, kv, epsilon, lambda_max, L, p, with_gravity):
     """tau = Mbar J#(F_art - Jdot v) + Vbar + Gbar + gamma (see planning/control.py).
 
@@ -207,23 +171,13 @@ def torque_law(q, v, gamma, F_extra, X_d, kp, kv, epsilon, lambda_max, L, p, wit
     F = -kp * (X - X_d) - kv * Xdot + F_extra
     b = F - Jdot @ v
     scale = np.ones(5)
-    scale[0] = scale[1] = 1.0 / p[0]
-    A, V = _jacobi_svd(J * scale)  # columns scaled: wheels as rim speed; A = U diag(sigma)
-    sigma2 = np.empty(5)
-    for i in range(5):
-        sigma2[i] = A[0, i] ** 2 + A[1, i] ** 2 + A[2, i] ** 2 + A[3, i] ** 2 + A[4, i] ** 2
-    smin = np.sqrt(sigma2.min())
-    lam2 = 0.0
-    if smin < epsilon:
-        lam2 = lambda_max * lambda_max * (1.0 - (smin / epsilon) ** 2)
-    # J# b = V diag(sigma / (sigma^2 + lambda^2)) U^T b, with U_i sigma_i = A_i
-    y = (A.T @ b) / (sigma2 + lam2)
-    vdot = scale * (V @ y)
+    scale[0] = scale[1] = 1.0 / p[0]  # columns scaled: wheels as rim speed
+    vdot, smin, lam = dls_solve(J, b, scale, epsilon, lambda_max)
     Mbar, Vbar, Gbar = reduced(q, v, p)
     tau = Mbar @ vdot + Vbar + gamma
     if with_gravity:
         tau = tau + Gbar
-    return tau, X, Xdot, smin, np.sqrt(lam2)
+    return tau, X, Xdot, smin, lam
 
 
 @_jit

@@ -24,11 +24,16 @@ try:  # numba is optional: without it the same functions run as Python
 
     #: compile with numba (cached on disk) when it is installed; the function itself otherwise
     jit = _nb.njit(cache=True)
+    #: as ``jit``, and inlined into its compiled callers (numba IR): no call, no reference counting of the
+    #: array arguments (an atomic increment and decrement each, which dominate a small kernel's cost)
+    jit_inline = _nb.njit(cache=True, inline="always")
     COMPILED = True
 except ImportError:  # pragma: no cover
 
     def jit(f):  # noqa: D103
         return f
+
+    jit_inline = jit
 
     COMPILED = False
 
@@ -157,4 +162,114 @@ def spd_solve(A: np.ndarray, b: np.ndarray) -> np.ndarray:
     return x
 
 
-__all__ = ["COMPILED", "base_columns", "jit", "layout", "model_inputs", "reduced_solve", "spd_solve"]
+def _jacobi_svd_from(J: np.ndarray, V0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`jacobi_svd` started from the orthogonal V0 (n, n), a warm start.
+
+    A = J V0 is nearly orthogonal when V0 is the last step's V, and one or two sweeps finish it
+    (0.39 us against 1.8 us cold for the paper's 5 x 5 J); the result is an SVD to rounding either way.
+    """
+    m, n = J.shape
+    A = np.zeros((m, n))
+    for r in range(m):
+        for c in range(n):
+            t = 0.0
+            for k in range(n):
+                t += J[r, k] * V0[k, c]
+            A[r, c] = t
+    V = V0.copy()
+    for _ in range(60):
+        rotated = False
+        for i in range(n - 1):
+            for j in range(i + 1, n):
+                alpha = beta = gamma = 0.0
+                for k in range(m):
+                    alpha += A[k, i] * A[k, i]
+                    beta += A[k, j] * A[k, j]
+                    gamma += A[k, i] * A[k, j]
+                if gamma == 0.0 or abs(gamma) <= 1e-16 * math.sqrt(alpha * beta):
+                    continue
+                rotated = True
+                zeta = (beta - alpha) / (2.0 * gamma)
+                t = (1.0 if zeta >= 0.0 else -1.0) / (abs(zeta) + math.sqrt(1.0 + zeta * zeta))
+                cs = 1.0 / math.sqrt(1.0 + t * t)
+                sn = cs * t
+                for k in range(m):
+                    ai, aj = A[k, i], A[k, j]
+                    A[k, i], A[k, j] = cs * ai - sn * aj, sn * ai + cs * aj
+                for k in range(n):
+                    vi, vj = V[k, i], V[k, j]
+                    V[k, i], V[k, j] = cs * vi - sn * vj, sn * vi + cs * vj
+        if not rotated:
+            break
+    return A, V
+
+
+jacobi_svd_from = jit(_jacobi_svd_from)
+
+
+def _jacobi_svd(J: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """One-sided Jacobi (Hestenes) SVD of J (m, n), n <= m: (A, V) with J V = A, A's columns orthogonal.
+
+    A_i = sigma_i u_i. Accurate to rounding, also for small singular values.
+    """
+    return jacobi_svd_from(J, np.eye(J.shape[1]))
+
+
+jacobi_svd = jit(_jacobi_svd)
+
+
+def _dls_solve_from(
+    J: np.ndarray, b: np.ndarray, scale: np.ndarray, epsilon: float, lambda_max: float, V0: np.ndarray
+) -> tuple[np.ndarray, float, float]:
+    """:func:`dls_solve` with the SVD warm-started from V0 (n, n), which receives the new V."""
+    m, n = J.shape
+    Js = np.empty((m, n))
+    for r in range(m):
+        for c in range(n):
+            Js[r, c] = J[r, c] * scale[c]
+    A, V = jacobi_svd_from(Js, V0)
+    V0[:, :] = V
+    s2min = np.inf
+    sigma2 = np.empty(n)
+    for c in range(n):
+        t = 0.0
+        for r in range(m):
+            t += A[r, c] * A[r, c]
+        sigma2[c] = t
+        if t < s2min:
+            s2min = t
+    smin = math.sqrt(s2min) if n > 0 else 0.0
+    lam2 = 0.0
+    if smin < epsilon:
+        lam2 = lambda_max * lambda_max * (1.0 - (smin / epsilon) ** 2)
+    y = np.empty(n)
+    for c in range(n):
+        t = 0.0
+        for r in range(m):
+            t += A[r, c] * b[r]
+        y[c] = t / (sigma2[c] + lam2)
+    x = np.empty(n)
+    for r in range(n):
+        t = 0.0
+        for c in range(n):
+            t += V[r, c] * y[c]
+        x[r] = scale[r] * t
+    return x, smin, math.sqrt(lam2)
+
+
+dls_solve_from = jit(_dls_solve_from)
+
+
+def _dls_solve(J: np.ndarray, b: np.ndarray, scale: np.ndarray, epsilon: float, lambda_max: float) -> tuple[np.ndarray, float, float]:
+    """x = J# b with J (m, n), n <= m, its columns scaled by ``scale``: (x, sigma_min, lambda).
+
+    :class:`mobman_pin.planning.control.DampedInverse` (Nakamura's schedule) by the Jacobi SVD:
+    J# b = V diag(1 / (sigma^2 + lambda^2)) A^T b with Js V = A.
+    """
+    return dls_solve_from(J, b, scale, epsilon, lambda_max, np.eye(J.shape[1]))
+
+
+dls_solve = jit(_dls_solve)
+
+
+__all__ = ["COMPILED", "jit_inline", "dls_solve", "dls_solve_from", "jacobi_svd", "jacobi_svd_from", "base_columns", "jit", "layout", "model_inputs", "reduced_solve", "spd_solve"]

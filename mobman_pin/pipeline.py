@@ -101,12 +101,10 @@ def compiled_unsupported(robot: MobileManipulator, scenario: Scenario) -> str | 
         return f"the compiled engine has the paper robot's closed forms only (this robot is {robot.name!r})"
     if tuple(scenario.tasks) != tuple(PAPER_TASKS) or scenario.X_goal is not None:
         return "the compiled engine runs the paper's tasks only"
-    if scenario.limits:
-        return "the compiled engine runs the unlimited law only (pass --no-limits, or limits = false)"
-    if scenario.escape != "none":
-        return "the compiled engine runs the plain field only (pass --escape none)"
     if scenario.repulsion == "inertial":
         return "the compiled engine has the whole-body and paper repulsions only"
+    if scenario.escape == "circulation":
+        return "the compiled engine has the detour and no escape (pass --escape detour or none)"
     return None
 
 
@@ -175,8 +173,9 @@ def run_scenario(
     """Simulate ``scenario``; a run that diverges, collides or stalls keeps its partial result.
 
     ``engine``: ``"pinocchio"`` (the reference: Pinocchio calls from Python; any robot and law),
-    ``"compiled"`` (the closed forms compiled with numba; the paper robot with the paper's tasks
-    and the unlimited plain field) or ``"auto"`` (compiled where it can be).
+    ``"compiled"`` (the whole run in one numba loop, :mod:`mobman_pin.loop`: the paper robot with
+    the paper's tasks, limits on or off, the detour or no escape) or ``"auto"`` (compiled where it
+    can be).
 
     Raises:
         ScenarioError: bad input (a start in collision or outside the joint ranges, an engine that
@@ -186,26 +185,27 @@ def run_scenario(
         scenario = scenario.replace(repulsion=repulsion)
     robot = build_robot(scenario) if robot is None else robot
     engine = choose_engine(engine, robot, scenario)
-    if engine == "compiled":
-        from . import fast
-
-        controller = build_controller(robot, scenario, law, repulsion, compiled=True)
-        check_start(robot, scenario, controller)
-        stepper: PinocchioEngine = fast.CompiledEngine(robot)  # type: ignore[assignment]
-        # compile (or load from numba's cache) before the clock of the run starts
-        tau = controller(scenario.q_start, np.zeros(robot.nv)).tau
-        stepper.step(scenario.q_start, np.zeros(robot.nv), tau, scenario.dt)
-        stepper.energy(scenario.q_start, np.zeros(robot.nv))
-    else:
-        controller = build_controller(robot, scenario, law, repulsion)
-        check_start(robot, scenario, controller)
-        stepper = PinocchioEngine(robot)
+    controller = build_controller(robot, scenario, law, repulsion)
+    check_start(robot, scenario, controller)
+    names = [o.name for o in scenario.obstacles]
     try:
-        result = simulate(
-            robot, controller, scenario.q_start, None, scenario.duration, scenario.dt,
-            X_d=controller.attractive.X_d, stop=stop, obstacle_names=[o.name for o in scenario.obstacles],
-            progress=progress, engine=stepper, q_goal=scenario.q_goal,
-        )  # fmt: skip
+        if engine == "compiled":
+            from . import loop
+
+            why = loop.unsupported(controller)
+            if why is not None:
+                raise ScenarioError(f"engine 'compiled': {why}; use engine 'pinocchio' (any robot, any law)")
+            loop.warm_up(controller, scenario.dt)  # compile (or load numba's cache) before the run's clock starts
+            result = loop.simulate_compiled(
+                controller, scenario.q_start, duration=scenario.duration, dt=scenario.dt, stop=stop, obstacle_names=names,
+                progress=progress, q_goal=scenario.q_goal,
+            )  # fmt: skip
+        else:
+            result = simulate(
+                robot, controller, scenario.q_start, None, scenario.duration, scenario.dt,
+                X_d=controller.attractive.X_d, stop=stop, obstacle_names=names,
+                progress=progress, engine=PinocchioEngine(robot), q_goal=scenario.q_goal,
+            )  # fmt: skip
         error = None
     except SimulationError as exc:
         result, error = exc.result, exc

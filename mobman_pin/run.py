@@ -79,7 +79,7 @@ def _writable_dir(path: Path, option: str) -> None:
 def _compiled_is_cached() -> bool:
     """Whether numba has the compiled engine on disk already (the first run after an install compiles it)."""
     cache = Path(__file__).resolve().parent / "__pycache__"
-    return any(cache.glob("fast.torque_law-*.nbi")) and any(cache.glob("fast.rk4_step-*.nbi"))
+    return any(cache.glob("loop.run_chunk-*.nbi"))
 
 
 def parser() -> argparse.ArgumentParser:
@@ -103,7 +103,7 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--escape", choices=ESCAPES, default=None, help="local-minimum escape (default: the scenario's, detour)")
     p.add_argument(
         "--engine", choices=ENGINES, default="auto",
-        help="pinocchio (reference), compiled (numba closed forms) or auto (compiled where it can be; default)",
+        help="pinocchio (reference), compiled (the whole run in one numba loop) or auto (compiled where it can be; default)",
     )  # fmt: skip
     p.add_argument("--out", type=Path, default=Path("out"), help="output directory (default out/)")
     p.add_argument("--quiet", action="store_true", help="no progress bar (none either when the output is not a terminal)")

@@ -27,6 +27,7 @@ from .exceptions import (
     MobmanError,
     SimulationError,
 )
+from .kernels import jit
 from .model import MobileManipulator
 from .planning.control import ControlOutput
 
@@ -59,6 +60,97 @@ class StopCriteria:
     min_progress: float = 5e-3
     max_speed: float = 1e4
     max_torque: float = 1e7
+
+
+#: what :func:`stop_check` returns
+RUNNING, CONVERGED, NONFINITE_STATE, COLLISION, NONFINITE_TORQUE, BLOWUP, AT_REST, NO_PROGRESS = range(8)
+#: the slots of the checks' counters (:func:`stop_check`)
+AT_GOAL, AT_REST_STEPS, BEST_ERR, BEST_K = range(4)
+
+
+def criteria_vector(stop: StopCriteria, dt: float) -> np.ndarray:
+    """The criteria as :func:`stop_check` reads them, steps counted at ``dt`` [s]."""
+    return np.array([
+        stop.goal_tolerance, stop.speed_tolerance, max(1, int(round(stop.settle_time / dt))), max(1, int(round(stop.stall_time / dt))),
+        max(1, int(round(stop.progress_window / dt))), stop.min_progress, stop.max_speed, stop.max_torque,
+    ], dtype=float)  # fmt: skip
+
+
+def new_counters() -> np.ndarray:
+    """The checks' counters at the start of a run."""
+    c = np.zeros(4)
+    c[BEST_ERR] = np.inf
+    return c
+
+
+def _stop_check(
+    k: int, state_finite: bool, v_max: float, tau_max: float, min_clear: float, err: float, speed: float, has_goal: bool,
+    counters: np.ndarray, crit: np.ndarray,
+) -> int:  # fmt: skip
+    """Whether the run ends at step k, and why (RUNNING ... NO_PROGRESS); updates ``counters``.
+
+    The one definition of the stop rules of :class:`StopCriteria`, in this order: a non-finite
+    state, a collision (``min_clear`` <= 0), a non-finite or blown-up torque or speed, then,
+    with a goal, convergence, rest far from the goal, and no progress. ``err`` = |X - X_d| and
+    ``speed`` = |X'| are read only with a goal.
+    """
+    if not state_finite:
+        return NONFINITE_STATE
+    if min_clear <= 0.0:
+        return COLLISION
+    if not math.isfinite(tau_max):
+        return NONFINITE_TORQUE
+    if v_max > crit[6] or tau_max > crit[7]:
+        return BLOWUP
+    if not has_goal:
+        return RUNNING
+    tol, speed_tol = crit[0], crit[1]
+    counters[AT_GOAL] = counters[AT_GOAL] + 1.0 if (err < tol and speed < speed_tol) else 0.0
+    counters[AT_REST_STEPS] = counters[AT_REST_STEPS] + 1.0 if (err >= tol and speed < speed_tol and k > 0) else 0.0
+    best = counters[BEST_ERR]
+    if err < best - min(crit[5], 0.1 * best):
+        counters[BEST_ERR], counters[BEST_K] = err, float(k)
+    if counters[AT_GOAL] >= crit[2]:
+        return CONVERGED
+    if counters[AT_REST_STEPS] >= crit[3]:
+        return AT_REST
+    if err >= tol and k - counters[BEST_K] >= crit[4]:
+        return NO_PROGRESS
+    return RUNNING
+
+
+stop_check = jit(_stop_check)
+
+
+def stop_message(code: int, t: float, stop: StopCriteria, err: float, counters: np.ndarray, clear: np.ndarray,
+                 obstacle_names: Sequence[str], v_max: float, tau_max: float) -> tuple[str, type[MobmanError] | None, str]:  # fmt: skip
+    """(status, the exception to raise or None, message) of a run that ended with ``code`` at time t [s]."""
+    if code == NONFINITE_STATE:
+        return "diverged", DivergenceError, f"non-finite state at t = {t:.3f} s"
+    if code == COLLISION:
+        i = int(np.argmin(clear))
+        return "collision", CollisionError, f"collision with obstacle {obstacle_names[i]!r} at t = {t:.3f} s (clearance {clear[i]:.3g} m)"
+    if code == NONFINITE_TORQUE:
+        return "diverged", DivergenceError, f"non-finite torque at t = {t:.3f} s"
+    if code == BLOWUP:
+        return "diverged", DivergenceError, (
+            f"blow-up at t = {t:.3f} s: max |v| = {v_max:.3g} rad/s (limit {stop.max_speed:g}), "
+            f"max |tau| = {tau_max:.3g} N m (limit {stop.max_torque:g})"
+        )
+    if code == CONVERGED:
+        return "converged", None, f"converged at t = {t:.3f} s, |X - X_d| = {err:.2e} m"
+    if code == AT_REST:
+        return "local minimum", LocalMinimumError, (
+            f"local minimum: at rest (|Xdot| < {stop.speed_tolerance:g} m/s for {stop.stall_time:g} s) "
+            f"at t = {t:.3f} s, {err:.3f} m from the goal"
+        )
+    if code == NO_PROGRESS:
+        best = counters[BEST_ERR]
+        return "local minimum", LocalMinimumError, (
+            f"local minimum: no progress (|X - X_d| not below {best - min(stop.min_progress, 0.1 * best):.3f} m "
+            f"for {stop.progress_window:g} s) at t = {t:.3f} s, {err:.3f} m from the goal"
+        )
+    return "finished", None, ""
 
 
 @dataclass(frozen=True)
@@ -287,11 +379,7 @@ def simulate(
         "tau_request": np.empty((n_steps + 1, robot.nv)),
     }  # fmt: skip
     has_request = False
-    settle_steps = max(1, int(round(stop.settle_time / dt)))
-    stall_steps = max(1, int(round(stop.stall_time / dt)))
-    window_steps = max(1, int(round(stop.progress_window / dt)))
-    at_goal = at_rest = 0
-    best_err, best_k = np.inf, 0
+    crit, counters = criteria_vector(stop, dt), new_counters()
     error: type[MobmanError] | None = None
     status, message = "finished", f"ran the full {duration:g} s"
     zero = np.zeros(robot.nv)
@@ -315,44 +403,18 @@ def simulate(
         rec["energy_balance"][k] = rec["energy"][k] - rec["energy"][0] - work
         if progress is not None and k % 100 == 0:
             progress(k)
-        # --- checks on the recorded state
+        # --- checks on the recorded state (stop_check: the rules written once, for the compiled run too)
         v_max, tau_max = float(np.abs(v).max()), float(np.abs(tau).max())
-        if not (math.isfinite(float(q.sum())) and math.isfinite(v_max)):
-            status, message, error = "diverged", f"non-finite state at t = {k * dt:.3f} s", DivergenceError
-        elif n_obs and np.min(clear) <= 0.0:
-            i = int(np.argmin(clear))
-            status, error = "collision", CollisionError
-            message = f"collision with obstacle {obstacle_names[i]!r} at t = {k * dt:.3f} s (clearance {clear[i]:.3g} m)"
-        elif not math.isfinite(tau_max):
-            status, message, error = "diverged", f"non-finite torque at t = {k * dt:.3f} s", DivergenceError
-        elif v_max > stop.max_speed or tau_max > stop.max_torque:
-            status, error = "diverged", DivergenceError
-            message = (
-                f"blow-up at t = {k * dt:.3f} s: max |v| = {v_max:.3g} rad/s (limit {stop.max_speed:g}), "
-                f"max |tau| = {tau_max:.3g} N m (limit {stop.max_torque:g})"
-            )
-        elif goal is not None:
+        err = speed = 0.0
+        if goal is not None:
             e = task_error(X, goal)
             err, speed = math.sqrt(float(e @ e)), math.sqrt(float(Xdot @ Xdot))
+        finite = math.isfinite(float(q.sum())) and math.isfinite(v_max)
+        code = stop_check(k, finite, v_max, tau_max, float(np.min(clear)) if n_obs else np.inf, err, speed, goal is not None, counters, crit)
+        if goal is not None and code not in (NONFINITE_STATE, COLLISION, NONFINITE_TORQUE, BLOWUP):
             rec["task_error"][k] = err
-            at_goal = at_goal + 1 if (err < stop.goal_tolerance and speed < stop.speed_tolerance) else 0
-            at_rest = at_rest + 1 if (err >= stop.goal_tolerance and speed < stop.speed_tolerance and k > 0) else 0
-            if err < best_err - min(stop.min_progress, 0.1 * best_err):
-                best_err, best_k = err, k
-            if at_goal >= settle_steps:
-                status, message = "converged", f"converged at t = {k * dt:.3f} s, |X - X_d| = {err:.2e} m"
-            elif at_rest >= stall_steps:
-                status, error = "local minimum", LocalMinimumError
-                message = (
-                    f"local minimum: at rest (|Xdot| < {stop.speed_tolerance:g} m/s for {stop.stall_time:g} s) "
-                    f"at t = {k * dt:.3f} s, {err:.3f} m from the goal"
-                )
-            elif err >= stop.goal_tolerance and k - best_k >= window_steps:
-                status, error = "local minimum", LocalMinimumError
-                message = (
-                    f"local minimum: no progress (|X - X_d| not below {best_err - min(stop.min_progress, 0.1 * best_err):.3f} m "
-                    f"for {stop.progress_window:g} s) at t = {k * dt:.3f} s, {err:.3f} m from the goal"
-                )
+        if code != RUNNING:
+            status, error, message = stop_message(code, k * dt, stop, err, counters, clear, obstacle_names, v_max, tau_max)
         if status != "finished" or k == n_steps:
             break
         q_next, v, v_int = engine.step(q, v, tau, dt)
@@ -364,7 +426,7 @@ def simulate(
     if not has_request:
         rec["tau_request"] = None  # type: ignore[assignment]
     if status == "local minimum":
-        message += _saturation_note(robot, rec["tau"][max(0, k - 100) : k + 1])
+        message += saturation_note(robot, rec["tau"][max(0, k - 100) : k + 1])
     result = SimulationResult(
         **{name: (a[: k + 1] if a is not None else None) for name, a in rec.items()},
         status=status, message=message, obstacle_names=tuple(obstacle_names), wall_time=wall, X_d=goal,
@@ -377,7 +439,7 @@ def simulate(
     return result
 
 
-def _saturation_note(robot: MobileManipulator, tau: np.ndarray) -> str:
+def saturation_note(robot: MobileManipulator, tau: np.ndarray) -> str:
     """'; saturated: NAME (LIMIT N m), ...' for the joints at their effort limit over the last steps, or ''."""
     names = (*robot.wheel_joints, *robot.joint_names)
     lim = robot.effort_limit

@@ -98,9 +98,12 @@ def test_compiled_run_with_obstacles_same_outcome(robot):
 
 
 def test_compiled_rollout_is_the_stepwise_run(robot):
-    """The whole obstacle-free loop in numba equals the compiled engine driven from Python."""
+    """The whole obstacle-free loop in numba equals the compiled engine driven from Python (step by step)."""
+    from mobman_pin.simulation import simulate
+
     sc = paper_scenario().replace(**PAPER_LAW).replace(obstacles=(), duration=2.0)
-    ref = run_scenario(sc, robot=robot, engine="compiled").result
+    controller = build_controller(robot, sc, compiled=True)
+    ref = simulate(robot, controller, sc.q_start, None, sc.duration, sc.dt, X_d=controller.attractive.X_d, engine=fast.CompiledEngine(robot))
     att = build_controller(robot, sc).attractive
     q, v, tau, X, Xdot, smin, energy = fast.rollout(
         sc.q_start, np.zeros(5), len(ref.t) - 1, sc.dt, att.X_d, att.kp, att.kv, 0.03, 0.03, robot.look_ahead,

@@ -59,7 +59,7 @@ def test_paper_run_converges_within_its_limits(runs, name):
     assert s["status"] == "converged", s["message"]
     _within_limits(s)
     assert min(s["min_clearance"].values()) > 0.2  # past the pillar and the ball, which stay where they are
-    assert s["engine_name"] == "pinocchio"  # the compiled engine has the unlimited plain law only
+    assert s["engine_name"] == "compiled"  # the default law runs in the compiled loop (mobman_pin.loop)
 
 
 def test_unlimited_plain_law_is_todays_paper_run(runs):
@@ -120,13 +120,13 @@ def test_start_outside_a_joint_range_is_refused(robot):
 
 def test_compiled_engine_says_why_it_cannot(robot):
     with pytest.raises(ScenarioError) as err:
-        choose_engine("compiled", robot, paper_scenario())
+        choose_engine("compiled", robot, paper_scenario().replace(escape="circulation"))
     assert str(err.value) == (
-        "engine 'compiled': the compiled engine runs the unlimited law only (pass --no-limits, or limits = false); "
+        "engine 'compiled': the compiled engine has the detour and no escape (pass --escape detour or none); "
         "use engine 'pinocchio' (any robot, any law)"
     )
-    assert choose_engine("auto", robot, paper_scenario()) == "pinocchio"
-    assert choose_engine("auto", robot, paper_scenario().replace(limits=False, escape="none")) == "compiled"
+    assert choose_engine("auto", robot, paper_scenario().replace(escape="circulation")) == "pinocchio"
+    assert choose_engine("auto", robot, paper_scenario()) == "compiled"
 
 
 def test_compiled_engine_refuses_other_robots():

@@ -24,7 +24,7 @@ import math
 import numpy as np
 
 from ..kernels import COMPILED as COMPILED  # re-exported: whether these functions are compiled
-from ..kernels import jit
+from ..kernels import jit, jit_inline
 
 SPHERE, BOX, CYLINDER, TRIANGLE = 0, 1, 2, 3
 
@@ -32,6 +32,9 @@ SPHERE, BOX, CYLINDER, TRIANGLE = 0, 1, 2, 3
 #: (|v| - gap / |v| is a lower bound), 1e-11 m at 1 m
 GJK_TOLERANCE = 1e-11
 GJK_MAX_ITERATIONS = 200
+#: a distance below this reads as contact [m]: from a warm start into an overlap, GJK's v shrinks toward the
+#: origin and can stop a few 1e-14 m short of it (seen at the first step of a collision)
+CONTACT_DISTANCE = 1e-11
 
 
 def _support(kind: int, size: np.ndarray, R: np.ndarray, t: np.ndarray, dx: float, dy: float, dz: float, out: np.ndarray) -> None:
@@ -62,14 +65,14 @@ def _support(kind: int, size: np.ndarray, R: np.ndarray, t: np.ndarray, dx: floa
         out[i] = R[i, 0] * px + R[i, 1] * py + R[i, 2] * pz + t[i]
 
 
-support = jit(_support)
+support = jit_inline(_support)
 
 
 def _dot(a: np.ndarray, b: np.ndarray) -> float:
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
-dot = jit(_dot)
+dot = jit_inline(_dot)
 
 
 def _closest_segment(W: np.ndarray, i: int, j: int, lam: np.ndarray) -> None:
@@ -81,7 +84,7 @@ def _closest_segment(W: np.ndarray, i: int, j: int, lam: np.ndarray) -> None:
     lam[0], lam[1] = 1.0 - t, t
 
 
-closest_segment = jit(_closest_segment)
+closest_segment = jit_inline(_closest_segment)
 
 
 def _closest_triangle(W: np.ndarray, i: int, j: int, k: int, lam: np.ndarray) -> None:
@@ -126,7 +129,7 @@ def _closest_triangle(W: np.ndarray, i: int, j: int, k: int, lam: np.ndarray) ->
     lam[0], lam[1], lam[2] = 1.0 - v - w, v, w
 
 
-closest_triangle = jit(_closest_triangle)
+closest_triangle = jit_inline(_closest_triangle)
 
 #: the tetrahedron's faces (i, j, k) and the vertex o opposite each
 _FACES = np.array([[0, 1, 2, 3], [0, 1, 3, 2], [0, 2, 3, 1], [1, 2, 3, 0]])
@@ -184,7 +187,7 @@ def _reduce(W: np.ndarray, A: np.ndarray, B: np.ndarray, n: int, v: np.ndarray, 
     return m
 
 
-reduce_simplex = jit(_reduce)
+reduce_simplex = jit_inline(_reduce)
 
 
 def _workspace() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -195,20 +198,27 @@ def _workspace() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
 workspace = jit(_workspace)
 
 
-def _distance_into(
+def _distance_from(
     kind_a: int, size_a: np.ndarray, R_a: np.ndarray, t_a: np.ndarray,
     kind_b: int, size_b: np.ndarray, R_b: np.ndarray, t_b: np.ndarray,
     ws: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray], pa: np.ndarray, pb: np.ndarray,
+    gx: float, gy: float, gz: float,
 ) -> float:  # fmt: skip
-    """:func:`distance` without allocating: the closest points go into ``pa``, ``pb``; ``ws`` from :func:`workspace`."""
+    """:func:`distance_into` with a first search direction (gx, gy, gz) from a toward b (zero: the centres' offset).
+
+    A warm start: the last step's pb - pa makes GJK's first support points nearly the closest ones.
+    The result is the same to the tolerance; only the iterations differ.
+    """
     simplex, vectors, lam, fl = ws
     W, A, B, W0, A0, B0 = simplex[0], simplex[1], simplex[2], simplex[3], simplex[4], simplex[5]
     v, v0, a, b = vectors[0], vectors[1], vectors[2], vectors[3]
-    # start along the offset of the shapes' centres
-    for c in range(3):
-        ca = (R_a[0, c] + R_a[1, c] + R_a[2, c]) / 3.0 if kind_a == TRIANGLE else t_a[c]
-        cb = (R_b[0, c] + R_b[1, c] + R_b[2, c]) / 3.0 if kind_b == TRIANGLE else t_b[c]
-        v0[c] = cb - ca
+    v0[0], v0[1], v0[2] = gx, gy, gz
+    if gx == 0.0 and gy == 0.0 and gz == 0.0:
+        # start along the offset of the shapes' centres
+        for c in range(3):
+            ca = (R_a[0, c] + R_a[1, c] + R_a[2, c]) / 3.0 if kind_a == TRIANGLE else t_a[c]
+            cb = (R_b[0, c] + R_b[1, c] + R_b[2, c]) / 3.0 if kind_b == TRIANGLE else t_b[c]
+            v0[c] = cb - ca
     if v0[0] == 0.0 and v0[1] == 0.0 and v0[2] == 0.0:
         v0[0] = 1.0
     support(kind_a, size_a, R_a, t_a, v0[0], v0[1], v0[2], a)
@@ -279,7 +289,7 @@ def _distance_into(
     core = math.sqrt(dot(v, v))
     ra = size_a[0] if kind_a == SPHERE else 0.0
     rb = size_b[0] if kind_b == SPHERE else 0.0
-    if core <= ra + rb:
+    if core <= ra + rb + CONTACT_DISTANCE:
         return 0.0
     if ra > 0.0 or rb > 0.0:  # move the core points out to the spheres' surfaces
         for c in range(3):
@@ -287,6 +297,18 @@ def _distance_into(
             pa[c] += ra * u
             pb[c] -= rb * u
     return core - ra - rb
+
+
+distance_from = jit(_distance_from)
+
+
+def _distance_into(
+    kind_a: int, size_a: np.ndarray, R_a: np.ndarray, t_a: np.ndarray,
+    kind_b: int, size_b: np.ndarray, R_b: np.ndarray, t_b: np.ndarray,
+    ws: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray], pa: np.ndarray, pb: np.ndarray,
+) -> float:  # fmt: skip
+    """:func:`distance` without allocating: the closest points go into ``pa``, ``pb``; ``ws`` from :func:`workspace`."""
+    return distance_from(kind_a, size_a, R_a, t_a, kind_b, size_b, R_b, t_b, ws, pa, pb, 0.0, 0.0, 0.0)
 
 
 distance_into = jit(_distance_into)

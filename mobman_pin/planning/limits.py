@@ -196,7 +196,7 @@ def _limit_torque(
     return box_qp(H, tau_star, -tau_max, tau_max)
 
 
-_limit_torque_kernel = jit(_limit_torque)
+limit_torque_kernel = jit(_limit_torque)
 
 
 def limit_torque(
@@ -209,7 +209,7 @@ def limit_torque(
     Mbar^-1 join the task rows with weight ``held_weight``, so that the limits keep priority.
     """
     held_b = np.zeros(tau_star.shape[0], dtype=bool) if held is None else np.asarray(held, dtype=bool)
-    return _limit_torque_kernel(
+    return limit_torque_kernel(
         np.ascontiguousarray(tau_star, dtype=float), np.ascontiguousarray(Mbar, dtype=float), np.ascontiguousarray(J, dtype=float),
         np.ascontiguousarray(tau_max, dtype=float), float(mu), held_b, float(held_weight),
     )  # fmt: skip

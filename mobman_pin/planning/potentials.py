@@ -16,6 +16,19 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..exceptions import ScenarioError
+from ..kernels import jit
+
+
+def _firas_magnitude(rho: float, k0: float, rho0: float) -> float:
+    """|F_o| = k0 (1/rho - 1/rho0) / rho^2 for 0 < rho <= rho0, 0 beyond, inf at contact (eq. 14; the one definition)."""
+    if rho > rho0 or k0 == 0.0:
+        return 0.0
+    if rho <= 0.0:
+        return np.inf
+    return k0 * (1.0 / rho - 1.0 / rho0) / (rho * rho)
+
+
+firas_magnitude = jit(_firas_magnitude)
 
 
 def _check(name: str, value: float, allow_zero: bool = False) -> float:
@@ -82,11 +95,7 @@ class Firas:
 
     def magnitude(self, rho: float) -> float:
         """|F_o| = k0 (1/rho - 1/rho0) / rho^2 for 0 < rho <= rho0, else 0 (eq. 14)."""
-        if rho > self.rho0 or self.k0 == 0.0:
-            return 0.0
-        if rho <= 0.0:
-            return np.inf
-        return self.k0 * (1.0 / rho - 1.0 / self.rho0) / (rho * rho)
+        return _firas_magnitude(float(rho), self.k0, self.rho0)
 
     def force(self, rho: float, grad_rho: np.ndarray) -> np.ndarray:
         """F_o = k0 (1/rho - 1/rho0) / rho^2 grad rho (eq. 14): away from the obstacle."""

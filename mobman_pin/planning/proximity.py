@@ -65,6 +65,25 @@ def _primitive(geometry: coal.CollisionGeometry) -> tuple[int, np.ndarray] | Non
     return None
 
 
+class ShapeArrays(NamedTuple):
+    """The robot's links and the obstacles as :mod:`.gjk` shapes (:meth:`RobotProximity.shape_arrays`)."""
+
+    link_kind: np.ndarray  #: (nl,) gjk kinds
+    link_size: np.ndarray  #: (nl, 3)
+    link_radius: np.ndarray  #: (nl,) bounding sphere radius [m]
+    link_center: np.ndarray  #: (nl, 3) bounding sphere centre, in the geometry's frame [m]
+    obs_kind: np.ndarray  #: (no,)
+    obs_size: np.ndarray  #: (no, 3)
+    obs_R: np.ndarray  #: (no, 3, 3)
+    obs_t: np.ndarray  #: (no, 3) [m]
+    obs_center: np.ndarray  #: (no, 3) bounding sphere centre, world [m]
+    obs_radius: np.ndarray  #: (no,) [m]
+    tri_start: np.ndarray  #: (no + 1,) obstacle k's triangles are tris[tri_start[k]:tri_start[k + 1]]
+    tris: np.ndarray  #: (nt, 3, 3) world vertices (rows)
+    tri_center: np.ndarray  #: (nt, 3) [m]
+    tri_radius: np.ndarray  #: (nt,) [m]
+
+
 class RobotProximity:
     """Link-to-obstacle distances for one robot and a fixed set of obstacles.
 
@@ -84,7 +103,7 @@ class RobotProximity:
         self._link_radii = np.array([r for _, r in link_spheres])
         obs_spheres = [_bounding_sphere(o.geometry) for o in self.obstacles]
         self._obs_centers = np.array([o.transform.transform(c) for o, (c, _) in zip(self.obstacles, obs_spheres, strict=True)]).reshape(-1, 3)
-        self._obs_radii = np.array([r for _, r in obs_spheres])
+        self._obs_radii = np.array([r for _, r in obs_spheres]).reshape(-1)
         self._req = DISTANCE_REQUEST
         self._res = coal.DistanceResult()
         if backend not in BACKENDS:
@@ -127,6 +146,27 @@ class RobotProximity:
         radii = np.linalg.norm(tri - centers[:, None, :], axis=2).max(axis=1) if len(tri) else np.zeros(0)
         self._tri_arrays = (np.array(tri_start, dtype=np.int64), tri, centers, radii)
         return None
+
+    def compiled_unsupported(self) -> str | None:
+        """Why the compiled distances cannot hold these shapes (None: they can)."""
+        if not hasattr(self, "_obs_arrays"):
+            why = self._compiled_arrays()
+            if why is not None:
+                return why
+        return None
+
+    def shape_arrays(self) -> ShapeArrays:
+        """The links and obstacles as :mod:`.gjk` shapes, for compiled code.
+
+        Raises:
+            InputError: a shape gjk does not hold (:meth:`compiled_unsupported` says which).
+        """
+        why = self.compiled_unsupported()
+        if why is not None:
+            raise InputError(f"the compiled proximity cannot run here: {why}")
+        kinds, sizes, Rs, ts = self._obs_arrays
+        return ShapeArrays(self._link_kind, self._link_size, self._link_radii, self._link_centers, kinds, sizes, Rs, ts,
+                           self._obs_centers, self._obs_radii, *self._tri_arrays)  # fmt: skip
 
     def pairs(self, q: np.ndarray, update_kinematics: bool = True, cutoff: float = np.inf) -> list[Pair]:
         """The pairs at configuration q that are within ``cutoff`` [m] or closest to their obstacle.

@@ -18,6 +18,7 @@ takes the scenario's).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import NamedTuple
@@ -26,6 +27,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..exceptions import ScenarioError
+from ..kernels import jit
 from ..model import MobileManipulator
 
 
@@ -116,6 +118,8 @@ class ResolvedTasks:
             self.kv[sl] = kv if t.kv is None else _nonnegative(f"task {t.kind!r}: kv", t.kv)
             row += t.dim
         self.dim = row
+        #: the rows where each task starts, and the end: (n_tasks + 1,)
+        self.bounds = np.array([sl.start for sl in self.slices] + [row], dtype=np.int64)
         self.position_rows = np.concatenate([np.arange(sl.start, sl.stop) for t, sl in zip(self.tasks, self.slices, strict=True) if not isinstance(t, FrameOrientation)] or [np.zeros(0, int)])
         self.is_paper = tuple(type(t) for t in self.tasks) == (FramePosition, BasePoint) and self.frame_ids[0] == robot.ee_frame_id
 
@@ -171,18 +175,7 @@ class ResolvedTasks:
 
     def speed_limited_attraction(self, e: np.ndarray, Xdot: np.ndarray, speed: float) -> np.ndarray:
         """-kv (X' - X'_d) with X'_d = -(kp/kv) e capped at ``speed`` per task (rows with kv = 0: -kp e)."""
-        F = np.empty_like(e)
-        for sl in self.slices:
-            kp, kv = self.kp[sl], self.kv[sl]
-            if np.any(kv == 0.0):
-                F[sl] = -kp * e[sl] - kv * Xdot[sl]
-                continue
-            vd = -(kp / kv) * e[sl]
-            n = float(np.linalg.norm(vd))
-            if n > speed:
-                vd *= speed / n
-            F[sl] = -kv * (Xdot[sl] - vd)
-        return F
+        return speed_limited_attraction(e, Xdot, self.kp, self.kv, self.bounds, float(speed))
 
     def names(self) -> list[str]:
         """A label per row, e.g. ``A.x`` or ``arm_tool_link.rz`` or ``L.y``."""
@@ -192,6 +185,35 @@ class ResolvedTasks:
             axes = {"position": ("x", "y", "z"), "orientation": ("rx", "ry", "rz"), "base": ("x", "y")}[t.kind]
             out += [f"{'L' if t.kind == 'base' else frame}.{a}" for a in axes]
         return out
+
+
+def _speed_limited_attraction(e: np.ndarray, Xdot: np.ndarray, kp: np.ndarray, kv: np.ndarray, bounds: np.ndarray, speed: float) -> np.ndarray:
+    """:meth:`ResolvedTasks.speed_limited_attraction` on rows split at ``bounds`` (the one definition; numba-compatible)."""
+    F = np.empty(e.shape[0])
+    for t in range(bounds.shape[0] - 1):
+        a, b = bounds[t], bounds[t + 1]
+        damped = True
+        for r in range(a, b):
+            if kv[r] == 0.0:
+                damped = False
+        if not damped:
+            for r in range(a, b):
+                F[r] = -kp[r] * e[r] - kv[r] * Xdot[r]
+            continue
+        n2 = 0.0
+        for r in range(a, b):
+            vd = -(kp[r] / kv[r]) * e[r]
+            n2 += vd * vd
+        n = math.sqrt(n2)
+        for r in range(a, b):
+            vd = -(kp[r] / kv[r]) * e[r]
+            if n > speed:
+                vd *= speed / n
+            F[r] = -kv[r] * (Xdot[r] - vd)
+    return F
+
+
+speed_limited_attraction = jit(_speed_limited_attraction)
 
 
 def _skew(p: np.ndarray) -> np.ndarray:

@@ -1,0 +1,479 @@
+"""The whole run with obstacles in one compiled loop (numba): the paper robot's default path.
+
+Per step, inside numba: the link placements (:mod:`.planning.tree`), the
+link-obstacle pairs with temporal coherence (:mod:`.planning.pairs`, GJK of
+:mod:`.planning.gjk`), the repulsion (whole-body or the paper's), the
+detour's state machine (:mod:`.planning.escape`), the torque law with the
+joint holds and the torque QP (:mod:`.planning.limits`), the stop rules
+(:func:`mobman_pin.simulation.stop_check`), the recording and the RK4 step of
+the closed forms (:mod:`.fast`). Each of these is the same function the
+Python path (:class:`~mobman_pin.planning.control.PotentialFieldController`
+with :func:`mobman_pin.simulation.simulate`) calls, compiled here; the two
+are held equal per query and over the paper run (``tests/test_loop.py``).
+
+Python builds the arrays once (:func:`pack`) and reads the records back. The
+loop runs in chunks of simulated time so that the progress bar moves and
+Ctrl-C is heard; a run that ends early keeps every row computed.
+
+It runs the paper robot (its closed forms) with the paper's tasks, the
+corrected or printed law, whole-body or paper repulsion, limits on or off,
+and escape ``"detour"`` or ``"none"``; :func:`unsupported` says why not
+otherwise (then :mod:`.pipeline` takes the Pinocchio path).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Sequence
+from typing import NamedTuple
+
+import numpy as np
+
+from . import fast
+from ._validation import as_positive, as_vector
+from .exceptions import InputError, SimulationError
+from .kernels import dls_solve, dls_solve_from, spd_solve
+from .planning import escape, gjk, pairs, tree
+from .planning.control import PotentialFieldController
+from .planning.limits import joint_holds, limit_torque_kernel
+from .planning.potentials import firas_magnitude
+from .planning.proximity import ShapeArrays
+from .planning.tasks import speed_limited_attraction
+from .simulation import (
+    BLOWUP,
+    COLLISION,
+    NONFINITE_STATE,
+    NONFINITE_TORQUE,
+    RUNNING,
+    SimulationResult,
+    StopCriteria,
+    criteria_vector,
+    new_counters,
+    saturation_note,
+    stop_check,
+    stop_message,
+)  # fmt: skip
+
+nb = fast.nb
+
+# slots of the law's constants (pack(...).c)
+(C_EPS, C_LMAX, C_K0, C_RHO0, C_PAPER, C_CORRECTED, C_LIMITED, C_TASK_SPEED, C_BRAKE, C_SPEED_FRACTION, C_BUFFER,
+ C_DAMPING, C_MU, C_DETOUR, C_DT, C_STEP, C_STALL, C_MIN_PROGRESS, C_TIMEOUT, C_BASE_RADIUS, C_L) = range(21)  # fmt: skip
+N_CONSTANTS = 21
+
+
+class Packed(NamedTuple):
+    """Everything the loop reads, built once by :func:`pack` (shapes: nl links, no obstacles)."""
+
+    p: np.ndarray  #: the paper robot's parameters (PARAM_INDEX order)
+    c: np.ndarray  #: the law's constants (the C_* slots)
+    X_d: np.ndarray  #: (5,) the goal output
+    kp: np.ndarray  #: (5,) per row [1/s^2]
+    kv: np.ndarray  #: (5,) per row [1/s]
+    bounds: np.ndarray  #: the task rows' bounds (tasks.bounds)
+    effort: np.ndarray  #: (5,) [N m]
+    lower: np.ndarray  #: (3,) the joints' ranges [rad]
+    upper: np.ndarray
+    speed: np.ndarray  #: (3,) the joints' speed limits [rad/s]
+    tree: tree.Tree
+    shapes: ShapeArrays  #: the links and obstacles as gjk shapes
+    reach: np.ndarray  #: (nl,) each link shape's reach [m] (pairs.shape_reach)
+
+
+def unsupported(controller: PotentialFieldController) -> str | None:
+    """Why the compiled loop cannot run this controller's law (None: it can)."""
+    robot = controller.robot
+    if robot.params is None:
+        return f"the compiled engine has the paper robot's closed forms only (this robot is {robot.name!r})"
+    if not controller.tasks.is_paper:
+        return "the compiled engine runs the paper's tasks only"
+    if controller.repulsion_mode == "inertial":
+        return "the compiled engine has the whole-body and paper repulsions only"
+    if controller.escape == "circulation":
+        return "the compiled engine has the detour and no escape (pass --escape detour or none)"
+    if controller.obstacles:
+        return controller.proximity.compiled_unsupported()
+    return None
+
+
+def pack(controller: PotentialFieldController, dt: float) -> Packed:
+    """The arrays of ``controller``'s law for the loop.
+
+    Raises:
+        InputError: what the loop cannot run (:func:`unsupported`).
+    """
+    why = unsupported(controller)
+    if why is not None:
+        raise InputError(why)
+    robot = controller.robot
+    assert robot.params is not None  # unsupported() said so
+    lim = controller.limits
+    c = np.zeros(N_CONSTANTS)
+    c[C_EPS], c[C_LMAX] = controller.inverse.epsilon, controller.inverse.lambda_max
+    c[C_K0], c[C_RHO0] = controller.firas.k0, controller.firas.rho0
+    c[C_PAPER] = controller.repulsion_mode == "paper"
+    c[C_CORRECTED] = controller.law == "corrected"
+    c[C_LIMITED] = lim is not None
+    if lim is not None:
+        c[C_TASK_SPEED], c[C_BRAKE], c[C_SPEED_FRACTION] = lim.task_speed, lim.brake, lim.speed_fraction
+        c[C_BUFFER], c[C_DAMPING], c[C_MU] = lim.buffer, lim.damping, lim.mu
+    d = controller.detour
+    c[C_DETOUR] = d is not None
+    c[C_DT] = dt
+    if d is not None:
+        c[C_STEP], c[C_STALL], c[C_MIN_PROGRESS], c[C_TIMEOUT] = d.step, d.stall_time, d.min_progress, d.timeout
+    c[C_BASE_RADIUS], c[C_L] = controller.base_radius, robot.look_ahead
+    shapes = controller.proximity.shape_arrays()
+    reach = np.array([pairs.shape_reach(k, s) for k, s in zip(shapes.link_kind, shapes.link_size, strict=True)])
+    return Packed(
+        np.asarray(robot.params.as_tuple(), dtype=float), c, controller.attractive.X_d.astype(float), controller.tasks.kp.copy(),
+        controller.tasks.kv.copy(), controller.tasks.bounds, robot.effort_limit.astype(float), robot.joint_lower.astype(float),
+        robot.joint_upper.astype(float), robot.velocity_limit.astype(float), tree.pack_tree(robot), shapes, reach,
+    )  # fmt: skip
+
+
+@fast._jit
+def repulsion(q, X, n_pairs, index, dist, points, geom_joint, T_parent, T_kind, T_axis, T_v, oR, ot, drive,
+              obs_kind, obs_size, obs_R, obs_t, tri_start, tris, tri_center, tri_radius, ws, scratch, c,
+              gamma, F_extra, base_obs, base_normal, base_dist):  # fmt: skip
+    """Gamma_rep (nv,) and F on X (5,) of :meth:`PotentialFieldController.repulsion`; returns the base pairs' count.
+
+    The base pairs (the detour's input): per obstacle, the nearest pair of a base link within rho0.
+    """
+    gamma[:] = 0.0
+    F_extra[:] = 0.0
+    k0, rho0 = c[C_K0], c[C_RHO0]
+    n_base = 0
+    for j in range(n_pairs):
+        d = dist[j]
+        if not (0.0 < d < rho0):
+            continue
+        link = index[j, 1]
+        joint = geom_joint[link]
+        ex = points[j, 0, 0] - points[j, 1, 0]
+        ey = points[j, 0, 1] - points[j, 1, 1]
+        ez = points[j, 0, 2] - points[j, 1, 2]
+        if joint == 1:  # a base link: the nearest per obstacle is the detour's
+            k = index[j, 0]
+            m = 0
+            while m < n_base and base_obs[m] != k:
+                m += 1
+            if m == n_base or d < base_dist[m]:
+                base_obs[m], base_normal[m, 0], base_normal[m, 1], base_dist[m] = k, ex, ey, d
+                if m == n_base:
+                    n_base += 1
+        if c[C_PAPER] != 0.0:
+            continue
+        norm = math.sqrt(ex * ex + ey * ey + ez * ez)
+        if norm == 0.0:
+            continue
+        f = firas_magnitude(d, k0, rho0) / norm
+        tree.add_point_force(gamma, joint, points[j, 0, 0], points[j, 0, 1], points[j, 0, 2], f * ex, f * ey, f * ez, q[2],
+                             T_parent, T_kind, T_axis, T_v, oR, ot, drive)  # fmt: skip
+    if c[C_PAPER] != 0.0:
+        # the paper's repulsion: FIRAS on A (X[0:3]) and on the base point (X[3:5], with the platform's radius)
+        for k in range(obs_kind.shape[0]):
+            for which in range(2):
+                if which == 0:
+                    d, nx, ny, nz = pairs.point_distance(X[0], X[1], X[2], 0.0, k, obs_kind, obs_size, obs_R, obs_t, tri_start, tris,
+                                                         tri_center, tri_radius, ws, scratch)  # fmt: skip
+                else:
+                    d, nx, ny, nz = pairs.point_distance(X[3], X[4], 0.0, c[C_BASE_RADIUS], k, obs_kind, obs_size, obs_R, obs_t,
+                                                         tri_start, tris, tri_center, tri_radius, ws, scratch)  # fmt: skip
+                if 0.0 < d < rho0:
+                    mag = firas_magnitude(d, k0, rho0)
+                    if which == 0:
+                        F_extra[0] += mag * nx
+                        F_extra[1] += mag * ny
+                        F_extra[2] += mag * nz
+                    else:
+                        F_extra[3] += mag * nx
+                        F_extra[4] += mag * ny
+    return n_base
+
+
+@fast._jit
+def law(q, v, gamma, F_extra, shift, X_d, kp, kv, bounds, c, p, effort, lower, upper, speed, tau, tau_star, X_out, Xdot_out, V_svd):
+    """The torque law of :meth:`PotentialFieldController.__call__` for the paper robot; returns (sigma_min, lambda).
+
+    ``shift`` (2,): the detour's shift of the base goal (rows 0:2 and 3:5 of the error move with it).
+    ``V_svd`` (5, 5): the last step's right singular vectors of J (the SVD's warm start; updated).
+    """
+    X, J, Jdot = fast.kinematics(q, v, p, c[C_L])
+    Xdot = J @ v
+    Jdv = Jdot @ v
+    Mbar, Vbar, Gbar = fast.reduced(q, v, p)
+    e = X - X_d
+    if shift[0] != 0.0 or shift[1] != 0.0:
+        e[0] -= shift[0]
+        e[1] -= shift[1]
+        e[3] -= shift[0]
+        e[4] -= shift[1]
+    if c[C_LIMITED] == 0.0:
+        F = -kp * e - kv * Xdot + F_extra
+    else:
+        F = speed_limited_attraction(e, Xdot, kp, kv, bounds, c[C_TASK_SPEED]) + F_extra
+    scale = np.ones(5)
+    scale[0] = scale[1] = 1.0 / p[0]
+    held = np.zeros(5, dtype=np.bool_)
+    g = gamma.copy()
+    if c[C_LIMITED] == 0.0:
+        vdot, smin, lam = dls_solve_from(J, F - Jdv, scale, c[C_EPS], c[C_LMAX], V_svd)
+    else:
+        held_j, a_held = joint_holds(q[3:], v[2:], lower, upper, speed, c[C_SPEED_FRACTION], c[C_BRAKE], c[C_BUFFER], c[C_DAMPING])
+        vdot = np.zeros(5)
+        nf = 0
+        for i in range(5):
+            if i >= 2 and held_j[i - 2]:
+                held[i] = True
+                vdot[i] = a_held[i - 2]
+            else:
+                nf += 1
+        free = np.empty(nf, dtype=np.int64)
+        m = 0
+        for i in range(5):
+            if not held[i]:
+                free[m] = i
+                m += 1
+        b = F - Jdv - J @ vdot  # vdot holds the held rows only
+        Jf = np.empty((5, nf))
+        sf = np.empty(nf)
+        for a in range(nf):
+            Jf[:, a] = J[:, free[a]]
+            sf[a] = scale[free[a]]
+        vf, smin, lam = dls_solve(Jf, b, sf, c[C_EPS], c[C_LMAX])
+        for a in range(nf):
+            vdot[free[a]] = vf[a]
+        if nf < 5:
+            # the limits override the repulsion too: fold Gamma_rep into v' and hold the held joints' rows
+            vdot = vdot + spd_solve(Mbar, g)
+            for i in range(5):
+                if held[i]:
+                    vdot[i] = a_held[i - 2]
+            g[:] = 0.0
+    rhs = Mbar @ vdot + Vbar + g
+    if c[C_CORRECTED] != 0.0:
+        rhs = rhs + Gbar
+    tau_star[:] = rhs  # Bbar = S^T B is the identity
+    if c[C_LIMITED] != 0.0:
+        tau[:] = limit_torque_kernel(rhs, Mbar, J, effort, c[C_MU], held, 100.0)[0]
+    else:
+        tau[:] = rhs
+    X_out[:] = X
+    Xdot_out[:] = Xdot
+    return smin, lam
+
+
+@fast._jit
+def run_chunk(
+    k0, k1, n_steps, dt, q, v, work, counters, crit, has_goal,
+    p, c, X_d, kp, kv, bounds, effort, lower, upper, speed,
+    T_parent, T_kind, T_R, T_t, T_axis, T_q, T_v, geom_joint, geom_R, geom_t, drive,
+    link_kind, link_size, link_radius, link_center_local,
+    obs_kind, obs_size, obs_R, obs_t, obs_center, obs_radius, tri_start, tris, tri_center, tri_radius, reach,
+    detour_state, sense, co_moved, co_last_d, co_last_moved, co_last_dir, co_last_tri, co_tri_d, co_tri_moved, prev_R, prev_t,
+    r_q, r_v, r_tau, r_X, r_err, r_clear, r_slip, r_smin, r_energy, r_balance, r_request,
+):  # fmt: skip
+    """Steps k0 .. k1 - 1 of a run (the state q, v, work[0], counters, ... carried between chunks).
+
+    Returns (code, k): the stop code of :func:`mobman_pin.simulation.stop_check` and the last row written.
+    """
+    nj, nl, no = T_parent.shape[0], link_kind.shape[0], obs_kind.shape[0]
+    oR, ot = np.empty((nj, 3, 3)), np.empty((nj, 3))
+    gR, gt = np.empty((nl, 3, 3)), np.empty((nl, 3))
+    centers = np.empty((nl, 3))
+    index, dist, points = np.empty((nl * no, 2), dtype=np.int64), np.empty(nl * no), np.empty((nl * no, 2, 3))
+    clear = np.full(no, np.inf)
+    ws = gjk.workspace()
+    scratch = np.empty((7, 3))
+    gamma, F_extra, shift = np.zeros(5), np.zeros(5), np.zeros(2)
+    base_obs, base_normal, base_dist = np.empty(max(no, 1), dtype=np.int64), np.empty((max(no, 1), 2)), np.empty(max(no, 1))
+    tau, tau_star, X, Xdot = np.empty(5), np.empty(5), np.empty(5), np.empty(5)
+    V_svd = np.eye(5)
+    rho0 = c[C_RHO0]
+    for k in range(k0, k1):
+        # --- the law at (q, v)
+        n_base = 0
+        if no > 0:
+            tree.placements(q, T_parent, T_kind, T_R, T_t, T_axis, T_q, geom_joint, geom_R, geom_t, oR, ot, gR, gt)
+            for i in range(nl):
+                if k > 0:
+                    co_moved[i] += pairs.link_motion(prev_R[i], prev_t[i], gR[i], gt[i], reach[i])
+                prev_R[i], prev_t[i] = gR[i], gt[i]
+                for a in range(3):
+                    centers[i, a] = gR[i, a, 0] * link_center_local[i, 0] + gR[i, a, 1] * link_center_local[i, 1] \
+                        + gR[i, a, 2] * link_center_local[i, 2] + gt[i, a]  # fmt: skip
+            n_pairs = pairs.coherent_pairs(
+                link_kind, link_size, gR, gt, link_radius, centers, co_moved, obs_kind, obs_size, obs_R, obs_t, obs_center,
+                obs_radius, tri_start, tris, tri_center, tri_radius, rho0, co_last_d, co_last_moved, co_last_dir, co_last_tri, co_tri_d,
+                co_tri_moved, index, dist, points, clear, ws, scratch,
+            )  # fmt: skip
+            X[:] = fast.output(q, p, c[C_L])
+            n_base = repulsion(q, X, n_pairs, index, dist, points, geom_joint, T_parent, T_kind, T_axis, T_v, oR, ot, drive,
+                               obs_kind, obs_size, obs_R, obs_t, tri_start, tris, tri_center, tri_radius, ws, scratch, c,
+                               gamma, F_extra, base_obs, base_normal, base_dist)  # fmt: skip
+        if c[C_DETOUR] != 0.0:
+            if no == 0:
+                X[:] = fast.output(q, p, c[C_L])
+            e2 = 0.0
+            for r in range(5):
+                e2 += (X[r] - X_d[r]) ** 2
+            escape.detour_update(detour_state, sense, math.sqrt(e2), X[3], X[4], X_d[3], X_d[4], base_obs, base_normal, base_dist,
+                                 n_base, c[C_DT], c[C_STEP], c[C_STALL], c[C_MIN_PROGRESS], c[C_TIMEOUT])  # fmt: skip
+            shift[0], shift[1] = detour_state[escape.OFFSET_X], detour_state[escape.OFFSET_Y]
+        smin, _ = law(q, v, gamma, F_extra, shift, X_d, kp, kv, bounds, c, p, effort, lower, upper, speed, tau, tau_star, X, Xdot, V_svd)
+        # --- the records of row k
+        r_q[k], r_v[k], r_tau[k], r_X[k], r_request[k] = q, v, tau, X, tau_star
+        r_clear[k] = clear
+        r_smin[k] = smin
+        r_energy[k] = fast.energy(q, v, p)
+        r_balance[k] = r_energy[k] - r_energy[0] - work[0]
+        # --- the stop rules
+        v_max = tau_max = 0.0
+        finite = True
+        for i in range(6):
+            if not math.isfinite(q[i]):
+                finite = False
+        for i in range(5):
+            if not math.isfinite(v[i]):
+                finite = False
+            v_max = max(v_max, abs(v[i]))
+            tau_max = max(tau_max, abs(tau[i])) if math.isfinite(tau[i]) else np.inf
+        err2 = speed2 = 0.0
+        for r in range(5):
+            err2 += (X[r] - X_d[r]) ** 2
+            speed2 += Xdot[r] ** 2
+        err = math.sqrt(err2)
+        min_clear = np.inf
+        for i in range(no):
+            min_clear = min(min_clear, clear[i])
+        code = stop_check(k, finite, v_max, tau_max, min_clear, err, math.sqrt(speed2), has_goal, counters, crit)
+        if has_goal and code != NONFINITE_STATE and code != COLLISION and code != NONFINITE_TORQUE and code != BLOWUP:
+            r_err[k] = err
+        if code != RUNNING or k == n_steps:
+            return code, k
+        q_next, v_next, v_int = fast.rk4_step(q, v, tau, dt, p)
+        for i in range(5):
+            work[0] += tau[i] * v_int[i]
+        phi_mid = 0.5 * (q[2] + q_next[2])
+        r_slip[k + 1] = abs(math.sin(phi_mid) * (q_next[0] - q[0]) - math.cos(phi_mid) * (q_next[1] - q[1])) / dt
+        q[:] = q_next
+        v[:] = v_next
+    return RUNNING, k1 - 1
+
+
+
+class LawAt(NamedTuple):
+    """The compiled law at one state (:func:`law_at`)."""
+
+    tau: np.ndarray  #: (5,) [N m]
+    tau_request: np.ndarray  #: (5,) tau* before the torque QP [N m]
+    X: np.ndarray  #: (5,)
+    clearance: np.ndarray  #: (no,) [m]
+    sigma_min: float
+
+
+def law_at(controller: PotentialFieldController, q: np.ndarray, v: np.ndarray) -> LawAt:
+    """What the loop's first step computes at (q, v), with a fresh state (no detour under way): per-query checks."""
+    P = pack(controller, 1e-3)
+    rec = _records(0, P)
+    _run(P, controller, np.array(q, dtype=float), np.array(v, dtype=float), 0, 1e-3, StopCriteria(), rec, None, 1.0, has_goal=False)
+    return LawAt(rec["tau"][0], rec["tau_request"][0], rec["X"][0], rec["clearance"][0], float(rec["sigma_min"][0]))
+
+
+def warm_up(controller: PotentialFieldController, dt: float) -> None:
+    """Compile the loop (or load it from numba's disk cache): one step from the robot's home configuration."""
+    from .robots import home
+
+    try:
+        simulate_compiled(controller, home(controller.robot), duration=dt, dt=dt, obstacle_names=[o.name for o in controller.obstacles])
+    except SimulationError:
+        pass  # a home in collision compiles the loop all the same
+
+
+def simulate_compiled(
+    controller: PotentialFieldController, q0: np.ndarray, *, duration: float, dt: float, stop: StopCriteria = StopCriteria(),
+    obstacle_names: Sequence[str] = (), progress: Callable[[int], None] | None = None, q_goal: np.ndarray | None = None,
+    chunk: float = 1.0,
+) -> SimulationResult:  # fmt: skip
+    """:func:`mobman_pin.simulation.simulate` of ``controller`` from (q0, 0), in the compiled loop.
+
+    ``chunk``: the simulated time [s] per compiled call (the progress bar's pace).
+
+    Raises:
+        InputError: a law the loop cannot run (:func:`unsupported`).
+        DivergenceError, CollisionError, LocalMinimumError: with ``.result`` holding every step computed.
+    """
+    robot = controller.robot
+    q0 = as_vector("q0", q0, robot.nq)
+    duration, dt = as_positive("duration", duration), as_positive("dt", dt)
+    P = pack(controller, dt)
+    n_steps = int(round(duration / dt))
+    rec = _records(n_steps, P)
+    counters = new_counters()
+    start = time.perf_counter()
+    code, k = _run(P, controller, np.array(q0, dtype=float), np.zeros(5), n_steps, dt, stop, rec, progress, chunk, counters=counters)
+    wall = time.perf_counter() - start
+    rows = {name: a[: k + 1] for name, a in rec.items()}
+    obstacle_names = list(obstacle_names) or [o.name for o in controller.obstacles]
+    t = np.arange(k + 1) * dt
+    status, error, message = "finished", None, f"ran the full {duration:g} s"
+    if code != RUNNING:
+        v_max, tau_max = float(np.abs(rows["v"][k]).max()), float(np.abs(rows["tau"][k]).max())
+        status, error, message = stop_message(code, k * dt, stop, float(rows["task_error"][k]), counters, rows["clearance"][k],
+                                              obstacle_names, v_max, tau_max)  # fmt: skip
+    if status == "local minimum":
+        message += saturation_note(robot, rows["tau"][max(0, k - 100) : k + 1])
+    result = SimulationResult(
+        t=t, **rows, status=status, message=message, obstacle_names=tuple(obstacle_names), wall_time=wall, X_d=P.X_d,
+        tau_names=(*robot.wheel_joints, *robot.joint_names), effort_limit=robot.effort_limit.copy(),
+        joint_lower=robot.joint_lower.copy(), joint_upper=robot.joint_upper.copy(), velocity_limit=robot.velocity_limit.copy(),
+        q_goal=None if q_goal is None else np.asarray(q_goal, dtype=float),
+    )  # fmt: skip
+    if error is not None:
+        raise error(message, result)
+    return result
+
+
+def _records(n_steps: int, P: Packed) -> dict[str, np.ndarray]:
+    n, no = n_steps + 1, len(P.shapes.obs_kind)
+    return {"q": np.empty((n, 6)), "v": np.empty((n, 5)), "tau": np.empty((n, 5)), "X": np.empty((n, 5)), "task_error": np.full(n, np.nan),
+            "clearance": np.empty((n, no)), "lateral_slip": np.zeros(n), "sigma_min": np.empty(n), "energy": np.empty(n),
+            "energy_balance": np.empty(n), "tau_request": np.empty((n, 5))}  # fmt: skip
+
+
+def _run(
+    P: Packed, controller: PotentialFieldController, q: np.ndarray, v: np.ndarray, n_steps: int, dt: float, stop: StopCriteria,
+    rec: dict[str, np.ndarray], progress: Callable[[int], None] | None, chunk: float, *, has_goal: bool = True,
+    counters: np.ndarray | None = None,
+) -> tuple[int, int]:  # fmt: skip
+    """Run the loop in chunks of ``chunk`` [s] from (q, v) over n_steps, into ``rec``: (stop code, last row)."""
+    counters = new_counters() if counters is None else counters
+    crit = criteria_vector(stop, dt)
+    T, S = P.tree, P.shapes
+    nl, n_obs, nt = len(S.link_kind), len(S.obs_kind), len(S.tris)
+    detour_state = np.zeros(escape.DETOUR_STATE)
+    detour_state[escape.BEST], detour_state[escape.UNTIL] = np.inf, -1.0
+    sense = np.zeros(max(n_obs, 1))
+    co = (np.zeros(nl), np.full((n_obs, nl), -np.inf), np.zeros((n_obs, nl)), np.zeros((n_obs, nl, 3)), np.full((n_obs, nl), -1, dtype=np.int64),
+          np.full((nl, nt), -np.inf), np.zeros((nl, nt)), np.zeros((nl, 3, 3)), np.zeros((nl, 3)))  # fmt: skip
+    work = np.zeros(1)
+    per_chunk = max(1, int(round(chunk / dt)))
+    k0, code, k = 0, RUNNING, 0
+    while True:
+        k1 = min(k0 + per_chunk, n_steps + 1)
+        code, k = run_chunk(
+            k0, k1, n_steps, dt, q, v, work, counters, crit, has_goal, P.p, P.c, P.X_d, P.kp, P.kv, P.bounds, P.effort, P.lower,
+            P.upper, P.speed, T.parent, T.kind, T.R, T.t, T.axis, T.q_index, T.v_index, T.geom_joint, T.geom_R, T.geom_t, T.drive,
+            *S, P.reach, detour_state, sense, *co, rec["q"], rec["v"], rec["tau"], rec["X"], rec["task_error"], rec["clearance"],
+            rec["lateral_slip"], rec["sigma_min"], rec["energy"], rec["energy_balance"], rec["tau_request"],
+        )  # fmt: skip
+        if progress is not None:
+            progress(k)
+        if code != RUNNING or k >= n_steps:
+            return code, k
+        k0 = k + 1
+
+
+__all__ = ["LawAt", "law_at", "warm_up", "Packed", "law", "pack", "repulsion", "run_chunk", "simulate_compiled", "unsupported"]

@@ -1,0 +1,208 @@
+"""The link-obstacle pairs of one step, with temporal coherence: plain numba-compatible functions.
+
+:func:`mobman_pin.planning.gjk.link_obstacle_pairs` bounds each pair by
+bounding spheres; along a run a much tighter bound is at hand: a pair's last
+exact distance, less how far the link can have moved since. A link's points
+move by at most |t' - t| + |R' - R|_F r per step (r: the farthest point of the
+shape from its origin, :func:`shape_reach`), and the sums of these steps
+since each pair was last computed bound the change of its distance. So a
+pair is computed exactly when its bound is below the cutoff (it may push) or
+below the smallest exact distance of its obstacle found so far (it may be the
+closest), as in the coal path: the pairs within the cutoff and every
+obstacle's clearance are exact at every step; only pairs provably farther
+than both are skipped, now far more of them.
+
+Scans (TRIANGLE obstacles) are a pair per triangle under the same rule: each
+(link, triangle) keeps its last exact distance, the last step's nearest
+triangle is computed first (with GJK warm-started along the last closest
+points' offset), and a triangle is computed again only when its coherent
+bound and its geometric one (its centre's distance to the link's core
+segment, less both radii) are both below the nearest distance found.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..kernels import jit
+from .gjk import (
+    BOX,
+    CYLINDER,
+    SPHERE,
+    TRIANGLE,
+    core_segment,
+    distance_from,
+    distance_into,
+    point_segment_distance,
+)
+
+
+def _shape_reach(kind: int, size: np.ndarray) -> float:
+    """The largest distance of a point of the shape from its origin [m]."""
+    if kind == SPHERE:
+        return size[0]
+    if kind == BOX:
+        return math.sqrt(size[0] * size[0] + size[1] * size[1] + size[2] * size[2])
+    if kind == CYLINDER:
+        return math.sqrt(size[0] * size[0] + size[1] * size[1])
+    return 0.0
+
+
+shape_reach = jit(_shape_reach)
+
+
+def _link_motion(R0: np.ndarray, t0: np.ndarray, R1: np.ndarray, t1: np.ndarray, reach: float) -> float:
+    """A bound on how far any point of a shape moves from placement (R0, t0) to (R1, t1) [m]."""
+    dt2 = dr2 = 0.0
+    for a in range(3):
+        e = t1[a] - t0[a]
+        dt2 += e * e
+        for b in range(3):
+            f = R1[a, b] - R0[a, b]
+            dr2 += f * f
+    return math.sqrt(dt2) + math.sqrt(dr2) * reach
+
+
+link_motion = jit(_link_motion)
+
+
+def _scan_distance(
+    kind: int, size: np.ndarray, R: np.ndarray, t: np.ndarray, j0: int, j1: int, tris: np.ndarray, tri_center: np.ndarray,
+    tri_radius: np.ndarray, moved: float, tri_last_d: np.ndarray, tri_last_moved: np.ndarray, ws: tuple, seg: np.ndarray,
+    pa: np.ndarray, pb: np.ndarray, pj: np.ndarray, qj: np.ndarray, first: int, guess: np.ndarray,
+) -> tuple[float, int]:  # fmt: skip
+    """The distance from a shape to the triangles tris[j0:j1] (see the module doc), and the nearest one.
+
+    ``tri_last_d``/``tri_last_moved`` (nt,): this link's last exact distance to each triangle (-inf:
+    none) and its ``moved`` then, updated here. ``first`` (-1: none): the triangle to compute first,
+    GJK starting along ``guess``.
+    """
+    zero = tri_center[0] * 0.0
+    d = np.inf
+    best = -1
+    if first >= 0:
+        d = distance_from(kind, size, R, t, TRIANGLE, zero, tris[first], zero, ws, pa, pb, guess[0], guess[1], guess[2])
+        tri_last_d[first], tri_last_moved[first] = d, moved
+        best = first
+    core_segment(kind, size, R, t, seg)
+    for j in range(j0, j1):
+        if j == first or tri_last_d[j] - (moved - tri_last_moved[j]) >= d:
+            continue  # it was farther than d by more than the link has moved since
+        if point_segment_distance(tri_center[j], seg) - seg[2, 0] - tri_radius[j] >= d:
+            continue  # its geometric bound: it cannot be nearer
+        dj = distance_from(kind, size, R, t, TRIANGLE, zero, tris[j], zero, ws, pj, qj, guess[0], guess[1], guess[2])
+        tri_last_d[j], tri_last_moved[j] = dj, moved
+        if dj < d:
+            d, best = dj, j
+            pa[:] = pj
+            pb[:] = qj
+    return d, best
+
+
+scan_distance = jit(_scan_distance)
+
+
+def _coherent_pairs(
+    link_kind: np.ndarray, link_size: np.ndarray, link_R: np.ndarray, link_t: np.ndarray, link_radius: np.ndarray,
+    link_center: np.ndarray, moved: np.ndarray,
+    obs_kind: np.ndarray, obs_size: np.ndarray, obs_R: np.ndarray, obs_t: np.ndarray, obs_center: np.ndarray,
+    obs_radius: np.ndarray, tri_start: np.ndarray, tris: np.ndarray, tri_center: np.ndarray, tri_radius: np.ndarray,
+    cutoff: float, last_d: np.ndarray, last_moved: np.ndarray, last_dir: np.ndarray, last_tri: np.ndarray, tri_last_d: np.ndarray,
+    tri_last_moved: np.ndarray, index: np.ndarray, dist: np.ndarray, points: np.ndarray, clearance: np.ndarray,
+    ws: tuple, scratch: np.ndarray,
+) -> int:  # fmt: skip
+    """The pairs of one step (see the module doc); returns their count.
+
+    ``moved`` (nl,): each link's summed motion bound since the run began [m]. Per pair (no, nl):
+    ``last_d`` the last exact distance (-inf: none yet), ``last_moved`` the link's ``moved`` then,
+    ``last_dir`` (no, nl, 3) the closest points' offset then (GJK's warm start; zero: none) and
+    ``last_tri`` the nearest triangle of a scan pair (-1: none); per (link, triangle) (nl, nt):
+    ``tri_last_d`` and ``tri_last_moved`` (:func:`scan_distance`). Out: ``index`` (count, 2) [obstacle, link], ``dist``,
+    ``points`` (count, 2, 3) [robot, obstacle] and ``clearance`` (no,) [m].
+    """
+    nl, no = link_kind.shape[0], obs_kind.shape[0]
+    lower = np.empty(nl)
+    order = np.empty(nl, dtype=np.int64)
+    seg = np.empty((3, 3))
+    pa, pb, pj, qj = scratch[1], scratch[2], scratch[3], scratch[4]
+    count = 0
+    for k in range(no):
+        for i in range(nl):
+            e0 = link_center[i, 0] - obs_center[k, 0]
+            e1 = link_center[i, 1] - obs_center[k, 1]
+            e2 = link_center[i, 2] - obs_center[k, 2]
+            lb = math.sqrt(e0 * e0 + e1 * e1 + e2 * e2) - link_radius[i] - obs_radius[k]
+            coherent = last_d[k, i] - (moved[i] - last_moved[k, i])
+            lower[i] = coherent if coherent > lb else lb
+            # insertion sort of the links by their bound (a handful of links)
+            m = i
+            while m > 0 and lower[order[m - 1]] > lower[i]:
+                order[m] = order[m - 1]
+                m -= 1
+            order[m] = i
+        best = np.inf
+        for m in range(nl):
+            i = order[m]
+            lb = lower[i]
+            if lb >= cutoff and lb >= best:
+                break  # sorted: every remaining pair is farther than both
+            if obs_kind[k] == TRIANGLE:
+                d, last_tri[k, i] = scan_distance(link_kind[i], link_size[i], link_R[i], link_t[i], tri_start[k], tri_start[k + 1],
+                                                  tris, tri_center, tri_radius, moved[i], tri_last_d[i], tri_last_moved[i], ws, seg,
+                                                  pa, pb, pj, qj, last_tri[k, i], last_dir[k, i])  # fmt: skip
+            else:
+                g = last_dir[k, i]
+                d = distance_from(link_kind[i], link_size[i], link_R[i], link_t[i], obs_kind[k], obs_size[k], obs_R[k], obs_t[k],
+                                  ws, pa, pb, g[0], g[1], g[2])  # fmt: skip
+            last_d[k, i], last_moved[k, i] = d, moved[i]
+            for c in range(3):
+                last_dir[k, i, c] = pb[c] - pa[c]
+            if d < best:
+                best = d
+            index[count, 0], index[count, 1] = k, i
+            dist[count] = d
+            for c in range(3):
+                points[count, 0, c], points[count, 1, c] = pa[c], pb[c]
+            count += 1
+        clearance[k] = best
+    return count
+
+
+coherent_pairs = jit(_coherent_pairs)
+
+
+def _point_distance(
+    px: float, py: float, pz: float, radius: float, k: int, obs_kind: np.ndarray, obs_size: np.ndarray, obs_R: np.ndarray,
+    obs_t: np.ndarray, tri_start: np.ndarray, tris: np.ndarray, tri_center: np.ndarray, tri_radius: np.ndarray, ws: tuple,
+    scratch: np.ndarray,
+) -> tuple[float, float, float, float]:  # fmt: skip
+    """The distance from a ball (centre p, ``radius``; 0: the point) to obstacle k, and the unit normal away from it.
+
+    :meth:`mobman_pin.planning.obstacles.Obstacle.distance_to_point` and its gradient, for the paper's repulsion.
+    """
+    size, R, t = scratch[5], np.empty((3, 3)), scratch[6]
+    size[0], size[1], size[2] = radius, 0.0, 0.0
+    t[0], t[1], t[2] = px, py, pz
+    for a in range(3):
+        for b in range(3):
+            R[a, b] = 1.0 if a == b else 0.0
+    pa, pb = scratch[1], scratch[2]
+    if obs_kind[k] == TRIANGLE:
+        seg = np.empty((3, 3))
+        nt = tris.shape[0]
+        d, _ = scan_distance(SPHERE, size, R, t, tri_start[k], tri_start[k + 1], tris, tri_center, tri_radius, 0.0,
+                             np.full(nt, -np.inf), np.zeros(nt), ws, seg, pa, pb, scratch[3], scratch[4], -1, t * 0.0)  # fmt: skip
+    else:
+        d = distance_into(SPHERE, size, R, t, obs_kind[k], obs_size[k], obs_R[k], obs_t[k], ws, pa, pb)
+    ex, ey, ez = pa[0] - pb[0], pa[1] - pb[1], pa[2] - pb[2]
+    n = math.sqrt(ex * ex + ey * ey + ez * ez)
+    if n == 0.0:
+        return d, 0.0, 0.0, 0.0
+    return d, ex / n, ey / n, ez / n
+
+
+point_distance = jit(_point_distance)
+
+__all__ = ["coherent_pairs", "link_motion", "point_distance", "shape_reach"]
