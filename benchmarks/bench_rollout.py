@@ -4,10 +4,13 @@
    - naive glue: every term through the public Pinocchio API, all
      link-obstacle pairs every step, RK4 through ``forward_dynamics``;
    - the package's Pinocchio engine (broad phase, one kinematics pass);
-   - the compiled engine (numba closed forms; distances still by coal);
-   and MuJoCo stepping the bare model (RK4, no controller) for comparison.
-2. Batch rollouts of a sweep over gains, over a process pool on every core:
-   robot-steps per second, with and without obstacles.
+   - the compiled loop (``mobman_pin.loop``: the whole run in numba);
+   the unlimited plain law for 10 s, then the default law (limits, detour)
+   over its whole run (26.3 s simulated) on both engines; and MuJoCo
+   stepping the bare model (RK4, no controller, no obstacles) for comparison.
+2. Batch rollouts of a sweep over gains on every core: robot-steps per
+   second, without obstacles (``fast.rollout_batch``) and with them
+   (``loop.simulate_batch``), both numba prange.
 
     python benchmarks/bench_rollout.py [--quick] [--json FILE]
 """
@@ -18,7 +21,6 @@ import argparse
 import os
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -79,20 +81,9 @@ class NaiveEngine(PinocchioEngine):
         )
 
 
-_WORKER: dict = {}
-
-
-def _obstacle_chunk(args):
-    """A chunk of a gains sweep with the obstacles, in a worker process (one robot per worker)."""
-    kps, duration = args
-    if "robot" not in _WORKER:
-        _WORKER["robot"] = MobileManipulator.from_params()
-    robot = _WORKER["robot"]
-    steps = 0
-    for kp in kps:
-        sc = paper_scenario().replace(**PAPER_LAW, kp=kp, kv=kp, duration=duration)
-        steps += len(run_scenario(sc, robot=robot, engine="compiled").result.t) - 1
-    return steps
+def _best_of(n: int, run):
+    """The run with the smallest wall time of n (the others only differ by it)."""
+    return min((run() for _ in range(n)), key=lambda r: r.wall_time)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -112,7 +103,7 @@ def main(argv: list[str] | None = None) -> int:
                      obstacle_names=names, engine=NaiveEngine(robot))  # fmt: skip
     results["naive glue"] = naive
     results["pinocchio engine"] = run_scenario(sc, robot=robot, engine="pinocchio").result
-    results["compiled engine"] = run_scenario(sc, robot=robot, engine="compiled").result
+    results["compiled loop"] = _best_of(3, lambda: run_scenario(sc, robot=robot, engine="compiled").result)
     rows, out = [], {}
     base = naive.wall_time / len(naive.t)
     for name, r in results.items():
@@ -122,6 +113,15 @@ def main(argv: list[str] | None = None) -> int:
                      "max_dq_vs_pinocchio_engine": float(np.abs(r.q - results["pinocchio engine"].q[: len(r.q)]).max())}  # fmt: skip
         rows.append((name, len(r.t), f"{per_step:.1f}", f"{out[name]['real_time_factor']:.2f}x", f"{out[name]['vs_naive']:.2f}x",
                      f"{out[name]['max_dq_vs_pinocchio_engine']:.1e}"))  # fmt: skip
+    # the default law (limits, detour) over its whole run, on both engines
+    full = paper_scenario() if not ns.quick else paper_scenario().replace(duration=2.0)
+    default = {"pinocchio engine": run_scenario(full, robot=robot, engine="pinocchio").result}
+    default["compiled loop"] = _best_of(3, lambda: run_scenario(full, robot=robot, engine="compiled").result)
+    for name, r in default.items():
+        per_step = r.wall_time / len(r.t) * 1e6
+        out[f"default law, {name}"] = {"steps": len(r.t), "wall_s": r.wall_time, "per_step_us": per_step, "status": r.status,
+                                       "real_time_factor": r.t[-1] / r.wall_time, "message": r.message}  # fmt: skip
+        rows.append((f"default law (limits, detour): {name}", len(r.t), f"{per_step:.1f}", f"{r.t[-1] / r.wall_time:.2f}x", "", r.status))
     from mobman_pin import fast
 
     att = build_controller(robot, sc.replace(obstacles=())).attractive
@@ -144,20 +144,26 @@ def main(argv: list[str] | None = None) -> int:
 
         model = mujoco_model(description.default_urdf_path())
         data = mujoco.MjData(model)
-        data.qpos[:] = sc.q_start
         n = int(round(duration / sc.dt))
-        for _ in range(200):
-            mujoco.mj_step(model, data)
-        t0 = time.perf_counter()
-        for _ in range(n):
-            mujoco.mj_step(model, data)
-        wall = time.perf_counter() - t0
+        walls = []
+        for _ in range(3):
+            mujoco.mj_resetData(model, data)
+            data.qpos[:] = sc.q_start
+            for _ in range(200):
+                mujoco.mj_step(model, data)
+            t0 = time.perf_counter()
+            for _ in range(n):
+                mujoco.mj_step(model, data)
+            walls.append(time.perf_counter() - t0)
+        wall = float(np.median(walls))
         out["mujoco bare model"] = {"steps": n, "wall_s": wall, "per_step_us": wall / n * 1e6, "real_time_factor": duration / wall}
         rows.append(("MuJoCo, bare model (no controller)", n, f"{wall / n * 1e6:.1f}", f"{duration / wall:.2f}x", "", ""))
+        loop_step = out["default law, compiled loop"]["per_step_us"]
+        out["loop_default_law_over_mujoco_bare_step"] = loop_step / (wall / n * 1e6)
     except ImportError:
         pass
     print(f"the paper's scenario, {duration:g} s at dt = 1 ms, with obstacles")
-    print(table(rows, ("engine", "steps", "per step [us]", "real time", "vs naive", "max |dq| vs pinocchio")))
+    print(table(rows, ("engine", "steps", "per step [us]", "real time", "vs naive", "max |dq| vs pinocchio, or status")))
 
     # batch rollouts over every core
     workers = os.cpu_count() or 1
@@ -177,16 +183,19 @@ def main(argv: list[str] | None = None) -> int:
     key = "without obstacles (numba prange over rollouts)"
     batch[key] = {"rollouts": n_sweep, "robot_steps": steps, "wall_s": wall, "robot_steps_per_s": steps / wall, "threads": workers}
     rows.append((key, n_sweep, steps, f"{wall:.2f}", f"{steps / wall:.3g}"))
-    n_obs = 2 * workers if ns.quick else 4 * workers
-    chunks = [(list(map(float, c)), sweep_duration) for c in np.array_split(np.linspace(1.0, 4.0, n_obs), workers)]
-    with ProcessPoolExecutor(workers) as pool:
-        list(pool.map(_obstacle_chunk, [([2.0], 0.01)] * workers))  # build the robots, load numba's cache
-        t0 = time.perf_counter()
-        steps = sum(pool.map(_obstacle_chunk, chunks))
-        wall = time.perf_counter() - t0
-    key = "with obstacles (compiled engine, process pool)"
-    batch[key] = {"rollouts": n_obs, "robot_steps": steps, "wall_s": wall, "robot_steps_per_s": steps / wall, "workers": workers}
-    rows.append((key, n_obs, steps, f"{wall:.2f}", f"{steps / wall:.3g}"))
+    from mobman_pin import loop
+
+    n_obs = 4 * workers if ns.quick else 16 * workers
+    obs_sc = paper_scenario().replace(**PAPER_LAW)
+    controller = build_controller(robot, obs_sc)
+    kps_obs = np.linspace(1.0, 4.0, n_obs)
+    loop.simulate_batch(controller, np.tile(obs_sc.q_start, (2, 1)), duration=0.01, dt=sc.dt)  # compile / load the cache
+    res = loop.simulate_batch(controller, np.tile(obs_sc.q_start, (n_obs, 1)), duration=sweep_duration, dt=sc.dt, kp=kps_obs, kv=kps_obs)
+    steps = int((res.steps - 1).sum())
+    key = "with obstacles (loop.simulate_batch, numba prange over rollouts)"
+    batch[key] = {"rollouts": n_obs, "robot_steps": steps, "wall_s": res.wall_time, "robot_steps_per_s": steps / res.wall_time,
+                  "threads": workers}  # fmt: skip
+    rows.append((key, n_obs, steps, f"{res.wall_time:.2f}", f"{steps / res.wall_time:.3g}"))
     print(f"\nbatch rollouts of a kp sweep on {workers} cores")
     print(table(rows, ("rollouts", "count", "robot-steps", "wall [s]", "robot-steps/s")))
     write_json(ns.json, {"machine": machine(), "quick": ns.quick, "scenario": out, "batch": batch})

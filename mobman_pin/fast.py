@@ -96,6 +96,30 @@ def _project(M, h, c, s, R, D):
 
 
 @_jit
+def qdot(q, v, R, D):
+    """q' = S(q) v (eq. 3), (6,), without forming S."""
+    c, s = np.cos(q[2]), np.sin(q[2])
+    rim = 0.5 * R * (v[0] + v[1])
+    out = np.empty(6)
+    out[0], out[1], out[2] = rim * c, rim * s, 0.5 * R / D * (v[0] - v[1])
+    out[3], out[4], out[5] = v[2], v[3], v[4]
+    return out
+
+
+@_jit
+def matvec(A, x):
+    """A x for small dense A (a loop: numba's ``@`` calls BLAS, whose call costs more than these products)."""
+    m, n = A.shape
+    out = np.empty(m)
+    for i in range(m):
+        t = 0.0
+        for j in range(n):
+            t += A[i, j] * x[j]
+        out[i] = t
+    return out
+
+
+@_jit
 def reduced(q, v, p):
     """Eq. 7 at (q, v): (Mbar, Vbar, Gbar); Bbar = S^T B is the identity."""
     R, D = p[0], p[1]
@@ -103,18 +127,24 @@ def reduced(q, v, p):
     a, k = 0.5 * R, 0.5 * R / D
     rim = a * (v[0] + v[1])
     phid = k * (v[0] - v[1])
-    qd = np.array([rim * c, rim * s, phid, v[2], v[3], v[4]])
+    qd = np.empty(6)
+    qd[0], qd[1], qd[2], qd[3], qd[4], qd[5] = rim * c, rim * s, phid, v[2], v[3], v[4]
     M = mass_matrix(q, p)
-    Sdv = np.zeros(6)  # Sdot v: only x and y vary, with phi
-    Sdv[0] = -rim * s * phid
-    Sdv[1] = rim * c * phid
-    Vp = coriolis(q, qd, p) + M[:, 0] * Sdv[0] + M[:, 1] * Sdv[1]
+    # Sdot v: only x and y vary, with phi
+    sd0, sd1 = -rim * s * phid, rim * c * phid
+    Vp = coriolis(q, qd, p)
+    for i in range(6):
+        Vp[i] += M[i, 0] * sd0 + M[i, 1] * sd1
     Mbar, Vbar = _project(M, Vp, c, s, R, D)
     spin = 0.5 * p[_M_W] * R * R  # each wheel's spin inertia, on its own rate only
     Mbar[0, 0] += spin
     Mbar[1, 1] += spin
     G = gravity(q, p)
-    return Mbar, Vbar, _project(M, G, c, s, R, D)[1]
+    Gbar = np.empty(5)
+    common = a * (c * G[0] + s * G[1])
+    Gbar[0], Gbar[1] = common + k * G[2], common - k * G[2]
+    Gbar[2], Gbar[3], Gbar[4] = G[3], G[4], G[5]
+    return Mbar, Vbar, Gbar
 
 
 @_jit
@@ -128,33 +158,60 @@ def forward_dynamics(q, v, tau, p):
 def rk4_step(q, v, tau, dt, p):
     """One RK4 step of q' = S v, v' = forward dynamics, tau held: (q_next, v_next, integral of v)."""
     R, D = p[0], p[1]
-    k1q = S(q, R, D) @ v
+    h = 0.5 * dt
+    k1q = qdot(q, v, R, D)
     k1v = forward_dynamics(q, v, tau, p)
-    q2, v2 = q + 0.5 * dt * k1q, v + 0.5 * dt * k1v
-    k2q = S(q2, R, D) @ v2
+    q2, v2 = np.empty(6), np.empty(5)
+    for i in range(6):
+        q2[i] = q[i] + h * k1q[i]
+    for i in range(5):
+        v2[i] = v[i] + h * k1v[i]
+    k2q = qdot(q2, v2, R, D)
     k2v = forward_dynamics(q2, v2, tau, p)
-    q3, v3 = q + 0.5 * dt * k2q, v + 0.5 * dt * k2v
-    k3q = S(q3, R, D) @ v3
+    q3, v3 = np.empty(6), np.empty(5)
+    for i in range(6):
+        q3[i] = q[i] + h * k2q[i]
+    for i in range(5):
+        v3[i] = v[i] + h * k2v[i]
+    k3q = qdot(q3, v3, R, D)
     k3v = forward_dynamics(q3, v3, tau, p)
-    q4, v4 = q + dt * k3q, v + dt * k3v
-    k4q = S(q4, R, D) @ v4
+    q4, v4 = np.empty(6), np.empty(5)
+    for i in range(6):
+        q4[i] = q[i] + dt * k3q[i]
+    for i in range(5):
+        v4[i] = v[i] + dt * k3v[i]
+    k4q = qdot(q4, v4, R, D)
     k4v = forward_dynamics(q4, v4, tau, p)
-    return (
-        q + dt / 6.0 * (k1q + 2.0 * k2q + 2.0 * k3q + k4q),
-        v + dt / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v),
-        dt / 6.0 * (v + 2.0 * v2 + 2.0 * v3 + v4),
-    )
+    qn, vn, vi = np.empty(6), np.empty(5), np.empty(5)
+    w = dt / 6.0
+    for i in range(6):
+        qn[i] = q[i] + w * (k1q[i] + 2.0 * k2q[i] + 2.0 * k3q[i] + k4q[i])
+    for i in range(5):
+        vn[i] = v[i] + w * (k1v[i] + 2.0 * k2v[i] + 2.0 * k3v[i] + k4v[i])
+        vi[i] = w * (v[i] + 2.0 * v2[i] + 2.0 * v3[i] + v4[i])
+    return qn, vn, vi
 
 
 @_jit
 def kinematics(q, v, p, L):
-    """X, J and Jdot at (q, v) (eq. 4-5 with the look-ahead L)."""
+    """X, J and Jdot at (q, v) (eq. 4-5 with the look-ahead L), S's structure used instead of products with it."""
     R, D = p[0], p[1]
-    Sq = S(q, R, D)
-    qd = Sq @ v
+    c, s = np.cos(q[2]), np.sin(q[2])
+    a, k = 0.5 * R, 0.5 * R / D
+    qd = qdot(q, v, R, D)
+    phid = qd[2]
     Jq = output_jacobian_q(q, p, L)
-    J = Jq @ Sq
-    Jdot = output_jacobian_q_dot(q, qd, p, L) @ Sq + Jq @ S_dot(q, v, R, D)
+    Jqd = output_jacobian_q_dot(q, qd, p, L)
+    J, Jdot = np.empty((5, 5)), np.empty((5, 5))
+    for r in range(5):
+        base = a * (c * Jq[r, 0] + s * Jq[r, 1])
+        J[r, 0], J[r, 1] = base + k * Jq[r, 2], base - k * Jq[r, 2]
+        # Jqd S + Jq Sdot, Sdot's only entries: rows x, y of the wheel columns, (-a s, a c) phid
+        based = a * (c * Jqd[r, 0] + s * Jqd[r, 1]) + a * phid * (c * Jq[r, 1] - s * Jq[r, 0])
+        Jdot[r, 0], Jdot[r, 1] = based + k * Jqd[r, 2], based - k * Jqd[r, 2]
+        for j in range(3):
+            J[r, 2 + j] = Jq[r, 3 + j]
+            Jdot[r, 2 + j] = Jqd[r, 3 + j]
     return output(q, p, L), J, Jdot
 
 
@@ -167,14 +224,14 @@ def torque_law(q, v, gamma, F_extra, X_d, kp, kv, epsilon, lambda_max, L, p, wit
     Returns (tau, X, Xdot, sigma_min, lambda).
     """
     X, J, Jdot = kinematics(q, v, p, L)
-    Xdot = J @ v
+    Xdot = matvec(J, v)
     F = -kp * (X - X_d) - kv * Xdot + F_extra
-    b = F - Jdot @ v
+    b = F - matvec(Jdot, v)
     scale = np.ones(5)
     scale[0] = scale[1] = 1.0 / p[0]  # columns scaled: wheels as rim speed
     vdot, smin, lam = dls_solve(J, b, scale, epsilon, lambda_max)
     Mbar, Vbar, Gbar = reduced(q, v, p)
-    tau = Mbar @ vdot + Vbar + gamma
+    tau = matvec(Mbar, vdot) + Vbar + gamma
     if with_gravity:
         tau = tau + Gbar
     return tau, X, Xdot, smin, lam
@@ -201,7 +258,7 @@ def forward_dynamics_batch(Q, V, T, p):
 @_jit
 def energy(q, v, p):
     """T + U [J] at qdot = S v, the wheels' spin included."""
-    qd = S(q, p[0], p[1]) @ v
+    qd = qdot(q, v, p[0], p[1])
     spin = 0.5 * p[_M_W] * p[0] * p[0]
     return kinetic_energy(q, qd, p) + 0.5 * spin * (v[0] * v[0] + v[1] * v[1]) + potential_energy(q, p)
 

@@ -41,8 +41,11 @@ from .planning.potentials import firas_magnitude
 from .planning.proximity import ShapeArrays
 from .planning.tasks import speed_limited_attraction
 from .simulation import (
+    AT_REST,
     BLOWUP,
     COLLISION,
+    CONVERGED,
+    NO_PROGRESS,
     NONFINITE_STATE,
     NONFINITE_TORQUE,
     RUNNING,
@@ -201,8 +204,8 @@ def law(q, v, gamma, F_extra, shift, X_d, kp, kv, bounds, c, p, effort, lower, u
     ``V_svd`` (5, 5): the last step's right singular vectors of J (the SVD's warm start; updated).
     """
     X, J, Jdot = fast.kinematics(q, v, p, c[C_L])
-    Xdot = J @ v
-    Jdv = Jdot @ v
+    Xdot = fast.matvec(J, v)
+    Jdv = fast.matvec(Jdot, v)
     Mbar, Vbar, Gbar = fast.reduced(q, v, p)
     e = X - X_d
     if shift[0] != 0.0 or shift[1] != 0.0:
@@ -236,7 +239,7 @@ def law(q, v, gamma, F_extra, shift, X_d, kp, kv, bounds, c, p, effort, lower, u
             if not held[i]:
                 free[m] = i
                 m += 1
-        b = F - Jdv - J @ vdot  # vdot holds the held rows only
+        b = F - Jdv - fast.matvec(J, vdot)  # vdot holds the held rows only
         Jf = np.empty((5, nf))
         sf = np.empty(nf)
         for a in range(nf):
@@ -252,7 +255,7 @@ def law(q, v, gamma, F_extra, shift, X_d, kp, kv, bounds, c, p, effort, lower, u
                 if held[i]:
                     vdot[i] = a_held[i - 2]
             g[:] = 0.0
-    rhs = Mbar @ vdot + Vbar + g
+    rhs = fast.matvec(Mbar, vdot) + Vbar + g
     if c[C_CORRECTED] != 0.0:
         rhs = rhs + Gbar
     tau_star[:] = rhs  # Bbar = S^T B is the identity
@@ -272,10 +275,10 @@ def run_chunk(
     T_parent, T_kind, T_R, T_t, T_axis, T_q, T_v, geom_joint, geom_R, geom_t, drive,
     link_kind, link_size, link_radius, link_center_local,
     obs_kind, obs_size, obs_R, obs_t, obs_center, obs_radius, tri_start, tris, tri_center, tri_radius, reach,
-    detour_state, sense, co_moved, co_last_d, co_last_moved, co_last_dir, co_last_tri, co_tri_d, co_tri_moved, prev_R, prev_t,
+    detour_state, sense, V_svd, co_moved, co_last_d, co_last_moved, co_last_dir, co_last_local, co_last_pb, co_last_tri, co_tri_d, co_tri_moved, prev_R, prev_t,
     r_q, r_v, r_tau, r_X, r_err, r_clear, r_slip, r_smin, r_energy, r_balance, r_request,
 ):  # fmt: skip
-    """Steps k0 .. k1 - 1 of a run (the state q, v, work[0], counters, ... carried between chunks).
+    """Steps k0 .. k1 - 1 of a run (the state q, v, work[0], counters, the SVD's V, ... carried between chunks).
 
     Returns (code, k): the stop code of :func:`mobman_pin.simulation.stop_check` and the last row written.
     """
@@ -290,7 +293,6 @@ def run_chunk(
     gamma, F_extra, shift = np.zeros(5), np.zeros(5), np.zeros(2)
     base_obs, base_normal, base_dist = np.empty(max(no, 1), dtype=np.int64), np.empty((max(no, 1), 2)), np.empty(max(no, 1))
     tau, tau_star, X, Xdot = np.empty(5), np.empty(5), np.empty(5), np.empty(5)
-    V_svd = np.eye(5)
     rho0 = c[C_RHO0]
     for k in range(k0, k1):
         # --- the law at (q, v)
@@ -306,7 +308,7 @@ def run_chunk(
                         + gR[i, a, 2] * link_center_local[i, 2] + gt[i, a]  # fmt: skip
             n_pairs = pairs.coherent_pairs(
                 link_kind, link_size, gR, gt, link_radius, centers, co_moved, obs_kind, obs_size, obs_R, obs_t, obs_center,
-                obs_radius, tri_start, tris, tri_center, tri_radius, rho0, co_last_d, co_last_moved, co_last_dir, co_last_tri, co_tri_d,
+                obs_radius, tri_start, tris, tri_center, tri_radius, rho0, co_last_d, co_last_moved, co_last_dir, co_last_local, co_last_pb, co_last_tri, co_tri_d,
                 co_tri_moved, index, dist, points, clear, ws, scratch,
             )  # fmt: skip
             X[:] = fast.output(q, p, c[C_L])
@@ -436,6 +438,110 @@ def simulate_compiled(
     return result
 
 
+@nb.njit(cache=True, parallel=True)
+def rollout_batch(
+    Q0, KP, KV, XD, n_steps, dt, crit, p, c, bounds, effort, lower, upper, speed,
+    T_parent, T_kind, T_R, T_t, T_axis, T_q, T_v, geom_joint, geom_R, geom_t, drive,
+    link_kind, link_size, link_radius, link_center_local,
+    obs_kind, obs_size, obs_R, obs_t, obs_center, obs_radius, tri_start, tris, tri_center, tri_radius, reach,
+):  # fmt: skip
+    """N runs of the loop at once over every core (numba prange), one per row of Q0 (N, 6), KP, KV, XD (N, 5).
+
+    Returns per run (code, last row) (N, 2), the final (q, v) (N, 6) and (N, 5), the smallest
+    clearance per obstacle (N, no) [m] and the final |X - X_d| (N,) [m].
+    """
+    N, nl, no, nt = Q0.shape[0], link_kind.shape[0], obs_kind.shape[0], tris.shape[0]
+    out_code = np.zeros((N, 2), dtype=np.int64)
+    q_end, v_end = np.empty((N, 6)), np.empty((N, 5))
+    clear_min, err_end = np.empty((N, no)), np.empty(N)
+    n = n_steps + 1
+    for i in nb.prange(N):
+        q, v, work, counters = Q0[i].copy(), np.zeros(5), np.zeros(1), np.zeros(4)
+        counters[2] = np.inf
+        detour_state = np.zeros(escape.DETOUR_STATE)
+        detour_state[escape.BEST], detour_state[escape.UNTIL] = np.inf, -1.0
+        sense = np.zeros(max(no, 1))
+        r_q, r_v, r_tau, r_X = np.empty((n, 6)), np.empty((n, 5)), np.empty((n, 5)), np.empty((n, 5))
+        r_err, r_clear, r_slip = np.full(n, np.nan), np.empty((n, no)), np.zeros(n)
+        r_smin, r_energy, r_balance, r_request = np.empty(n), np.empty(n), np.empty(n), np.empty((n, 5))
+        code, k = run_chunk(
+            0, n, n_steps, dt, q, v, work, counters, crit, True, p, c, XD[i], KP[i], KV[i], bounds, effort, lower, upper, speed,
+            T_parent, T_kind, T_R, T_t, T_axis, T_q, T_v, geom_joint, geom_R, geom_t, drive,
+            link_kind, link_size, link_radius, link_center_local,
+            obs_kind, obs_size, obs_R, obs_t, obs_center, obs_radius, tri_start, tris, tri_center, tri_radius, reach,
+            detour_state, sense, np.eye(5), np.zeros(nl), np.full((no, nl), -np.inf), np.zeros((no, nl)), np.zeros((no, nl, 3)),
+            np.zeros((no, nl, 3)), np.zeros((no, nl, 3)),
+            np.full((no, nl), -1, dtype=np.int64), np.full((nl, nt), -np.inf), np.zeros((nl, nt)), np.zeros((nl, 3, 3)),
+            np.zeros((nl, 3)), r_q, r_v, r_tau, r_X, r_err, r_clear, r_slip, r_smin, r_energy, r_balance, r_request,
+        )  # fmt: skip
+        out_code[i, 0], out_code[i, 1] = code, k
+        q_end[i], v_end[i] = r_q[k], r_v[k]
+        for o in range(no):
+            m = np.inf
+            for r in range(k + 1):
+                m = min(m, r_clear[r, o])
+            clear_min[i, o] = m
+        err_end[i] = r_err[k]
+    return out_code, q_end, v_end, clear_min, err_end
+
+
+class BatchResult(NamedTuple):
+    """N runs of :func:`simulate_batch`."""
+
+    status: tuple[str, ...]  #: per run: "converged", "finished", "diverged", "collision", "local minimum"
+    steps: np.ndarray  #: (N,) the rows each run computed (the stop step + 1)
+    q: np.ndarray  #: (N, 6) the final configurations
+    v: np.ndarray  #: (N, 5) the final reduced velocities
+    min_clearance: np.ndarray  #: (N, n_obstacles) [m]
+    task_error: np.ndarray  #: (N,) the final |X - X_d| [m] (NaN when the run stopped on a collision or divergence)
+    wall_time: float  #: [s]
+
+
+def simulate_batch(
+    controller: PotentialFieldController, q0: np.ndarray, *, duration: float, dt: float, kp: np.ndarray | None = None,
+    kv: np.ndarray | None = None, X_d: np.ndarray | None = None, stop: StopCriteria = StopCriteria(),
+) -> BatchResult:  # fmt: skip
+    """N runs of ``controller``'s law with its obstacles in one compiled call over every core.
+
+    ``q0`` (N, 6) the starts; ``kp``, ``kv`` (N,) or (N, 5) and ``X_d`` (N, 5) vary the gains and the
+    goal per run (default: the controller's). Only the outcomes are kept, not the trajectories.
+
+    Raises:
+        InputError: a law the loop cannot run, or arrays of the wrong shape.
+    """
+    P = pack(controller, as_positive("dt", dt))
+    Q0 = np.asarray(q0, dtype=float)
+    if Q0.ndim != 2 or Q0.shape[1] != 6 or not np.all(np.isfinite(Q0)):
+        raise InputError(f"q0 must be a finite array of shape (N, 6), got shape {Q0.shape}")
+    N = Q0.shape[0]
+
+    def rows(name: str, value: np.ndarray | None, default: np.ndarray) -> np.ndarray:
+        if value is None:
+            return np.tile(default, (N, 1))
+        a = np.asarray(value, dtype=float)
+        a = np.repeat(a[:, None], 5, axis=1) if a.ndim == 1 else a
+        if a.shape != (N, 5) or not np.all(np.isfinite(a)):
+            raise InputError(f"{name} must be finite, of shape ({N},) or ({N}, 5), got shape {np.shape(value)}")
+        return np.ascontiguousarray(a)
+
+    KP, KV, XD = rows("kp", kp, P.kp), rows("kv", kv, P.kv), rows("X_d", X_d, P.X_d)
+    n_steps = int(round(as_positive("duration", duration) / dt))
+    T, S = P.tree, P.shapes
+    start = time.perf_counter()
+    codes, q_end, v_end, clear, err = rollout_batch(
+        Q0, KP, KV, XD, n_steps, dt, criteria_vector(stop, dt), P.p, P.c, P.bounds, P.effort, P.lower, P.upper, P.speed,
+        T.parent, T.kind, T.R, T.t, T.axis, T.q_index, T.v_index, T.geom_joint, T.geom_R, T.geom_t, T.drive, *S, P.reach,
+    )  # fmt: skip
+    wall = time.perf_counter() - start
+    status = tuple(STATUS[int(code)] for code in codes[:, 0])
+    return BatchResult(status, codes[:, 1] + 1, q_end, v_end, clear, err, wall)
+
+
+#: a stop code's status
+STATUS = {RUNNING: "finished", CONVERGED: "converged", NONFINITE_STATE: "diverged", COLLISION: "collision",
+          NONFINITE_TORQUE: "diverged", BLOWUP: "diverged", AT_REST: "local minimum", NO_PROGRESS: "local minimum"}  # fmt: skip
+
+
 def _records(n_steps: int, P: Packed) -> dict[str, np.ndarray]:
     n, no = n_steps + 1, len(P.shapes.obs_kind)
     return {"q": np.empty((n, 6)), "v": np.empty((n, 5)), "tau": np.empty((n, 5)), "X": np.empty((n, 5)), "task_error": np.full(n, np.nan),
@@ -456,9 +562,10 @@ def _run(
     detour_state = np.zeros(escape.DETOUR_STATE)
     detour_state[escape.BEST], detour_state[escape.UNTIL] = np.inf, -1.0
     sense = np.zeros(max(n_obs, 1))
-    co = (np.zeros(nl), np.full((n_obs, nl), -np.inf), np.zeros((n_obs, nl)), np.zeros((n_obs, nl, 3)), np.full((n_obs, nl), -1, dtype=np.int64),
+    co = (np.zeros(nl), np.full((n_obs, nl), -np.inf), np.zeros((n_obs, nl)), np.zeros((n_obs, nl, 3)), np.zeros((n_obs, nl, 3)),
+          np.zeros((n_obs, nl, 3)), np.full((n_obs, nl), -1, dtype=np.int64),
           np.full((nl, nt), -np.inf), np.zeros((nl, nt)), np.zeros((nl, 3, 3)), np.zeros((nl, 3)))  # fmt: skip
-    work = np.zeros(1)
+    work, V_svd = np.zeros(1), np.eye(5)
     per_chunk = max(1, int(round(chunk / dt)))
     k0, code, k = 0, RUNNING, 0
     while True:
@@ -466,7 +573,7 @@ def _run(
         code, k = run_chunk(
             k0, k1, n_steps, dt, q, v, work, counters, crit, has_goal, P.p, P.c, P.X_d, P.kp, P.kv, P.bounds, P.effort, P.lower,
             P.upper, P.speed, T.parent, T.kind, T.R, T.t, T.axis, T.q_index, T.v_index, T.geom_joint, T.geom_R, T.geom_t, T.drive,
-            *S, P.reach, detour_state, sense, *co, rec["q"], rec["v"], rec["tau"], rec["X"], rec["task_error"], rec["clearance"],
+            *S, P.reach, detour_state, sense, V_svd, *co, rec["q"], rec["v"], rec["tau"], rec["X"], rec["task_error"], rec["clearance"],
             rec["lateral_slip"], rec["sigma_min"], rec["energy"], rec["energy_balance"], rec["tau_request"],
         )  # fmt: skip
         if progress is not None:
@@ -476,4 +583,4 @@ def _run(
         k0 = k + 1
 
 
-__all__ = ["LawAt", "law_at", "warm_up", "Packed", "law", "pack", "repulsion", "run_chunk", "simulate_compiled", "unsupported"]
+__all__ = ["STATUS", "BatchResult", "LawAt", "law_at", "rollout_batch", "simulate_batch", "warm_up", "Packed", "law", "pack", "repulsion", "run_chunk", "simulate_compiled", "unsupported"]

@@ -137,3 +137,22 @@ def test_unsupported_laws_are_refused_with_the_reason(reference):
     assert str(err.value) == "the compiled engine has the detour and no escape (pass --escape detour or none)"
     with pytest.raises(InputError, match=r"^duration must be a positive finite number, got -1.0$"):
         loop.simulate_compiled(build_controller(robot, sc), sc.q_start, duration=-1.0, dt=1e-3)
+
+
+def test_batch_equals_the_runs_one_by_one(reference):
+    """simulate_batch (numba prange over runs) gives each run's outcome exactly as simulate_compiled does."""
+    sc, robot, _ = reference
+    sc = sc.replace(duration=2.0)
+    controller = build_controller(robot, sc)
+    kps = np.array([1.0, 2.0, 3.5])
+    starts = np.tile(sc.q_start, (3, 1))
+    starts[2, 1] = 0.3
+    batch = loop.simulate_batch(controller, starts, duration=sc.duration, dt=sc.dt, kp=kps, kv=kps)
+    for i in range(3):
+        one = run_scenario(sc.replace(kp=kps[i], kv=kps[i], q_start=starts[i]), robot=robot, engine="compiled").result
+        assert batch.status[i] == one.status and batch.steps[i] == len(one.t)
+        np.testing.assert_array_equal(batch.q[i], one.q[-1])
+        np.testing.assert_array_equal(batch.min_clearance[i], one.clearance.min(axis=0))
+    assert len(set(map(tuple, batch.q))) == 3  # the gains and starts reached the runs
+    with pytest.raises(InputError, match=r"^kp must be finite, of shape \(3,\) or \(3, 5\), got shape \(2,\)$"):
+        loop.simulate_batch(controller, starts, duration=1.0, dt=sc.dt, kp=kps[:2])

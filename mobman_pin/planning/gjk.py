@@ -28,9 +28,9 @@ from ..kernels import jit, jit_inline
 
 SPHERE, BOX, CYLINDER, TRIANGLE = 0, 1, 2, 3
 
-#: relative tolerance on the GJK gap |v|^2 - v.w: the distance is then within GJK_TOLERANCE |v| of the truth
-#: (|v| - gap / |v| is a lower bound), 1e-11 m at 1 m
-GJK_TOLERANCE = 1e-11
+#: the GJK distance tolerance [m]: GJK stops when the gap |v|^2 - v.w is below GJK_TOLERANCE |v|, and
+#: since |v| - gap / |v| is a lower bound of the distance, |v| is then within GJK_TOLERANCE of the truth
+GJK_TOLERANCE = 1e-10
 GJK_MAX_ITERATIONS = 200
 #: a distance below this reads as contact [m]: from a warm start into an overlap, GJK's v shrinks toward the
 #: origin and can stop a few 1e-14 m short of it (seen at the first step of a collision)
@@ -198,22 +198,30 @@ def _workspace() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
 workspace = jit(_workspace)
 
 
-def _distance_from(
+def _gjk(
     kind_a: int, size_a: np.ndarray, R_a: np.ndarray, t_a: np.ndarray,
     kind_b: int, size_b: np.ndarray, R_b: np.ndarray, t_b: np.ndarray,
     ws: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray], pa: np.ndarray, pb: np.ndarray,
-    gx: float, gy: float, gz: float,
-) -> float:  # fmt: skip
-    """:func:`distance_into` with a first search direction (gx, gy, gz) from a toward b (zero: the centres' offset).
+    gx: float, gy: float, gz: float, seed_a: np.ndarray, seed_b: np.ndarray, seeded: bool,
+) -> tuple[float, bool]:  # fmt: skip
+    """:func:`distance_from`'s GJK: (distance, whether it stopped on the tolerance or a contact).
 
-    A warm start: the last step's pb - pa makes GJK's first support points nearly the closest ones.
-    The result is the same to the tolerance; only the iterations differ.
+    :func:`distance_into` warm-started: from the points ``seed_a`` of a and ``seed_b`` of b, or a direction.
+
+    ``seeded``: the first simplex point is seed_a - seed_b, which must be points of the shapes
+    (of a sphere's core: its centre); the last step's closest points, carried along with the
+    link, are within the square of the step's motion of this step's, and GJK only polishes them.
+    Otherwise the first search direction is (gx, gy, gz), from a toward b (zero: the centres'
+    offset). The result is the same to the tolerance; only the iterations differ.
     """
     simplex, vectors, lam, fl = ws
     W, A, B, W0, A0, B0 = simplex[0], simplex[1], simplex[2], simplex[3], simplex[4], simplex[5]
     v, v0, a, b = vectors[0], vectors[1], vectors[2], vectors[3]
     v0[0], v0[1], v0[2] = gx, gy, gz
-    if gx == 0.0 and gy == 0.0 and gz == 0.0:
+    if seeded:
+        for c in range(3):
+            a[c], b[c] = seed_a[c], seed_b[c]
+    elif gx == 0.0 and gy == 0.0 and gz == 0.0:
         # start along the offset of the shapes' centres
         for c in range(3):
             ca = (R_a[0, c] + R_a[1, c] + R_a[2, c]) / 3.0 if kind_a == TRIANGLE else t_a[c]
@@ -221,13 +229,14 @@ def _distance_from(
             v0[c] = cb - ca
     if v0[0] == 0.0 and v0[1] == 0.0 and v0[2] == 0.0:
         v0[0] = 1.0
-    support(kind_a, size_a, R_a, t_a, v0[0], v0[1], v0[2], a)
-    support(kind_b, size_b, R_b, t_b, -v0[0], -v0[1], -v0[2], b)
+    if not seeded:
+        support(kind_a, size_a, R_a, t_a, v0[0], v0[1], v0[2], a)
+        support(kind_b, size_b, R_b, t_b, -v0[0], -v0[1], -v0[2], b)
     for c in range(3):
         A[0, c], B[0, c] = a[c], b[c]
         W[0, c] = v[c] = a[c] - b[c]
     n = 1
-    touching = False
+    touching = converged = False
     for _ in range(GJK_MAX_ITERATIONS):
         vv = dot(v, v)
         if vv <= 1e-28:  # the cores touch (to 1e-14 m)
@@ -237,7 +246,8 @@ def _distance_from(
         support(kind_b, size_b, R_b, t_b, v[0], v[1], v[2], b)
         wx, wy, wz = a[0] - b[0], a[1] - b[1], a[2] - b[2]
         vw = v[0] * wx + v[1] * wy + v[2] * wz
-        if vv - vw <= GJK_TOLERANCE * vv:
+        if vv - vw <= GJK_TOLERANCE * math.sqrt(vv):
+            converged = True
             break  # no support point is nearer: v is the closest point of A - B
         duplicate = False
         for i in range(n):
@@ -273,7 +283,7 @@ def _distance_from(
     pa[:] = 0.0
     pb[:] = 0.0
     if touching:
-        return 0.0
+        return 0.0, True
     # the closest points, from the barycentrics of v in the final simplex
     lam[:] = 0.0
     if n == 1:
@@ -290,13 +300,37 @@ def _distance_from(
     ra = size_a[0] if kind_a == SPHERE else 0.0
     rb = size_b[0] if kind_b == SPHERE else 0.0
     if core <= ra + rb + CONTACT_DISTANCE:
-        return 0.0
+        return 0.0, True
     if ra > 0.0 or rb > 0.0:  # move the core points out to the spheres' surfaces
         for c in range(3):
             u = (pb[c] - pa[c]) / core
             pa[c] += ra * u
             pb[c] -= rb * u
-    return core - ra - rb
+    return core - ra - rb, converged
+
+
+gjk = jit(_gjk)
+
+
+def _distance_from(
+    kind_a: int, size_a: np.ndarray, R_a: np.ndarray, t_a: np.ndarray,
+    kind_b: int, size_b: np.ndarray, R_b: np.ndarray, t_b: np.ndarray,
+    ws: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray], pa: np.ndarray, pb: np.ndarray,
+    gx: float, gy: float, gz: float, seed_a: np.ndarray, seed_b: np.ndarray, seeded: bool,
+) -> float:  # fmt: skip
+    """:func:`distance_into` warm-started: from the points ``seed_a`` of a and ``seed_b`` of b, or a direction.
+
+    ``seeded``: the first simplex point is seed_a - seed_b, which must be points of the shapes
+    (of a sphere's core: its centre); the last step's closest points, carried along with the
+    link, are within the square of the step's motion of this step's, and GJK only polishes them.
+    A seeded run that stops short of the tolerance (on its no-progress guard) is run again from
+    the direction. Otherwise the first search direction is (gx, gy, gz), from a toward b (zero:
+    the centres' offset). The result is the same to the tolerance; only the iterations differ.
+    """
+    d, converged = gjk(kind_a, size_a, R_a, t_a, kind_b, size_b, R_b, t_b, ws, pa, pb, gx, gy, gz, seed_a, seed_b, seeded)
+    if seeded and not converged:
+        d, _ = gjk(kind_a, size_a, R_a, t_a, kind_b, size_b, R_b, t_b, ws, pa, pb, gx, gy, gz, seed_a, seed_b, False)
+    return d
 
 
 distance_from = jit(_distance_from)
@@ -308,7 +342,7 @@ def _distance_into(
     ws: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray], pa: np.ndarray, pb: np.ndarray,
 ) -> float:  # fmt: skip
     """:func:`distance` without allocating: the closest points go into ``pa``, ``pb``; ``ws`` from :func:`workspace`."""
-    return distance_from(kind_a, size_a, R_a, t_a, kind_b, size_b, R_b, t_b, ws, pa, pb, 0.0, 0.0, 0.0)
+    return distance_from(kind_a, size_a, R_a, t_a, kind_b, size_b, R_b, t_b, ws, pa, pb, 0.0, 0.0, 0.0, pa, pb, False)
 
 
 distance_into = jit(_distance_into)

@@ -83,7 +83,7 @@ def _scan_distance(
     d = np.inf
     best = -1
     if first >= 0:
-        d = distance_from(kind, size, R, t, TRIANGLE, zero, tris[first], zero, ws, pa, pb, guess[0], guess[1], guess[2])
+        d = distance_from(kind, size, R, t, TRIANGLE, zero, tris[first], zero, ws, pa, pb, guess[0], guess[1], guess[2], pa, pb, False)
         tri_last_d[first], tri_last_moved[first] = d, moved
         best = first
     core_segment(kind, size, R, t, seg)
@@ -92,7 +92,7 @@ def _scan_distance(
             continue  # it was farther than d by more than the link has moved since
         if point_segment_distance(tri_center[j], seg) - seg[2, 0] - tri_radius[j] >= d:
             continue  # its geometric bound: it cannot be nearer
-        dj = distance_from(kind, size, R, t, TRIANGLE, zero, tris[j], zero, ws, pj, qj, guess[0], guess[1], guess[2])
+        dj = distance_from(kind, size, R, t, TRIANGLE, zero, tris[j], zero, ws, pj, qj, guess[0], guess[1], guess[2], pj, qj, False)
         tri_last_d[j], tri_last_moved[j] = dj, moved
         if dj < d:
             d, best = dj, j
@@ -109,7 +109,8 @@ def _coherent_pairs(
     link_center: np.ndarray, moved: np.ndarray,
     obs_kind: np.ndarray, obs_size: np.ndarray, obs_R: np.ndarray, obs_t: np.ndarray, obs_center: np.ndarray,
     obs_radius: np.ndarray, tri_start: np.ndarray, tris: np.ndarray, tri_center: np.ndarray, tri_radius: np.ndarray,
-    cutoff: float, last_d: np.ndarray, last_moved: np.ndarray, last_dir: np.ndarray, last_tri: np.ndarray, tri_last_d: np.ndarray,
+    cutoff: float, last_d: np.ndarray, last_moved: np.ndarray, last_dir: np.ndarray, last_local: np.ndarray, last_pb: np.ndarray,
+    last_tri: np.ndarray, tri_last_d: np.ndarray,
     tri_last_moved: np.ndarray, index: np.ndarray, dist: np.ndarray, points: np.ndarray, clearance: np.ndarray,
     ws: tuple, scratch: np.ndarray,
 ) -> int:  # fmt: skip
@@ -117,7 +118,8 @@ def _coherent_pairs(
 
     ``moved`` (nl,): each link's summed motion bound since the run began [m]. Per pair (no, nl):
     ``last_d`` the last exact distance (-inf: none yet), ``last_moved`` the link's ``moved`` then,
-    ``last_dir`` (no, nl, 3) the closest points' offset then (GJK's warm start; zero: none) and
+    ``last_dir`` (no, nl, 3) the closest points' offset then (GJK's warm start; zero: none), ``last_local``
+    and ``last_pb`` (no, nl, 3) the closest points then, the link's in its frame, the obstacle's (world), and
     ``last_tri`` the nearest triangle of a scan pair (-1: none); per (link, triangle) (nl, nt):
     ``tri_last_d`` and ``tri_last_moved`` (:func:`scan_distance`). Out: ``index`` (count, 2) [obstacle, link], ``dist``,
     ``points`` (count, 2, 3) [robot, obstacle] and ``clearance`` (no,) [m].
@@ -154,8 +156,19 @@ def _coherent_pairs(
                                                   pa, pb, pj, qj, last_tri[k, i], last_dir[k, i])  # fmt: skip
             else:
                 g = last_dir[k, i]
+                seeded = last_d[k, i] > 0.0 and link_kind[i] != SPHERE and obs_kind[k] != SPHERE
+                if seeded:
+                    # the last closest points: the link's carried along with it (a point of the link still), the obstacle's as is
+                    for c in range(3):
+                        pj[c] = link_R[i, c, 0] * last_local[k, i, 0] + link_R[i, c, 1] * last_local[k, i, 1] \
+                            + link_R[i, c, 2] * last_local[k, i, 2] + link_t[i, c]  # fmt: skip
+                        qj[c] = last_pb[k, i, c]
                 d = distance_from(link_kind[i], link_size[i], link_R[i], link_t[i], obs_kind[k], obs_size[k], obs_R[k], obs_t[k],
-                                  ws, pa, pb, g[0], g[1], g[2])  # fmt: skip
+                                  ws, pa, pb, g[0], g[1], g[2], pj, qj, seeded)  # fmt: skip
+                for c in range(3):
+                    last_pb[k, i, c] = pb[c]
+                    last_local[k, i, c] = link_R[i, 0, c] * (pa[0] - link_t[i, 0]) + link_R[i, 1, c] * (pa[1] - link_t[i, 1]) \
+                        + link_R[i, 2, c] * (pa[2] - link_t[i, 2])  # fmt: skip
             last_d[k, i], last_moved[k, i] = d, moved[i]
             for c in range(3):
                 last_dir[k, i, c] = pb[c] - pa[c]
