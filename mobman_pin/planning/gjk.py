@@ -28,9 +28,9 @@ from ..kernels import jit, jit_inline
 
 SPHERE, BOX, CYLINDER, TRIANGLE = 0, 1, 2, 3
 
-#: the GJK distance tolerance [m]: GJK stops when the gap |v|^2 - v.w is below GJK_TOLERANCE |v|, and
-#: since |v| - gap / |v| is a lower bound of the distance, |v| is then within GJK_TOLERANCE of the truth
-GJK_TOLERANCE = 1e-10
+#: relative tolerance on the GJK gap |v|^2 - v.w: the distance is then within GJK_TOLERANCE |v| of the truth
+#: (|v| - gap / |v| is a lower bound), 1e-11 m at 1 m
+GJK_TOLERANCE = 1e-11
 GJK_MAX_ITERATIONS = 200
 #: a distance below this reads as contact [m]: from a warm start into an overlap, GJK's v shrinks toward the
 #: origin and can stop a few 1e-14 m short of it (seen at the first step of a collision)
@@ -246,7 +246,7 @@ def _gjk(
         support(kind_b, size_b, R_b, t_b, v[0], v[1], v[2], b)
         wx, wy, wz = a[0] - b[0], a[1] - b[1], a[2] - b[2]
         vw = v[0] * wx + v[1] * wy + v[2] * wz
-        if vv - vw <= GJK_TOLERANCE * math.sqrt(vv):
+        if vv - vw <= GJK_TOLERANCE * vv:
             converged = True
             break  # no support point is nearer: v is the closest point of A - B
         duplicate = False
@@ -323,13 +323,14 @@ def _distance_from(
     ``seeded``: the first simplex point is seed_a - seed_b, which must be points of the shapes
     (of a sphere's core: its centre); the last step's closest points, carried along with the
     link, are within the square of the step's motion of this step's, and GJK only polishes them.
-    A seeded run that stops short of the tolerance (on its no-progress guard) is run again from
-    the direction. Otherwise the first search direction is (gx, gy, gz), from a toward b (zero:
+    A seeded run that stops short of the tolerance (on its no-progress guard: a flat face against
+    a curved one, where |v|^2 cannot improve in floating point) is run again cold, from the
+    centres, which stalls nearer the truth (4e-10 m against coal at 1e-14). Otherwise the first search direction is (gx, gy, gz), from a toward b (zero:
     the centres' offset). The result is the same to the tolerance; only the iterations differ.
     """
     d, converged = gjk(kind_a, size_a, R_a, t_a, kind_b, size_b, R_b, t_b, ws, pa, pb, gx, gy, gz, seed_a, seed_b, seeded)
     if seeded and not converged:
-        d, _ = gjk(kind_a, size_a, R_a, t_a, kind_b, size_b, R_b, t_b, ws, pa, pb, gx, gy, gz, seed_a, seed_b, False)
+        d, _ = gjk(kind_a, size_a, R_a, t_a, kind_b, size_b, R_b, t_b, ws, pa, pb, 0.0, 0.0, 0.0, seed_a, seed_b, False)
     return d
 
 

@@ -37,6 +37,7 @@ from .gjk import (
     distance_into,
     point_segment_distance,
 )
+from .prisms import prism_distance
 
 
 def _shape_reach(kind: int, size: np.ndarray) -> float:
@@ -86,6 +87,8 @@ def _scan_distance(
         d = distance_from(kind, size, R, t, TRIANGLE, zero, tris[first], zero, ws, pa, pb, guess[0], guess[1], guess[2], pa, pb, False)
         tri_last_d[first], tri_last_moved[first] = d, moved
         best = first
+        if d > 0.0 and scan_behind(tris, j0, j1, first, pa, pb):
+            return d, best
     core_segment(kind, size, R, t, seg)
     for j in range(j0, j1):
         if j == first or tri_last_d[j] - (moved - tri_last_moved[j]) >= d:
@@ -102,6 +105,50 @@ def _scan_distance(
 
 
 scan_distance = jit(_scan_distance)
+
+
+#: the angle [rad] by which every other vertex of a scan must lie behind the separating plane (:func:`scan_behind`);
+#: GJK's closest points fix the separating direction to about 1e-5 rad
+BEHIND_ANGLE = 1e-4
+
+
+def _scan_behind(tris: np.ndarray, j0: int, j1: int, first: int, pa: np.ndarray, pb: np.ndarray) -> bool:
+    """Whether the whole scan tris[j0:j1] lies behind the plane through pb normal to pa - pb (then no triangle is nearer).
+
+    pa, pb: the closest points of a shape and of triangle ``first``. The shape lies beyond the plane
+    through pa normal to u = (pa - pb)/|pa - pb| (the separating property of a closest pair); if every
+    vertex of the other triangles lies behind the parallel plane through pb, by at least BEHIND_ANGLE
+    times its distance from pb, so does every point of the scan (it is in the vertices' convex hull), and
+    none is nearer than |pa - pb|. A convex scan (a ball's, a box's) passes whenever the nearest triangle
+    has not changed; a flat or wrapping one fails and is searched triangle by triangle.
+    """
+    ux, uy, uz = pa[0] - pb[0], pa[1] - pb[1], pa[2] - pb[2]
+    n = math.sqrt(ux * ux + uy * uy + uz * uz)
+    if n == 0.0:
+        return False
+    ux, uy, uz = ux / n, uy / n, uz / n
+    for j in range(j0, j1):
+        if j == first:
+            continue
+        for r in range(3):
+            ex, ey, ez = tris[j, r, 0] - pb[0], tris[j, r, 1] - pb[1], tris[j, r, 2] - pb[2]
+            if ux * ex + uy * ey + uz * ez > -BEHIND_ANGLE * math.sqrt(ex * ex + ey * ey + ez * ez):
+                # on or in front of the plane: a vertex shared with the first triangle is on it (and harmless)
+                if not is_vertex(tris, first, tris[j, r]):
+                    return False
+    return True
+
+
+def _is_vertex(tris: np.ndarray, j: int, x: np.ndarray) -> bool:
+    """Whether x is one of triangle j's vertices (exactly: shared vertices are the same numbers)."""
+    for r in range(3):
+        if tris[j, r, 0] == x[0] and tris[j, r, 1] == x[1] and tris[j, r, 2] == x[2]:
+            return True
+    return False
+
+
+is_vertex = jit(_is_vertex)
+scan_behind = jit(_scan_behind)
 
 
 def _coherent_pairs(
@@ -129,6 +176,7 @@ def _coherent_pairs(
     order = np.empty(nl, dtype=np.int64)
     seg = np.empty((3, 3))
     pa, pb, pj, qj = scratch[1], scratch[2], scratch[3], scratch[4]
+    prism_scratch = np.empty((2, 9))
     count = 0
     for k in range(no):
         for i in range(nl):
@@ -155,8 +203,11 @@ def _coherent_pairs(
                                                   tris, tri_center, tri_radius, moved[i], tri_last_d[i], tri_last_moved[i], ws, seg,
                                                   pa, pb, pj, qj, last_tri[k, i], last_dir[k, i])  # fmt: skip
             else:
+                d = prism_distance(link_kind[i], link_size[i], link_R[i], link_t[i], obs_kind[k], obs_size[k], obs_R[k], obs_t[k],
+                                   pa, pb, prism_scratch)  # fmt: skip
+            if d < 0.0:  # not two vertical prisms: GJK
                 g = last_dir[k, i]
-                seeded = last_d[k, i] > 0.0 and link_kind[i] != SPHERE and obs_kind[k] != SPHERE
+                seeded = last_d[k, i] > 0.0 and link_kind[i] != SPHERE and obs_kind[k] != SPHERE and not math.isnan(last_pb[k, i, 0])
                 if seeded:
                     # the last closest points: the link's carried along with it (a point of the link still), the obstacle's as is
                     for c in range(3):
@@ -165,10 +216,12 @@ def _coherent_pairs(
                         qj[c] = last_pb[k, i, c]
                 d = distance_from(link_kind[i], link_size[i], link_R[i], link_t[i], obs_kind[k], obs_size[k], obs_R[k], obs_t[k],
                                   ws, pa, pb, g[0], g[1], g[2], pj, qj, seeded)  # fmt: skip
-                for c in range(3):
+                for c in range(3):  # GJK's closest points (of the shapes): the next step's seed
                     last_pb[k, i, c] = pb[c]
                     last_local[k, i, c] = link_R[i, 0, c] * (pa[0] - link_t[i, 0]) + link_R[i, 1, c] * (pa[1] - link_t[i, 1]) \
                         + link_R[i, 2, c] * (pa[2] - link_t[i, 2])  # fmt: skip
+            elif obs_kind[k] != TRIANGLE:
+                last_pb[k, i, 0] = np.nan  # a prism pair's points are not all of the shapes: no seed from them
             last_d[k, i], last_moved[k, i] = d, moved[i]
             for c in range(3):
                 last_dir[k, i, c] = pb[c] - pa[c]

@@ -1,0 +1,79 @@
+"""The coherent pair search against coal, step by step along random walks near primitives and scans.
+
+Every step's clearance must equal coal's (1e-9 m: both GJKs are within
+1e-10 m of the truth), however many pairs and triangles coherence skipped.
+The scans are of a ball (convex: the separating-plane shortcut applies), of
+a box (coplanar triangles: it must fall back to the triangle search) and of a
+cylinder.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from mobman_pin import MobileManipulator
+from mobman_pin.planning import gjk, pairs, tree
+from mobman_pin.planning.obstacles import Box, Cylinder, ScannedObstacle, Sphere
+from mobman_pin.planning.proximity import RobotProximity
+
+
+def _walk(robot, rng, centre, n):
+    """A smooth random walk of configurations around ``centre`` (steps of about 1 cm and 0.6 deg)."""
+    q = np.zeros(robot.nq)
+    angle = rng.uniform(-np.pi, np.pi)
+    q[:2] = np.asarray(centre)[:2] + rng.uniform(0.9, 1.4) * np.array([np.cos(angle), np.sin(angle)])
+    q[2:] = rng.uniform(-np.pi, np.pi, robot.nq - 2)
+    out = []
+    for _ in range(n):
+        q = q + np.concatenate([rng.normal(scale=0.01, size=2), rng.normal(scale=0.01, size=robot.nq - 2)])
+        out.append(q.copy())
+    return out
+
+
+def _coherent_clearances(robot, prox, qs, cutoff):
+    T, S = tree.pack_tree(robot), prox.shape_arrays()
+    nj, nl, no, nt = len(T.parent), len(S.link_kind), len(S.obs_kind), len(S.tris)
+    oR, ot, gR, gt = np.zeros((nj, 3, 3)), np.zeros((nj, 3)), np.zeros((nl, 3, 3)), np.zeros((nl, 3))
+    reach = np.array([pairs.shape_reach(k, s) for k, s in zip(S.link_kind, S.link_size, strict=True)])
+    state = [np.full((no, nl), -np.inf), np.zeros((no, nl)), np.zeros((no, nl, 3)), np.zeros((no, nl, 3)), np.zeros((no, nl, 3)),
+             np.full((no, nl), -1, dtype=np.int64), np.full((nl, nt), -np.inf), np.zeros((nl, nt))]  # fmt: skip
+    index, dist, points = np.zeros((nl * no, 2), dtype=np.int64), np.zeros(nl * no), np.zeros((nl * no, 2, 3))
+    clear, ws, scratch = np.zeros(no), gjk.workspace(), np.zeros((7, 3))
+    moved, prev_R, prev_t = np.zeros(nl), None, None
+    out = []
+    for q in qs:
+        tree.placements(q, T.parent, T.kind, T.R, T.t, T.axis, T.q_index, T.geom_joint, T.geom_R, T.geom_t, oR, ot, gR, gt)
+        if prev_R is not None:
+            moved += [pairs.link_motion(prev_R[i], prev_t[i], gR[i], gt[i], reach[i]) for i in range(nl)]
+        prev_R, prev_t = gR.copy(), gt.copy()
+        centers = np.einsum("gab,gb->ga", gR, S.link_center) + gt
+        pairs.coherent_pairs(S.link_kind, S.link_size, gR, gt, S.link_radius, centers, moved, S.obs_kind, S.obs_size, S.obs_R, S.obs_t,
+                             S.obs_center, S.obs_radius, S.tri_start, S.tris, S.tri_center, S.tri_radius, cutoff, *state, index, dist,
+                             points, clear, ws, scratch)  # fmt: skip
+        out.append(clear.copy())
+    return np.array(out)
+
+
+@pytest.mark.parametrize(
+    "obstacle",
+    [
+        ScannedObstacle(Sphere(center=np.array([0.0, 0.0, 0.5]), radius=0.4), sensor=[-3.0, 0.5, 1.0], name="ball"),
+        ScannedObstacle(Box(center=np.array([0.0, 0.0, 0.4]), size=np.array([0.6, 0.8, 0.8])), sensor=[-3.0, -1.0, 1.5], name="box"),
+        ScannedObstacle(Cylinder(center=np.array([0.0, 0.0, 0.5]), radius=0.3, height=1.0), sensor=[-2.0, 2.0, 1.0], name="drum"),
+    ],
+    ids=["ball", "box", "cylinder"],
+)
+def test_clearance_per_step_equals_coal_along_a_walk(obstacle, rng):
+    robot = MobileManipulator.from_params()
+    prox = RobotProximity(robot, [obstacle, Cylinder(center=np.array([1.5, 0.5, 0.5]), radius=0.2, name="pillar")])
+    checked = 0
+    for _ in range(6):
+        qs = _walk(robot, rng, (0.0, 0.0), 150)
+        ref = np.array([prox.clearances(prox.pairs(q)) for q in qs])
+        got = _coherent_clearances(robot, prox, qs, cutoff=1.0)
+        apart = ref > 0.0
+        assert np.abs(got[apart] - ref[apart]).max() <= 1e-9
+        assert np.all(got[~apart] <= 1e-11)  # contact reads as zero distance
+        checked += int(apart[:, 0].sum())
+    assert checked >= 600  # steps where the scan was apart from the robot
