@@ -248,7 +248,7 @@ def _main(ns: argparse.Namespace) -> int:
         robot = build_robot(scenario)
         engine = choose_engine(ns.engine, robot, scenario)
         if engine == "compiled" and not _compiled_is_cached():
-            print("compiling the engine (first run after an install only, about 15-30 s) ...", file=sys.stderr, flush=True)
+            print("compiling the engine (first run after an install only, about a minute) ...", file=sys.stderr, flush=True)
         bar = None
         if not ns.quiet:
             from tqdm import tqdm

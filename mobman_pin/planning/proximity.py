@@ -15,10 +15,10 @@ Two backends compute the same pairs: ``"coal"`` (coal's GJK, one Python call
 per pair; any geometry, meshes included) and ``"compiled"`` (:mod:`.gjk`, one
 numba call for every pair; spheres, boxes, cylinders and scans, which are all
 the paper robot and the scenes hold). The two agree per query to 1e-9 m
-(``tests/test_gjk.py``). coal stays the default: per step the compiled one
-costs about the same against primitives and more near a scan, whose
-triangles it tests one by one where coal's BVH culls them (measured in the
-closing note of the compiled-loop issue; temporal coherence is the next step).
+(``tests/test_gjk.py``). coal stays this class's default; the compiled run
+(:mod:`mobman_pin.loop`) does not use this class but :mod:`.pairs`, the same
+rule with temporal coherence, closed forms for vertical prisms and warm-started
+GJK, from :meth:`RobotProximity.shape_arrays`.
 """
 
 from __future__ import annotations
