@@ -145,8 +145,8 @@ def test_robot_option_runs_the_shipped_scenario(tmp_path, capsys):
         (["--robot", "nowhere.urdf"], "error: nowhere.urdf: field 'robot.urdf': no such file, got 'nowhere.urdf'"),
         (["--robot", "r2d2"], "error: --robot r2d2: neither a named robot ['paper', 'tiago', 'stretch', 'albert'] nor a .urdf file"),
         (["--ee-frame", "A"], "error: --wheel-joints and --ee-frame describe a URDF file: pass it with --robot FILE.urdf"),
-        (["--engine", "compiled"],
-         "error: engine 'compiled': the compiled engine runs the unlimited law only (pass --no-limits, or limits = false); use engine 'pinocchio' (any robot, any law)"),
+        (["--engine", "compiled", "--escape", "circulation"],
+         "error: engine 'compiled': the compiled engine has the detour and no escape (pass --escape detour or none); use engine 'pinocchio' (any robot, any law)"),
     ],
 )  # fmt: skip
 def test_robot_and_engine_errors(args, message, tmp_path, capsys):
