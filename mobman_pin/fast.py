@@ -43,30 +43,6 @@ output_jacobian_q_dot = _jit(gen.output_jacobian_q_dot_corrected)
 
 
 @_jit
-def S(q, R, D):
-    """S(q) (eq. 3), (6, 5)."""
-    c, s = np.cos(q[2]), np.sin(q[2])
-    out = np.zeros((6, 5))
-    out[0, 0] = out[0, 1] = 0.5 * R * c
-    out[1, 0] = out[1, 1] = 0.5 * R * s
-    out[2, 0] = 0.5 * R / D
-    out[2, 1] = -0.5 * R / D
-    out[3, 2] = out[4, 3] = out[5, 4] = 1.0
-    return out
-
-
-@_jit
-def S_dot(q, v, R, D):
-    """dS/dt at (q, v), (6, 5)."""
-    c, s = np.cos(q[2]), np.sin(q[2])
-    phid = 0.5 * R / D * (v[0] - v[1])
-    out = np.zeros((6, 5))
-    out[0, 0] = out[0, 1] = -0.5 * R * s * phid
-    out[1, 0] = out[1, 1] = 0.5 * R * c * phid
-    return out
-
-
-@_jit
 def _project(M, h, c, s, R, D):
     """S^T M S and S^T h without forming S: the wheel columns are a (c, s, +-k) mix of x, y, phi."""
     a = 0.5 * R
@@ -155,31 +131,28 @@ def forward_dynamics(q, v, tau, p):
 
 
 @_jit
+def ahead(x, h, k):
+    """x + h k, elementwise (an RK4 stage's state)."""
+    out = np.empty(x.shape[0])
+    for i in range(x.shape[0]):
+        out[i] = x[i] + h * k[i]
+    return out
+
+
+@_jit
 def rk4_step(q, v, tau, dt, p):
     """One RK4 step of q' = S v, v' = forward dynamics, tau held: (q_next, v_next, integral of v)."""
     R, D = p[0], p[1]
     h = 0.5 * dt
     k1q = qdot(q, v, R, D)
     k1v = forward_dynamics(q, v, tau, p)
-    q2, v2 = np.empty(6), np.empty(5)
-    for i in range(6):
-        q2[i] = q[i] + h * k1q[i]
-    for i in range(5):
-        v2[i] = v[i] + h * k1v[i]
+    q2, v2 = ahead(q, h, k1q), ahead(v, h, k1v)
     k2q = qdot(q2, v2, R, D)
     k2v = forward_dynamics(q2, v2, tau, p)
-    q3, v3 = np.empty(6), np.empty(5)
-    for i in range(6):
-        q3[i] = q[i] + h * k2q[i]
-    for i in range(5):
-        v3[i] = v[i] + h * k2v[i]
+    q3, v3 = ahead(q, h, k2q), ahead(v, h, k2v)
     k3q = qdot(q3, v3, R, D)
     k3v = forward_dynamics(q3, v3, tau, p)
-    q4, v4 = np.empty(6), np.empty(5)
-    for i in range(6):
-        q4[i] = q[i] + dt * k3q[i]
-    for i in range(5):
-        v4[i] = v[i] + dt * k3v[i]
+    q4, v4 = ahead(q, dt, k3q), ahead(v, dt, k3v)
     k4q = qdot(q4, v4, R, D)
     k4v = forward_dynamics(q4, v4, tau, p)
     qn, vn, vi = np.empty(6), np.empty(5), np.empty(5)

@@ -24,16 +24,11 @@ try:  # numba is optional: without it the same functions run as Python
 
     #: compile with numba (cached on disk) when it is installed; the function itself otherwise
     jit = _nb.njit(cache=True)
-    #: as ``jit``, and inlined into its compiled callers (numba IR): no call, no reference counting of the
-    #: array arguments (an atomic increment and decrement each, which dominate a small kernel's cost)
-    jit_inline = _nb.njit(cache=True, inline="always")
     COMPILED = True
 except ImportError:  # pragma: no cover
 
     def jit(f):  # noqa: D103
         return f
-
-    jit_inline = jit
 
     COMPILED = False
 
@@ -272,4 +267,4 @@ def _dls_solve(J: np.ndarray, b: np.ndarray, scale: np.ndarray, epsilon: float, 
 dls_solve = jit(_dls_solve)
 
 
-__all__ = ["COMPILED", "jit_inline", "dls_solve", "dls_solve_from", "jacobi_svd", "jacobi_svd_from", "base_columns", "jit", "layout", "model_inputs", "reduced_solve", "spd_solve"]
+__all__ = ["COMPILED", "dls_solve", "dls_solve_from", "jacobi_svd", "jacobi_svd_from", "base_columns", "jit", "layout", "model_inputs", "reduced_solve", "spd_solve"]

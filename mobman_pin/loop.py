@@ -34,6 +34,7 @@ from . import fast
 from ._validation import as_positive, as_vector
 from .exceptions import InputError, SimulationError
 from .kernels import dls_solve, dls_solve_from, spd_solve
+from .pipeline import compiled_law_unsupported
 from .planning import escape, gjk, pairs, tree
 from .planning.control import PotentialFieldController
 from .planning.limits import joint_holds, limit_torque_kernel
@@ -86,15 +87,9 @@ class Packed(NamedTuple):
 
 def unsupported(controller: PotentialFieldController) -> str | None:
     """Why the compiled loop cannot run this controller's law (None: it can)."""
-    robot = controller.robot
-    if robot.params is None:
-        return f"the compiled engine has the paper robot's closed forms only (this robot is {robot.name!r})"
-    if not controller.tasks.is_paper:
-        return "the compiled engine runs the paper's tasks only"
-    if controller.repulsion_mode == "inertial":
-        return "the compiled engine has the whole-body and paper repulsions only"
-    if controller.escape == "circulation":
-        return "the compiled engine has the detour and no escape (pass --escape detour or none)"
+    why = compiled_law_unsupported(controller.robot, controller.tasks.is_paper, controller.repulsion_mode, controller.escape)
+    if why is not None:
+        return why
     if controller.obstacles:
         return controller.proximity.compiled_unsupported()
     return None
@@ -197,13 +192,13 @@ def repulsion(q, X, n_pairs, index, dist, points, geom_joint, T_parent, T_kind, 
 
 
 @fast._jit
-def law(q, v, gamma, F_extra, shift, X_d, kp, kv, bounds, c, p, effort, lower, upper, speed, tau, tau_star, X_out, Xdot_out, V_svd):
+def law(q, v, X, J, Jdot, gamma, F_extra, shift, X_d, kp, kv, bounds, c, p, effort, lower, upper, speed, tau, tau_star, Xdot_out, V_svd):
     """The torque law of :meth:`PotentialFieldController.__call__` for the paper robot; returns (sigma_min, lambda).
 
+    (X, J, Jdot): :func:`mobman_pin.fast.kinematics` at (q, v), computed once per step by the caller.
     ``shift`` (2,): the detour's shift of the base goal (rows 0:2 and 3:5 of the error move with it).
     ``V_svd`` (5, 5): the last step's right singular vectors of J (the SVD's warm start; updated).
     """
-    X, J, Jdot = fast.kinematics(q, v, p, c[C_L])
     Xdot = fast.matvec(J, v)
     Jdv = fast.matvec(Jdot, v)
     Mbar, Vbar, Gbar = fast.reduced(q, v, p)
@@ -263,7 +258,6 @@ def law(q, v, gamma, F_extra, shift, X_d, kp, kv, bounds, c, p, effort, lower, u
         tau[:] = limit_torque_kernel(rhs, Mbar, J, effort, c[C_MU], held, 100.0)[0]
     else:
         tau[:] = rhs
-    X_out[:] = X
     Xdot_out[:] = Xdot
     return smin, lam
 
@@ -292,10 +286,15 @@ def run_chunk(
     scratch = np.empty((7, 3))
     gamma, F_extra, shift = np.zeros(5), np.zeros(5), np.zeros(2)
     base_obs, base_normal, base_dist = np.empty(max(no, 1), dtype=np.int64), np.empty((max(no, 1), 2)), np.empty(max(no, 1))
-    tau, tau_star, X, Xdot = np.empty(5), np.empty(5), np.empty(5), np.empty(5)
+    tau, tau_star, Xdot = np.empty(5), np.empty(5), np.empty(5)
     rho0 = c[C_RHO0]
     for k in range(k0, k1):
         # --- the law at (q, v)
+        X, J, Jdot = fast.kinematics(q, v, p, c[C_L])
+        err2 = 0.0
+        for r in range(5):
+            err2 += (X[r] - X_d[r]) ** 2
+        err = math.sqrt(err2)  # |X - X_d| of the real goal: the detour's input and the stop rules'
         n_base = 0
         if no > 0:
             tree.placements(q, T_parent, T_kind, T_R, T_t, T_axis, T_q, geom_joint, geom_R, geom_t, oR, ot, gR, gt)
@@ -311,20 +310,14 @@ def run_chunk(
                 obs_radius, tri_start, tris, tri_center, tri_radius, rho0, co_last_d, co_last_moved, co_last_dir, co_last_local, co_last_pb, co_last_tri, co_tri_d,
                 co_tri_moved, index, dist, points, clear, ws, scratch,
             )  # fmt: skip
-            X[:] = fast.output(q, p, c[C_L])
             n_base = repulsion(q, X, n_pairs, index, dist, points, geom_joint, T_parent, T_kind, T_axis, T_v, oR, ot, drive,
                                obs_kind, obs_size, obs_R, obs_t, tri_start, tris, tri_center, tri_radius, ws, scratch, c,
                                gamma, F_extra, base_obs, base_normal, base_dist)  # fmt: skip
         if c[C_DETOUR] != 0.0:
-            if no == 0:
-                X[:] = fast.output(q, p, c[C_L])
-            e2 = 0.0
-            for r in range(5):
-                e2 += (X[r] - X_d[r]) ** 2
-            escape.detour_update(detour_state, sense, math.sqrt(e2), X[3], X[4], X_d[3], X_d[4], base_obs, base_normal, base_dist,
+            escape.detour_update(detour_state, sense, err, X[3], X[4], X_d[3], X_d[4], base_obs, base_normal, base_dist,
                                  n_base, c[C_DT], c[C_STEP], c[C_STALL], c[C_MIN_PROGRESS], c[C_TIMEOUT])  # fmt: skip
             shift[0], shift[1] = detour_state[escape.OFFSET_X], detour_state[escape.OFFSET_Y]
-        smin, _ = law(q, v, gamma, F_extra, shift, X_d, kp, kv, bounds, c, p, effort, lower, upper, speed, tau, tau_star, X, Xdot, V_svd)
+        smin, _ = law(q, v, X, J, Jdot, gamma, F_extra, shift, X_d, kp, kv, bounds, c, p, effort, lower, upper, speed, tau, tau_star, Xdot, V_svd)
         # --- the records of row k
         r_q[k], r_v[k], r_tau[k], r_X[k], r_request[k] = q, v, tau, X, tau_star
         r_clear[k] = clear
@@ -342,11 +335,9 @@ def run_chunk(
                 finite = False
             v_max = max(v_max, abs(v[i]))
             tau_max = max(tau_max, abs(tau[i])) if math.isfinite(tau[i]) else np.inf
-        err2 = speed2 = 0.0
+        speed2 = 0.0
         for r in range(5):
-            err2 += (X[r] - X_d[r]) ** 2
             speed2 += Xdot[r] ** 2
-        err = math.sqrt(err2)
         min_clear = np.inf
         for i in range(no):
             min_clear = min(min_clear, clear[i])
@@ -438,6 +429,33 @@ def simulate_compiled(
     return result
 
 
+@fast._jit
+def new_state(nl, no, nt):
+    """The state run_chunk carries from chunk to chunk, at a run's start, in its argument order.
+
+    (detour_state, sense, V_svd, then the pairs' coherence: moved, last_d, last_moved, last_dir,
+    last_local, last_pb, last_tri, tri_last_d, tri_last_moved, and the links' last placements.)
+    """
+    return (
+        escape.new_detour_state(), np.zeros(max(no, 1)), np.eye(5), np.zeros(nl), np.full((no, nl), -np.inf), np.zeros((no, nl)),
+        np.zeros((no, nl, 3)), np.zeros((no, nl, 3)), np.zeros((no, nl, 3)), np.full((no, nl), -1, dtype=np.int64),
+        np.full((nl, nt), -np.inf), np.zeros((nl, nt)), np.zeros((nl, 3, 3)), np.zeros((nl, 3)),
+    )  # fmt: skip
+
+
+#: the records run_chunk writes, in its argument order, as SimulationResult names them
+RECORDS = ("q", "v", "tau", "X", "task_error", "clearance", "lateral_slip", "sigma_min", "energy", "energy_balance", "tau_request")
+
+
+@fast._jit
+def new_records(n, no):
+    """Empty records of n rows (RECORDS' order); the task error NaN and the slip 0 until written."""
+    return (
+        np.empty((n, 6)), np.empty((n, 5)), np.empty((n, 5)), np.empty((n, 5)), np.full(n, np.nan), np.empty((n, no)), np.zeros(n),
+        np.empty(n), np.empty(n), np.empty(n), np.empty((n, 5)),
+    )  # fmt: skip
+
+
 @nb.njit(cache=True, parallel=True)
 def rollout_batch(
     Q0, KP, KV, XD, n_steps, dt, crit, p, c, bounds, effort, lower, upper, speed,
@@ -456,32 +474,23 @@ def rollout_batch(
     clear_min, err_end = np.empty((N, no)), np.empty(N)
     n = n_steps + 1
     for i in nb.prange(N):
-        q, v, work, counters = Q0[i].copy(), np.zeros(5), np.zeros(1), np.zeros(4)
-        counters[2] = np.inf
-        detour_state = np.zeros(escape.DETOUR_STATE)
-        detour_state[escape.BEST], detour_state[escape.UNTIL] = np.inf, -1.0
-        sense = np.zeros(max(no, 1))
-        r_q, r_v, r_tau, r_X = np.empty((n, 6)), np.empty((n, 5)), np.empty((n, 5)), np.empty((n, 5))
-        r_err, r_clear, r_slip = np.full(n, np.nan), np.empty((n, no)), np.zeros(n)
-        r_smin, r_energy, r_balance, r_request = np.empty(n), np.empty(n), np.empty(n), np.empty((n, 5))
+        q, v, work, counters = Q0[i].copy(), np.zeros(5), np.zeros(1), new_counters()
+        rec = new_records(n, no)
         code, k = run_chunk(
             0, n, n_steps, dt, q, v, work, counters, crit, True, p, c, XD[i], KP[i], KV[i], bounds, effort, lower, upper, speed,
             T_parent, T_kind, T_R, T_t, T_axis, T_q, T_v, geom_joint, geom_R, geom_t, drive,
             link_kind, link_size, link_radius, link_center_local,
             obs_kind, obs_size, obs_R, obs_t, obs_center, obs_radius, tri_start, tris, tri_center, tri_radius, reach,
-            detour_state, sense, np.eye(5), np.zeros(nl), np.full((no, nl), -np.inf), np.zeros((no, nl)), np.zeros((no, nl, 3)),
-            np.zeros((no, nl, 3)), np.zeros((no, nl, 3)),
-            np.full((no, nl), -1, dtype=np.int64), np.full((nl, nt), -np.inf), np.zeros((nl, nt)), np.zeros((nl, 3, 3)),
-            np.zeros((nl, 3)), r_q, r_v, r_tau, r_X, r_err, r_clear, r_slip, r_smin, r_energy, r_balance, r_request,
+            *new_state(nl, no, nt), *rec,
         )  # fmt: skip
         out_code[i, 0], out_code[i, 1] = code, k
-        q_end[i], v_end[i] = r_q[k], r_v[k]
+        q_end[i], v_end[i] = rec[0][k], rec[1][k]
         for o in range(no):
             m = np.inf
             for r in range(k + 1):
-                m = min(m, r_clear[r, o])
+                m = min(m, rec[5][r, o])
             clear_min[i, o] = m
-        err_end[i] = r_err[k]
+        err_end[i] = rec[4][k]
     return out_code, q_end, v_end, clear_min, err_end
 
 
@@ -543,10 +552,7 @@ STATUS = {RUNNING: "finished", CONVERGED: "converged", NONFINITE_STATE: "diverge
 
 
 def _records(n_steps: int, P: Packed) -> dict[str, np.ndarray]:
-    n, no = n_steps + 1, len(P.shapes.obs_kind)
-    return {"q": np.empty((n, 6)), "v": np.empty((n, 5)), "tau": np.empty((n, 5)), "X": np.empty((n, 5)), "task_error": np.full(n, np.nan),
-            "clearance": np.empty((n, no)), "lateral_slip": np.zeros(n), "sigma_min": np.empty(n), "energy": np.empty(n),
-            "energy_balance": np.empty(n), "tau_request": np.empty((n, 5))}  # fmt: skip
+    return dict(zip(RECORDS, new_records(n_steps + 1, len(P.shapes.obs_kind)), strict=True))
 
 
 def _run(
@@ -558,14 +564,8 @@ def _run(
     counters = new_counters() if counters is None else counters
     crit = criteria_vector(stop, dt)
     T, S = P.tree, P.shapes
-    nl, n_obs, nt = len(S.link_kind), len(S.obs_kind), len(S.tris)
-    detour_state = np.zeros(escape.DETOUR_STATE)
-    detour_state[escape.BEST], detour_state[escape.UNTIL] = np.inf, -1.0
-    sense = np.zeros(max(n_obs, 1))
-    co = (np.zeros(nl), np.full((n_obs, nl), -np.inf), np.zeros((n_obs, nl)), np.zeros((n_obs, nl, 3)), np.zeros((n_obs, nl, 3)),
-          np.zeros((n_obs, nl, 3)), np.full((n_obs, nl), -1, dtype=np.int64),
-          np.full((nl, nt), -np.inf), np.zeros((nl, nt)), np.zeros((nl, 3, 3)), np.zeros((nl, 3)))  # fmt: skip
-    work, V_svd = np.zeros(1), np.eye(5)
+    state = new_state(len(S.link_kind), len(S.obs_kind), len(S.tris))
+    work = np.zeros(1)
     per_chunk = max(1, int(round(chunk / dt)))
     k0, code, k = 0, RUNNING, 0
     while True:
@@ -573,8 +573,7 @@ def _run(
         code, k = run_chunk(
             k0, k1, n_steps, dt, q, v, work, counters, crit, has_goal, P.p, P.c, P.X_d, P.kp, P.kv, P.bounds, P.effort, P.lower,
             P.upper, P.speed, T.parent, T.kind, T.R, T.t, T.axis, T.q_index, T.v_index, T.geom_joint, T.geom_R, T.geom_t, T.drive,
-            *S, P.reach, detour_state, sense, V_svd, *co, rec["q"], rec["v"], rec["tau"], rec["X"], rec["task_error"], rec["clearance"],
-            rec["lateral_slip"], rec["sigma_min"], rec["energy"], rec["energy_balance"], rec["tau_request"],
+            *S, P.reach, *state, *(rec[name] for name in RECORDS),
         )  # fmt: skip
         if progress is not None:
             progress(k)

@@ -95,17 +95,23 @@ def build_controller(
 ENGINES = ("auto", "pinocchio", "compiled")
 
 
-def compiled_unsupported(robot: MobileManipulator, scenario: Scenario) -> str | None:
-    """Why the compiled engine cannot run ``scenario`` on ``robot`` (None: it can)."""
+def compiled_law_unsupported(robot: MobileManipulator, paper_tasks: bool, repulsion: str, escape: str) -> str | None:
+    """Why the compiled engine cannot run this law on ``robot`` (None: it can); the one list of its reasons."""
     if robot.params is None:
         return f"the compiled engine has the paper robot's closed forms only (this robot is {robot.name!r})"
-    if tuple(scenario.tasks) != tuple(PAPER_TASKS) or scenario.X_goal is not None:
+    if not paper_tasks:
         return "the compiled engine runs the paper's tasks only"
-    if scenario.repulsion == "inertial":
+    if repulsion == "inertial":
         return "the compiled engine has the whole-body and paper repulsions only"
-    if scenario.escape == "circulation":
+    if escape == "circulation":
         return "the compiled engine has the detour and no escape (pass --escape detour or none)"
     return None
+
+
+def compiled_unsupported(robot: MobileManipulator, scenario: Scenario) -> str | None:
+    """Why the compiled engine cannot run ``scenario`` on ``robot`` (None: it can)."""
+    paper_tasks = tuple(scenario.tasks) == tuple(PAPER_TASKS) and scenario.X_goal is None
+    return compiled_law_unsupported(robot, paper_tasks, scenario.repulsion, scenario.escape)
 
 
 def choose_engine(engine: str, robot: MobileManipulator, scenario: Scenario | None = None) -> str:

@@ -76,11 +76,14 @@ def criteria_vector(stop: StopCriteria, dt: float) -> np.ndarray:
     ], dtype=float)  # fmt: skip
 
 
-def new_counters() -> np.ndarray:
+def _new_counters() -> np.ndarray:
     """The checks' counters at the start of a run."""
     c = np.zeros(4)
     c[BEST_ERR] = np.inf
     return c
+
+
+new_counters = jit(_new_counters)
 
 
 def _stop_check(

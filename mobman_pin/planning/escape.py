@@ -100,6 +100,16 @@ def _detour_update(
 detour_update = jit(_detour_update)
 
 
+def _new_detour_state() -> np.ndarray:
+    """A detour's state vector before the first step: no best error yet, none under way."""
+    state = np.zeros(DETOUR_STATE)
+    state[BEST], state[UNTIL] = np.inf, -1.0
+    return state
+
+
+new_detour_state = jit(_new_detour_state)
+
+
 class Circulation:
     """The circulation field's state: the sense chosen for each obstacle (see the module doc).
 
@@ -162,8 +172,7 @@ class Detour:
     def reset(self) -> None:
         """Forget the state (a new run)."""
         self.sense.reset()
-        self.state = np.zeros(DETOUR_STATE)
-        self.state[BEST], self.state[UNTIL] = np.inf, -1.0
+        self.state = new_detour_state()
 
     @property
     def active(self) -> bool:

@@ -24,7 +24,7 @@ import math
 import numpy as np
 
 from ..kernels import COMPILED as COMPILED  # re-exported: whether these functions are compiled
-from ..kernels import jit, jit_inline
+from ..kernels import jit
 
 SPHERE, BOX, CYLINDER, TRIANGLE = 0, 1, 2, 3
 
@@ -65,14 +65,14 @@ def _support(kind: int, size: np.ndarray, R: np.ndarray, t: np.ndarray, dx: floa
         out[i] = R[i, 0] * px + R[i, 1] * py + R[i, 2] * pz + t[i]
 
 
-support = jit_inline(_support)
+support = jit(_support)
 
 
 def _dot(a: np.ndarray, b: np.ndarray) -> float:
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
-dot = jit_inline(_dot)
+dot = jit(_dot)
 
 
 def _closest_segment(W: np.ndarray, i: int, j: int, lam: np.ndarray) -> None:
@@ -84,7 +84,7 @@ def _closest_segment(W: np.ndarray, i: int, j: int, lam: np.ndarray) -> None:
     lam[0], lam[1] = 1.0 - t, t
 
 
-closest_segment = jit_inline(_closest_segment)
+closest_segment = jit(_closest_segment)
 
 
 def _closest_triangle(W: np.ndarray, i: int, j: int, k: int, lam: np.ndarray) -> None:
@@ -129,7 +129,7 @@ def _closest_triangle(W: np.ndarray, i: int, j: int, k: int, lam: np.ndarray) ->
     lam[0], lam[1], lam[2] = 1.0 - v - w, v, w
 
 
-closest_triangle = jit_inline(_closest_triangle)
+closest_triangle = jit(_closest_triangle)
 
 #: the tetrahedron's faces (i, j, k) and the vertex o opposite each
 _FACES = np.array([[0, 1, 2, 3], [0, 1, 3, 2], [0, 2, 3, 1], [1, 2, 3, 0]])
@@ -187,7 +187,7 @@ def _reduce(W: np.ndarray, A: np.ndarray, B: np.ndarray, n: int, v: np.ndarray, 
     return m
 
 
-reduce_simplex = jit_inline(_reduce)
+reduce_simplex = jit(_reduce)
 
 
 def _workspace() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
