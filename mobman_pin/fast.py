@@ -13,6 +13,8 @@ function compiles it (a few seconds, cached on disk afterwards).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pinocchio as pin
 
@@ -25,7 +27,7 @@ except ImportError as exc:  # pragma: no cover
     raise DependencyError("the compiled path needs numba: pip install 'mobman-pin[fast]' (or pip install numba)") from exc
 
 from .closed_form import _generated as gen
-from .kernels import dls_solve, spd_solve
+from .kernels import dls_solve
 from .params import PARAM_INDEX
 
 _M_W = PARAM_INDEX["m_w"]
@@ -40,35 +42,10 @@ potential_energy = _jit(gen.potential_energy)
 output = _jit(gen.output_corrected)
 output_jacobian_q = _jit(gen.output_jacobian_q_corrected)
 output_jacobian_q_dot = _jit(gen.output_jacobian_q_dot_corrected)
-
-
-@_jit
-def _project(M, h, c, s, R, D):
-    """S^T M S and S^T h without forming S: the wheel columns are a (c, s, +-k) mix of x, y, phi."""
-    a = 0.5 * R
-    k = 0.5 * R / D
-    # the two wheel columns of S in the (x, y, phi) block: (a c, a s, +k) and (a c, a s, -k)
-    u = np.empty((6, 2))
-    for j in range(6):
-        common = a * (c * M[0, j] + s * M[1, j])
-        u[j, 0] = common + k * M[2, j]
-        u[j, 1] = common - k * M[2, j]
-    Mbar = np.empty((5, 5))
-    for i in range(2):
-        for j in range(2):
-            Mbar[i, j] = a * (c * u[0, j] + s * u[1, j]) + (k if i == 0 else -k) * u[2, j]
-        for j in range(3):
-            Mbar[i, 2 + j] = u[3 + j, i]
-            Mbar[2 + j, i] = u[3 + j, i]
-    for i in range(3):
-        for j in range(3):
-            Mbar[2 + i, 2 + j] = M[3 + i, 3 + j]
-    hbar = np.empty(5)
-    common = a * (c * h[0] + s * h[1])
-    hbar[0] = common + k * h[2]
-    hbar[1] = common - k * h[2]
-    hbar[2:] = h[3:]
-    return Mbar, hbar
+#: eq. 7's (Mbar, Vbar, Gbar) written into arrays: the generated reduced form (x, y, phi drop out)
+reduced_into = _jit(gen.reduced_into_corrected)
+#: (X, J, Jdot v) written into arrays: the generated reduced form
+kinematics_into = _jit(gen.kinematics_into_corrected)
 
 
 @_jit
@@ -97,95 +74,123 @@ def matvec(A, x):
 
 @_jit
 def reduced(q, v, p):
-    """Eq. 7 at (q, v): (Mbar, Vbar, Gbar); Bbar = S^T B is the identity."""
-    R, D = p[0], p[1]
-    c, s = np.cos(q[2]), np.sin(q[2])
-    a, k = 0.5 * R, 0.5 * R / D
-    rim = a * (v[0] + v[1])
-    phid = k * (v[0] - v[1])
-    qd = np.empty(6)
-    qd[0], qd[1], qd[2], qd[3], qd[4], qd[5] = rim * c, rim * s, phid, v[2], v[3], v[4]
-    M = mass_matrix(q, p)
-    # Sdot v: only x and y vary, with phi
-    sd0, sd1 = -rim * s * phid, rim * c * phid
-    Vp = coriolis(q, qd, p)
-    for i in range(6):
-        Vp[i] += M[i, 0] * sd0 + M[i, 1] * sd1
-    Mbar, Vbar = _project(M, Vp, c, s, R, D)
-    spin = 0.5 * p[_M_W] * R * R  # each wheel's spin inertia, on its own rate only
-    Mbar[0, 0] += spin
-    Mbar[1, 1] += spin
-    G = gravity(q, p)
-    Gbar = np.empty(5)
-    common = a * (c * G[0] + s * G[1])
-    Gbar[0], Gbar[1] = common + k * G[2], common - k * G[2]
-    Gbar[2], Gbar[3], Gbar[4] = G[3], G[4], G[5]
+    """Eq. 7 at (q, v): (Mbar, Vbar, Gbar); Bbar = S^T B is the identity (allocating :func:`reduced_into`)."""
+    Mbar, Vbar, Gbar = np.empty((5, 5)), np.empty(5), np.empty(5)
+    reduced_into(q, v, p, Mbar, Vbar, Gbar)
     return Mbar, Vbar, Gbar
+
+
+@_jit
+def cholesky_solve_into(A, b, L, x):
+    """x = A^-1 b for a symmetric positive-definite A (n, n), with the factor in L (n, n): no allocation.
+
+    x may be b. x is NaN if A is not positive definite. The same Cholesky as :func:`mobman_pin.kernels.spd_solve`.
+    """
+    n = A.shape[0]
+    for j in range(n):
+        s = A[j, j]
+        for k in range(j):
+            s -= L[j, k] * L[j, k]
+        if not s > 0.0:
+            x[:] = np.nan
+            return
+        L[j, j] = math.sqrt(s)
+        for i in range(j + 1, n):
+            t = A[i, j]
+            for k in range(j):
+                t -= L[i, k] * L[j, k]
+            L[i, j] = t / L[j, j]
+    for i in range(n):
+        t = b[i]
+        for k in range(i):
+            t -= L[i, k] * x[k]
+        x[i] = t / L[i, i]
+    for i in range(n - 1, -1, -1):
+        t = x[i]
+        for k in range(i + 1, n):
+            t -= L[k, i] * x[k]
+        x[i] = t / L[i, i]
+
+
+@_jit
+def accel_from(Mbar, Vbar, Gbar, tau, L, out):
+    """v' = Mbar^-1 (tau - Vbar - Gbar) into out (5,), L scratch (5, 5)."""
+    for i in range(5):
+        out[i] = tau[i] - Vbar[i] - Gbar[i]
+    cholesky_solve_into(Mbar, out, L, out)
 
 
 @_jit
 def forward_dynamics(q, v, tau, p):
     """v' from eq. 7, (5,) (Mbar is symmetric positive definite: Cholesky)."""
     Mbar, Vbar, Gbar = reduced(q, v, p)
-    return spd_solve(Mbar, tau - Vbar - Gbar)
+    out = np.empty(5)
+    accel_from(Mbar, Vbar, Gbar, tau, np.empty((5, 5)), out)
+    return out
 
 
 @_jit
-def ahead(x, h, k):
-    """x + h k, elementwise (an RK4 stage's state)."""
-    out = np.empty(x.shape[0])
-    for i in range(x.shape[0]):
-        out[i] = x[i] + h * k[i]
-    return out
+def rk4_workspace():
+    """Scratch of :func:`rk4_into`: stage rates (4, 6) and (4, 5), a stage's state, Mbar, Vbar, Gbar, the factor."""
+    return np.empty((4, 6)), np.empty((4, 5)), np.empty(6), np.empty(5), np.empty((5, 5)), np.empty(5), np.empty(5), np.empty((5, 5))
+
+
+@_jit
+def qdot_into(q, v, R, D, out):
+    """q' = S(q) v (eq. 3) into out (6,)."""
+    rim = 0.5 * R * (v[0] + v[1])
+    out[0], out[1], out[2] = rim * math.cos(q[2]), rim * math.sin(q[2]), 0.5 * R / D * (v[0] - v[1])
+    out[3], out[4], out[5] = v[2], v[3], v[4]
+
+
+@_jit
+def rk4_into(q, v, tau, dt, p, a1, ws, q_next, v_next, v_int):
+    """One RK4 step of q' = S v, v' = forward dynamics, tau held, without allocating.
+
+    ``a1`` (5,): v' at (q, v) (the law has Mbar, Vbar, Gbar there: :func:`accel_from`); ``ws``:
+    :func:`rk4_workspace`. Writes q_next (6,), v_next (5,) and the integral of v over the step (5,).
+    """
+    kq, kv, qs, vs, Mbar, Vbar, Gbar, L = ws
+    R, D = p[0], p[1]
+    qdot_into(q, v, R, D, kq[0])
+    kv[0, :] = a1
+    for s in range(1, 4):
+        h = dt if s == 3 else 0.5 * dt
+        for i in range(6):
+            qs[i] = q[i] + h * kq[s - 1, i]
+        for i in range(5):
+            vs[i] = v[i] + h * kv[s - 1, i]
+        qdot_into(qs, vs, R, D, kq[s])
+        reduced_into(qs, vs, p, Mbar, Vbar, Gbar)
+        accel_from(Mbar, Vbar, Gbar, tau, L, kv[s])
+    w = dt / 6.0
+    for i in range(6):
+        q_next[i] = q[i] + w * (kq[0, i] + 2.0 * kq[1, i] + 2.0 * kq[2, i] + kq[3, i])
+    for i in range(5):
+        v_next[i] = v[i] + w * (kv[0, i] + 2.0 * kv[1, i] + 2.0 * kv[2, i] + kv[3, i])
+        # the stages' v are v + (dt/2) k1, v + (dt/2) k2, v + dt k3: their weighted sum, without keeping them
+        v_int[i] = w * (6.0 * v[i] + dt * (kv[0, i] + kv[1, i] + kv[2, i]))
 
 
 @_jit
 def rk4_step(q, v, tau, dt, p):
     """One RK4 step of q' = S v, v' = forward dynamics, tau held: (q_next, v_next, integral of v)."""
-    R, D = p[0], p[1]
-    h = 0.5 * dt
-    k1q = qdot(q, v, R, D)
-    k1v = forward_dynamics(q, v, tau, p)
-    q2, v2 = ahead(q, h, k1q), ahead(v, h, k1v)
-    k2q = qdot(q2, v2, R, D)
-    k2v = forward_dynamics(q2, v2, tau, p)
-    q3, v3 = ahead(q, h, k2q), ahead(v, h, k2v)
-    k3q = qdot(q3, v3, R, D)
-    k3v = forward_dynamics(q3, v3, tau, p)
-    q4, v4 = ahead(q, dt, k3q), ahead(v, dt, k3v)
-    k4q = qdot(q4, v4, R, D)
-    k4v = forward_dynamics(q4, v4, tau, p)
+    ws = rk4_workspace()
+    Mbar, Vbar, Gbar, L = ws[4], ws[5], ws[6], ws[7]
+    a1 = np.empty(5)
+    reduced_into(q, v, p, Mbar, Vbar, Gbar)
+    accel_from(Mbar, Vbar, Gbar, tau, L, a1)
     qn, vn, vi = np.empty(6), np.empty(5), np.empty(5)
-    w = dt / 6.0
-    for i in range(6):
-        qn[i] = q[i] + w * (k1q[i] + 2.0 * k2q[i] + 2.0 * k3q[i] + k4q[i])
-    for i in range(5):
-        vn[i] = v[i] + w * (k1v[i] + 2.0 * k2v[i] + 2.0 * k3v[i] + k4v[i])
-        vi[i] = w * (v[i] + 2.0 * v2[i] + 2.0 * v3[i] + v4[i])
+    rk4_into(q, v, tau, dt, p, a1, ws, qn, vn, vi)
     return qn, vn, vi
 
 
 @_jit
 def kinematics(q, v, p, L):
-    """X, J and Jdot at (q, v) (eq. 4-5 with the look-ahead L), S's structure used instead of products with it."""
-    R, D = p[0], p[1]
-    c, s = np.cos(q[2]), np.sin(q[2])
-    a, k = 0.5 * R, 0.5 * R / D
-    qd = qdot(q, v, R, D)
-    phid = qd[2]
-    Jq = output_jacobian_q(q, p, L)
-    Jqd = output_jacobian_q_dot(q, qd, p, L)
-    J, Jdot = np.empty((5, 5)), np.empty((5, 5))
-    for r in range(5):
-        base = a * (c * Jq[r, 0] + s * Jq[r, 1])
-        J[r, 0], J[r, 1] = base + k * Jq[r, 2], base - k * Jq[r, 2]
-        # Jqd S + Jq Sdot, Sdot's only entries: rows x, y of the wheel columns, (-a s, a c) phid
-        based = a * (c * Jqd[r, 0] + s * Jqd[r, 1]) + a * phid * (c * Jq[r, 1] - s * Jq[r, 0])
-        Jdot[r, 0], Jdot[r, 1] = based + k * Jqd[r, 2], based - k * Jqd[r, 2]
-        for j in range(3):
-            J[r, 2 + j] = Jq[r, 3 + j]
-            Jdot[r, 2 + j] = Jqd[r, 3 + j]
-    return output(q, p, L), J, Jdot
+    """(X, J, Jdot v) at (q, v): eq. 4-5 with the look-ahead L, J = dX/dq S (allocating :func:`kinematics_into`)."""
+    X, J, Jdv = np.empty(5), np.empty((5, 5)), np.empty(5)
+    kinematics_into(q, v, p, L, X, J, Jdv)
+    return X, J, Jdv
 
 
 @_jit
@@ -196,10 +201,10 @@ def torque_law(q, v, gamma, F_extra, X_d, kp, kv, epsilon, lambda_max, L, p, wit
     ``F_extra`` (5,) is added to F_art (the paper's repulsion on X).
     Returns (tau, X, Xdot, sigma_min, lambda).
     """
-    X, J, Jdot = kinematics(q, v, p, L)
+    X, J, Jdv = kinematics(q, v, p, L)
     Xdot = matvec(J, v)
     F = -kp * (X - X_d) - kv * Xdot + F_extra
-    b = F - matvec(Jdot, v)
+    b = F - Jdv
     scale = np.ones(5)
     scale[0] = scale[1] = 1.0 / p[0]  # columns scaled: wheels as rim speed
     vdot, smin, lam = dls_solve(J, b, scale, epsilon, lambda_max)
@@ -214,9 +219,9 @@ def torque_law(q, v, gamma, F_extra, X_d, kp, kv, epsilon, lambda_max, L, p, wit
 def task_space(q, v, p, L):
     """Eq. 8 (corrected): (M, V, G) = (Mbar J^-1, Vbar - Mbar J^-1 Jdot v, Gbar); B is the identity."""
     Mbar, Vbar, Gbar = reduced(q, v, p)
-    _, J, Jdot = kinematics(q, v, p, L)
+    _, J, Jdv = kinematics(q, v, p, L)
     MJ = np.linalg.solve(J.T, Mbar.T).T
-    return MJ, Vbar - MJ @ (Jdot @ v), Gbar
+    return MJ, Vbar - MJ @ Jdv, Gbar
 
 
 @nb.njit(cache=True, parallel=True)
@@ -234,6 +239,16 @@ def energy(q, v, p):
     qd = qdot(q, v, p[0], p[1])
     spin = 0.5 * p[_M_W] * p[0] * p[0]
     return kinetic_energy(q, qd, p) + 0.5 * spin * (v[0] * v[0] + v[1] * v[1]) + potential_energy(q, p)
+
+
+@_jit
+def energy_from(Mbar, q, v, p):
+    """T + U [J] with T = v^T Mbar v / 2 (Mbar at q, the wheels' spin in it): :func:`energy` when Mbar is at hand."""
+    t = 0.0
+    for i in range(5):
+        for j in range(5):
+            t += v[i] * Mbar[i, j] * v[j]
+    return 0.5 * t + potential_energy(q, p)
 
 
 @_jit

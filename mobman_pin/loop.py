@@ -192,16 +192,16 @@ def repulsion(q, X, n_pairs, index, dist, points, geom_joint, T_parent, T_kind, 
 
 
 @fast._jit
-def law(q, v, X, J, Jdot, gamma, F_extra, shift, X_d, kp, kv, bounds, c, p, effort, lower, upper, speed, tau, tau_star, Xdot_out, V_svd):
+def law(q, v, X, J, Jdv, Mbar, Vbar, Gbar, gamma, F_extra, shift, X_d, kp, kv, bounds, c, p, effort, lower, upper, speed, tau, tau_star,
+        Xdot_out, V_svd):  # fmt: skip
     """The torque law of :meth:`PotentialFieldController.__call__` for the paper robot; returns (sigma_min, lambda).
 
-    (X, J, Jdot): :func:`mobman_pin.fast.kinematics` at (q, v), computed once per step by the caller.
+    (X, J, Jdot v): :func:`mobman_pin.fast.kinematics_into` at (q, v), and (Mbar, Vbar, Gbar):
+    :func:`mobman_pin.fast.reduced_into` there, computed once per step by the caller.
     ``shift`` (2,): the detour's shift of the base goal (rows 0:2 and 3:5 of the error move with it).
     ``V_svd`` (5, 5): the last step's right singular vectors of J (the SVD's warm start; updated).
     """
     Xdot = fast.matvec(J, v)
-    Jdv = fast.matvec(Jdot, v)
-    Mbar, Vbar, Gbar = fast.reduced(q, v, p)
     e = X - X_d
     if shift[0] != 0.0 or shift[1] != 0.0:
         e[0] -= shift[0]
@@ -240,7 +240,10 @@ def law(q, v, X, J, Jdot, gamma, F_extra, shift, X_d, kp, kv, bounds, c, p, effo
         for a in range(nf):
             Jf[:, a] = J[:, free[a]]
             sf[a] = scale[free[a]]
-        vf, smin, lam = dls_solve(Jf, b, sf, c[C_EPS], c[C_LMAX])
+        if nf == 5:  # nothing held (the common case): the SVD warm-started from the last step's
+            vf, smin, lam = dls_solve_from(Jf, b, sf, c[C_EPS], c[C_LMAX], V_svd)
+        else:
+            vf, smin, lam = dls_solve(Jf, b, sf, c[C_EPS], c[C_LMAX])
         for a in range(nf):
             vdot[free[a]] = vf[a]
         if nf < 5:
@@ -288,9 +291,14 @@ def run_chunk(
     base_obs, base_normal, base_dist = np.empty(max(no, 1), dtype=np.int64), np.empty((max(no, 1), 2)), np.empty(max(no, 1))
     tau, tau_star, Xdot = np.empty(5), np.empty(5), np.empty(5)
     rho0 = c[C_RHO0]
+    X, J, Jdv = np.empty(5), np.empty((5, 5)), np.empty(5)
+    rk4 = fast.rk4_workspace()
+    Mbar, Vbar, Gbar, a1 = np.empty((5, 5)), np.empty(5), np.empty(5), np.empty(5)
+    q_next, v_next, v_int = np.empty(6), np.empty(5), np.empty(5)
     for k in range(k0, k1):
         # --- the law at (q, v)
-        X, J, Jdot = fast.kinematics(q, v, p, c[C_L])
+        fast.kinematics_into(q, v, p, c[C_L], X, J, Jdv)
+        fast.reduced_into(q, v, p, Mbar, Vbar, Gbar)
         err2 = 0.0
         for r in range(5):
             err2 += (X[r] - X_d[r]) ** 2
@@ -317,12 +325,12 @@ def run_chunk(
             escape.detour_update(detour_state, sense, err, X[3], X[4], X_d[3], X_d[4], base_obs, base_normal, base_dist,
                                  n_base, c[C_DT], c[C_STEP], c[C_STALL], c[C_MIN_PROGRESS], c[C_TIMEOUT])  # fmt: skip
             shift[0], shift[1] = detour_state[escape.OFFSET_X], detour_state[escape.OFFSET_Y]
-        smin, _ = law(q, v, X, J, Jdot, gamma, F_extra, shift, X_d, kp, kv, bounds, c, p, effort, lower, upper, speed, tau, tau_star, Xdot, V_svd)
+        smin, _ = law(q, v, X, J, Jdv, Mbar, Vbar, Gbar, gamma, F_extra, shift, X_d, kp, kv, bounds, c, p, effort, lower, upper, speed, tau, tau_star, Xdot, V_svd)
         # --- the records of row k
         r_q[k], r_v[k], r_tau[k], r_X[k], r_request[k] = q, v, tau, X, tau_star
         r_clear[k] = clear
         r_smin[k] = smin
-        r_energy[k] = fast.energy(q, v, p)
+        r_energy[k] = fast.energy_from(Mbar, q, v, p)
         r_balance[k] = r_energy[k] - r_energy[0] - work[0]
         # --- the stop rules
         v_max = tau_max = 0.0
@@ -346,7 +354,8 @@ def run_chunk(
             r_err[k] = err
         if code != RUNNING or k == n_steps:
             return code, k
-        q_next, v_next, v_int = fast.rk4_step(q, v, tau, dt, p)
+        fast.accel_from(Mbar, Vbar, Gbar, tau, rk4[7], a1)
+        fast.rk4_into(q, v, tau, dt, p, a1, rk4, q_next, v_next, v_int)
         for i in range(5):
             work[0] += tau[i] * v_int[i]
         phi_mid = 0.5 * (q[2] + q_next[2])

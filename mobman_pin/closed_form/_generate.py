@@ -34,6 +34,7 @@ TARGET = Path(__file__).with_name("_generated.py")
 
 q = sp.symbols("q0:6", real=True)
 qd = sp.symbols("qd0:6", real=True)
+v = sp.symbols("v0:5", real=True)
 P = dict(zip(PARAMS, sp.symbols(PARAMS, real=True), strict=True))
 L = sp.Symbol("L", real=True)
 
@@ -154,6 +155,70 @@ def _emit(name: str, args: str, exprs: sp.Matrix, doc: str, uses: set[str]) -> s
     return "\n".join(lines).replace("math.", "_m.") + "\n"
 
 
+def _reduced(variant: str) -> dict[str, sp.Matrix]:
+    """Eq. 7's terms in the reduced velocities v = (wheel rates, joint rates), and X, J = (dX/dq) S, Jdot v.
+
+    Mbar = S^T M S + the wheels' spin inertia, Vbar = S^T (M Sdot v + V(q, S v)), Gbar = S^T G, with
+    S of eq. 3. The platform's symmetry (a rotation and translation of the plane leaves the reduced
+    energies unchanged) removes x, y and phi from them: they are written at x = y = phi = 0.
+    """
+    e = _model(variant)
+    R, D, m_w = P["R"], P["D"], P["m_w"]
+    a, k = R / 2, R / (2 * D)
+    c, s = sp.cos(q[2]), sp.sin(q[2])
+    S = sp.Matrix([[a * c, a * c, 0, 0, 0], [a * s, a * s, 0, 0, 0], [k, -k, 0, 0, 0], [0, 0, 1, 0, 0], [0, 0, 0, 1, 0], [0, 0, 0, 0, 1]])
+    vs = sp.Matrix(v)
+    rim, phid = a * (v[0] + v[1]), k * (v[0] - v[1])
+    Sdot_v = sp.Matrix([-rim * s * phid, rim * c * phid, 0, 0, 0, 0])
+    at_v = dict(zip(qd, S * vs, strict=True))
+    spin = m_w * R**2 / 2  # each wheel's spin inertia, on its own rate
+    Mbar = S.T * e["M"] * S + sp.diag(spin, spin, 0, 0, 0)
+    Vbar = S.T * (e["M"] * Sdot_v + e["V"].subs(at_v))
+    Gbar = S.T * e["G"]
+    origin = {q[0]: 0, q[1]: 0, q[2]: 0}
+    J = e["Jq"] * S
+    Jdot_v = (e["dJq"].subs(at_v) * S + e["Jq"] * sp.diff(S, q[2]) * phid) * vs
+    return {
+        "Mbar": Mbar.subs(origin).applyfunc(sp.expand),
+        "Vbar": Vbar.subs(origin).applyfunc(sp.expand),
+        "Gbar": Gbar.subs(origin).applyfunc(sp.expand),
+        "X": e["X"],
+        "J": J,
+        "Jdot_v": Jdot_v.applyfunc(sp.expand),
+    }
+
+
+def _emit_into(name: str, args: str, outs: dict[str, sp.Matrix], doc: str) -> str:
+    """A function writing the matrices ``outs`` into arrays of those names (no allocation), one CSE over all."""
+    flat, where = [], []
+    for out, m in outs.items():
+        rows, cols = m.shape
+        symmetric = rows == cols and m == m.T
+        for i in range(rows):
+            for j in range(cols):
+                if symmetric and j < i:
+                    continue
+                flat.append(m[i, j])
+                keys = [f"{i}"] if cols == 1 else [f"{i}, {j}"] + ([f"{j}, {i}"] if symmetric and i != j else [])
+                where.append([f"{out}[{key}]" for key in keys])
+    reps, reduced = sp.cse(flat, symbols=sp.numbered_symbols("t"), optimizations="basic")
+    printer = PythonCodePrinter({"fully_qualified_modules": True, "standard": "python3"})
+    used = {str(x) for e in flat for x in e.free_symbols}
+    lines = [f"def {name}({args}):", f'    """{doc}"""', f"    {', '.join(PARAMS)} = p"]
+    for i in range(6):
+        if f"q{i}" in used:
+            lines.append(f"    q{i} = q[{i}]")
+    for i in range(5):
+        if f"v{i}" in used:
+            lines.append(f"    v{i} = v[{i}]")
+    for sym, e in reps:
+        lines.append(f"    {sym} = {printer.doprint(e)}")
+    for targets, e in zip(where, reduced, strict=True):
+        value = printer.doprint(e) if e != 0 else "0.0"
+        lines.append(f"    {' = '.join(targets)} = {value}")
+    return "\n".join(lines).replace("math.", "_m.") + "\n"
+
+
 def generator_hash() -> str:
     """SHA-256 of this generator's source; the generated file records it."""
     return hashlib.sha256(Path(__file__).read_bytes()).hexdigest()
@@ -189,6 +254,11 @@ def generate() -> str:
             parts.append(_emit(f"output_{variant}", "q, p, L", e["X"], f"X (eq. 4-5, look-ahead L), (5,) [m], {variant}.", set()))
             parts.append(_emit(f"output_jacobian_q_{variant}", "q, p, L", e["Jq"], f"dX/dq, (5, 6), {variant}.", set()))
             parts.append(_emit(f"output_jacobian_q_dot_{variant}", "q, qd, p, L", e["dJq"], f"d/dt dX/dq, (5, 6), {variant}.", {"qd"}))
+    r = _reduced("corrected")
+    parts.append(_emit_into("reduced_into_corrected", "q, v, p, Mbar, Vbar, Gbar", {"Mbar": r["Mbar"], "Vbar": r["Vbar"], "Gbar": r["Gbar"]},
+                            "Eq. 7 at (q, v) into Mbar (5, 5), Vbar (5,), Gbar (5,), corrected (the wheels' spin in Mbar)."))
+    parts.append(_emit_into("kinematics_into_corrected", "q, v, p, L, X, J, Jdot_v", {"X": r["X"], "J": r["J"], "Jdot_v": r["Jdot_v"]},
+                            "X (5,), J = dX/dq S (5, 5) and Jdot v (5,) at (q, v) (eq. 4-5, look-ahead L), corrected."))
     parts.append(_emit("potential_energy", "q, p", _model("corrected")["U"], "U (eq. 20) [J].", set()))
     return "\n\n".join(parts)
 
