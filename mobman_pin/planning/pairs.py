@@ -37,6 +37,7 @@ from .gjk import (
     distance_into,
     point_segment_distance,
 )
+from .pillars import cylinder_pillar
 from .prisms import prism_distance
 
 
@@ -205,7 +206,11 @@ def _coherent_pairs(
             else:
                 d = prism_distance(link_kind[i], link_size[i], link_R[i], link_t[i], obs_kind[k], obs_size[k], obs_R[k], obs_t[k],
                                    pa, pb, prism_scratch)  # fmt: skip
-            if d < 0.0:  # not two vertical prisms: GJK
+            seeds = obs_kind[k] != TRIANGLE and d < 0.0  # GJK's and the pillar form's points are of the shapes; a prism pair's not all
+            if d < 0.0:  # not two vertical prisms: a cylinder beside a pillar?
+                d = cylinder_pillar(link_kind[i], link_size[i], link_R[i], link_t[i], obs_kind[k], obs_size[k], obs_R[k], obs_t[k],
+                                    pa, pb, prism_scratch[0])  # fmt: skip
+            if d < 0.0:  # none of the closed forms: GJK
                 g = last_dir[k, i]
                 seeded = last_d[k, i] > 0.0 and link_kind[i] != SPHERE and obs_kind[k] != SPHERE and not math.isnan(last_pb[k, i, 0])
                 if seeded:
@@ -216,12 +221,13 @@ def _coherent_pairs(
                         qj[c] = last_pb[k, i, c]
                 d = distance_from(link_kind[i], link_size[i], link_R[i], link_t[i], obs_kind[k], obs_size[k], obs_R[k], obs_t[k],
                                   ws, pa, pb, g[0], g[1], g[2], pj, qj, seeded)  # fmt: skip
-                for c in range(3):  # GJK's closest points (of the shapes): the next step's seed
+            if seeds:
+                for c in range(3):  # the closest points: the next step's GJK seed
                     last_pb[k, i, c] = pb[c]
                     last_local[k, i, c] = link_R[i, 0, c] * (pa[0] - link_t[i, 0]) + link_R[i, 1, c] * (pa[1] - link_t[i, 1]) \
                         + link_R[i, 2, c] * (pa[2] - link_t[i, 2])  # fmt: skip
             elif obs_kind[k] != TRIANGLE:
-                last_pb[k, i, 0] = np.nan  # a prism pair's points are not all of the shapes: no seed from them
+                last_pb[k, i, 0] = np.nan  # no seed from a prism pair's points
             last_d[k, i], last_moved[k, i] = d, moved[i]
             for c in range(3):
                 last_dir[k, i, c] = pb[c] - pa[c]
