@@ -27,25 +27,26 @@ except ImportError as exc:  # pragma: no cover
     raise DependencyError("the compiled path needs numba: pip install 'mobman-pin[fast]' (or pip install numba)") from exc
 
 from .closed_form import _generated as gen
-from .kernels import dls_solve
+from .kernels import dls_solve, leaf
 from .params import PARAM_INDEX
 
 _M_W = PARAM_INDEX["m_w"]
 
 _jit = nb.njit(cache=True, fastmath=False)
+_leaf = leaf  # allocation-free kernels, without reference counting
 
 mass_matrix = _jit(gen.mass_matrix_corrected)
 coriolis = _jit(gen.coriolis_corrected)
 gravity = _jit(gen.gravity_corrected)
 kinetic_energy = _jit(gen.kinetic_energy_corrected)
-potential_energy = _jit(gen.potential_energy)
+potential_energy = _leaf(gen.potential_energy)
 output = _jit(gen.output_corrected)
 output_jacobian_q = _jit(gen.output_jacobian_q_corrected)
 output_jacobian_q_dot = _jit(gen.output_jacobian_q_dot_corrected)
 #: eq. 7's (Mbar, Vbar, Gbar) written into arrays: the generated reduced form (x, y, phi drop out)
-reduced_into = _jit(gen.reduced_into_corrected)
+reduced_into = _leaf(gen.reduced_into_corrected)
 #: (X, J, Jdot v) written into arrays: the generated reduced form
-kinematics_into = _jit(gen.kinematics_into_corrected)
+kinematics_into = _leaf(gen.kinematics_into_corrected)
 
 
 @_jit
@@ -80,7 +81,7 @@ def reduced(q, v, p):
     return Mbar, Vbar, Gbar
 
 
-@_jit
+@_leaf
 def cholesky_solve_into(A, b, L, x):
     """x = A^-1 b for a symmetric positive-definite A (n, n), with the factor in L (n, n): no allocation.
 
@@ -92,7 +93,8 @@ def cholesky_solve_into(A, b, L, x):
         for k in range(j):
             s -= L[j, k] * L[j, k]
         if not s > 0.0:
-            x[:] = np.nan
+            for i in range(n):
+                x[i] = np.nan
             return
         L[j, j] = math.sqrt(s)
         for i in range(j + 1, n):
@@ -112,7 +114,7 @@ def cholesky_solve_into(A, b, L, x):
         x[i] = t / L[i, i]
 
 
-@_jit
+@_leaf
 def accel_from(Mbar, Vbar, Gbar, tau, L, out):
     """v' = Mbar^-1 (tau - Vbar - Gbar) into out (5,), L scratch (5, 5)."""
     for i in range(5):
@@ -135,7 +137,7 @@ def rk4_workspace():
     return np.empty((4, 6)), np.empty((4, 5)), np.empty(6), np.empty(5), np.empty((5, 5)), np.empty(5), np.empty(5), np.empty((5, 5))
 
 
-@_jit
+@_leaf
 def qdot_into(q, v, R, D, out):
     """q' = S(q) v (eq. 3) into out (6,)."""
     rim = 0.5 * R * (v[0] + v[1])
@@ -143,7 +145,7 @@ def qdot_into(q, v, R, D, out):
     out[3], out[4], out[5] = v[2], v[3], v[4]
 
 
-@_jit
+@_leaf
 def rk4_into(q, v, tau, dt, p, a1, ws, q_next, v_next, v_int):
     """One RK4 step of q' = S v, v' = forward dynamics, tau held, without allocating.
 
@@ -153,7 +155,8 @@ def rk4_into(q, v, tau, dt, p, a1, ws, q_next, v_next, v_int):
     kq, kv, qs, vs, Mbar, Vbar, Gbar, L = ws
     R, D = p[0], p[1]
     qdot_into(q, v, R, D, kq[0])
-    kv[0, :] = a1
+    for i in range(5):
+        kv[0, i] = a1[i]
     for s in range(1, 4):
         h = dt if s == 3 else 0.5 * dt
         for i in range(6):
@@ -241,7 +244,7 @@ def energy(q, v, p):
     return kinetic_energy(q, qd, p) + 0.5 * spin * (v[0] * v[0] + v[1] * v[1]) + potential_energy(q, p)
 
 
-@_jit
+@_leaf
 def energy_from(Mbar, q, v, p):
     """T + U [J] with T = v^T Mbar v / 2 (Mbar at q, the wheels' spin in it): :func:`energy` when Mbar is at hand."""
     t = 0.0

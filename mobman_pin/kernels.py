@@ -24,12 +24,18 @@ try:  # numba is optional: without it the same functions run as Python
 
     #: compile with numba (cached on disk) when it is installed; the function itself otherwise
     jit = _nb.njit(cache=True)
+    #: as :data:`jit`, for kernels that allocate nothing (numba refuses to compile one that does): compiled
+    #: without reference counting. A call that passes arrays to a compiled function that is not inlined
+    #: costs an atomic increment and decrement per array otherwise, and on the hot paths those dominated
+    #: (GJK's support function: 51 ns a call counted, 5 ns without). The caller owns every array.
+    leaf = _nb.njit(cache=True, _nrt=False)  # type: ignore[call-overload]  # numba's private option, not in its stubs
     COMPILED = True
 except ImportError:  # pragma: no cover
 
     def jit(f):  # noqa: D103
         return f
 
+    leaf = jit
     COMPILED = False
 
 
@@ -157,21 +163,14 @@ def spd_solve(A: np.ndarray, b: np.ndarray) -> np.ndarray:
     return x
 
 
-def _jacobi_svd_from(J: np.ndarray, V0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`jacobi_svd` started from the orthogonal V0 (n, n), a warm start.
+def _jacobi_rotate(A: np.ndarray, V: np.ndarray) -> None:
+    """One-sided Jacobi (Hestenes) on A (m, n) in place, V (n, n) rotated alongside, until A's columns are orthogonal.
 
-    A = J V0 is nearly orthogonal when V0 is the last step's V, and one or two sweeps finish it
-    (0.39 us against 1.8 us cold for the paper's 5 x 5 J); the result is an SVD to rounding either way.
+    With A = J V on entry, A = J V on exit too, and A_i = sigma_i u_i: an SVD of J, accurate to
+    rounding also for small singular values. From the last step's V (a warm start) A is nearly
+    orthogonal already and one or two sweeps finish it.
     """
-    m, n = J.shape
-    A = np.zeros((m, n))
-    for r in range(m):
-        for c in range(n):
-            t = 0.0
-            for k in range(n):
-                t += J[r, k] * V0[k, c]
-            A[r, c] = t
-    V = V0.copy()
+    m, n = A.shape
     for _ in range(60):
         rotated = False
         for i in range(n - 1):
@@ -196,6 +195,23 @@ def _jacobi_svd_from(J: np.ndarray, V0: np.ndarray) -> tuple[np.ndarray, np.ndar
                     V[k, i], V[k, j] = cs * vi - sn * vj, sn * vi + cs * vj
         if not rotated:
             break
+
+
+jacobi_rotate = leaf(_jacobi_rotate)
+
+
+def _jacobi_svd_from(J: np.ndarray, V0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`jacobi_svd` started from the orthogonal V0 (n, n), a warm start: (A, V) with J V = A."""
+    m, n = J.shape
+    A = np.zeros((m, n))
+    for r in range(m):
+        for c in range(n):
+            t = 0.0
+            for k in range(n):
+                t += J[r, k] * V0[k, c]
+            A[r, c] = t
+    V = V0.copy()
+    jacobi_rotate(A, V)
     return A, V
 
 
@@ -213,43 +229,59 @@ def _jacobi_svd(J: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 jacobi_svd = jit(_jacobi_svd)
 
 
-def _dls_solve_from(
-    J: np.ndarray, b: np.ndarray, scale: np.ndarray, epsilon: float, lambda_max: float, V0: np.ndarray
-) -> tuple[np.ndarray, float, float]:
-    """:func:`dls_solve` with the SVD warm-started from V0 (n, n), which receives the new V."""
+def _dls_solve_into(
+    J: np.ndarray, b: np.ndarray, scale: np.ndarray, epsilon: float, lambda_max: float, V: np.ndarray, A: np.ndarray,
+    x: np.ndarray,
+) -> tuple[float, float]:  # fmt: skip
+    """:func:`dls_solve` without allocating: x (n,) = J# b; returns (sigma_min, lambda).
+
+    The SVD is warm-started from V (n, n), which receives the new V; A (m, n) is scratch.
+    """
     m, n = J.shape
-    Js = np.empty((m, n))
     for r in range(m):
         for c in range(n):
-            Js[r, c] = J[r, c] * scale[c]
-    A, V = jacobi_svd_from(Js, V0)
-    V0[:, :] = V
+            t = 0.0
+            for k in range(n):
+                t += J[r, k] * scale[k] * V[k, c]
+            A[r, c] = t
+    jacobi_rotate(A, V)
     s2min = np.inf
-    sigma2 = np.empty(n)
     for c in range(n):
         t = 0.0
         for r in range(m):
             t += A[r, c] * A[r, c]
-        sigma2[c] = t
         if t < s2min:
             s2min = t
     smin = math.sqrt(s2min) if n > 0 else 0.0
     lam2 = 0.0
     if smin < epsilon:
         lam2 = lambda_max * lambda_max * (1.0 - (smin / epsilon) ** 2)
-    y = np.empty(n)
-    for c in range(n):
-        t = 0.0
-        for r in range(m):
-            t += A[r, c] * b[r]
-        y[c] = t / (sigma2[c] + lam2)
-    x = np.empty(n)
     for r in range(n):
-        t = 0.0
-        for c in range(n):
-            t += V[r, c] * y[c]
-        x[r] = scale[r] * t
-    return x, smin, math.sqrt(lam2)
+        x[r] = 0.0
+    for c in range(n):
+        s2 = t = 0.0
+        for r in range(m):
+            s2 += A[r, c] * A[r, c]
+            t += A[r, c] * b[r]
+        y = t / (s2 + lam2)
+        for r in range(n):
+            x[r] += V[r, c] * y
+    for r in range(n):
+        x[r] *= scale[r]
+    return smin, math.sqrt(lam2)
+
+
+dls_solve_into = leaf(_dls_solve_into)
+
+
+def _dls_solve_from(
+    J: np.ndarray, b: np.ndarray, scale: np.ndarray, epsilon: float, lambda_max: float, V0: np.ndarray
+) -> tuple[np.ndarray, float, float]:
+    """:func:`dls_solve` with the SVD warm-started from V0 (n, n), which receives the new V."""
+    m, n = J.shape
+    x = np.empty(n)
+    smin, lam = dls_solve_into(J, b, scale, epsilon, lambda_max, V0, np.empty((m, n)), x)
+    return x, smin, lam
 
 
 dls_solve_from = jit(_dls_solve_from)
@@ -267,4 +299,4 @@ def _dls_solve(J: np.ndarray, b: np.ndarray, scale: np.ndarray, epsilon: float, 
 dls_solve = jit(_dls_solve)
 
 
-__all__ = ["COMPILED", "dls_solve", "dls_solve_from", "jacobi_svd", "jacobi_svd_from", "base_columns", "jit", "layout", "model_inputs", "reduced_solve", "spd_solve"]
+__all__ = ["COMPILED", "leaf", "dls_solve", "dls_solve_from", "dls_solve_into", "jacobi_rotate", "jacobi_svd", "jacobi_svd_from", "base_columns", "jit", "layout", "model_inputs", "reduced_solve", "spd_solve"]

@@ -33,14 +33,14 @@ import numpy as np
 from . import fast
 from ._validation import as_positive, as_vector
 from .exceptions import InputError, SimulationError
-from .kernels import dls_solve, dls_solve_from, spd_solve
+from .kernels import dls_solve, dls_solve_into, spd_solve
 from .pipeline import compiled_law_unsupported
 from .planning import escape, gjk, pairs, tree
 from .planning.control import PotentialFieldController
-from .planning.limits import joint_holds, limit_torque_kernel
+from .planning.limits import joint_holds_into, limit_torque_kernel
 from .planning.potentials import firas_magnitude
 from .planning.proximity import ShapeArrays
-from .planning.tasks import speed_limited_attraction
+from .planning.tasks import speed_limited_attraction_into
 from .simulation import (
     AT_REST,
     BLOWUP,
@@ -192,35 +192,52 @@ def repulsion(q, X, n_pairs, index, dist, points, geom_joint, T_parent, T_kind, 
 
 
 @fast._jit
+def law_workspace():
+    """Scratch of :func:`law`: e, F, b, v', the column scales, the held flags and accelerations, and the SVD's A."""
+    return np.empty(5), np.empty(5), np.empty(5), np.empty(5), np.empty(5), np.zeros(3, dtype=np.bool_), np.zeros(3), np.empty((5, 5))
+
+
+@fast._jit
 def law(q, v, X, J, Jdv, Mbar, Vbar, Gbar, gamma, F_extra, shift, X_d, kp, kv, bounds, c, p, effort, lower, upper, speed, tau, tau_star,
-        Xdot_out, V_svd):  # fmt: skip
+        Xdot, V_svd, ws):  # fmt: skip
     """The torque law of :meth:`PotentialFieldController.__call__` for the paper robot; returns (sigma_min, lambda).
 
     (X, J, Jdot v): :func:`mobman_pin.fast.kinematics_into` at (q, v), and (Mbar, Vbar, Gbar):
     :func:`mobman_pin.fast.reduced_into` there, computed once per step by the caller.
     ``shift`` (2,): the detour's shift of the base goal (rows 0:2 and 3:5 of the error move with it).
     ``V_svd`` (5, 5): the last step's right singular vectors of J (the SVD's warm start; updated).
+    Out: tau, tau_star (tau* before the torque QP) and Xdot (5,). ``ws``: :func:`law_workspace`; the
+    common case (no joint held, tau* within the limits) allocates nothing.
     """
-    Xdot = fast.matvec(J, v)
-    e = X - X_d
-    if shift[0] != 0.0 or shift[1] != 0.0:
-        e[0] -= shift[0]
-        e[1] -= shift[1]
-        e[3] -= shift[0]
-        e[4] -= shift[1]
+    e, F, b, vdot, scale, held_j, a_held, A = ws
+    for r in range(5):
+        t = 0.0
+        for k in range(5):
+            t += J[r, k] * v[k]
+        Xdot[r] = t
+        e[r] = X[r] - X_d[r]
+    e[0] -= shift[0]
+    e[1] -= shift[1]
+    e[3] -= shift[0]
+    e[4] -= shift[1]
     if c[C_LIMITED] == 0.0:
-        F = -kp * e - kv * Xdot + F_extra
+        for r in range(5):
+            F[r] = -kp[r] * e[r] - kv[r] * Xdot[r]
     else:
-        F = speed_limited_attraction(e, Xdot, kp, kv, bounds, c[C_TASK_SPEED]) + F_extra
-    scale = np.ones(5)
-    scale[0] = scale[1] = 1.0 / p[0]
-    held = np.zeros(5, dtype=np.bool_)
-    g = gamma.copy()
-    if c[C_LIMITED] == 0.0:
-        vdot, smin, lam = dls_solve_from(J, F - Jdv, scale, c[C_EPS], c[C_LMAX], V_svd)
+        speed_limited_attraction_into(e, Xdot, kp, kv, bounds, c[C_TASK_SPEED], F)
+    for r in range(5):
+        b[r] = F[r] + F_extra[r] - Jdv[r]
+        scale[r] = 1.0 / p[0] if r < 2 else 1.0  # columns scaled: wheels as rim speed
+    n_held = 0
+    if c[C_LIMITED] != 0.0:
+        n_held = joint_holds_into(q[3:], v[2:], lower, upper, speed, c[C_SPEED_FRACTION], c[C_BRAKE], c[C_BUFFER], c[C_DAMPING],
+                                  held_j, a_held)  # fmt: skip
+    held = None
+    if n_held == 0:  # nothing held (the common case): the SVD warm-started from the last step's
+        smin, lam = dls_solve_into(J, b, scale, c[C_EPS], c[C_LMAX], V_svd, A, vdot)
     else:
-        held_j, a_held = joint_holds(q[3:], v[2:], lower, upper, speed, c[C_SPEED_FRACTION], c[C_BRAKE], c[C_BUFFER], c[C_DAMPING])
-        vdot = np.zeros(5)
+        held = np.zeros(5, dtype=np.bool_)
+        vdot[:] = 0.0
         nf = 0
         for i in range(5):
             if i >= 2 and held_j[i - 2]:
@@ -234,34 +251,35 @@ def law(q, v, X, J, Jdv, Mbar, Vbar, Gbar, gamma, F_extra, shift, X_d, kp, kv, b
             if not held[i]:
                 free[m] = i
                 m += 1
-        b = F - Jdv - fast.matvec(J, vdot)  # vdot holds the held rows only
+        bh = b - fast.matvec(J, vdot)  # vdot holds the held rows only
         Jf = np.empty((5, nf))
         sf = np.empty(nf)
         for a in range(nf):
             Jf[:, a] = J[:, free[a]]
             sf[a] = scale[free[a]]
-        if nf == 5:  # nothing held (the common case): the SVD warm-started from the last step's
-            vf, smin, lam = dls_solve_from(Jf, b, sf, c[C_EPS], c[C_LMAX], V_svd)
-        else:
-            vf, smin, lam = dls_solve(Jf, b, sf, c[C_EPS], c[C_LMAX])
+        vf, smin, lam = dls_solve(Jf, bh, sf, c[C_EPS], c[C_LMAX])
         for a in range(nf):
             vdot[free[a]] = vf[a]
-        if nf < 5:
-            # the limits override the repulsion too: fold Gamma_rep into v' and hold the held joints' rows
-            vdot = vdot + spd_solve(Mbar, g)
-            for i in range(5):
-                if held[i]:
-                    vdot[i] = a_held[i - 2]
-            g[:] = 0.0
-    rhs = fast.matvec(Mbar, vdot) + Vbar + g
-    if c[C_CORRECTED] != 0.0:
-        rhs = rhs + Gbar
-    tau_star[:] = rhs  # Bbar = S^T B is the identity
-    if c[C_LIMITED] != 0.0:
-        tau[:] = limit_torque_kernel(rhs, Mbar, J, effort, c[C_MU], held, 100.0)[0]
+        # the limits override the repulsion too: fold Gamma_rep into v' and hold the held joints' rows
+        fold = spd_solve(Mbar, gamma)
+        for i in range(5):
+            vdot[i] = a_held[i - 2] if held[i] else vdot[i] + fold[i]
+    for r in range(5):  # tau* = Mbar v' + Vbar + Gamma_rep (+ Gbar); Bbar = S^T B is the identity
+        t = 0.0
+        for k in range(5):
+            t += Mbar[r, k] * vdot[k]
+        t = t + Vbar[r] + (gamma[r] if n_held == 0 else 0.0)
+        tau_star[r] = t + Gbar[r] if c[C_CORRECTED] != 0.0 else t
+    within = True
+    for r in range(5):
+        if not abs(tau_star[r]) <= effort[r]:
+            within = False
+    if c[C_LIMITED] == 0.0 or within:
+        for r in range(5):
+            tau[r] = tau_star[r]
     else:
-        tau[:] = rhs
-    Xdot_out[:] = Xdot
+        held_all = np.zeros(5, dtype=np.bool_) if held is None else held
+        tau[:] = limit_torque_kernel(tau_star, Mbar, J, effort, c[C_MU], held_all, 100.0)[0]
     return smin, lam
 
 
@@ -272,7 +290,7 @@ def run_chunk(
     T_parent, T_kind, T_R, T_t, T_axis, T_q, T_v, geom_joint, geom_R, geom_t, drive,
     link_kind, link_size, link_radius, link_center_local,
     obs_kind, obs_size, obs_R, obs_t, obs_center, obs_radius, tri_start, tris, tri_center, tri_radius, reach,
-    detour_state, sense, V_svd, co_moved, co_last_d, co_last_moved, co_last_dir, co_last_local, co_last_pb, co_last_tri, co_tri_d, co_tri_moved, prev_R, prev_t,
+    detour_state, sense, V_svd, co_moved, co_last_d, co_last_moved, co_last_dir, co_last_local, co_last_pb, co_last_tri, co_last_cert, co_tri_d, co_tri_moved, prev_R, prev_t,
     r_q, r_v, r_tau, r_X, r_err, r_clear, r_slip, r_smin, r_energy, r_balance, r_request,
 ):  # fmt: skip
     """Steps k0 .. k1 - 1 of a run (the state q, v, work[0], counters, the SVD's V, ... carried between chunks).
@@ -295,6 +313,7 @@ def run_chunk(
     rk4 = fast.rk4_workspace()
     Mbar, Vbar, Gbar, a1 = np.empty((5, 5)), np.empty(5), np.empty(5), np.empty(5)
     q_next, v_next, v_int = np.empty(6), np.empty(5), np.empty(5)
+    lw = law_workspace()
     for k in range(k0, k1):
         # --- the law at (q, v)
         fast.kinematics_into(q, v, p, c[C_L], X, J, Jdv)
@@ -315,7 +334,7 @@ def run_chunk(
                         + gR[i, a, 2] * link_center_local[i, 2] + gt[i, a]  # fmt: skip
             n_pairs = pairs.coherent_pairs(
                 link_kind, link_size, gR, gt, link_radius, centers, co_moved, obs_kind, obs_size, obs_R, obs_t, obs_center,
-                obs_radius, tri_start, tris, tri_center, tri_radius, rho0, co_last_d, co_last_moved, co_last_dir, co_last_local, co_last_pb, co_last_tri, co_tri_d,
+                obs_radius, tri_start, tris, tri_center, tri_radius, rho0, co_last_d, co_last_moved, co_last_dir, co_last_local, co_last_pb, co_last_tri, co_last_cert, co_tri_d,
                 co_tri_moved, index, dist, points, clear, ws, scratch,
             )  # fmt: skip
             n_base = repulsion(q, X, n_pairs, index, dist, points, geom_joint, T_parent, T_kind, T_axis, T_v, oR, ot, drive,
@@ -325,7 +344,7 @@ def run_chunk(
             escape.detour_update(detour_state, sense, err, X[3], X[4], X_d[3], X_d[4], base_obs, base_normal, base_dist,
                                  n_base, c[C_DT], c[C_STEP], c[C_STALL], c[C_MIN_PROGRESS], c[C_TIMEOUT])  # fmt: skip
             shift[0], shift[1] = detour_state[escape.OFFSET_X], detour_state[escape.OFFSET_Y]
-        smin, _ = law(q, v, X, J, Jdv, Mbar, Vbar, Gbar, gamma, F_extra, shift, X_d, kp, kv, bounds, c, p, effort, lower, upper, speed, tau, tau_star, Xdot, V_svd)
+        smin, _ = law(q, v, X, J, Jdv, Mbar, Vbar, Gbar, gamma, F_extra, shift, X_d, kp, kv, bounds, c, p, effort, lower, upper, speed, tau, tau_star, Xdot, V_svd, lw)
         # --- the records of row k
         r_q[k], r_v[k], r_tau[k], r_X[k], r_request[k] = q, v, tau, X, tau_star
         r_clear[k] = clear
@@ -442,14 +461,11 @@ def simulate_compiled(
 def new_state(nl, no, nt):
     """The state run_chunk carries from chunk to chunk, at a run's start, in its argument order.
 
-    (detour_state, sense, V_svd, then the pairs' coherence: moved, last_d, last_moved, last_dir,
-    last_local, last_pb, last_tri, tri_last_d, tri_last_moved, and the links' last placements.)
+    (detour_state, sense, V_svd, the links' summed motion, the pairs' coherence of
+    :func:`mobman_pin.planning.pairs.new_pair_state`, and the links' last placements.)
     """
-    return (
-        escape.new_detour_state(), np.zeros(max(no, 1)), np.eye(5), np.zeros(nl), np.full((no, nl), -np.inf), np.zeros((no, nl)),
-        np.zeros((no, nl, 3)), np.zeros((no, nl, 3)), np.zeros((no, nl, 3)), np.full((no, nl), -1, dtype=np.int64),
-        np.full((nl, nt), -np.inf), np.zeros((nl, nt)), np.zeros((nl, 3, 3)), np.zeros((nl, 3)),
-    )  # fmt: skip
+    return (escape.new_detour_state(), np.zeros(max(no, 1)), np.eye(5), np.zeros(nl), *pairs.new_pair_state(no, nl, nt),
+            np.zeros((nl, 3, 3)), np.zeros((nl, 3)))  # fmt: skip
 
 
 #: the records run_chunk writes, in its argument order, as SimulationResult names them

@@ -36,8 +36,7 @@ def _coherent_clearances(robot, prox, qs, cutoff):
     nj, nl, no, nt = len(T.parent), len(S.link_kind), len(S.obs_kind), len(S.tris)
     oR, ot, gR, gt = np.zeros((nj, 3, 3)), np.zeros((nj, 3)), np.zeros((nl, 3, 3)), np.zeros((nl, 3))
     reach = np.array([pairs.shape_reach(k, s) for k, s in zip(S.link_kind, S.link_size, strict=True)])
-    state = [np.full((no, nl), -np.inf), np.zeros((no, nl)), np.zeros((no, nl, 3)), np.zeros((no, nl, 3)), np.zeros((no, nl, 3)),
-             np.full((no, nl), -1, dtype=np.int64), np.full((nl, nt), -np.inf), np.zeros((nl, nt))]  # fmt: skip
+    state = pairs.new_pair_state(no, nl, nt)
     index, dist, points = np.zeros((nl * no, 2), dtype=np.int64), np.zeros(nl * no), np.zeros((nl * no, 2, 3))
     clear, ws, scratch = np.zeros(no), gjk.workspace(), np.zeros((7, 3))
     moved, prev_R, prev_t = np.zeros(nl), None, None

@@ -24,7 +24,7 @@ import math
 import numpy as np
 
 from ..kernels import COMPILED as COMPILED  # re-exported: whether these functions are compiled
-from ..kernels import jit
+from ..kernels import jit, leaf
 
 SPHERE, BOX, CYLINDER, TRIANGLE = 0, 1, 2, 3
 
@@ -65,14 +65,14 @@ def _support(kind: int, size: np.ndarray, R: np.ndarray, t: np.ndarray, dx: floa
         out[i] = R[i, 0] * px + R[i, 1] * py + R[i, 2] * pz + t[i]
 
 
-support = jit(_support)
+support = leaf(_support)
 
 
 def _dot(a: np.ndarray, b: np.ndarray) -> float:
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
-dot = jit(_dot)
+dot = leaf(_dot)
 
 
 def _closest_segment(W: np.ndarray, i: int, j: int, lam: np.ndarray) -> None:
@@ -84,7 +84,7 @@ def _closest_segment(W: np.ndarray, i: int, j: int, lam: np.ndarray) -> None:
     lam[0], lam[1] = 1.0 - t, t
 
 
-closest_segment = jit(_closest_segment)
+closest_segment = leaf(_closest_segment)
 
 
 def _closest_triangle(W: np.ndarray, i: int, j: int, k: int, lam: np.ndarray) -> None:
@@ -129,7 +129,7 @@ def _closest_triangle(W: np.ndarray, i: int, j: int, k: int, lam: np.ndarray) ->
     lam[0], lam[1], lam[2] = 1.0 - v - w, v, w
 
 
-closest_triangle = jit(_closest_triangle)
+closest_triangle = leaf(_closest_triangle)
 
 #: the tetrahedron's faces (i, j, k) and the vertex o opposite each
 _FACES = np.array([[0, 1, 2, 3], [0, 1, 3, 2], [0, 2, 3, 1], [1, 2, 3, 0]])
@@ -187,7 +187,7 @@ def _reduce(W: np.ndarray, A: np.ndarray, B: np.ndarray, n: int, v: np.ndarray, 
     return m
 
 
-reduce_simplex = jit(_reduce)
+reduce_simplex = leaf(_reduce)
 
 
 def _workspace() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -309,7 +309,7 @@ def _gjk(
     return core - ra - rb, converged
 
 
-gjk = jit(_gjk)
+gjk = leaf(_gjk)
 
 
 def _distance_from(
@@ -334,7 +334,7 @@ def _distance_from(
     return d
 
 
-distance_from = jit(_distance_from)
+distance_from = leaf(_distance_from)
 
 
 def _distance_into(
@@ -346,7 +346,7 @@ def _distance_into(
     return distance_from(kind_a, size_a, R_a, t_a, kind_b, size_b, R_b, t_b, ws, pa, pb, 0.0, 0.0, 0.0, pa, pb, False)
 
 
-distance_into = jit(_distance_into)
+distance_into = leaf(_distance_into)
 
 
 def _distance(
@@ -388,7 +388,7 @@ def _core_segment(kind: int, size: np.ndarray, R: np.ndarray, t: np.ndarray, seg
     seg[2, 0] = r
 
 
-core_segment = jit(_core_segment)
+core_segment = leaf(_core_segment)
 
 
 def _point_segment_distance(p: np.ndarray, seg: np.ndarray) -> float:
@@ -402,7 +402,7 @@ def _point_segment_distance(p: np.ndarray, seg: np.ndarray) -> float:
     return math.sqrt(dx * dx + dy * dy + dz * dz)
 
 
-point_segment_distance = jit(_point_segment_distance)
+point_segment_distance = leaf(_point_segment_distance)
 
 
 def _link_obstacle_pairs(

@@ -38,7 +38,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..exceptions import ScenarioError
-from ..kernels import jit, spd_solve
+from ..kernels import jit, leaf, spd_solve
 
 
 def _box_qp(H: np.ndarray, x_star: np.ndarray, lo: np.ndarray, hi: np.ndarray, max_iter: int = 100) -> tuple[np.ndarray, int]:
@@ -127,11 +127,22 @@ def _joint_holds(
     q: np.ndarray, qdot: np.ndarray, lower: np.ndarray, upper: np.ndarray, speed: np.ndarray,
     speed_fraction: float, brake: float, buffer: float, damping: float,
 ) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
-    """:meth:`Limits.barrier` with the limits' numbers as arguments (the one definition; numba-compatible)."""
+    """:meth:`Limits.barrier` with the limits' numbers as arguments: :func:`joint_holds_into`, allocating."""
+    held = np.zeros(q.shape[0], dtype=np.bool_)
+    out = np.zeros(q.shape[0])
+    joint_holds_into(q, qdot, lower, upper, speed, speed_fraction, brake, buffer, damping, held, out)
+    return held, out
+
+
+def _joint_holds_into(
+    q: np.ndarray, qdot: np.ndarray, lower: np.ndarray, upper: np.ndarray, speed: np.ndarray,
+    speed_fraction: float, brake: float, buffer: float, damping: float, held: np.ndarray, out: np.ndarray,
+) -> int:  # fmt: skip
+    """:meth:`Limits.barrier` into held (n,) bool and out (n,) (the one definition); returns how many are held."""
     n = q.shape[0]
-    held = np.zeros(n, dtype=np.bool_)
-    out = np.zeros(n)
+    count = 0
     for i in range(n):
+        held[i], out[i] = False, 0.0
         cap = speed_fraction * speed[i]
         hi, lo = cap, -cap  # the allowed range of q'_i
         ff_hi = ff_lo = 0.0  # the allowed speed's own rate of change, fed forward (else the hold lags by 1/damping)
@@ -147,11 +158,14 @@ def _joint_holds(
                 lo, ff_lo = v_stop, brake
         if qdot[i] > hi:
             held[i], out[i] = True, -damping * (qdot[i] - hi) + ff_hi
+            count += 1
         elif qdot[i] < lo:
             held[i], out[i] = True, -damping * (qdot[i] - lo) + ff_lo
-    return held, out
+            count += 1
+    return count
 
 
+joint_holds_into = leaf(_joint_holds_into)
 joint_holds = jit(_joint_holds)
 
 

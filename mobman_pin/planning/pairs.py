@@ -26,7 +26,8 @@ import math
 
 import numpy as np
 
-from ..kernels import jit
+from ..kernels import jit, leaf
+from .facets import face_distance
 from .gjk import (
     BOX,
     CYLINDER,
@@ -52,7 +53,7 @@ def _shape_reach(kind: int, size: np.ndarray) -> float:
     return 0.0
 
 
-shape_reach = jit(_shape_reach)
+shape_reach = leaf(_shape_reach)
 
 
 def _link_motion(R0: np.ndarray, t0: np.ndarray, R1: np.ndarray, t1: np.ndarray, reach: float) -> float:
@@ -67,28 +68,30 @@ def _link_motion(R0: np.ndarray, t0: np.ndarray, R1: np.ndarray, t1: np.ndarray,
     return math.sqrt(dt2) + math.sqrt(dr2) * reach
 
 
-link_motion = jit(_link_motion)
+link_motion = leaf(_link_motion)
 
 
 def _scan_distance(
     kind: int, size: np.ndarray, R: np.ndarray, t: np.ndarray, j0: int, j1: int, tris: np.ndarray, tri_center: np.ndarray,
     tri_radius: np.ndarray, moved: float, tri_last_d: np.ndarray, tri_last_moved: np.ndarray, ws: tuple, seg: np.ndarray,
-    pa: np.ndarray, pb: np.ndarray, pj: np.ndarray, qj: np.ndarray, first: int, guess: np.ndarray,
+    pa: np.ndarray, pb: np.ndarray, pj: np.ndarray, qj: np.ndarray, first: int, guess: np.ndarray, cert: np.ndarray,
 ) -> tuple[float, int]:  # fmt: skip
     """The distance from a shape to the triangles tris[j0:j1] (see the module doc), and the nearest one.
 
     ``tri_last_d``/``tri_last_moved`` (nt,): this link's last exact distance to each triangle (-inf:
     none) and its ``moved`` then, updated here. ``first`` (-1: none): the triangle to compute first,
-    GJK starting along ``guess``.
+    GJK starting along ``guess``; ``cert`` (9,): the pair's last certificate of :func:`scan_behind`.
     """
     zero = tri_center[0] * 0.0
     d = np.inf
     best = -1
     if first >= 0:
-        d = distance_from(kind, size, R, t, TRIANGLE, zero, tris[first], zero, ws, pa, pb, guess[0], guess[1], guess[2], pa, pb, False)
+        d = face_distance(kind, size, R, t, tris[first], pa, pb)
+        if d < 0.0:
+            d = distance_from(kind, size, R, t, TRIANGLE, zero, tris[first], zero, ws, pa, pb, guess[0], guess[1], guess[2], pa, pb, False)
         tri_last_d[first], tri_last_moved[first] = d, moved
         best = first
-        if d > 0.0 and scan_behind(tris, j0, j1, first, pa, pb):
+        if d > 0.0 and scan_behind(tris, j0, j1, first, pa, pb, cert):
             return d, best
     core_segment(kind, size, R, t, seg)
     for j in range(j0, j1):
@@ -96,7 +99,9 @@ def _scan_distance(
             continue  # it was farther than d by more than the link has moved since
         if point_segment_distance(tri_center[j], seg) - seg[2, 0] - tri_radius[j] >= d:
             continue  # its geometric bound: it cannot be nearer
-        dj = distance_from(kind, size, R, t, TRIANGLE, zero, tris[j], zero, ws, pj, qj, guess[0], guess[1], guess[2], pj, qj, False)
+        dj = face_distance(kind, size, R, t, tris[j], pj, qj)
+        if dj < 0.0:
+            dj = distance_from(kind, size, R, t, TRIANGLE, zero, tris[j], zero, ws, pj, qj, guess[0], guess[1], guess[2], pj, qj, False)
         tri_last_d[j], tri_last_moved[j] = dj, moved
         if dj < d:
             d, best = dj, j
@@ -113,30 +118,45 @@ scan_distance = jit(_scan_distance)
 BEHIND_ANGLE = 1e-4
 
 
-def _scan_behind(tris: np.ndarray, j0: int, j1: int, first: int, pa: np.ndarray, pb: np.ndarray) -> bool:
+def _scan_behind(tris: np.ndarray, j0: int, j1: int, first: int, pa: np.ndarray, pb: np.ndarray, cert: np.ndarray) -> bool:
     """Whether the whole scan tris[j0:j1] lies behind the plane through pb normal to pa - pb (then no triangle is nearer).
 
     pa, pb: the closest points of a shape and of triangle ``first``. The shape lies beyond the plane
     through pa normal to u = (pa - pb)/|pa - pb| (the separating property of a closest pair); if every
-    vertex of the other triangles lies behind the parallel plane through pb, by at least BEHIND_ANGLE
-    times its distance from pb, so does every point of the scan (it is in the vertices' convex hull), and
+    vertex x of the other triangles lies behind the parallel plane through pb, f(x) = u.(x - pb) +
+    BEHIND_ANGLE |x - pb| <= 0, so does every point of the scan (it is in the vertices' convex hull), and
     none is nearer than |pa - pb|. A convex scan (a ball's, a box's) passes whenever the nearest triangle
     has not changed; a flat or wrapping one fails and is searched triangle by triangle.
+
+    ``cert`` (9,) [triangle, u (3), pb (3), mu, E] carries the last pass over the vertices: there every
+    f(x) <= -mu and |x - pb| <= E. Since f(x) changes by at most |u - u0| E + (1 + BEHIND_ANGLE) |pb - pb0|,
+    the same triangle passes again while that is at most mu, without the pass (along a run, most steps).
     """
     ux, uy, uz = pa[0] - pb[0], pa[1] - pb[1], pa[2] - pb[2]
     n = math.sqrt(ux * ux + uy * uy + uz * uz)
     if n == 0.0:
         return False
     ux, uy, uz = ux / n, uy / n, uz / n
+    if cert[0] == first:
+        du = math.sqrt((ux - cert[1]) ** 2 + (uy - cert[2]) ** 2 + (uz - cert[3]) ** 2)
+        dp = math.sqrt((pb[0] - cert[4]) ** 2 + (pb[1] - cert[5]) ** 2 + (pb[2] - cert[6]) ** 2)
+        if du * cert[8] + (1.0 + BEHIND_ANGLE) * dp <= cert[7]:
+            return True
+    mu, far = np.inf, 0.0
     for j in range(j0, j1):
         if j == first:
             continue
         for r in range(3):
             ex, ey, ez = tris[j, r, 0] - pb[0], tris[j, r, 1] - pb[1], tris[j, r, 2] - pb[2]
-            if ux * ex + uy * ey + uz * ez > -BEHIND_ANGLE * math.sqrt(ex * ex + ey * ey + ez * ez):
-                # on or in front of the plane: a vertex shared with the first triangle is on it (and harmless)
-                if not is_vertex(tris, first, tris[j, r]):
-                    return False
+            if is_vertex(tris, first, tris[j, r]):
+                continue  # a vertex shared with the first triangle: on the plane, and harmless
+            e = math.sqrt(ex * ex + ey * ey + ez * ez)
+            f = ux * ex + uy * ey + uz * ez + BEHIND_ANGLE * e
+            if f > 0.0:
+                cert[0] = -1.0
+                return False
+            mu, far = min(mu, -f), max(far, e)
+    cert[0], cert[1], cert[2], cert[3], cert[4], cert[5], cert[6], cert[7], cert[8] = first, ux, uy, uz, pb[0], pb[1], pb[2], mu, far
     return True
 
 
@@ -148,8 +168,8 @@ def _is_vertex(tris: np.ndarray, j: int, x: np.ndarray) -> bool:
     return False
 
 
-is_vertex = jit(_is_vertex)
-scan_behind = jit(_scan_behind)
+is_vertex = leaf(_is_vertex)
+scan_behind = leaf(_scan_behind)
 
 
 def _coherent_pairs(
@@ -158,7 +178,7 @@ def _coherent_pairs(
     obs_kind: np.ndarray, obs_size: np.ndarray, obs_R: np.ndarray, obs_t: np.ndarray, obs_center: np.ndarray,
     obs_radius: np.ndarray, tri_start: np.ndarray, tris: np.ndarray, tri_center: np.ndarray, tri_radius: np.ndarray,
     cutoff: float, last_d: np.ndarray, last_moved: np.ndarray, last_dir: np.ndarray, last_local: np.ndarray, last_pb: np.ndarray,
-    last_tri: np.ndarray, tri_last_d: np.ndarray,
+    last_tri: np.ndarray, last_cert: np.ndarray, tri_last_d: np.ndarray,
     tri_last_moved: np.ndarray, index: np.ndarray, dist: np.ndarray, points: np.ndarray, clearance: np.ndarray,
     ws: tuple, scratch: np.ndarray,
 ) -> int:  # fmt: skip
@@ -168,7 +188,8 @@ def _coherent_pairs(
     ``last_d`` the last exact distance (-inf: none yet), ``last_moved`` the link's ``moved`` then,
     ``last_dir`` (no, nl, 3) the closest points' offset then (GJK's warm start; zero: none), ``last_local``
     and ``last_pb`` (no, nl, 3) the closest points then, the link's in its frame, the obstacle's (world), and
-    ``last_tri`` the nearest triangle of a scan pair (-1: none); per (link, triangle) (nl, nt):
+    ``last_tri`` the nearest triangle of a scan pair (-1: none) and ``last_cert`` (no, nl, 9) its last
+    certificate (:func:`scan_behind`); per (link, triangle) (nl, nt):
     ``tri_last_d`` and ``tri_last_moved`` (:func:`scan_distance`). Out: ``index`` (count, 2) [obstacle, link], ``dist``,
     ``points`` (count, 2, 3) [robot, obstacle] and ``clearance`` (no,) [m].
     """
@@ -202,7 +223,7 @@ def _coherent_pairs(
             if obs_kind[k] == TRIANGLE:
                 d, last_tri[k, i] = scan_distance(link_kind[i], link_size[i], link_R[i], link_t[i], tri_start[k], tri_start[k + 1],
                                                   tris, tri_center, tri_radius, moved[i], tri_last_d[i], tri_last_moved[i], ws, seg,
-                                                  pa, pb, pj, qj, last_tri[k, i], last_dir[k, i])  # fmt: skip
+                                                  pa, pb, pj, qj, last_tri[k, i], last_dir[k, i], last_cert[k, i])  # fmt: skip
             else:
                 d = prism_distance(link_kind[i], link_size[i], link_R[i], link_t[i], obs_kind[k], obs_size[k], obs_R[k], obs_t[k],
                                    pa, pb, prism_scratch)  # fmt: skip
@@ -245,6 +266,20 @@ def _coherent_pairs(
 coherent_pairs = jit(_coherent_pairs)
 
 
+def _new_pair_state(no: int, nl: int, nt: int) -> tuple:
+    """:func:`coherent_pairs`' state at a run's start, in its argument order: nothing computed yet.
+
+    (last_d, last_moved, last_dir, last_local, last_pb, last_tri, last_cert, tri_last_d, tri_last_moved)
+    """
+    return (
+        np.full((no, nl), -np.inf), np.zeros((no, nl)), np.zeros((no, nl, 3)), np.zeros((no, nl, 3)), np.zeros((no, nl, 3)),
+        np.full((no, nl), -1, dtype=np.int64), np.full((no, nl, 9), -1.0), np.full((nl, nt), -np.inf), np.zeros((nl, nt)),
+    )  # fmt: skip
+
+
+new_pair_state = jit(_new_pair_state)
+
+
 def _point_distance(
     px: float, py: float, pz: float, radius: float, k: int, obs_kind: np.ndarray, obs_size: np.ndarray, obs_R: np.ndarray,
     obs_t: np.ndarray, tri_start: np.ndarray, tris: np.ndarray, tri_center: np.ndarray, tri_radius: np.ndarray, ws: tuple,
@@ -265,7 +300,7 @@ def _point_distance(
         seg = np.empty((3, 3))
         nt = tris.shape[0]
         d, _ = scan_distance(SPHERE, size, R, t, tri_start[k], tri_start[k + 1], tris, tri_center, tri_radius, 0.0,
-                             np.full(nt, -np.inf), np.zeros(nt), ws, seg, pa, pb, scratch[3], scratch[4], -1, t * 0.0)  # fmt: skip
+                             np.full(nt, -np.inf), np.zeros(nt), ws, seg, pa, pb, scratch[3], scratch[4], -1, t * 0.0, np.full(9, -1.0))  # fmt: skip
     else:
         d = distance_into(SPHERE, size, R, t, obs_kind[k], obs_size[k], obs_R[k], obs_t[k], ws, pa, pb)
     ex, ey, ez = pa[0] - pb[0], pa[1] - pb[1], pa[2] - pb[2]
@@ -277,4 +312,4 @@ def _point_distance(
 
 point_distance = jit(_point_distance)
 
-__all__ = ["coherent_pairs", "link_motion", "point_distance", "shape_reach"]
+__all__ = ["coherent_pairs", "link_motion", "new_pair_state", "point_distance", "shape_reach"]

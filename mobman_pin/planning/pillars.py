@@ -34,7 +34,7 @@ import math
 
 import numpy as np
 
-from ..kernels import jit
+from ..kernels import leaf
 from .gjk import CYLINDER
 from .prisms import DISK, as_prism
 
@@ -70,7 +70,7 @@ def _ellipse_closest(e0: float, e1: float, y0: float, y1: float) -> tuple[float,
     return s0 * y0 / (t + s0), s1 * y1 / (t + s1)
 
 
-ellipse_closest = jit(_ellipse_closest)
+ellipse_closest = leaf(_ellipse_closest)
 
 
 def _cylinder_pillar(
@@ -136,6 +136,6 @@ def _cylinder_pillar(
     return d
 
 
-cylinder_pillar = jit(_cylinder_pillar)
+cylinder_pillar = leaf(_cylinder_pillar)
 
 __all__ = ["NEAR_VERTICAL", "cylinder_pillar", "ellipse_closest"]

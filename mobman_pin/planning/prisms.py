@@ -27,7 +27,7 @@ import math
 
 import numpy as np
 
-from ..kernels import jit
+from ..kernels import jit, leaf
 from .gjk import BOX, CYLINDER
 
 #: how close to vertical (|cos| to 1) a prism's axis must be: the shape is then treated as exactly upright
@@ -64,7 +64,7 @@ def _as_prism(kind: int, size: np.ndarray, R: np.ndarray, t: np.ndarray, out: np
     return True
 
 
-as_prism = jit(_as_prism)
+as_prism = leaf(_as_prism)
 
 
 def _point_rect(px: float, py: float, P: np.ndarray) -> tuple[float, float, float]:
@@ -77,7 +77,7 @@ def _point_rect(px: float, py: float, P: np.ndarray) -> tuple[float, float, floa
     return math.hypot(px - qx, py - qy), qx, qy
 
 
-point_rect = jit(_point_rect)
+point_rect = leaf(_point_rect)
 
 
 def _rects_overlap(A: np.ndarray, B: np.ndarray) -> bool:
@@ -93,7 +93,7 @@ def _rects_overlap(A: np.ndarray, B: np.ndarray) -> bool:
     return True
 
 
-rects_overlap = jit(_rects_overlap)
+rects_overlap = leaf(_rects_overlap)
 
 
 def _xy_distance(A: np.ndarray, B: np.ndarray, pa: np.ndarray, pb: np.ndarray) -> float:
@@ -138,7 +138,7 @@ def _xy_distance(A: np.ndarray, B: np.ndarray, pa: np.ndarray, pb: np.ndarray) -
     return best
 
 
-xy_distance = jit(_xy_distance)
+xy_distance = leaf(_xy_distance)
 
 
 def _in_section(P: np.ndarray, x: float, y: float) -> bool:
@@ -148,7 +148,7 @@ def _in_section(P: np.ndarray, x: float, y: float) -> bool:
     return point_rect(x, y, P)[0] <= 1e-12
 
 
-in_section = jit(_in_section)
+in_section = leaf(_in_section)
 
 
 def _overlap_point(A: np.ndarray, B: np.ndarray) -> tuple[float, float]:

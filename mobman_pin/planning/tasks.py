@@ -27,7 +27,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..exceptions import ScenarioError
-from ..kernels import jit
+from ..kernels import jit, leaf
 from ..model import MobileManipulator
 
 
@@ -187,9 +187,10 @@ class ResolvedTasks:
         return out
 
 
-def _speed_limited_attraction(e: np.ndarray, Xdot: np.ndarray, kp: np.ndarray, kv: np.ndarray, bounds: np.ndarray, speed: float) -> np.ndarray:
-    """:meth:`ResolvedTasks.speed_limited_attraction` on rows split at ``bounds`` (the one definition; numba-compatible)."""
-    F = np.empty(e.shape[0])
+def _speed_limited_attraction_into(
+    e: np.ndarray, Xdot: np.ndarray, kp: np.ndarray, kv: np.ndarray, bounds: np.ndarray, speed: float, F: np.ndarray
+) -> None:
+    """:meth:`ResolvedTasks.speed_limited_attraction` on rows split at ``bounds``, into F (the one definition)."""
     for t in range(bounds.shape[0] - 1):
         a, b = bounds[t], bounds[t + 1]
         damped = True
@@ -210,6 +211,15 @@ def _speed_limited_attraction(e: np.ndarray, Xdot: np.ndarray, kp: np.ndarray, k
             if n > speed:
                 vd *= speed / n
             F[r] = -kv[r] * (Xdot[r] - vd)
+
+
+speed_limited_attraction_into = leaf(_speed_limited_attraction_into)
+
+
+def _speed_limited_attraction(e: np.ndarray, Xdot: np.ndarray, kp: np.ndarray, kv: np.ndarray, bounds: np.ndarray, speed: float) -> np.ndarray:
+    """:func:`speed_limited_attraction_into`, allocating F."""
+    F = np.empty(e.shape[0])
+    speed_limited_attraction_into(e, Xdot, kp, kv, bounds, speed, F)
     return F
 
 

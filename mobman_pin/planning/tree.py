@@ -28,7 +28,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..exceptions import InputError
-from ..kernels import base_columns, jit
+from ..kernels import leaf
 
 ROOT, REVOLUTE, WHEEL = 1, 2, 3
 
@@ -107,7 +107,7 @@ def _rotation(axis: np.ndarray, angle: float, out: np.ndarray) -> None:
     out[2, 0], out[2, 1], out[2, 2] = z * x * C - y * s, z * y * C + x * s, c + z * z * C
 
 
-rotation = jit(_rotation)
+rotation = leaf(_rotation)
 
 
 def _placements(
@@ -117,32 +117,33 @@ def _placements(
 ) -> None:  # fmt: skip
     """The world placements at the public q: joints into (oR (nj, 3, 3), ot (nj, 3)), geometries into (gR, gt)."""
     nj = parent.shape[0]
-    rot = np.empty((3, 3))
-    tmp = np.empty((3, 3))
     for j in range(1, nj):
         if kind[j] == ROOT:
             c, s = math.cos(q[2]), math.sin(q[2])
-            pr = R[j]
             # the planar joint: T(x, y, 0) Rz(phi), after the joint's own placement
             for a in range(3):
-                for b in range(3):
-                    tmp[a, b] = 0.0
-            tmp[0, 0], tmp[0, 1], tmp[1, 0], tmp[1, 1], tmp[2, 2] = c, -s, s, c, 1.0
-            for a in range(3):
-                ot[j, a] = t[j, a] + pr[a, 0] * q[0] + pr[a, 1] * q[1]
-                for b in range(3):
-                    oR[j, a, b] = pr[a, 0] * tmp[0, b] + pr[a, 1] * tmp[1, b] + pr[a, 2] * tmp[2, b]
+                ot[j, a] = t[j, a] + R[j, a, 0] * q[0] + R[j, a, 1] * q[1]
+                r0, r1 = R[j, a, 0], R[j, a, 1]
+                oR[j, a, 0], oR[j, a, 1], oR[j, a, 2] = r0 * c + r1 * s, -r0 * s + r1 * c, R[j, a, 2]
             continue
         p = parent[j]
+        # the joint's rotation (Rodrigues, as :func:`rotation`) about its axis by its angle
         angle = q[q_index[j]] if kind[j] == REVOLUTE else 0.0
-        rotation(axis[j], angle, rot)
+        c, s = math.cos(angle), math.sin(angle)
+        x, y, z = axis[j, 0], axis[j, 1], axis[j, 2]
+        C = 1.0 - c
+        k00, k01, k02 = c + x * x * C, x * y * C - z * s, x * z * C + y * s
+        k10, k11, k12 = y * x * C + z * s, c + y * y * C, y * z * C - x * s
+        k20, k21, k22 = z * x * C - y * s, z * y * C + x * s, c + z * z * C
         for a in range(3):
-            for b in range(3):
-                tmp[a, b] = oR[p, a, 0] * R[j, 0, b] + oR[p, a, 1] * R[j, 1, b] + oR[p, a, 2] * R[j, 2, b]
+            # row a of oR_p R_j, then times the joint's rotation
+            m0 = oR[p, a, 0] * R[j, 0, 0] + oR[p, a, 1] * R[j, 1, 0] + oR[p, a, 2] * R[j, 2, 0]
+            m1 = oR[p, a, 0] * R[j, 0, 1] + oR[p, a, 1] * R[j, 1, 1] + oR[p, a, 2] * R[j, 2, 1]
+            m2 = oR[p, a, 0] * R[j, 0, 2] + oR[p, a, 1] * R[j, 1, 2] + oR[p, a, 2] * R[j, 2, 2]
             ot[j, a] = oR[p, a, 0] * t[j, 0] + oR[p, a, 1] * t[j, 1] + oR[p, a, 2] * t[j, 2] + ot[p, a]
-        for a in range(3):
-            for b in range(3):
-                oR[j, a, b] = tmp[a, 0] * rot[0, b] + tmp[a, 1] * rot[1, b] + tmp[a, 2] * rot[2, b]
+            oR[j, a, 0] = m0 * k00 + m1 * k10 + m2 * k20
+            oR[j, a, 1] = m0 * k01 + m1 * k11 + m2 * k21
+            oR[j, a, 2] = m0 * k02 + m1 * k12 + m2 * k22
     for g in range(geom_joint.shape[0]):
         j = geom_joint[g]
         for a in range(3):
@@ -151,7 +152,7 @@ def _placements(
                 gR[g, a, b] = oR[j, a, 0] * geom_R[g, 0, b] + oR[j, a, 1] * geom_R[g, 1, b] + oR[j, a, 2] * geom_R[g, 2, b]
 
 
-placements = jit(_placements)
+placements = leaf(_placements)
 
 
 def _add_point_force(
@@ -164,9 +165,11 @@ def _add_point_force(
     while j > 0:
         if kind[j] == ROOT:
             mz = (px - ot[j, 0]) * fy - (py - ot[j, 1]) * fx  # the moment about the base's vertical axis
-            Sb = base_columns(phi, drive[0], drive[1], drive[2], drive[3])
-            for w in range(2):
-                gamma[w] += Sb[0, w] * fx + Sb[1, w] * fy + Sb[2, w] * mz
+            # S's base rows for the wheel rates (kernels.base_columns, written out: it allocates)
+            h, k = 0.5 * drive[0], 0.5 * drive[0] / drive[1]
+            c, s = math.cos(phi), math.sin(phi)
+            gamma[0] += drive[2] * (h * c * fx + h * s * fy + k * mz)
+            gamma[1] += drive[3] * (h * c * fx + h * s * fy - k * mz)
         else:
             rx, ry, rz = px - ot[j, 0], py - ot[j, 1], pz - ot[j, 2]
             mx, my, mz = ry * fz - rz * fy, rz * fx - rx * fz, rx * fy - ry * fx
@@ -179,6 +182,6 @@ def _add_point_force(
         j = parent[j]
 
 
-add_point_force = jit(_add_point_force)
+add_point_force = leaf(_add_point_force)
 
 __all__ = ["Tree", "add_point_force", "pack_tree", "placements", "rotation"]
