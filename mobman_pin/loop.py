@@ -304,7 +304,7 @@ def run_chunk(
     index, dist, points = np.empty((nl * no, 2), dtype=np.int64), np.empty(nl * no), np.empty((nl * no, 2, 3))
     clear = np.full(no, np.inf)
     ws = gjk.workspace()
-    scratch = np.empty((7, 3))
+    scratch = pairs.new_pair_scratch(nl)
     gamma, F_extra, shift = np.zeros(5), np.zeros(5), np.zeros(2)
     base_obs, base_normal, base_dist = np.empty(max(no, 1), dtype=np.int64), np.empty((max(no, 1), 2)), np.empty(max(no, 1))
     tau, tau_star, Xdot = np.empty(5), np.empty(5), np.empty(5)
@@ -338,7 +338,7 @@ def run_chunk(
                 co_tri_moved, index, dist, points, clear, ws, scratch,
             )  # fmt: skip
             n_base = repulsion(q, X, n_pairs, index, dist, points, geom_joint, T_parent, T_kind, T_axis, T_v, oR, ot, drive,
-                               obs_kind, obs_size, obs_R, obs_t, tri_start, tris, tri_center, tri_radius, ws, scratch, c,
+                               obs_kind, obs_size, obs_R, obs_t, tri_start, tris, tri_center, tri_radius, ws, scratch[0], c,
                                gamma, F_extra, base_obs, base_normal, base_dist)  # fmt: skip
         if c[C_DETOUR] != 0.0:
             escape.detour_update(detour_state, sense, err, X[3], X[4], X_d[3], X_d[4], base_obs, base_normal, base_dist,

@@ -38,7 +38,7 @@ def _coherent_clearances(robot, prox, qs, cutoff):
     reach = np.array([pairs.shape_reach(k, s) for k, s in zip(S.link_kind, S.link_size, strict=True)])
     state = pairs.new_pair_state(no, nl, nt)
     index, dist, points = np.zeros((nl * no, 2), dtype=np.int64), np.zeros(nl * no), np.zeros((nl * no, 2, 3))
-    clear, ws, scratch = np.zeros(no), gjk.workspace(), np.zeros((7, 3))
+    clear, ws, scratch = np.zeros(no), gjk.workspace(), pairs.new_pair_scratch(nl)
     moved, prev_R, prev_t = np.zeros(nl), None, None
     out = []
     for q in qs:

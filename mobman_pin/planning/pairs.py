@@ -82,13 +82,13 @@ def _scan_distance(
     none) and its ``moved`` then, updated here. ``first`` (-1: none): the triangle to compute first,
     GJK starting along ``guess``; ``cert`` (9,): the pair's last certificate of :func:`scan_behind`.
     """
-    zero = tri_center[0] * 0.0
     d = np.inf
     best = -1
     if first >= 0:
         d = face_distance(kind, size, R, t, tris[first], pa, pb)
         if d < 0.0:
-            d = distance_from(kind, size, R, t, TRIANGLE, zero, tris[first], zero, ws, pa, pb, guess[0], guess[1], guess[2], pa, pb, False)
+            # (a triangle's size and t are unused: seg[0] stands in for them)
+            d = distance_from(kind, size, R, t, TRIANGLE, seg[0], tris[first], seg[0], ws, pa, pb, guess[0], guess[1], guess[2], pa, pb, False)
         tri_last_d[first], tri_last_moved[first] = d, moved
         best = first
         if d > 0.0 and scan_behind(tris, j0, j1, first, pa, pb, cert):
@@ -101,16 +101,16 @@ def _scan_distance(
             continue  # its geometric bound: it cannot be nearer
         dj = face_distance(kind, size, R, t, tris[j], pj, qj)
         if dj < 0.0:
-            dj = distance_from(kind, size, R, t, TRIANGLE, zero, tris[j], zero, ws, pj, qj, guess[0], guess[1], guess[2], pj, qj, False)
+            dj = distance_from(kind, size, R, t, TRIANGLE, seg[0], tris[j], seg[0], ws, pj, qj, guess[0], guess[1], guess[2], pj, qj, False)
         tri_last_d[j], tri_last_moved[j] = dj, moved
         if dj < d:
             d, best = dj, j
-            pa[:] = pj
-            pb[:] = qj
+            for c in range(3):
+                pa[c], pb[c] = pj[c], qj[c]
     return d, best
 
 
-scan_distance = jit(_scan_distance)
+scan_distance = leaf(_scan_distance)
 
 
 #: the angle [rad] by which every other vertex of a scan must lie behind the separating plane (:func:`scan_behind`);
@@ -180,7 +180,7 @@ def _coherent_pairs(
     cutoff: float, last_d: np.ndarray, last_moved: np.ndarray, last_dir: np.ndarray, last_local: np.ndarray, last_pb: np.ndarray,
     last_tri: np.ndarray, last_cert: np.ndarray, tri_last_d: np.ndarray,
     tri_last_moved: np.ndarray, index: np.ndarray, dist: np.ndarray, points: np.ndarray, clearance: np.ndarray,
-    ws: tuple, scratch: np.ndarray,
+    ws: tuple, scratch: tuple,
 ) -> int:  # fmt: skip
     """The pairs of one step (see the module doc); returns their count.
 
@@ -191,14 +191,11 @@ def _coherent_pairs(
     ``last_tri`` the nearest triangle of a scan pair (-1: none) and ``last_cert`` (no, nl, 9) its last
     certificate (:func:`scan_behind`); per (link, triangle) (nl, nt):
     ``tri_last_d`` and ``tri_last_moved`` (:func:`scan_distance`). Out: ``index`` (count, 2) [obstacle, link], ``dist``,
-    ``points`` (count, 2, 3) [robot, obstacle] and ``clearance`` (no,) [m].
+    ``points`` (count, 2, 3) [robot, obstacle] and ``clearance`` (no,) [m]. ``scratch``: :func:`new_pair_scratch`.
     """
     nl, no = link_kind.shape[0], obs_kind.shape[0]
-    lower = np.empty(nl)
-    order = np.empty(nl, dtype=np.int64)
-    seg = np.empty((3, 3))
-    pa, pb, pj, qj = scratch[1], scratch[2], scratch[3], scratch[4]
-    prism_scratch = np.empty((2, 9))
+    points7, lower, order, seg, prism_scratch = scratch
+    pa, pb, pj, qj = points7[1], points7[2], points7[3], points7[4]
     count = 0
     for k in range(no):
         for i in range(nl):
@@ -263,7 +260,15 @@ def _coherent_pairs(
     return count
 
 
-coherent_pairs = jit(_coherent_pairs)
+coherent_pairs = leaf(_coherent_pairs)
+
+
+def _new_pair_scratch(nl: int) -> tuple:
+    """:func:`coherent_pairs`' scratch for nl links: points (7, 3), the links' bounds (nl,) and order (nl,), a segment (3, 3), prisms (2, 9)."""
+    return np.empty((7, 3)), np.empty(nl), np.empty(nl, dtype=np.int64), np.empty((3, 3)), np.empty((2, 9))
+
+
+new_pair_scratch = jit(_new_pair_scratch)
 
 
 def _new_pair_state(no: int, nl: int, nt: int) -> tuple:
@@ -312,4 +317,4 @@ def _point_distance(
 
 point_distance = jit(_point_distance)
 
-__all__ = ["coherent_pairs", "link_motion", "new_pair_state", "point_distance", "shape_reach"]
+__all__ = ["coherent_pairs", "link_motion", "new_pair_scratch", "new_pair_state", "point_distance", "shape_reach"]

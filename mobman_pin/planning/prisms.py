@@ -27,7 +27,7 @@ import math
 
 import numpy as np
 
-from ..kernels import jit, leaf
+from ..kernels import leaf
 from .gjk import BOX, CYLINDER
 
 #: how close to vertical (|cos| to 1) a prism's axis must be: the shape is then treated as exactly upright
@@ -151,6 +151,16 @@ def _in_section(P: np.ndarray, x: float, y: float) -> bool:
 in_section = leaf(_in_section)
 
 
+def _rect_vertex(P: np.ndarray, m: int) -> tuple[float, float]:
+    """Vertex m (0-3, counter-clockwise from (-hx, -hy)) of the rectangle prism P (:func:`as_prism`)."""
+    sx = -1.0 if m == 0 or m == 3 else 1.0
+    sy = -1.0 if m < 2 else 1.0
+    return P[1] + sx * P[3] * P[5] - sy * P[4] * P[6], P[2] + sx * P[3] * P[6] + sy * P[4] * P[5]
+
+
+rect_vertex = leaf(_rect_vertex)
+
+
 def _overlap_point(A: np.ndarray, B: np.ndarray) -> tuple[float, float]:
     """A point of both sections of two overlapping prisms.
 
@@ -168,22 +178,17 @@ def _overlap_point(A: np.ndarray, B: np.ndarray) -> tuple[float, float]:
     if A[0] == DISK:
         _, qx, qy = point_rect(A[1], A[2], B)
         return qx, qy
-    vx, vy = np.empty((2, 4)), np.empty((2, 4))
-    for w in range(2):
-        P = A if w == 0 else B
-        m = 0
-        for sx, sy in ((-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)):  # counter-clockwise
-            vx[w, m] = P[1] + sx * P[3] * P[5] - sy * P[4] * P[6]
-            vy[w, m] = P[2] + sx * P[3] * P[6] + sy * P[4] * P[5]
-            m += 1
     for w in range(2):
         for m in range(4):
-            if in_section(B if w == 0 else A, vx[w, m], vy[w, m]):
-                return vx[w, m], vy[w, m]
+            x, y = rect_vertex(A if w == 0 else B, m)
+            if in_section(B if w == 0 else A, x, y):
+                return x, y
     for i in range(4):  # no vertex inside the other: two edges cross
-        ax, ay, bx, by = vx[0, i], vy[0, i], vx[0, (i + 1) % 4], vy[0, (i + 1) % 4]
+        ax, ay = rect_vertex(A, i)
+        bx, by = rect_vertex(A, (i + 1) % 4)
         for j in range(4):
-            cx, cy, dx, dy = vx[1, j], vy[1, j], vx[1, (j + 1) % 4], vy[1, (j + 1) % 4]
+            cx, cy = rect_vertex(B, j)
+            dx, dy = rect_vertex(B, (j + 1) % 4)
             den = (bx - ax) * (dy - cy) - (by - ay) * (dx - cx)
             if den == 0.0:
                 continue
@@ -194,7 +199,7 @@ def _overlap_point(A: np.ndarray, B: np.ndarray) -> tuple[float, float]:
     return A[1], A[2]  # not reached for overlapping rectangles
 
 
-overlap_point = jit(_overlap_point)
+overlap_point = leaf(_overlap_point)
 
 
 def _prism_distance(
@@ -228,6 +233,6 @@ def _prism_distance(
     return math.sqrt(dxy * dxy + dz * dz)
 
 
-prism_distance = jit(_prism_distance)
+prism_distance = leaf(_prism_distance)
 
 __all__ = ["DISK", "RECT", "VERTICAL", "as_prism", "prism_distance", "xy_distance"]
