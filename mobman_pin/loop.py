@@ -131,16 +131,15 @@ def pack(controller: PotentialFieldController, dt: float) -> Packed:
     )  # fmt: skip
 
 
-@fast._jit
-def repulsion(q, X, n_pairs, index, dist, points, geom_joint, T_parent, T_kind, T_axis, T_v, oR, ot, drive,
-              obs_kind, obs_size, obs_R, obs_t, tri_start, tris, tri_center, tri_radius, ws, scratch, c,
-              gamma, F_extra, base_obs, base_normal, base_dist):  # fmt: skip
-    """Gamma_rep (nv,) and F on X (5,) of :meth:`PotentialFieldController.repulsion`; returns the base pairs' count.
+@fast.leaf
+def repulsion(q, n_pairs, index, dist, points, geom_joint, T_parent, T_kind, T_axis, T_v, oR, ot, drive, c, gamma, base_obs, base_normal,
+              base_dist):  # fmt: skip
+    """Gamma_rep (nv,) of :meth:`PotentialFieldController.repulsion` from the step's pairs; returns the base pairs' count.
 
-    The base pairs (the detour's input): per obstacle, the nearest pair of a base link within rho0.
+    Whole-body mode: FIRAS at each pair within rho0, (J_p S)^T f. The base pairs (the detour's input):
+    per obstacle, the nearest pair of a base link within rho0. Paper mode: :func:`paper_repulsion`.
     """
     gamma[:] = 0.0
-    F_extra[:] = 0.0
     k0, rho0 = c[C_K0], c[C_RHO0]
     n_base = 0
     for j in range(n_pairs):
@@ -169,26 +168,31 @@ def repulsion(q, X, n_pairs, index, dist, points, geom_joint, T_parent, T_kind, 
         f = firas_magnitude(d, k0, rho0) / norm
         tree.add_point_force(gamma, joint, points[j, 0, 0], points[j, 0, 1], points[j, 0, 2], f * ex, f * ey, f * ez, q[2],
                              T_parent, T_kind, T_axis, T_v, oR, ot, drive)  # fmt: skip
-    if c[C_PAPER] != 0.0:
-        # the paper's repulsion: FIRAS on A (X[0:3]) and on the base point (X[3:5], with the platform's radius)
-        for k in range(obs_kind.shape[0]):
-            for which in range(2):
-                if which == 0:
-                    d, nx, ny, nz = pairs.point_distance(X[0], X[1], X[2], 0.0, k, obs_kind, obs_size, obs_R, obs_t, tri_start, tris,
-                                                         tri_center, tri_radius, ws, scratch)  # fmt: skip
-                else:
-                    d, nx, ny, nz = pairs.point_distance(X[3], X[4], 0.0, c[C_BASE_RADIUS], k, obs_kind, obs_size, obs_R, obs_t,
-                                                         tri_start, tris, tri_center, tri_radius, ws, scratch)  # fmt: skip
-                if 0.0 < d < rho0:
-                    mag = firas_magnitude(d, k0, rho0)
-                    if which == 0:
-                        F_extra[0] += mag * nx
-                        F_extra[1] += mag * ny
-                        F_extra[2] += mag * nz
-                    else:
-                        F_extra[3] += mag * nx
-                        F_extra[4] += mag * ny
     return n_base
+
+
+@fast._jit
+def paper_repulsion(X, obs_kind, obs_size, obs_R, obs_t, tri_start, tris, tri_center, tri_radius, ws, scratch, c, F_extra):
+    """The paper's repulsion into F_extra (5,): FIRAS on A (X[0:3]) and on the base point (X[3:5], with the platform's radius)."""
+    F_extra[:] = 0.0
+    k0, rho0 = c[C_K0], c[C_RHO0]
+    for k in range(obs_kind.shape[0]):
+        for which in range(2):
+            if which == 0:
+                d, nx, ny, nz = pairs.point_distance(X[0], X[1], X[2], 0.0, k, obs_kind, obs_size, obs_R, obs_t, tri_start, tris,
+                                                     tri_center, tri_radius, ws, scratch)  # fmt: skip
+            else:
+                d, nx, ny, nz = pairs.point_distance(X[3], X[4], 0.0, c[C_BASE_RADIUS], k, obs_kind, obs_size, obs_R, obs_t,
+                                                     tri_start, tris, tri_center, tri_radius, ws, scratch)  # fmt: skip
+            if 0.0 < d < rho0:
+                mag = firas_magnitude(d, k0, rho0)
+                if which == 0:
+                    F_extra[0] += mag * nx
+                    F_extra[1] += mag * ny
+                    F_extra[2] += mag * nz
+                else:
+                    F_extra[3] += mag * nx
+                    F_extra[4] += mag * ny
 
 
 @fast._jit
@@ -197,17 +201,11 @@ def law_workspace():
     return np.empty(5), np.empty(5), np.empty(5), np.empty(5), np.empty(5), np.zeros(3, dtype=np.bool_), np.zeros(3), np.empty((5, 5))
 
 
-@fast._jit
-def law(q, v, X, J, Jdv, Mbar, Vbar, Gbar, gamma, F_extra, shift, X_d, kp, kv, bounds, c, p, effort, lower, upper, speed, tau, tau_star,
-        Xdot, V_svd, ws):  # fmt: skip
-    """The torque law of :meth:`PotentialFieldController.__call__` for the paper robot; returns (sigma_min, lambda).
+@fast.leaf
+def law_front(q, v, X, J, Jdv, F_extra, shift, X_d, kp, kv, bounds, c, p, lower, upper, speed, Xdot, ws):
+    """The law's first part: Xdot, the task error e, F, b = F - Jdot v, the column scales and the joint holds.
 
-    (X, J, Jdot v): :func:`mobman_pin.fast.kinematics_into` at (q, v), and (Mbar, Vbar, Gbar):
-    :func:`mobman_pin.fast.reduced_into` there, computed once per step by the caller.
-    ``shift`` (2,): the detour's shift of the base goal (rows 0:2 and 3:5 of the error move with it).
-    ``V_svd`` (5, 5): the last step's right singular vectors of J (the SVD's warm start; updated).
-    Out: tau, tau_star (tau* before the torque QP) and Xdot (5,). ``ws``: :func:`law_workspace`; the
-    common case (no joint held, tau* within the limits) allocates nothing.
+    Writes Xdot and ws's e, F, b, scale, held and held accelerations; returns how many joints are held.
     """
     e, F, b, vdot, scale, held_j, a_held, A = ws
     for r in range(5):
@@ -228,59 +226,98 @@ def law(q, v, X, J, Jdv, Mbar, Vbar, Gbar, gamma, F_extra, shift, X_d, kp, kv, b
     for r in range(5):
         b[r] = F[r] + F_extra[r] - Jdv[r]
         scale[r] = 1.0 / p[0] if r < 2 else 1.0  # columns scaled: wheels as rim speed
-    n_held = 0
-    if c[C_LIMITED] != 0.0:
-        n_held = joint_holds_into(q[3:], v[2:], lower, upper, speed, c[C_SPEED_FRACTION], c[C_BRAKE], c[C_BUFFER], c[C_DAMPING],
-                                  held_j, a_held)  # fmt: skip
-    held = None
-    if n_held == 0:  # nothing held (the common case): the SVD warm-started from the last step's
-        smin, lam = dls_solve_into(J, b, scale, c[C_EPS], c[C_LMAX], V_svd, A, vdot)
-    else:
-        held = np.zeros(5, dtype=np.bool_)
-        vdot[:] = 0.0
-        nf = 0
-        for i in range(5):
-            if i >= 2 and held_j[i - 2]:
-                held[i] = True
-                vdot[i] = a_held[i - 2]
-            else:
-                nf += 1
-        free = np.empty(nf, dtype=np.int64)
-        m = 0
-        for i in range(5):
-            if not held[i]:
-                free[m] = i
-                m += 1
-        bh = b - fast.matvec(J, vdot)  # vdot holds the held rows only
-        Jf = np.empty((5, nf))
-        sf = np.empty(nf)
-        for a in range(nf):
-            Jf[:, a] = J[:, free[a]]
-            sf[a] = scale[free[a]]
-        vf, smin, lam = dls_solve(Jf, bh, sf, c[C_EPS], c[C_LMAX])
-        for a in range(nf):
-            vdot[free[a]] = vf[a]
-        # the limits override the repulsion too: fold Gamma_rep into v' and hold the held joints' rows
-        fold = spd_solve(Mbar, gamma)
-        for i in range(5):
-            vdot[i] = a_held[i - 2] if held[i] else vdot[i] + fold[i]
-    for r in range(5):  # tau* = Mbar v' + Vbar + Gamma_rep (+ Gbar); Bbar = S^T B is the identity
+    if c[C_LIMITED] == 0.0:
+        return 0
+    return joint_holds_into(q[3:], v[2:], lower, upper, speed, c[C_SPEED_FRACTION], c[C_BRAKE], c[C_BUFFER], c[C_DAMPING], held_j,
+                            a_held)  # fmt: skip
+
+
+@fast.leaf
+def law_free(J, Mbar, Vbar, Gbar, gamma, c, effort, tau, tau_star, V_svd, ws):
+    """The law's rest when no joint is held: v' = J# b (the SVD warm-started), tau* = Mbar v' + Vbar + Gamma_rep (+ Gbar).
+
+    Writes tau* and, when the limits are off or tau* is within them, tau; returns (whether it did, sigma_min, lambda).
+    """
+    e, F, b, vdot, scale, held_j, a_held, A = ws
+    smin, lam = dls_solve_into(J, b, scale, c[C_EPS], c[C_LMAX], V_svd, A, vdot)
+    within = True
+    for r in range(5):  # Bbar = S^T B is the identity
         t = 0.0
         for k in range(5):
             t += Mbar[r, k] * vdot[k]
-        t = t + Vbar[r] + (gamma[r] if n_held == 0 else 0.0)
+        t = t + Vbar[r] + gamma[r]
         tau_star[r] = t + Gbar[r] if c[C_CORRECTED] != 0.0 else t
-    within = True
-    for r in range(5):
         if not abs(tau_star[r]) <= effort[r]:
             within = False
-    if c[C_LIMITED] == 0.0 or within:
+    done = c[C_LIMITED] == 0.0 or within
+    if done:
         for r in range(5):
             tau[r] = tau_star[r]
-    else:
-        held_all = np.zeros(5, dtype=np.bool_) if held is None else held
-        tau[:] = limit_torque_kernel(tau_star, Mbar, J, effort, c[C_MU], held_all, 100.0)[0]
+    return done, smin, lam
+
+
+@fast._jit
+def law_held(J, Mbar, Vbar, Gbar, gamma, c, tau_star, ws):
+    """The law's rest when joints are held: their accelerations fixed, the others by J# b, Gamma_rep folded into v'.
+
+    Writes tau*; returns (sigma_min, lambda).
+    """
+    e, F, b, vdot, scale, held_j, a_held, A = ws
+    held = np.zeros(5, dtype=np.bool_)
+    vdot[:] = 0.0
+    nf = 0
+    for i in range(5):
+        if i >= 2 and held_j[i - 2]:
+            held[i] = True
+            vdot[i] = a_held[i - 2]
+        else:
+            nf += 1
+    free = np.empty(nf, dtype=np.int64)
+    m = 0
+    for i in range(5):
+        if not held[i]:
+            free[m] = i
+            m += 1
+    bh = b - fast.matvec(J, vdot)  # vdot holds the held rows only
+    Jf = np.empty((5, nf))
+    sf = np.empty(nf)
+    for a in range(nf):
+        Jf[:, a] = J[:, free[a]]
+        sf[a] = scale[free[a]]
+    vf, smin, lam = dls_solve(Jf, bh, sf, c[C_EPS], c[C_LMAX])
+    for a in range(nf):
+        vdot[free[a]] = vf[a]
+    # the limits override the repulsion too: fold Gamma_rep into v' and hold the held joints' rows
+    fold = spd_solve(Mbar, gamma)
+    for i in range(5):
+        vdot[i] = a_held[i - 2] if held[i] else vdot[i] + fold[i]
+    for r in range(5):
+        t = 0.0
+        for k in range(5):
+            t += Mbar[r, k] * vdot[k]
+        t = t + Vbar[r] + 0.0
+        tau_star[r] = t + Gbar[r] if c[C_CORRECTED] != 0.0 else t
     return smin, lam
+
+
+@fast._jit
+def law_limited(J, Mbar, c, effort, tau, tau_star, ws):
+    """tau from tau* by the torque QP (:func:`mobman_pin.planning.limits.limit_torque_kernel`), the held joints weighted."""
+    held = np.zeros(5, dtype=np.bool_)
+    for i in range(3):
+        held[2 + i] = ws[5][i]
+    tau[:] = limit_torque_kernel(tau_star, Mbar, J, effort, c[C_MU], held, 100.0)[0]
+
+
+@fast.leaf
+def record_row(k, q, v, tau, X, tau_star, clear, r_q, r_v, r_tau, r_X, r_request, r_clear):
+    """Row k of the records: q, v, tau, X, tau* and the clearances."""
+    for i in range(6):
+        r_q[k, i] = q[i]
+    for i in range(5):
+        r_v[k, i], r_tau[k, i], r_X[k, i], r_request[k, i] = v[i], tau[i], X[i], tau_star[i]
+    for i in range(clear.shape[0]):
+        r_clear[k, i] = clear[i]
 
 
 @fast._jit
@@ -325,29 +362,32 @@ def run_chunk(
         n_base = 0
         if no > 0:
             tree.placements(q, T_parent, T_kind, T_R, T_t, T_axis, T_q, geom_joint, geom_R, geom_t, oR, ot, gR, gt)
-            for i in range(nl):
-                if k > 0:
-                    co_moved[i] += pairs.link_motion(prev_R[i], prev_t[i], gR[i], gt[i], reach[i])
-                prev_R[i], prev_t[i] = gR[i], gt[i]
-                for a in range(3):
-                    centers[i, a] = gR[i, a, 0] * link_center_local[i, 0] + gR[i, a, 1] * link_center_local[i, 1] \
-                        + gR[i, a, 2] * link_center_local[i, 2] + gt[i, a]  # fmt: skip
+            pairs.track_links(gR, gt, prev_R, prev_t, co_moved, reach, link_center_local, centers, k == 0)
             n_pairs = pairs.coherent_pairs(
                 link_kind, link_size, gR, gt, link_radius, centers, co_moved, obs_kind, obs_size, obs_R, obs_t, obs_center,
                 obs_radius, tri_start, tris, tri_center, tri_radius, rho0, co_last_d, co_last_moved, co_last_dir, co_last_local, co_last_pb, co_last_tri, co_last_cert, co_tri_d,
                 co_tri_moved, index, dist, points, clear, ws, scratch,
             )  # fmt: skip
-            n_base = repulsion(q, X, n_pairs, index, dist, points, geom_joint, T_parent, T_kind, T_axis, T_v, oR, ot, drive,
-                               obs_kind, obs_size, obs_R, obs_t, tri_start, tris, tri_center, tri_radius, ws, scratch[0], c,
-                               gamma, F_extra, base_obs, base_normal, base_dist)  # fmt: skip
+            n_base = repulsion(q, n_pairs, index, dist, points, geom_joint, T_parent, T_kind, T_axis, T_v, oR, ot, drive, c, gamma,
+                               base_obs, base_normal, base_dist)  # fmt: skip
+            if c[C_PAPER] != 0.0:
+                paper_repulsion(X, obs_kind, obs_size, obs_R, obs_t, tri_start, tris, tri_center, tri_radius, ws, scratch[0], c, F_extra)
         if c[C_DETOUR] != 0.0:
             escape.detour_update(detour_state, sense, err, X[3], X[4], X_d[3], X_d[4], base_obs, base_normal, base_dist,
                                  n_base, c[C_DT], c[C_STEP], c[C_STALL], c[C_MIN_PROGRESS], c[C_TIMEOUT])  # fmt: skip
             shift[0], shift[1] = detour_state[escape.OFFSET_X], detour_state[escape.OFFSET_Y]
-        smin, _ = law(q, v, X, J, Jdv, Mbar, Vbar, Gbar, gamma, F_extra, shift, X_d, kp, kv, bounds, c, p, effort, lower, upper, speed, tau, tau_star, Xdot, V_svd, lw)
+        # the torque law of PotentialFieldController.__call__ in parts: law_front, then law_free (no joint held: the
+        # common case, whose calls are all leaves, without reference counts) or law_held, then law_limited (the
+        # torque QP) when tau* is beyond the limits
+        done = False
+        if law_front(q, v, X, J, Jdv, F_extra, shift, X_d, kp, kv, bounds, c, p, lower, upper, speed, Xdot, lw) == 0:
+            done, smin, _ = law_free(J, Mbar, Vbar, Gbar, gamma, c, effort, tau, tau_star, V_svd, lw)
+        else:
+            smin, _ = law_held(J, Mbar, Vbar, Gbar, gamma, c, tau_star, lw)
+        if not done:
+            law_limited(J, Mbar, c, effort, tau, tau_star, lw)
         # --- the records of row k
-        r_q[k], r_v[k], r_tau[k], r_X[k], r_request[k] = q, v, tau, X, tau_star
-        r_clear[k] = clear
+        record_row(k, q, v, tau, X, tau_star, clear, r_q, r_v, r_tau, r_X, r_request, r_clear)
         r_smin[k] = smin
         r_energy[k] = fast.energy_from(Mbar, q, v, p)
         r_balance[k] = r_energy[k] - r_energy[0] - work[0]
@@ -607,4 +647,4 @@ def _run(
         k0 = k + 1
 
 
-__all__ = ["STATUS", "BatchResult", "LawAt", "law_at", "rollout_batch", "simulate_batch", "warm_up", "Packed", "law", "pack", "repulsion", "run_chunk", "simulate_compiled", "unsupported"]
+__all__ = ["STATUS", "BatchResult", "LawAt", "law_at", "rollout_batch", "simulate_batch", "warm_up", "Packed", "law_free", "law_front", "law_held", "law_limited", "pack", "paper_repulsion", "repulsion", "run_chunk", "simulate_compiled", "unsupported"]

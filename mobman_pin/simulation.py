@@ -27,7 +27,7 @@ from .exceptions import (
     MobmanError,
     SimulationError,
 )
-from .kernels import jit
+from .kernels import jit, leaf
 from .model import MobileManipulator
 from .planning.control import ControlOutput
 
@@ -122,7 +122,7 @@ def _stop_check(
     return RUNNING
 
 
-stop_check = jit(_stop_check)
+stop_check = leaf(_stop_check)
 
 
 def stop_message(code: int, t: float, stop: StopCriteria, err: float, counters: np.ndarray, clear: np.ndarray,

@@ -28,7 +28,7 @@ import math
 
 import numpy as np
 
-from ..kernels import jit
+from ..kernels import jit, leaf
 
 ESCAPES = ("circulation", "detour", "none")
 
@@ -54,7 +54,7 @@ def _tangent(sense: np.ndarray, obstacle: int, nx: float, ny: float, gx: float, 
     return sense[obstacle] * hx, sense[obstacle] * hy
 
 
-tangent = jit(_tangent)
+tangent = leaf(_tangent)
 
 #: the slots of a detour's state vector (:func:`detour_update`)
 K, BEST, BEST_K, OFFSET_X, OFFSET_Y, UNTIL, TARGET_X, TARGET_Y, COUNT = range(9)
@@ -97,7 +97,7 @@ def _detour_update(
         state[COUNT] += 1.0
 
 
-detour_update = jit(_detour_update)
+detour_update = leaf(_detour_update)
 
 
 def _new_detour_state() -> np.ndarray:

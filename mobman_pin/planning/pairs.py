@@ -71,6 +71,28 @@ def _link_motion(R0: np.ndarray, t0: np.ndarray, R1: np.ndarray, t1: np.ndarray,
 link_motion = leaf(_link_motion)
 
 
+def _track_links(
+    R: np.ndarray, t: np.ndarray, prev_R: np.ndarray, prev_t: np.ndarray, moved: np.ndarray, reach: np.ndarray,
+    center_local: np.ndarray, centers: np.ndarray, first: bool,
+) -> None:  # fmt: skip
+    """A step's bookkeeping of the links' placements (R (nl, 3, 3), t (nl, 3)) for :func:`coherent_pairs`.
+
+    moved (nl,) += :func:`link_motion` since prev (unless ``first``), prev := the placements, and
+    centers (nl, 3) := the bounding spheres' centres R c + t (``center_local`` (nl, 3) in each link's frame).
+    """
+    for i in range(R.shape[0]):
+        if not first:
+            moved[i] += link_motion(prev_R[i], prev_t[i], R[i], t[i], reach[i])
+        for a in range(3):
+            centers[i, a] = R[i, a, 0] * center_local[i, 0] + R[i, a, 1] * center_local[i, 1] + R[i, a, 2] * center_local[i, 2] + t[i, a]
+            prev_t[i, a] = t[i, a]
+            for b in range(3):
+                prev_R[i, a, b] = R[i, a, b]
+
+
+track_links = leaf(_track_links)
+
+
 def _scan_distance(
     kind: int, size: np.ndarray, R: np.ndarray, t: np.ndarray, j0: int, j1: int, tris: np.ndarray, tri_center: np.ndarray,
     tri_radius: np.ndarray, moved: float, tri_last_d: np.ndarray, tri_last_moved: np.ndarray, ws: tuple, seg: np.ndarray,
@@ -317,4 +339,4 @@ def _point_distance(
 
 point_distance = jit(_point_distance)
 
-__all__ = ["coherent_pairs", "link_motion", "new_pair_scratch", "new_pair_state", "point_distance", "shape_reach"]
+__all__ = ["coherent_pairs", "link_motion", "track_links", "new_pair_scratch", "new_pair_state", "point_distance", "shape_reach"]
