@@ -76,3 +76,21 @@ def test_clearance_per_step_equals_coal_along_a_walk(obstacle, rng):
         assert np.all(got[~apart] <= 1e-11)  # contact reads as zero distance
         checked += int(apart[:, 0].sum())
     assert checked >= 600  # steps where the scan was apart from the robot
+
+
+def test_scan_certificate_covers_the_closest_points_motion():
+    """The last pass's certificate is reused only while the motion of u and pb is within its margin.
+
+    A small triangle 1e-5 m behind the plane of the first passes the vertex test while pb is within
+    1e-5 / BEHIND_ANGLE = 0.1 m of it, and fails from farther; u is unchanged between the two queries.
+    """
+    x = np.array([0.3, 0.3, -1e-5])
+    tris = np.array([[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]], [x, x + [0.01, 0.0, 0.0], x + [0.0, 0.01, 0.0]]])
+    cert = np.full(9, -1.0)
+    near, far = np.array([0.3, 0.25, 0.0]), np.array([0.0, 0.0, 0.0])
+    up = np.array([0.0, 0.0, 0.1])
+    assert pairs.scan_behind(tris, 0, 2, 0, near + up, near, cert) and cert[0] == 0  # a full pass, certified
+    assert not pairs.scan_behind(tris, 0, 2, 0, far + up, far, cert)  # pb moved 0.39 m: the pass again, which fails
+    assert cert[0] == -1
+    assert pairs.scan_behind(tris, 0, 2, 0, near + up, near, cert)  # the pass once more, which passes
+    assert cert[0] == 0
