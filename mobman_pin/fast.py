@@ -27,10 +27,21 @@ except ImportError as exc:  # pragma: no cover
     raise DependencyError("the compiled path needs numba: pip install 'mobman-pin[fast]' (or pip install numba)") from exc
 
 from .closed_form import _generated as gen
-from .kernels import dls_solve, leaf
+from .compiled_law import (
+    C_CORRECTED,
+    C_EPS,
+    C_LMAX,
+    N_CONSTANTS,
+    law_free,
+    law_front,
+    law_workspace,
+)
+from .kernels import leaf
 from .params import PARAM_INDEX
 
 _M_W = PARAM_INDEX["m_w"]
+_NO_BOUNDS = np.array([0, 5], dtype=np.int64)  # the law's task rows as one task (unused by the unlimited law)
+_NO_LIMITS = np.full(5, np.inf)  # no effort, range or speed limits (unused by the unlimited law)
 
 _jit = nb.njit(cache=True, fastmath=False)
 _leaf = leaf  # allocation-free kernels, without reference counting
@@ -57,19 +68,6 @@ def qdot(q, v, R, D):
     out = np.empty(6)
     out[0], out[1], out[2] = rim * c, rim * s, 0.5 * R / D * (v[0] - v[1])
     out[3], out[4], out[5] = v[2], v[3], v[4]
-    return out
-
-
-@_jit
-def matvec(A, x):
-    """A x for small dense A (a loop: numba's ``@`` calls BLAS, whose call costs more than these products)."""
-    m, n = A.shape
-    out = np.empty(m)
-    for i in range(m):
-        t = 0.0
-        for j in range(n):
-            t += A[i, j] * x[j]
-        out[i] = t
     return out
 
 
@@ -197,24 +195,33 @@ def kinematics(q, v, p, L):
 
 
 @_jit
-def torque_law(q, v, gamma, F_extra, X_d, kp, kv, epsilon, lambda_max, L, p, with_gravity):
-    """tau = Mbar J#(F_art - Jdot v) + Vbar + Gbar + gamma (see planning/control.py).
+def law_constants(epsilon, lambda_max, with_gravity):
+    """The law's constants ``c`` (:mod:`mobman_pin.compiled_law`'s slots) of the unlimited law without obstacles."""
+    c = np.zeros(N_CONSTANTS)
+    c[C_EPS], c[C_LMAX], c[C_CORRECTED] = epsilon, lambda_max, 1.0 if with_gravity else 0.0
+    return c
+
+
+@_jit
+def torque_law(q, v, gamma, F_extra, X_d, kp, kv, epsilon, lambda_max, L, p, with_gravity, V_svd):
+    """tau = Mbar J#(F_art - Jdot v) + Vbar + Gbar + gamma (see planning/control.py): the unlimited law.
 
     ``gamma`` (5,) is the whole-body repulsion in the reduced space [N m];
-    ``F_extra`` (5,) is added to F_art (the paper's repulsion on X).
-    Returns (tau, X, Xdot, sigma_min, lambda).
+    ``F_extra`` (5,) is added to F_art (the paper's repulsion on X); kp, kv scalars or (5,);
+    ``V_svd`` (5, 5): the SVD's warm start (the last call's right singular vectors; updated).
+    Returns (tau, X, Xdot, sigma_min, lambda). :func:`mobman_pin.compiled_law.law_front` and
+    :func:`~mobman_pin.compiled_law.law_free`, as the whole-run loop calls them.
     """
     X, J, Jdv = kinematics(q, v, p, L)
-    Xdot = matvec(J, v)
-    F = -kp * (X - X_d) - kv * Xdot + F_extra
-    b = F - Jdv
-    scale = np.ones(5)
-    scale[0] = scale[1] = 1.0 / p[0]  # columns scaled: wheels as rim speed
-    vdot, smin, lam = dls_solve(J, b, scale, epsilon, lambda_max)
     Mbar, Vbar, Gbar = reduced(q, v, p)
-    tau = matvec(Mbar, vdot) + Vbar + gamma
-    if with_gravity:
-        tau = tau + Gbar
+    kpa, kva = np.empty(5), np.empty(5)
+    kpa[:] = kp
+    kva[:] = kv
+    tau, tau_star, Xdot = np.empty(5), np.empty(5), np.empty(5)
+    ws = law_workspace()
+    c = law_constants(epsilon, lambda_max, with_gravity)
+    law_front(q, v, X, J, Jdv, F_extra, np.zeros(2), X_d, kpa, kva, _NO_BOUNDS, c, p, _NO_LIMITS, _NO_LIMITS, _NO_LIMITS, Xdot, ws)
+    _, smin, lam = law_free(J, Mbar, Vbar, Gbar, gamma, c, _NO_LIMITS, tau, tau_star, V_svd, ws)
     return tau, X, Xdot, smin, lam
 
 
@@ -254,9 +261,26 @@ def energy_from(Mbar, q, v, p):
     return 0.5 * t + potential_energy(q, p)
 
 
+@_leaf
+def _record(k, q, v, tau, X, Xdot, q_rec, v_rec, tau_rec, X_rec, Xd_rec):
+    """Row k of :func:`rollout`'s records; whether q, v and tau are finite."""
+    finite = True
+    for i in range(6):
+        q_rec[k, i] = q[i]
+        finite = finite and math.isfinite(q[i])
+    for i in range(5):
+        v_rec[k, i], tau_rec[k, i], X_rec[k, i], Xd_rec[k, i] = v[i], tau[i], X[i], Xdot[i]
+        finite = finite and math.isfinite(v[i]) and math.isfinite(tau[i])
+    return finite
+
+
 @_jit
 def rollout(q0, v0, n_steps, dt, X_d, kp, kv, epsilon, lambda_max, L, p, with_gravity):
-    """A whole obstacle-free run in one compiled loop: records t, q, v, tau, X, Xdot, sigma_min, energy."""
+    """A whole obstacle-free run of :func:`torque_law` and RK4 in one compiled loop, allocating nothing per step.
+
+    Records t, q, v, tau, X, Xdot, sigma_min, energy; the SVD warm-started from step to step (as a
+    :class:`CompiledController` does).
+    """
     q_rec = np.empty((n_steps + 1, 6))
     v_rec = np.empty((n_steps + 1, 5))
     tau_rec = np.empty((n_steps + 1, 5))
@@ -264,17 +288,31 @@ def rollout(q0, v0, n_steps, dt, X_d, kp, kv, epsilon, lambda_max, L, p, with_gr
     Xd_rec = np.empty((n_steps + 1, 5))
     s_rec = np.empty(n_steps + 1)
     e_rec = np.empty(n_steps + 1)
-    zero = np.zeros(5)
+    zero, shift = np.zeros(5), np.zeros(2)
+    kpa, kva = np.empty(5), np.empty(5)
+    kpa[:] = kp
+    kva[:] = kv
+    c = law_constants(epsilon, lambda_max, with_gravity)
+    X, J, Jdv = np.empty(5), np.empty((5, 5)), np.empty(5)
+    Mbar, Vbar, Gbar, a1 = np.empty((5, 5)), np.empty(5), np.empty(5), np.empty(5)
+    tau, tau_star, Xdot = np.empty(5), np.empty(5), np.empty(5)
+    V_svd, ws, rk = np.eye(5), law_workspace(), rk4_workspace()
     q, v = q0.copy(), v0.copy()
+    q_next, v_next, v_int = np.empty(6), np.empty(5), np.empty(5)
     for k in range(n_steps + 1):
-        tau, X, Xdot, smin, lam = torque_law(q, v, zero, zero, X_d, kp, kv, epsilon, lambda_max, L, p, with_gravity)
-        q_rec[k], v_rec[k], tau_rec[k], X_rec[k], Xd_rec[k] = q, v, tau, X, Xdot
+        kinematics_into(q, v, p, L, X, J, Jdv)
+        reduced_into(q, v, p, Mbar, Vbar, Gbar)
+        law_front(q, v, X, J, Jdv, zero, shift, X_d, kpa, kva, _NO_BOUNDS, c, p, _NO_LIMITS, _NO_LIMITS, _NO_LIMITS, Xdot, ws)
+        _, smin, _ = law_free(J, Mbar, Vbar, Gbar, zero, c, _NO_LIMITS, tau, tau_star, V_svd, ws)
         s_rec[k] = smin
-        e_rec[k] = energy(q, v, p)
-        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v)) and np.all(np.isfinite(tau))):
+        e_rec[k] = energy_from(Mbar, q, v, p)
+        if not _record(k, q, v, tau, X, Xdot, q_rec, v_rec, tau_rec, X_rec, Xd_rec):
             return q_rec[: k + 1], v_rec[: k + 1], tau_rec[: k + 1], X_rec[: k + 1], Xd_rec[: k + 1], s_rec[: k + 1], e_rec[: k + 1]
         if k < n_steps:
-            q, v, _ = rk4_step(q, v, tau, dt, p)
+            accel_from(Mbar, Vbar, Gbar, tau, rk[7], a1)
+            rk4_into(q, v, tau, dt, p, a1, rk, q_next, v_next, v_int)
+            q[:] = q_next
+            v[:] = v_next
     return q_rec, v_rec, tau_rec, X_rec, Xd_rec, s_rec, e_rec
 
 
@@ -318,6 +356,7 @@ class CompiledController(PotentialFieldController):
         self.p = _check_paper_robot(self.robot)
         self._zero = np.zeros(self.robot.nv)
         self._none = np.zeros(0)
+        self._V = np.eye(5)  # the SVD's warm start: calls along a run are a step apart
 
     def __call__(self, q: np.ndarray, v: np.ndarray) -> ControlOutput:
         """The torque law at (q, v), as :meth:`PotentialFieldController.__call__`."""
@@ -332,7 +371,7 @@ class CompiledController(PotentialFieldController):
         att, inv = self.attractive, self.inverse
         tau, X, Xdot, smin, lam = torque_law(
             q, v, gamma, F_extra, att.X_d, att.kp, att.kv, inv.epsilon, inv.lambda_max, robot.look_ahead, self.p,
-            self.law == "corrected",
+            self.law == "corrected", self._V,
         )  # fmt: skip
         return ControlOutput(tau, X, Xdot, clearance, float(smin), float(lam))
 

@@ -132,6 +132,19 @@ def reduced_solve(M_upper: np.ndarray, h: np.ndarray, tau: np.ndarray, phi: floa
 
 
 @jit
+def matvec(A: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """A x for small dense A (a loop: numba's ``@`` calls BLAS, whose call costs more than these products)."""
+    m, n = A.shape
+    out = np.empty(m)
+    for i in range(m):
+        t = 0.0
+        for j in range(n):
+            t += A[i, j] * x[j]
+        out[i] = t
+    return out
+
+
+@jit
 def spd_solve(A: np.ndarray, b: np.ndarray) -> np.ndarray:
     """A^-1 b for a symmetric positive-definite A (Cholesky; NaN if A is not positive definite)."""
     n = A.shape[0]
@@ -299,4 +312,4 @@ def _dls_solve(J: np.ndarray, b: np.ndarray, scale: np.ndarray, epsilon: float, 
 dls_solve = jit(_dls_solve)
 
 
-__all__ = ["COMPILED", "leaf", "dls_solve", "dls_solve_from", "dls_solve_into", "jacobi_rotate", "jacobi_svd", "jacobi_svd_from", "base_columns", "jit", "layout", "model_inputs", "reduced_solve", "spd_solve"]
+__all__ = ["COMPILED", "leaf", "dls_solve", "dls_solve_from", "dls_solve_into", "jacobi_rotate", "jacobi_svd", "jacobi_svd_from", "base_columns", "jit", "layout", "matvec", "model_inputs", "reduced_solve", "spd_solve"]

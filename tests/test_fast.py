@@ -49,7 +49,7 @@ def test_compiled_law_matches_the_controller(robot, rng):
     for _ in range(100):
         q, v, _ = random_state(rng)
         out = ref(q, v)
-        tau, X, Xdot, smin, lam = fast.torque_law(q, v, zero, zero, att.X_d, att.kp, att.kv, inv.epsilon, inv.lambda_max, robot.look_ahead, robot.params.as_tuple(), True)
+        tau, X, Xdot, smin, lam = fast.torque_law(q, v, zero, zero, att.X_d, att.kp, att.kv, inv.epsilon, inv.lambda_max, robot.look_ahead, robot.params.as_tuple(), True, np.eye(5))
         np.testing.assert_allclose(tau, out.tau, rtol=1e-9, atol=1e-9 * max(1.0, np.max(np.abs(out.tau))))
         assert smin == pytest.approx(out.sigma_min, rel=1e-9) and lam == pytest.approx(out.damping, abs=1e-12)
 
