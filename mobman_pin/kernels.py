@@ -98,8 +98,8 @@ def model_inputs(q: np.ndarray, v: np.ndarray, template: np.ndarray, lay: np.nda
 
 
 @jit
-def reduced_solve(M_upper: np.ndarray, h: np.ndarray, tau: np.ndarray, phi: float, lay: np.ndarray, drive: np.ndarray) -> np.ndarray:
-    """v' (nv,) with (E^T M E) v' = tau - E^T h; M given by its upper triangle (Pinocchio's crba)."""
+def reduced_project(M_upper: np.ndarray, h: np.ndarray, phi: float, lay: np.ndarray, drive: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(E^T M E, E^T h) without forming E; M given by its upper triangle (Pinocchio's crba)."""
     n_model = M_upper.shape[0]
     M = np.empty((n_model, n_model))
     for i in range(n_model):
@@ -118,17 +118,45 @@ def reduced_solve(M_upper: np.ndarray, h: np.ndarray, tau: np.ndarray, phi: floa
         for j in range(n_arm):
             T[r, 2 + j] = M[r, lay[6 + j]]
     Mbar = np.empty((nv, nv))
-    b = np.empty(nv)
+    hbar = np.empty(nv)
     for a in range(nv):
         if a < 2:
             for c in range(nv):
                 Mbar[a, c] = Sb[0, a] * T[0, c] + Sb[1, a] * T[1, c] + Sb[2, a] * T[2, c] + T[wheel[a], c]
-            b[a] = tau[a] - (Sb[0, a] * h[0] + Sb[1, a] * h[1] + Sb[2, a] * h[2] + h[wheel[a]])
+            hbar[a] = Sb[0, a] * h[0] + Sb[1, a] * h[1] + Sb[2, a] * h[2] + h[wheel[a]]
         else:
             for c in range(nv):
                 Mbar[a, c] = T[lay[6 + a - 2], c]
-            b[a] = tau[a] - h[lay[6 + a - 2]]
+            hbar[a] = h[lay[6 + a - 2]]
+    return Mbar, hbar
+
+
+@jit
+def reduced_solve(M_upper: np.ndarray, h: np.ndarray, tau: np.ndarray, phi: float, lay: np.ndarray, drive: np.ndarray) -> np.ndarray:
+    """v' (nv,) with (E^T M E) v' = tau - E^T h; M given by its upper triangle (Pinocchio's crba)."""
+    Mbar, hbar = reduced_project(M_upper, h, phi, lay, drive)
+    b = np.empty(hbar.shape[0])
+    for a in range(hbar.shape[0]):
+        b[a] = tau[a] - hbar[a]
     return spd_solve(Mbar, b)
+
+
+@jit
+def reduced_terms(
+    M_upper: np.ndarray, h: np.ndarray, G: np.ndarray, phi: float, lay: np.ndarray, drive: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Eq. 7's (Mbar, Vbar, Gbar) from crba's M, h = rnea(q, E v, Edot v) and G: Vbar = E^T (h - G), Gbar = E^T G."""
+    Mbar, hbar = reduced_project(M_upper, h, phi, lay, drive)
+    Sb = base_columns(phi, drive[0], drive[1], drive[2], drive[3])
+    nv = hbar.shape[0]
+    Vbar, Gbar = np.empty(nv), np.empty(nv)
+    for a in range(nv):
+        if a < 2:
+            Gbar[a] = Sb[0, a] * G[0] + Sb[1, a] * G[1] + Sb[2, a] * G[2] + G[lay[4 + a]]
+        else:
+            Gbar[a] = G[lay[6 + a - 2]]
+        Vbar[a] = hbar[a] - Gbar[a]
+    return Mbar, Vbar, Gbar
 
 
 @jit
@@ -312,4 +340,4 @@ def _dls_solve(J: np.ndarray, b: np.ndarray, scale: np.ndarray, epsilon: float, 
 dls_solve = jit(_dls_solve)
 
 
-__all__ = ["COMPILED", "leaf", "dls_solve", "dls_solve_from", "dls_solve_into", "jacobi_rotate", "jacobi_svd", "jacobi_svd_from", "base_columns", "jit", "layout", "matvec", "model_inputs", "reduced_solve", "spd_solve"]
+__all__ = ["COMPILED", "leaf", "dls_solve", "dls_solve_from", "dls_solve_into", "jacobi_rotate", "jacobi_svd", "jacobi_svd_from", "base_columns", "jit", "layout", "matvec", "model_inputs", "reduced_project", "reduced_solve", "reduced_terms", "spd_solve"]

@@ -41,7 +41,7 @@ import numpy as np
 import pinocchio as pin
 
 from . import description, kernels, urdf_tools
-from ._validation import as_vector
+from ._validation import as_rows, as_vector
 from .exceptions import DescriptionError, InputError, ParameterError
 from .nonholonomic import DifferentialDrive, ReducedDynamics, TaskSpaceDynamics, task_space
 from .params import PaperParams
@@ -536,9 +536,22 @@ class MobileManipulator:
 
     # ------------------------------------------------------------------ dynamics
     def reduced_dynamics(self, q: object, v: object) -> ReducedDynamics:
-        """Eq. 7 at (q, v): Mbar, Vbar, Gbar, Bbar (see :meth:`reduced_dynamics_unchecked`)."""
+        """Eq. 7 at (q, v): Mbar, Vbar, Gbar, Bbar (see :meth:`reduced_dynamics_unchecked`).
+
+        Three Pinocchio calls (crba, rnea, computeGeneralizedGravity) and compiled projections
+        (:func:`mobman_pin.kernels.reduced_terms`).
+        """
         q, v = self._qv(q, v)
-        return self.reduced_dynamics_unchecked(q, v)
+        return self.reduced_dynamics_kernel(q, v)
+
+    def reduced_dynamics_kernel(self, q: np.ndarray, v: np.ndarray) -> ReducedDynamics:
+        """:meth:`reduced_dynamics_unchecked` by crba, rnea, the gravity and :mod:`mobman_pin.kernels`; unchecked."""
+        qm, vm, am = kernels.model_inputs(q, v, self._q_template, self._layout, self._drive_consts)
+        M = pin.crba(self.model, self.data, qm)
+        h = pin.rnea(self.model, self.data, qm, vm, am)
+        G = pin.computeGeneralizedGravity(self.model, self.data, qm)
+        Mbar, Vbar, Gbar = kernels.reduced_terms(M, h, G, q[2], self._layout, self._drive_consts)
+        return ReducedDynamics(Mbar, Vbar, Gbar, np.eye(self.nv))
 
     def forward_dynamics(self, q: object, v: object, tau: object) -> np.ndarray:
         """v' from eq. 7: Mbar v' = Bbar tau - Vbar - Gbar, (nv,) [rad/s^2, m/s^2].
@@ -561,6 +574,28 @@ class MobileManipulator:
             self._qv(q, v)
             as_vector("tau", tau, nv)
             raise InputError(f"forward_dynamics: the reduced mass matrix is not positive definite at q = {np.asarray(q).tolist()}")
+        return out
+
+    def forward_dynamics_batch(self, Q: object, V: object, T: object) -> np.ndarray:
+        """v' of eq. 7 at N states at once: Q (N, nq), V and T (N, nv) -> (N, nv).
+
+        The inputs are checked once for the whole batch, then each state costs
+        :meth:`forward_dynamics_kernel` (two Pinocchio calls and two compiled kernels).
+
+        Raises:
+            InputError: a wrong shape, a non-finite entry (its row and column named), or a state
+                where the reduced mass matrix is not positive definite.
+        """
+        Q = as_rows("Q", Q, self.nq)
+        n = Q.shape[0]
+        V, T = as_rows("V", V, self.nv, n), as_rows("T", T, self.nv, n)
+        out = np.empty((n, self.nv))
+        kernel = self.forward_dynamics_kernel
+        for i in range(n):
+            out[i] = kernel(Q[i], V[i], T[i])
+        if not math.isfinite(out.sum()):
+            bad = int(np.flatnonzero(~np.isfinite(out).all(axis=1))[0])
+            raise InputError(f"forward_dynamics_batch: the reduced mass matrix is not positive definite at row {bad}, q = {Q[bad].tolist()}")
         return out
 
     def forward_dynamics_kernel(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
@@ -634,7 +669,7 @@ class MobileManipulator:
                 f"the output Jacobian J is singular at q={q.tolist()} (sigma_min = {smin:.3g}, "
                 f"threshold {SINGULAR_THRESHOLD:g}): eq. 8 cannot be formed"
             )
-        return task_space(self.reduced_dynamics_unchecked(q, v), J, Jdot, v)
+        return task_space(self.reduced_dynamics_kernel(q, v), J, Jdot, v)
 
 
 _F64 = np.dtype(np.float64)

@@ -96,6 +96,27 @@ def test_reduced_dynamics_against_full_dynamics(robot, rng):
         np.testing.assert_allclose(residual, lam * A, atol=1e-9 * max(1.0, np.abs(residual).max()))
 
 
+@pytest.mark.parametrize("name", ["paper", "tiago", "stretch", "albert"])
+def test_reduced_dynamics_kernel_is_the_products_with_E(name, rng):
+    """The public reduced terms (compiled projections, no E formed) against E^T M E, E^T (C E v + M Edot v), E^T G."""
+    from mobman_pin import robots
+
+    r = robots.load(name)
+    for _ in range(20):
+        q, v = rng.uniform(-1.0, 1.0, r.nq), rng.normal(size=r.nv)
+        a, b = r.reduced_dynamics(q, v), r.reduced_dynamics_unchecked(q, v)
+        for x, y in ((a.Mbar, b.Mbar), (a.Vbar, b.Vbar), (a.Gbar, b.Gbar)):
+            np.testing.assert_allclose(x, y, rtol=0, atol=1e-12 * max(1.0, np.abs(y).max()))
+
+
+def test_forward_dynamics_batch_is_the_single_calls(robot, rng):
+    states = [random_state(rng) for _ in range(40)]
+    Q, V, T = (np.array([s[i] for s in states]) for i in range(3))
+    out = robot.forward_dynamics_batch(Q, V, T)
+    for i in range(len(states)):
+        np.testing.assert_array_equal(out[i], robot.forward_dynamics(Q[i], V[i], T[i]))
+
+
 def test_task_space_dynamics_reproduces_output_acceleration(robot, rng):
     """M Xdd + V + G = B tau with Xdd = J v' + Jdot v from the reduced forward dynamics."""
     for _ in range(30):
@@ -164,6 +185,12 @@ def test_wheel_geometry_read_from_urdf(robot):
         (lambda r: r.output_jacobian(np.zeros(2)), "q must have shape (6,), got shape (2,)"),
         (lambda r: r.output_jacobian_dot(np.zeros(6), np.zeros(2)), "v must have shape (5,), got shape (2,)"),
         (lambda r: r.task_space_dynamics(np.zeros(6), [np.nan] * 5), "v must be finite, got nan at index 0"),
+        (lambda r: r.forward_dynamics_batch(np.zeros((3, 5)), np.zeros((3, 5)), np.zeros((3, 5))), "Q must have shape (N, 6), got shape (3, 5)"),
+        (lambda r: r.forward_dynamics_batch(np.zeros((3, 6)), np.zeros((2, 5)), np.zeros((3, 5))), "V must have shape (3, 5), got shape (2, 5)"),
+        (lambda r: r.forward_dynamics_batch(np.zeros((3, 6)), np.zeros((3, 5)), np.zeros(5)), "T must have shape (3, 5), got shape (5,)"),
+        (lambda r: r.forward_dynamics_batch(np.zeros((3, 6)), np.zeros((3, 5)), np.where(np.eye(3, 5) > 0, np.nan, 0.0)[::-1].copy()),
+         "T must be finite, got nan at row 0, column 2"),
+        (lambda r: r.forward_dynamics_batch("Q", np.zeros((3, 5)), np.zeros((3, 5))), "Q must be a numeric array of shape (N, 6), got 'Q'"),
     ],
 )
 def test_bad_vectors_rejected(robot, call, message):
