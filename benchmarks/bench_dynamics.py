@@ -25,6 +25,17 @@ from mobman_pin import ClosedFormModel, MobileManipulator, description  # noqa: 
 from mobman_pin.verify import random_state  # noqa: E402
 
 
+def naive_reduced_terms(robot: MobileManipulator, q, v):
+    """The textbook glue for eq. 7's terms: crba, nle and the gravity, then the products with E (Mbar, Vbar, Gbar)."""
+    qm, E = robot.model_configuration(q), robot.velocity_map(q)
+    M = pin.crba(robot.model, robot.data, qm)
+    M = np.triu(M) + np.triu(M, 1).T
+    G = pin.computeGeneralizedGravity(robot.model, robot.data, qm)
+    h = pin.nonLinearEffects(robot.model, robot.data, qm, E @ v)
+    a = robot.velocity_map_dot(q, v) @ v
+    return E.T @ M @ E, E.T @ (h - G + M @ a), E.T @ G
+
+
 def naive_reduced_step(robot: MobileManipulator, q, v, tau):
     """The textbook glue: crba + nle, E^T M E, np.linalg.solve (with Edot v through M).
 
@@ -80,6 +91,8 @@ def main(argv: list[str] | None = None) -> int:
         "API nonlinear_effects": ("V+G", lambda q, v, t: robot.nonlinear_effects(q, robot.S(q) @ v), lambda: robot.nonlinear_effects(q, qd)),
         "naive glue reduced step": ("v'", lambda q, v, t: naive_reduced_step(robot, q, v, t), lambda: naive_reduced_step(robot, q, v, tau)),
         "API forward_dynamics": ("v'", lambda q, v, t: robot.forward_dynamics(q, v, t), lambda: robot.forward_dynamics(q, v, tau)),
+        "naive glue reduced terms": ("Vbar", lambda q, v, t: naive_reduced_terms(robot, q, v)[1], lambda: naive_reduced_terms(robot, q, v)),
+        "API reduced_dynamics": ("Vbar", lambda q, v, t: robot.reduced_dynamics(q, v).Vbar, lambda: robot.reduced_dynamics(q, v)),
         "API task_space_dynamics": ("task M", lambda q, v, t: robot.task_space_dynamics(q, v).M, lambda: robot.task_space_dynamics(q, v)),
         "closed form (Python) M": ("M", lambda q, v, t: cf.mass_matrix(q), lambda: cf.mass_matrix(q)),
         "closed form (Python) V+G": ("V+G", lambda q, v, t: cf.nonlinear_effects(q, cf.S(q) @ v), lambda: cf.nonlinear_effects(q, qd)),
@@ -120,9 +133,10 @@ def main(argv: list[str] | None = None) -> int:
         "V+G": lambda q, v, t: robot.nonlinear_effects(q, robot.S(q) @ v),
         "v'": lambda q, v, t: robot.forward_dynamics(q, v, t),
         "task M": lambda q, v, t: robot.task_space_dynamics(q, v).M,
+        "Vbar": lambda q, v, t: robot.reduced_dynamics_unchecked(q, v).Vbar,
     }
     results, rows = {}, []
-    base = None
+    base = base_terms = None
     for name, (term, value, call) in impl.items():
         timing = per_call(call, n, repeats)
         err = None
@@ -135,9 +149,12 @@ def main(argv: list[str] | None = None) -> int:
                 err = max(err, float(np.max(np.abs(a - b)) / np.max(np.abs(b))))
         if name == "naive glue reduced step":
             base = timing["median_us"]
+        if name == "naive glue reduced terms":
+            base_terms = timing["median_us"]
         results[name] = {"term": term, **timing, "max_rel_diff_vs_pinocchio": err}
     for name, r in results.items():
         ratio = f"{base / r['median_us']:.2f}x" if base and r["term"] == "v'" else ""
+        ratio = f"{base_terms / r['median_us']:.2f}x" if base_terms and r["term"] == "Vbar" else ratio
         err = "-" if r["max_rel_diff_vs_pinocchio"] is None else f"{r['max_rel_diff_vs_pinocchio']:.1e}"
         rows.append((name, r["term"], f"{r['median_us']:.2f}", f"{r['iqr_us']:.2f}", err, ratio))
     print(f"per call, median of {repeats} runs x {n} calls; differences over {n_states} random states")
@@ -161,10 +178,11 @@ def main(argv: list[str] | None = None) -> int:
                 naive_reduced_step(robot, Q[i], V[i], T[i])
 
         entry = {}
-        for label, fn in (("pinocchio API loop", loop), ("naive glue loop", loop_naive)) + (
+        for label, fn in (("pinocchio API loop", loop), ("API forward_dynamics_batch", lambda: robot.forward_dynamics_batch(Q, V, T)),
+                          ("naive glue loop", loop_naive)) + (  # fmt: skip
             (("numba batch (all cores)", lambda: fast.forward_dynamics_batch(Q, V, T, p)),) if fast is not None else ()
         ):
-            if N >= 100_000 and label != "numba batch (all cores)":
+            if N >= 100_000 and label not in ("numba batch (all cores)",):
                 t = per_call(fn, 1, 1)  # one run: a loop of 1e5 Python calls takes seconds
             else:
                 t = per_call(fn, 1, reps)

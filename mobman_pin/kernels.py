@@ -144,8 +144,11 @@ def reduced_solve(M_upper: np.ndarray, h: np.ndarray, tau: np.ndarray, phi: floa
 @jit
 def reduced_terms(
     M_upper: np.ndarray, h: np.ndarray, G: np.ndarray, phi: float, lay: np.ndarray, drive: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Eq. 7's (Mbar, Vbar, Gbar) from crba's M, h = rnea(q, E v, Edot v) and G: Vbar = E^T (h - G), Gbar = E^T G."""
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
+    """Eq. 7's (Mbar, Vbar, Gbar, finite) from crba's M, h = rnea(q, E v, Edot v) and G: Vbar = E^T (h - G), Gbar = E^T G.
+
+    ``finite``: whether every entry of the three is finite (the caller's check of its inputs).
+    """
     Mbar, hbar = reduced_project(M_upper, h, phi, lay, drive)
     Sb = base_columns(phi, drive[0], drive[1], drive[2], drive[3])
     nv = hbar.shape[0]
@@ -156,7 +159,12 @@ def reduced_terms(
         else:
             Gbar[a] = G[lay[6 + a - 2]]
         Vbar[a] = hbar[a] - Gbar[a]
-    return Mbar, Vbar, Gbar
+    total = 0.0
+    for a in range(nv):
+        total += Vbar[a] + Gbar[a]
+        for c in range(nv):
+            total += Mbar[a, c]
+    return Mbar, Vbar, Gbar, math.isfinite(total)
 
 
 @jit

@@ -236,6 +236,8 @@ class MobileManipulator:
         # the index maps and drive constants of the compiled forward dynamics (mobman_pin.kernels)
         self._layout = kernels.layout(model.nv, self._wheel_v, self._arm_v, self._lin_q, self._lin_pub, self._cont_q, self._cont_pub)
         self._drive_consts = np.array([R, D, float(signs[0]), float(signs[1])])
+        self._identity = np.eye(self.nv)
+        self._identity.flags.writeable = False  # Bbar of every ReducedDynamics: shared, so read-only
         self.model = model
         self.data = model.createData()
 
@@ -541,17 +543,30 @@ class MobileManipulator:
         Three Pinocchio calls (crba, rnea, computeGeneralizedGravity) and compiled projections
         (:func:`mobman_pin.kernels.reduced_terms`).
         """
-        q, v = self._qv(q, v)
-        return self.reduced_dynamics_kernel(q, v)
+        if not (
+            type(q) is np.ndarray and type(v) is np.ndarray and q.dtype == _F64 and v.dtype == _F64
+            and q.shape == (self.nq,) and v.shape == (self.nv,)
+        ):  # fmt: skip
+            q, v = self._qv(q, v)  # float arrays of the right shapes pass; a NaN is caught on the result
+        out, finite = self._reduced_kernel(q, v)
+        if not finite:
+            self._qv(q, v)  # names the bad entry
+        return out
 
     def reduced_dynamics_kernel(self, q: np.ndarray, v: np.ndarray) -> ReducedDynamics:
-        """:meth:`reduced_dynamics_unchecked` by crba, rnea, the gravity and :mod:`mobman_pin.kernels`; unchecked."""
+        """:meth:`reduced_dynamics_unchecked` by crba, rnea, the gravity and :mod:`mobman_pin.kernels`; unchecked.
+
+        Bbar is a shared read-only identity.
+        """
+        return self._reduced_kernel(q, v)[0]
+
+    def _reduced_kernel(self, q: np.ndarray, v: np.ndarray) -> tuple[ReducedDynamics, bool]:
         qm, vm, am = kernels.model_inputs(q, v, self._q_template, self._layout, self._drive_consts)
         M = pin.crba(self.model, self.data, qm)
         h = pin.rnea(self.model, self.data, qm, vm, am)
         G = pin.computeGeneralizedGravity(self.model, self.data, qm)
-        Mbar, Vbar, Gbar = kernels.reduced_terms(M, h, G, q[2], self._layout, self._drive_consts)
-        return ReducedDynamics(Mbar, Vbar, Gbar, np.eye(self.nv))
+        Mbar, Vbar, Gbar, finite = kernels.reduced_terms(M, h, G, q[2], self._layout, self._drive_consts)
+        return ReducedDynamics(Mbar, Vbar, Gbar, self._identity), finite
 
     def forward_dynamics(self, q: object, v: object, tau: object) -> np.ndarray:
         """v' from eq. 7: Mbar v' = Bbar tau - Vbar - Gbar, (nv,) [rad/s^2, m/s^2].

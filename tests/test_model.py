@@ -180,6 +180,7 @@ def test_wheel_geometry_read_from_urdf(robot):
         (lambda r: r.B(None), "q must be a numeric vector of shape (6,), got None"),
         (lambda r: r.constraint_matrix(np.zeros(7)), "q must have shape (6,), got shape (7,)"),
         (lambda r: r.reduced_dynamics(np.zeros(6), np.ones(6)), "v must have shape (5,), got shape (6,)"),
+        (lambda r: r.reduced_dynamics(np.zeros(6), np.array([0.0, np.nan, 0.0, 0.0, 0.0])), "v must be finite, got nan at index 1"),  # the fast path's
         (lambda r: r.output(np.full(6, -np.inf)), "q must be finite, got -inf at index 0"),
         (lambda r: r.end_effector(np.zeros(3)), "q must have shape (6,), got shape (3,)"),
         (lambda r: r.output_jacobian(np.zeros(2)), "q must have shape (6,), got shape (2,)"),
