@@ -36,6 +36,34 @@ def naive_reduced_terms(robot: MobileManipulator, q, v):
     return E.T @ M @ E, E.T @ (h - G + M @ a), E.T @ G
 
 
+def _skew(p):
+    return np.array([[0.0, -p[2], p[1]], [p[2], 0.0, -p[0]], [-p[1], p[0], 0.0]])
+
+
+def naive_task_space(robot: MobileManipulator, q, v):
+    """The textbook glue for eq. 8: frame Jacobians and their time variation, E products, the reduced terms, a solve."""
+    model, data = robot.model, robot.data
+    qm, E = robot.model_configuration(q), robot.velocity_map(q)
+    vm = E @ v
+    pin.computeJointJacobiansTimeVariation(model, data, qm, vm)
+    pin.updateFramePlacements(model, data)
+    rows, drows = [], []
+    for fid, n in ((robot.ee_frame_id, 3), (robot.look_ahead_frame_id, 2)):
+        Jw = pin.getFrameJacobian(model, data, fid, pin.ReferenceFrame.WORLD)
+        dJw = pin.getFrameJacobianTimeVariation(model, data, fid, pin.ReferenceFrame.WORLD)
+        dJw[:, :2] = 0.0  # Pinocchio 4.1's spurious root term (see MobileManipulator.output_kinematics_unchecked)
+        p = data.oMf[fid].translation
+        Jp = Jw[:3] - _skew(p) @ Jw[3:]
+        rows.append(Jp[:n])
+        drows.append((dJw[:3] - _skew(Jp @ vm) @ Jw[3:] - _skew(p) @ dJw[3:])[:n])
+    Jm, dJm = np.vstack(rows), np.vstack(drows)
+    J, Jdot = Jm @ E, dJm @ E + Jm @ robot.velocity_map_dot(q, v)
+    np.linalg.svd(J, compute_uv=False)  # the singularity check
+    Mbar, Vbar, _ = naive_reduced_terms(robot, q, v)
+    M = np.linalg.solve(J.T, Mbar.T).T
+    return M, Vbar - M @ (Jdot @ v)
+
+
 def naive_reduced_step(robot: MobileManipulator, q, v, tau):
     """The textbook glue: crba + nle, E^T M E, np.linalg.solve (with Edot v through M).
 
@@ -93,6 +121,7 @@ def main(argv: list[str] | None = None) -> int:
         "API forward_dynamics": ("v'", lambda q, v, t: robot.forward_dynamics(q, v, t), lambda: robot.forward_dynamics(q, v, tau)),
         "naive glue reduced terms": ("Vbar", lambda q, v, t: naive_reduced_terms(robot, q, v)[1], lambda: naive_reduced_terms(robot, q, v)),
         "API reduced_dynamics": ("Vbar", lambda q, v, t: robot.reduced_dynamics(q, v).Vbar, lambda: robot.reduced_dynamics(q, v)),
+        "naive glue task space": ("task M", lambda q, v, t: naive_task_space(robot, q, v)[0], lambda: naive_task_space(robot, q, v)),
         "API task_space_dynamics": ("task M", lambda q, v, t: robot.task_space_dynamics(q, v).M, lambda: robot.task_space_dynamics(q, v)),
         "closed form (Python) M": ("M", lambda q, v, t: cf.mass_matrix(q), lambda: cf.mass_matrix(q)),
         "closed form (Python) V+G": ("V+G", lambda q, v, t: cf.nonlinear_effects(q, cf.S(q) @ v), lambda: cf.nonlinear_effects(q, qd)),
@@ -136,7 +165,7 @@ def main(argv: list[str] | None = None) -> int:
         "Vbar": lambda q, v, t: robot.reduced_dynamics_unchecked(q, v).Vbar,
     }
     results, rows = {}, []
-    base = base_terms = None
+    base = base_terms = base_task = None
     for name, (term, value, call) in impl.items():
         timing = per_call(call, n, repeats)
         err = None
@@ -151,10 +180,13 @@ def main(argv: list[str] | None = None) -> int:
             base = timing["median_us"]
         if name == "naive glue reduced terms":
             base_terms = timing["median_us"]
+        if name == "naive glue task space":
+            base_task = timing["median_us"]
         results[name] = {"term": term, **timing, "max_rel_diff_vs_pinocchio": err}
     for name, r in results.items():
         ratio = f"{base / r['median_us']:.2f}x" if base and r["term"] == "v'" else ""
         ratio = f"{base_terms / r['median_us']:.2f}x" if base_terms and r["term"] == "Vbar" else ratio
+        ratio = f"{base_task / r['median_us']:.2f}x" if base_task and r["term"] == "task M" else ratio
         err = "-" if r["max_rel_diff_vs_pinocchio"] is None else f"{r['max_rel_diff_vs_pinocchio']:.1e}"
         rows.append((name, r["term"], f"{r['median_us']:.2f}", f"{r['iqr_us']:.2f}", err, ratio))
     print(f"per call, median of {repeats} runs x {n} calls; differences over {n_states} random states")

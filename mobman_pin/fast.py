@@ -36,7 +36,7 @@ from .compiled_law import (
     law_front,
     law_workspace,
 )
-from .kernels import leaf
+from .kernels import cholesky_solve_into, leaf
 from .params import PARAM_INDEX
 
 _M_W = PARAM_INDEX["m_w"]
@@ -77,39 +77,6 @@ def reduced(q, v, p):
     Mbar, Vbar, Gbar = np.empty((5, 5)), np.empty(5), np.empty(5)
     reduced_into(q, v, p, Mbar, Vbar, Gbar)
     return Mbar, Vbar, Gbar
-
-
-@_leaf
-def cholesky_solve_into(A, b, L, x):
-    """x = A^-1 b for a symmetric positive-definite A (n, n), with the factor in L (n, n): no allocation.
-
-    x may be b. x is NaN if A is not positive definite. The same Cholesky as :func:`mobman_pin.kernels.spd_solve`.
-    """
-    n = A.shape[0]
-    for j in range(n):
-        s = A[j, j]
-        for k in range(j):
-            s -= L[j, k] * L[j, k]
-        if not s > 0.0:
-            for i in range(n):
-                x[i] = np.nan
-            return
-        L[j, j] = math.sqrt(s)
-        for i in range(j + 1, n):
-            t = A[i, j]
-            for k in range(j):
-                t -= L[i, k] * L[j, k]
-            L[i, j] = t / L[j, j]
-    for i in range(n):
-        t = b[i]
-        for k in range(i):
-            t -= L[i, k] * x[k]
-        x[i] = t / L[i, i]
-    for i in range(n - 1, -1, -1):
-        t = x[i]
-        for k in range(i + 1, n):
-            t -= L[k, i] * x[k]
-        x[i] = t / L[i, i]
 
 
 @_leaf

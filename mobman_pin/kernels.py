@@ -168,6 +168,103 @@ def reduced_terms(
 
 
 @jit
+def output_terms(
+    Jw_a: np.ndarray, dJw_a: np.ndarray, p_a: np.ndarray, Jw_b: np.ndarray, dJw_b: np.ndarray, p_b: np.ndarray, vm: np.ndarray,
+    phi: float, lay: np.ndarray, drive: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    """(J, Jdot) (5, nv) of X = [A (3,), the look-ahead point's x, y] from Pinocchio's WORLD frame Jacobians.
+
+    Jw (6, model.nv) and its time variation dJw at the frames' origins p (3,) (a: the end effector,
+    b: the look-ahead point), vm = E v. The point Jacobian is Jw[:3] - p x Jw[3:], its rate
+    dJw[:3] - pdot x Jw[3:] - p x dJw[3:] with pdot = Jp vm; the root's x and y columns of dJw are
+    taken as zero (constant unit twists: Pinocchio 4.1's time variation has a spurious phi-dot term
+    there). Then J = Jm E and Jdot = dJm E + Jm Edot, E's products written out as in
+    :func:`reduced_project`.
+    """
+    nm = Jw_a.shape[1]
+    Jm, dJm = np.empty((5, nm)), np.empty((5, nm))
+    for which in range(2):
+        Jw = Jw_a if which == 0 else Jw_b
+        dJw = dJw_a if which == 0 else dJw_b
+        p = p_a if which == 0 else p_b
+        off, rows = (0, 3) if which == 0 else (3, 2)
+        Jp = np.empty((3, nm))
+        for c in range(nm):
+            wx, wy, wz = Jw[3, c], Jw[4, c], Jw[5, c]
+            Jp[0, c] = Jw[0, c] - (p[1] * wz - p[2] * wy)
+            Jp[1, c] = Jw[1, c] - (p[2] * wx - p[0] * wz)
+            Jp[2, c] = Jw[2, c] - (p[0] * wy - p[1] * wx)
+        pd = np.zeros(3)
+        for r in range(3):
+            for c in range(nm):
+                pd[r] += Jp[r, c] * vm[c]
+        for c in range(nm):
+            wx, wy, wz = Jw[3, c], Jw[4, c], Jw[5, c]
+            zero = c < 2
+            lx, ly, lz = (0.0, 0.0, 0.0) if zero else (dJw[0, c], dJw[1, c], dJw[2, c])
+            ax, ay, az = (0.0, 0.0, 0.0) if zero else (dJw[3, c], dJw[4, c], dJw[5, c])
+            d0 = lx - (pd[1] * wz - pd[2] * wy) - (p[1] * az - p[2] * ay)
+            d1 = ly - (pd[2] * wx - pd[0] * wz) - (p[2] * ax - p[0] * az)
+            d2 = lz - (pd[0] * wy - pd[1] * wx) - (p[0] * ay - p[1] * ax)
+            for r in range(rows):
+                Jm[off + r, c] = Jp[r, c]
+                dJm[off + r, c] = d0 if r == 0 else (d1 if r == 1 else d2)
+    n_arm = lay[1]
+    nv = 2 + n_arm
+    Sb = base_columns(phi, drive[0], drive[1], drive[2], drive[3])
+    phi_dot = vm[2]
+    J, Jdot = np.empty((5, nv)), np.empty((5, nv))
+    for r in range(5):
+        for w in range(2):
+            wheel = lay[4 + w]
+            J[r, w] = Jm[r, 0] * Sb[0, w] + Jm[r, 1] * Sb[1, w] + Jm[r, 2] * Sb[2, w] + Jm[r, wheel]
+            # Edot's only entries: rows x, y of the wheel columns, (-Sb[1, w], Sb[0, w]) phi_dot
+            Jdot[r, w] = dJm[r, 0] * Sb[0, w] + dJm[r, 1] * Sb[1, w] + dJm[r, 2] * Sb[2, w] + dJm[r, wheel] \
+                + (Jm[r, 1] * Sb[0, w] - Jm[r, 0] * Sb[1, w]) * phi_dot  # fmt: skip
+        for j in range(n_arm):
+            J[r, 2 + j] = Jm[r, lay[6 + j]]
+            Jdot[r, 2 + j] = dJm[r, lay[6 + j]]
+    return J, Jdot
+
+
+@jit
+def sigma_min(J: np.ndarray, scale: np.ndarray) -> float:
+    """The smallest singular value of J (m, n), n <= m, its columns divided by ``scale`` (Jacobi SVD)."""
+    m, n = J.shape
+    A = np.empty((m, n))
+    for r in range(m):
+        for c in range(n):
+            A[r, c] = J[r, c] / scale[c]
+    V = np.eye(n)
+    jacobi_rotate(A, V)
+    s2 = np.inf
+    for c in range(n):
+        t = 0.0
+        for r in range(m):
+            t += A[r, c] * A[r, c]
+        s2 = min(s2, t)
+    return math.sqrt(s2)
+
+
+@jit
+def task_space_terms(Mbar: np.ndarray, Vbar: np.ndarray, J: np.ndarray, Jdot: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Eq. 8's M = Mbar J^-1 and V = Vbar - M Jdot v (J square and invertible)."""
+    M = np.linalg.solve(np.ascontiguousarray(J.T), np.ascontiguousarray(Mbar.T)).T.copy()
+    n = v.shape[0]
+    Jdv = np.zeros(J.shape[0])
+    for r in range(J.shape[0]):
+        for c in range(n):
+            Jdv[r] += Jdot[r, c] * v[c]
+    V = np.empty(n)
+    for r in range(n):
+        t = Vbar[r]
+        for c in range(J.shape[0]):
+            t -= M[r, c] * Jdv[c]
+        V[r] = t
+    return M, V
+
+
+@jit
 def matvec(A: np.ndarray, x: np.ndarray) -> np.ndarray:
     """A x for small dense A (a loop: numba's ``@`` calls BLAS, whose call costs more than these products)."""
     m, n = A.shape
@@ -180,35 +277,47 @@ def matvec(A: np.ndarray, x: np.ndarray) -> np.ndarray:
     return out
 
 
-@jit
-def spd_solve(A: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """A^-1 b for a symmetric positive-definite A (Cholesky; NaN if A is not positive definite)."""
+def _cholesky_solve_into(A: np.ndarray, b: np.ndarray, L: np.ndarray, x: np.ndarray) -> None:
+    """x = A^-1 b for a symmetric positive-definite A (n, n), with the factor in L (n, n): no allocation.
+
+    x may be b. x is NaN if A is not positive definite.
+    """
     n = A.shape[0]
-    L = np.zeros((n, n))
     for j in range(n):
         s = A[j, j]
         for k in range(j):
             s -= L[j, k] * L[j, k]
         if not s > 0.0:
-            return np.full(n, np.nan)
+            for i in range(n):
+                x[i] = np.nan
+            return
         L[j, j] = math.sqrt(s)
         for i in range(j + 1, n):
             t = A[i, j]
             for k in range(j):
                 t -= L[i, k] * L[j, k]
             L[i, j] = t / L[j, j]
-    y = np.empty(n)
     for i in range(n):
         t = b[i]
         for k in range(i):
-            t -= L[i, k] * y[k]
-        y[i] = t / L[i, i]
-    x = np.empty(n)
+            t -= L[i, k] * x[k]
+        x[i] = t / L[i, i]
     for i in range(n - 1, -1, -1):
-        t = y[i]
+        t = x[i]
         for k in range(i + 1, n):
             t -= L[k, i] * x[k]
         x[i] = t / L[i, i]
+
+
+cholesky_solve_into = leaf(_cholesky_solve_into)
+
+
+@jit
+def spd_solve(A: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """A^-1 b for a symmetric positive-definite A (Cholesky; NaN if A is not positive definite)."""
+    n = A.shape[0]
+    x = np.empty(n)
+    cholesky_solve_into(A, b, np.zeros((n, n)), x)
     return x
 
 
@@ -348,4 +457,4 @@ def _dls_solve(J: np.ndarray, b: np.ndarray, scale: np.ndarray, epsilon: float, 
 dls_solve = jit(_dls_solve)
 
 
-__all__ = ["COMPILED", "leaf", "dls_solve", "dls_solve_from", "dls_solve_into", "jacobi_rotate", "jacobi_svd", "jacobi_svd_from", "base_columns", "jit", "layout", "matvec", "model_inputs", "reduced_project", "reduced_solve", "reduced_terms", "spd_solve"]
+__all__ = ["COMPILED", "cholesky_solve_into", "leaf", "dls_solve", "dls_solve_from", "dls_solve_into", "jacobi_rotate", "jacobi_svd", "jacobi_svd_from", "base_columns", "jit", "layout", "matvec", "model_inputs", "output_terms", "reduced_project", "reduced_solve", "reduced_terms", "sigma_min", "task_space_terms", "spd_solve"]

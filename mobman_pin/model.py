@@ -43,7 +43,7 @@ import pinocchio as pin
 from . import description, kernels, urdf_tools
 from ._validation import as_rows, as_vector
 from .exceptions import DescriptionError, InputError, ParameterError
-from .nonholonomic import DifferentialDrive, ReducedDynamics, TaskSpaceDynamics, task_space
+from .nonholonomic import DifferentialDrive, ReducedDynamics, TaskSpaceDynamics
 from .params import PaperParams
 
 WHEEL_JOINTS = ("right_wheel_joint", "left_wheel_joint")
@@ -237,6 +237,8 @@ class MobileManipulator:
         self._layout = kernels.layout(model.nv, self._wheel_v, self._arm_v, self._lin_q, self._lin_pub, self._cont_q, self._cont_pub)
         self._drive_consts = np.array([R, D, float(signs[0]), float(signs[1])])
         self._identity = np.eye(self.nv)
+        self._column_scale = np.ones(self.nv)
+        self._column_scale[:2] = R  # the wheel columns of J as rim speed (the singularity check of eq. 8)
         self._identity.flags.writeable = False  # Bbar of every ReducedDynamics: shared, so read-only
         self.model = model
         self.data = model.createData()
@@ -441,30 +443,19 @@ class MobileManipulator:
         Leaves ``data`` with the joint placements and the joint Jacobians of q
         (what the whole-body repulsion needs).
         """
-        qm = self.model_configuration(q)
-        E = self.velocity_map(q)
-        vm = E @ v
-        pin.computeJointJacobiansTimeVariation(self.model, self.data, qm, vm)
-        pin.updateFramePlacements(self.model, self.data)
-        rows, drows = [], []
-        for fid, n in ((self.ee_frame_id, 3), (self.look_ahead_frame_id, 2)):
-            Jw = pin.getFrameJacobian(self.model, self.data, fid, pin.ReferenceFrame.WORLD)
-            dJw = pin.getFrameJacobianTimeVariation(self.model, self.data, fid, pin.ReferenceFrame.WORLD)
-            # The world-frame columns of the root's x and y translations are the
-            # constant unit twists, so their time variation is zero. Pinocchio 4.1
-            # reports a spurious phi_dot term there, because its time variation
-            # ignores the q-dependence of the composite joint's motion subspace
-            # (tests/test_model.py checks Jdot against finite differences).
-            dJw[:, :2] = 0.0
-            p = self.data.oMf[fid].translation
-            Jp = Jw[:3] - _skew(p) @ Jw[3:]
-            pdot = Jp @ vm
-            dJp = dJw[:3] - _skew(pdot) @ Jw[3:] - _skew(p) @ dJw[3:]
-            rows.append(Jp[:n])
-            drows.append(dJp[:n])
-        Jm, dJm = np.vstack(rows), np.vstack(drows)
-        X = np.concatenate([self.data.oMf[self.ee_frame_id].translation, self.data.oMf[self.look_ahead_frame_id].translation[:2]])
-        return X, Jm @ E, dJm @ E + Jm @ self.velocity_map_dot(q, v)
+        qm, vm, _ = kernels.model_inputs(q, v, self._q_template, self._layout, self._drive_consts)
+        model, data = self.model, self.data
+        pin.computeJointJacobiansTimeVariation(model, data, qm, vm)
+        pin.updateFramePlacements(model, data)
+        world = pin.ReferenceFrame.WORLD
+        a, b = self.ee_frame_id, self.look_ahead_frame_id
+        pa, pb = data.oMf[a].translation, data.oMf[b].translation
+        J, Jdot = kernels.output_terms(
+            pin.getFrameJacobian(model, data, a, world), pin.getFrameJacobianTimeVariation(model, data, a, world), pa,
+            pin.getFrameJacobian(model, data, b, world), pin.getFrameJacobianTimeVariation(model, data, b, world), pb,
+            vm, q[2], self._layout, self._drive_consts,
+        )  # fmt: skip
+        return np.concatenate([pa, pb[:2]]), J, Jdot
 
     def energy_unchecked(self, q: np.ndarray, v: np.ndarray) -> float:
         """T + U [J] at (q, v) without input checks (wheel spin included)."""
@@ -670,21 +661,25 @@ class MobileManipulator:
             InputError: if J is not square, or its smallest singular value
                 (wheel columns as rim speed) is below ``SINGULAR_THRESHOLD``.
         """
-        q, v = self._qv(q, v)
+        if not (
+            type(q) is np.ndarray and type(v) is np.ndarray and q.dtype == _F64 and v.dtype == _F64
+            and q.shape == (self.nq,) and v.shape == (self.nv,) and math.isfinite(q.sum() + v.sum())
+        ):  # fmt: skip
+            q, v = self._qv(q, v)
         X, J, Jdot = self.output_kinematics_unchecked(q, v)
         if J.shape[0] != J.shape[1]:
             raise InputError(
                 f"eq. 8 needs a square J: the output has {J.shape[0]} entries and the robot {J.shape[1]} reduced velocities"
             )
-        scale = np.ones(self.nv)
-        scale[:2] = self.drive.R
-        smin = float(np.linalg.svd(J / scale, compute_uv=False)[-1])
+        smin = kernels.sigma_min(J, self._column_scale)
         if not smin > SINGULAR_THRESHOLD:
             raise InputError(
                 f"the output Jacobian J is singular at q={q.tolist()} (sigma_min = {smin:.3g}, "
                 f"threshold {SINGULAR_THRESHOLD:g}): eq. 8 cannot be formed"
             )
-        return task_space(self.reduced_dynamics_kernel(q, v), J, Jdot, v)
+        rd = self.reduced_dynamics_kernel(q, v)
+        M, V = kernels.task_space_terms(rd.Mbar, rd.Vbar, J, Jdot, v)
+        return TaskSpaceDynamics(M, V, rd.Gbar, rd.Bbar)
 
 
 _F64 = np.dtype(np.float64)

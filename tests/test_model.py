@@ -186,6 +186,7 @@ def test_wheel_geometry_read_from_urdf(robot):
         (lambda r: r.output_jacobian(np.zeros(2)), "q must have shape (6,), got shape (2,)"),
         (lambda r: r.output_jacobian_dot(np.zeros(6), np.zeros(2)), "v must have shape (5,), got shape (2,)"),
         (lambda r: r.task_space_dynamics(np.zeros(6), [np.nan] * 5), "v must be finite, got nan at index 0"),
+        (lambda r: r.task_space_dynamics(np.zeros(6), np.array([0.0, 0.0, 0.0, np.inf, 0.0])), "v must be finite, got inf at index 3"),
         (lambda r: r.forward_dynamics_batch(np.zeros((3, 5)), np.zeros((3, 5)), np.zeros((3, 5))), "Q must have shape (N, 6), got shape (3, 5)"),
         (lambda r: r.forward_dynamics_batch(np.zeros((3, 6)), np.zeros((2, 5)), np.zeros((3, 5))), "V must have shape (3, 5), got shape (2, 5)"),
         (lambda r: r.forward_dynamics_batch(np.zeros((3, 6)), np.zeros((3, 5)), np.zeros(5)), "T must have shape (3, 5), got shape (5,)"),
