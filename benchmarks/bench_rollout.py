@@ -169,6 +169,7 @@ def main(argv: list[str] | None = None) -> int:
     workers = os.cpu_count() or 1
     sweep_duration = 1.0 if ns.quick else 5.0
     n_sweep = 4 * workers if ns.quick else 16 * workers
+    batch_repeats = 1 if ns.quick else 5  # the median of these
     kps = np.linspace(1.0, 4.0, n_sweep)
     batch, rows = {}, []
     n_steps = int(round(sweep_duration / sc.dt))
@@ -176,12 +177,16 @@ def main(argv: list[str] | None = None) -> int:
     Q0, V0 = np.tile(sc.q_start, (n_sweep, 1)), np.zeros((n_sweep, 5))
     p = robot.params.as_tuple()
     fast.rollout_batch(Q0[:2], V0[:2], 10, sc.dt, X_d_all[:2], kps[:2], kps[:2], 0.03, 0.03, robot.look_ahead, p, True)
-    t0 = time.perf_counter()
-    fast.rollout_batch(Q0, V0, n_steps, sc.dt, X_d_all, kps, kps, 0.03, 0.03, robot.look_ahead, p, True)
-    wall = time.perf_counter() - t0
+    walls = []
+    for _ in range(batch_repeats):
+        t0 = time.perf_counter()
+        fast.rollout_batch(Q0, V0, n_steps, sc.dt, X_d_all, kps, kps, 0.03, 0.03, robot.look_ahead, p, True)
+        walls.append(time.perf_counter() - t0)
+    wall = float(np.median(walls))
     steps = n_sweep * n_steps
     key = "without obstacles (numba prange over rollouts)"
-    batch[key] = {"rollouts": n_sweep, "robot_steps": steps, "wall_s": wall, "robot_steps_per_s": steps / wall, "threads": workers}
+    batch[key] = {"rollouts": n_sweep, "robot_steps": steps, "wall_s": wall, "wall_s_runs": walls, "robot_steps_per_s": steps / wall,
+                  "threads": workers}  # fmt: skip
     rows.append((key, n_sweep, steps, f"{wall:.2f}", f"{steps / wall:.3g}"))
     from mobman_pin import loop
 
@@ -190,13 +195,18 @@ def main(argv: list[str] | None = None) -> int:
     controller = build_controller(robot, obs_sc)
     kps_obs = np.linspace(1.0, 4.0, n_obs)
     loop.simulate_batch(controller, np.tile(obs_sc.q_start, (2, 1)), duration=0.01, dt=sc.dt)  # compile / load the cache
-    res = loop.simulate_batch(controller, np.tile(obs_sc.q_start, (n_obs, 1)), duration=sweep_duration, dt=sc.dt, kp=kps_obs, kv=kps_obs)
+    walls = []
+    for _ in range(batch_repeats):
+        res = loop.simulate_batch(controller, np.tile(obs_sc.q_start, (n_obs, 1)), duration=sweep_duration, dt=sc.dt, kp=kps_obs,
+                                  kv=kps_obs)  # fmt: skip
+        walls.append(res.wall_time)
+    wall = float(np.median(walls))
     steps = int((res.steps - 1).sum())
     key = "with obstacles (loop.simulate_batch, numba prange over rollouts)"
-    batch[key] = {"rollouts": n_obs, "robot_steps": steps, "wall_s": res.wall_time, "robot_steps_per_s": steps / res.wall_time,
+    batch[key] = {"rollouts": n_obs, "robot_steps": steps, "wall_s": wall, "wall_s_runs": walls, "robot_steps_per_s": steps / wall,
                   "threads": workers}  # fmt: skip
-    rows.append((key, n_obs, steps, f"{res.wall_time:.2f}", f"{steps / res.wall_time:.3g}"))
-    print(f"\nbatch rollouts of a kp sweep on {workers} cores")
+    rows.append((key, n_obs, steps, f"{wall:.2f}", f"{steps / wall:.3g}"))
+    print(f"\nbatch rollouts of a kp sweep on {workers} cores (median of {batch_repeats})")
     print(table(rows, ("rollouts", "count", "robot-steps", "wall [s]", "robot-steps/s")))
     write_json(ns.json, {"machine": machine(), "quick": ns.quick, "scenario": out, "batch": batch})
     return 0
