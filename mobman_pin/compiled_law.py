@@ -29,6 +29,19 @@ def law_workspace():
 
 
 @leaf
+def torque_request(Mbar, vdot, Vbar, gamma, Gbar, with_gravity, tau_star):
+    """tau* = Mbar v' + Vbar (+ Gamma_rep unless None) (+ Gbar), (5,); Bbar = S^T B is the identity."""
+    for r in range(5):
+        t = 0.0
+        for k in range(5):
+            t += Mbar[r, k] * vdot[k]
+        t = t + Vbar[r]
+        if gamma is not None:
+            t = t + gamma[r]
+        tau_star[r] = t + Gbar[r] if with_gravity else t
+
+
+@leaf
 def law_front(q, v, X, J, Jdv, F_extra, shift, X_d, kp, kv, bounds, c, p, lower, upper, speed, Xdot, ws):
     """The law's first part: Xdot, the task error e, F, b = F - Jdot v, the column scales and the joint holds.
 
@@ -67,13 +80,9 @@ def law_free(J, Mbar, Vbar, Gbar, gamma, c, effort, tau, tau_star, V_svd, ws):
     """
     e, F, b, vdot, scale, held_j, a_held, A = ws
     smin, lam = dls_solve_into(J, b, scale, c[C_EPS], c[C_LMAX], V_svd, A, vdot)
+    torque_request(Mbar, vdot, Vbar, gamma, Gbar, c[C_CORRECTED] != 0.0, tau_star)
     within = True
-    for r in range(5):  # Bbar = S^T B is the identity
-        t = 0.0
-        for k in range(5):
-            t += Mbar[r, k] * vdot[k]
-        t = t + Vbar[r] + gamma[r]
-        tau_star[r] = t + Gbar[r] if c[C_CORRECTED] != 0.0 else t
+    for r in range(5):
         if not abs(tau_star[r]) <= effort[r]:
             within = False
     done = c[C_LIMITED] == 0.0 or within
@@ -118,12 +127,7 @@ def law_held(J, Mbar, Vbar, Gbar, gamma, c, tau_star, ws):
     fold = spd_solve(Mbar, gamma)
     for i in range(5):
         vdot[i] = a_held[i - 2] if held[i] else vdot[i] + fold[i]
-    for r in range(5):
-        t = 0.0
-        for k in range(5):
-            t += Mbar[r, k] * vdot[k]
-        t = t + Vbar[r] + 0.0
-        tau_star[r] = t + Gbar[r] if c[C_CORRECTED] != 0.0 else t
+    torque_request(Mbar, vdot, Vbar, None, Gbar, c[C_CORRECTED] != 0.0, tau_star)  # Gamma_rep is in v' now
     return smin, lam
 
 
@@ -136,4 +140,4 @@ def law_limited(J, Mbar, c, effort, tau, tau_star, ws):
     tau[:] = limit_torque_kernel(tau_star, Mbar, J, effort, c[C_MU], held, 100.0)[0]
 
 
-__all__ = ["N_CONSTANTS", "law_free", "law_front", "law_held", "law_limited", "law_workspace"]
+__all__ = ["N_CONSTANTS", "law_free", "law_front", "law_held", "law_limited", "law_workspace", "torque_request"]

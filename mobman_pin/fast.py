@@ -36,7 +36,7 @@ from .compiled_law import (
     law_front,
     law_workspace,
 )
-from .kernels import cholesky_solve_into, leaf
+from .kernels import cholesky_solve_into, leaf, task_space_terms
 from .params import PARAM_INDEX
 
 _M_W = PARAM_INDEX["m_w"]
@@ -62,12 +62,9 @@ kinematics_into = _leaf(gen.kinematics_into_corrected)
 
 @_jit
 def qdot(q, v, R, D):
-    """q' = S(q) v (eq. 3), (6,), without forming S."""
-    c, s = np.cos(q[2]), np.sin(q[2])
-    rim = 0.5 * R * (v[0] + v[1])
+    """q' = S(q) v (eq. 3), (6,), without forming S (allocating :func:`qdot_into`)."""
     out = np.empty(6)
-    out[0], out[1], out[2] = rim * c, rim * s, 0.5 * R / D * (v[0] - v[1])
-    out[3], out[4], out[5] = v[2], v[3], v[4]
+    qdot_into(q, v, R, D, out)
     return out
 
 
@@ -197,8 +194,8 @@ def task_space(q, v, p, L):
     """Eq. 8 (corrected): (M, V, G) = (Mbar J^-1, Vbar - Mbar J^-1 Jdot v, Gbar); B is the identity."""
     Mbar, Vbar, Gbar = reduced(q, v, p)
     _, J, Jdv = kinematics(q, v, p, L)
-    MJ = np.linalg.solve(J.T, Mbar.T).T
-    return MJ, Vbar - MJ @ Jdv, Gbar
+    M, V = task_space_terms(Mbar, Vbar, J, Jdv)
+    return M, V, Gbar
 
 
 @nb.njit(cache=True, parallel=True)

@@ -235,26 +235,15 @@ def sigma_min(J: np.ndarray, scale: np.ndarray) -> float:
     for r in range(m):
         for c in range(n):
             A[r, c] = J[r, c] / scale[c]
-    V = np.eye(n)
-    jacobi_rotate(A, V)
-    s2 = np.inf
-    for c in range(n):
-        t = 0.0
-        for r in range(m):
-            t += A[r, c] * A[r, c]
-        s2 = min(s2, t)
-    return math.sqrt(s2)
+    jacobi_rotate(A, np.eye(n))  # (the rotations are not needed)
+    return math.sqrt(min_column_norm2(A))
 
 
 @jit
-def task_space_terms(Mbar: np.ndarray, Vbar: np.ndarray, J: np.ndarray, Jdot: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Eq. 8's M = Mbar J^-1 and V = Vbar - M Jdot v (J square and invertible)."""
+def task_space_terms(Mbar: np.ndarray, Vbar: np.ndarray, J: np.ndarray, Jdv: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Eq. 8's M = Mbar J^-1 and V = Vbar - M Jdot v, given Jdot v (J square and invertible)."""
     M = np.linalg.solve(np.ascontiguousarray(J.T), np.ascontiguousarray(Mbar.T)).T.copy()
-    n = v.shape[0]
-    Jdv = np.zeros(J.shape[0])
-    for r in range(J.shape[0]):
-        for c in range(n):
-            Jdv[r] += Jdot[r, c] * v[c]
+    n = Vbar.shape[0]
     V = np.empty(n)
     for r in range(n):
         t = Vbar[r]
@@ -358,6 +347,20 @@ def _jacobi_rotate(A: np.ndarray, V: np.ndarray) -> None:
 jacobi_rotate = leaf(_jacobi_rotate)
 
 
+def _min_column_norm2(A: np.ndarray) -> float:
+    """The smallest squared column norm of A: sigma_min^2 once :func:`jacobi_rotate` has made the columns orthogonal."""
+    s2 = np.inf
+    for c in range(A.shape[1]):
+        t = 0.0
+        for r in range(A.shape[0]):
+            t += A[r, c] * A[r, c]
+        s2 = min(s2, t)
+    return s2
+
+
+min_column_norm2 = leaf(_min_column_norm2)
+
+
 def _jacobi_svd_from(J: np.ndarray, V0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """:func:`jacobi_svd` started from the orthogonal V0 (n, n), a warm start: (A, V) with J V = A."""
     m, n = J.shape
@@ -403,14 +406,7 @@ def _dls_solve_into(
                 t += J[r, k] * scale[k] * V[k, c]
             A[r, c] = t
     jacobi_rotate(A, V)
-    s2min = np.inf
-    for c in range(n):
-        t = 0.0
-        for r in range(m):
-            t += A[r, c] * A[r, c]
-        if t < s2min:
-            s2min = t
-    smin = math.sqrt(s2min) if n > 0 else 0.0
+    smin = math.sqrt(min_column_norm2(A)) if n > 0 else 0.0
     lam2 = 0.0
     if smin < epsilon:
         lam2 = lambda_max * lambda_max * (1.0 - (smin / epsilon) ** 2)

@@ -678,7 +678,7 @@ class MobileManipulator:
                 f"threshold {SINGULAR_THRESHOLD:g}): eq. 8 cannot be formed"
             )
         rd = self.reduced_dynamics_kernel(q, v)
-        M, V = kernels.task_space_terms(rd.Mbar, rd.Vbar, J, Jdot, v)
+        M, V = kernels.task_space_terms(rd.Mbar, rd.Vbar, J, Jdot @ v)
         return TaskSpaceDynamics(M, V, rd.Gbar, rd.Bbar)
 
 
