@@ -98,6 +98,19 @@ def model_inputs(q: np.ndarray, v: np.ndarray, template: np.ndarray, lay: np.nda
 
 
 @jit
+def project_vector(x: np.ndarray, Sb: np.ndarray, lay: np.ndarray) -> np.ndarray:
+    """E^T x (nv,) for x over Pinocchio's velocity (model.nv,), without forming E; Sb: :func:`base_columns`."""
+    nv = 2 + lay[1]
+    out = np.empty(nv)
+    for a in range(nv):
+        if a < 2:
+            out[a] = Sb[0, a] * x[0] + Sb[1, a] * x[1] + Sb[2, a] * x[2] + x[lay[4 + a]]
+        else:
+            out[a] = x[lay[6 + a - 2]]
+    return out
+
+
+@jit
 def reduced_project(M_upper: np.ndarray, h: np.ndarray, phi: float, lay: np.ndarray, drive: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(E^T M E, E^T h) without forming E; M given by its upper triangle (Pinocchio's crba)."""
     n_model = M_upper.shape[0]
@@ -118,17 +131,14 @@ def reduced_project(M_upper: np.ndarray, h: np.ndarray, phi: float, lay: np.ndar
         for j in range(n_arm):
             T[r, 2 + j] = M[r, lay[6 + j]]
     Mbar = np.empty((nv, nv))
-    hbar = np.empty(nv)
     for a in range(nv):
         if a < 2:
             for c in range(nv):
                 Mbar[a, c] = Sb[0, a] * T[0, c] + Sb[1, a] * T[1, c] + Sb[2, a] * T[2, c] + T[wheel[a], c]
-            hbar[a] = Sb[0, a] * h[0] + Sb[1, a] * h[1] + Sb[2, a] * h[2] + h[wheel[a]]
         else:
             for c in range(nv):
                 Mbar[a, c] = T[lay[6 + a - 2], c]
-            hbar[a] = h[lay[6 + a - 2]]
-    return Mbar, hbar
+    return Mbar, project_vector(h, Sb, lay)
 
 
 @jit
@@ -150,14 +160,10 @@ def reduced_terms(
     ``finite``: whether every entry of the three is finite (the caller's check of its inputs).
     """
     Mbar, hbar = reduced_project(M_upper, h, phi, lay, drive)
-    Sb = base_columns(phi, drive[0], drive[1], drive[2], drive[3])
+    Gbar = project_vector(G, base_columns(phi, drive[0], drive[1], drive[2], drive[3]), lay)
     nv = hbar.shape[0]
-    Vbar, Gbar = np.empty(nv), np.empty(nv)
+    Vbar = np.empty(nv)
     for a in range(nv):
-        if a < 2:
-            Gbar[a] = Sb[0, a] * G[0] + Sb[1, a] * G[1] + Sb[2, a] * G[2] + G[lay[4 + a]]
-        else:
-            Gbar[a] = G[lay[6 + a - 2]]
         Vbar[a] = hbar[a] - Gbar[a]
     total = 0.0
     for a in range(nv):
@@ -453,4 +459,4 @@ def _dls_solve(J: np.ndarray, b: np.ndarray, scale: np.ndarray, epsilon: float, 
 dls_solve = jit(_dls_solve)
 
 
-__all__ = ["COMPILED", "cholesky_solve_into", "leaf", "dls_solve", "dls_solve_from", "dls_solve_into", "jacobi_rotate", "jacobi_svd", "jacobi_svd_from", "base_columns", "jit", "layout", "matvec", "model_inputs", "output_terms", "reduced_project", "reduced_solve", "reduced_terms", "sigma_min", "task_space_terms", "spd_solve"]
+__all__ = ["COMPILED", "cholesky_solve_into", "leaf", "dls_solve", "dls_solve_from", "dls_solve_into", "jacobi_rotate", "jacobi_svd", "jacobi_svd_from", "base_columns", "jit", "layout", "matvec", "model_inputs", "output_terms", "project_vector", "reduced_project", "reduced_solve", "reduced_terms", "sigma_min", "task_space_terms", "spd_solve"]
