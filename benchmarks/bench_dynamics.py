@@ -21,7 +21,8 @@ import pinocchio as pin
 sys.path.insert(0, str(Path(__file__).parent))
 from _timing import machine, per_call, table, write_json  # noqa: E402
 
-from mobman_pin import ClosedFormModel, MobileManipulator, description  # noqa: E402
+from mobman_pin import ClosedFormModel, MobileManipulator
+from mobman_pin.dynamics import description  # noqa: E402
 from mobman_pin.verify import random_state  # noqa: E402
 
 
@@ -96,13 +97,13 @@ def main(argv: list[str] | None = None) -> int:
     qm, vm = robot.model_configuration(q), robot.velocity_map(q) @ v  # Pinocchio's own coordinates
 
     try:
-        from mobman_pin import fast
+        from mobman_pin.engine import closed_forms as fast
     except Exception:  # numba missing
         fast = None
     try:
         import mujoco
 
-        from mobman_pin._mujoco import mujoco_model
+        from mobman_pin.dynamics.mujoco import mujoco_model
 
         mj_model = mujoco_model(description.default_urdf_path())
         mj_data = mujoco.MjData(mj_model)

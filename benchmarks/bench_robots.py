@@ -21,7 +21,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _timing import machine, per_call, table, write_json  # noqa: E402
 from bench_dynamics import naive_reduced_step  # noqa: E402
 
-from mobman_pin import robots  # noqa: E402
+from mobman_pin.dynamics import robots  # noqa: E402
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -9,7 +9,7 @@
    over its whole run (26.3 s simulated) on both engines; and MuJoCo
    stepping the bare model (RK4, no controller, no obstacles) for comparison.
 2. Batch rollouts of a sweep over gains on every core: robot-steps per
-   second, without obstacles (``fast.rollout_batch``) and with them
+   second, without obstacles (``compiled_paper.rollout_batch``) and with them
    (``loop.simulate_batch``), both numba prange.
 
     python benchmarks/bench_rollout.py [--quick] [--json FILE]
@@ -28,11 +28,12 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).parent))
 from _timing import machine, table, write_json  # noqa: E402
 
-from mobman_pin import MobileManipulator, description  # noqa: E402
+from mobman_pin import MobileManipulator
+from mobman_pin.control.controller import ControlOutput  # noqa: E402
+from mobman_pin.dynamics import description  # noqa: E402
 from mobman_pin.pipeline import build_controller, run_scenario  # noqa: E402
-from mobman_pin.planning.control import ControlOutput  # noqa: E402
 from mobman_pin.scenario import paper_scenario  # noqa: E402
-from mobman_pin.simulation import PinocchioEngine, simulate  # noqa: E402
+from mobman_pin.sim.reference import PinocchioEngine, simulate  # noqa: E402
 
 #: the paper's unlimited law with the plain field: what the compiled engine runs (the default law is limited)
 PAPER_LAW = {"limits": False, "escape": "none"}
@@ -122,17 +123,17 @@ def main(argv: list[str] | None = None) -> int:
         out[f"default law, {name}"] = {"steps": len(r.t), "wall_s": r.wall_time, "per_step_us": per_step, "status": r.status,
                                        "real_time_factor": r.t[-1] / r.wall_time, "message": r.message}  # fmt: skip
         rows.append((f"default law (limits, detour): {name}", len(r.t), f"{per_step:.1f}", f"{r.t[-1] / r.wall_time:.2f}x", "", r.status))
-    from mobman_pin import fast
+    import compiled_paper  # numba: loaded only for these rows
 
     att = build_controller(robot, sc.replace(obstacles=())).attractive
     n = int(round(duration / sc.dt))
     args = (sc.q_start, np.zeros(5), n, sc.dt, att.X_d, att.kp, att.kv, 0.03, 0.03, robot.look_ahead,
             robot.params.as_tuple(), True)  # fmt: skip
-    fast.rollout(*args)
+    compiled_paper.rollout(*args)
     walls = []
     for _ in range(3):
         t0 = time.perf_counter()
-        fast.rollout(*args)
+        compiled_paper.rollout(*args)
         walls.append(time.perf_counter() - t0)
     wall = float(np.median(walls))
     out["compiled loop, no obstacles"] = {"steps": n + 1, "wall_s": wall, "per_step_us": wall / (n + 1) * 1e6, "real_time_factor": duration / wall}
@@ -140,7 +141,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         import mujoco
 
-        from mobman_pin._mujoco import mujoco_model
+        from mobman_pin.dynamics.mujoco import mujoco_model
 
         model = mujoco_model(description.default_urdf_path())
         data = mujoco.MjData(model)
@@ -176,11 +177,11 @@ def main(argv: list[str] | None = None) -> int:
     X_d_all = np.tile(att.X_d, (n_sweep, 1))
     Q0, V0 = np.tile(sc.q_start, (n_sweep, 1)), np.zeros((n_sweep, 5))
     p = robot.params.as_tuple()
-    fast.rollout_batch(Q0[:2], V0[:2], 10, sc.dt, X_d_all[:2], kps[:2], kps[:2], 0.03, 0.03, robot.look_ahead, p, True)
+    compiled_paper.rollout_batch(Q0[:2], V0[:2], 10, sc.dt, X_d_all[:2], kps[:2], kps[:2], 0.03, 0.03, robot.look_ahead, p, True)
     walls = []
     for _ in range(batch_repeats):
         t0 = time.perf_counter()
-        fast.rollout_batch(Q0, V0, n_steps, sc.dt, X_d_all, kps, kps, 0.03, 0.03, robot.look_ahead, p, True)
+        compiled_paper.rollout_batch(Q0, V0, n_steps, sc.dt, X_d_all, kps, kps, 0.03, 0.03, robot.look_ahead, p, True)
         walls.append(time.perf_counter() - t0)
     wall = float(np.median(walls))
     steps = n_sweep * n_steps
@@ -188,7 +189,7 @@ def main(argv: list[str] | None = None) -> int:
     batch[key] = {"rollouts": n_sweep, "robot_steps": steps, "wall_s": wall, "wall_s_runs": walls, "robot_steps_per_s": steps / wall,
                   "threads": workers}  # fmt: skip
     rows.append((key, n_sweep, steps, f"{wall:.2f}", f"{steps / wall:.3g}"))
-    from mobman_pin import loop
+    from mobman_pin.engine import loop
 
     n_obs = 4 * workers if ns.quick else 16 * workers
     obs_sc = paper_scenario().replace(**PAPER_LAW)

@@ -27,8 +27,8 @@ sys.path.insert(0, str(Path(__file__).parent))
 from _timing import machine, per_call, table, write_json  # noqa: E402
 
 from mobman_pin import MobileManipulator  # noqa: E402
+from mobman_pin.geometry.obstacles import Box, Cylinder, ScannedObstacle, Sphere  # noqa: E402
 from mobman_pin.pipeline import build_controller  # noqa: E402
-from mobman_pin.planning.obstacles import Box, Cylinder, ScannedObstacle, Sphere  # noqa: E402
 from mobman_pin.scenario import paper_scenario  # noqa: E402
 
 #: the paper's unlimited law with the plain field: what the compiled engine runs (the default law is limited)
@@ -63,7 +63,7 @@ def dof_scaling(n: int, repeats: int) -> list[dict]:
     # the named mobile manipulators: the package API (wheels as bodies, projected through S)
     import warnings
 
-    from mobman_pin import robots
+    from mobman_pin.dynamics import robots
 
     for name in ("tiago", "stretch", "albert"):
         if not robots.available()[name]:

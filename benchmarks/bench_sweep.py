@@ -28,7 +28,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _timing import machine, table, write_json  # noqa: E402
 
-from mobman_pin import robots  # noqa: E402
+from mobman_pin.dynamics import robots  # noqa: E402
 from mobman_pin.sweep import SceneSpec, Variant, run_sweep  # noqa: E402
 
 

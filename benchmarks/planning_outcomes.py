@@ -21,9 +21,9 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _timing import machine, table  # noqa: E402
 
-from mobman_pin import fast, robots  # noqa: E402, F401  (fast: loaded once here, before the workers fork)
+from mobman_pin.control.potentials import Attractive  # noqa: E402
+from mobman_pin.dynamics import robots  # noqa: E402, F401  (fast: loaded once here, before the workers fork)
 from mobman_pin.pipeline import run_scenario  # noqa: E402
-from mobman_pin.planning.potentials import Attractive  # noqa: E402
 from mobman_pin.scenario import load_scenario, paper_scenario, shipped_scenario  # noqa: E402
 
 CRITICAL = {"kv": Attractive.critical_damping(2.0)}

@@ -80,7 +80,7 @@ def limits_cost(main: pd.DataFrame, limited: pd.DataFrame) -> dict:
 
 def goal_clearances(folder: Path, scenes: pd.DataFrame) -> pd.Series:
     """The robot's clearance at its goal configuration to the nearest obstacle, per scene (drawn again by seed)."""
-    from mobman_pin.planning.proximity import RobotProximity
+    from mobman_pin.geometry.proximity import RobotProximity
     from mobman_pin.scenario import build_robot
     from mobman_pin.sweep import SceneSpec, random_scene
     from mobman_pin.sweep.scenes import template

@@ -10,6 +10,11 @@ velocities, ``qdot = S(q) v``; ``tau = [tau_r, tau_l, tau_1, tau_2, tau_3]`` [N 
 """
 
 from .closed_form import ClosedFormModel
+from .control.controller import ControlOutput, DampedInverse, PotentialFieldController
+from .control.potentials import Attractive, Firas
+from .dynamics.model import MobileManipulator
+from .dynamics.nonholonomic import DifferentialDrive, ReducedDynamics, TaskSpaceDynamics
+from .dynamics.params import PaperParams
 from .exceptions import (
     CollisionError,
     DependencyError,
@@ -23,15 +28,12 @@ from .exceptions import (
     SimulationError,
     SweepError,
 )
-from .model import MobileManipulator
-from .nonholonomic import DifferentialDrive, ReducedDynamics, TaskSpaceDynamics
-from .params import PaperParams
+from .geometry.obstacles import Box, Cylinder, Obstacle, ScannedObstacle, Sphere
 from .pipeline import Run, build_controller, run_scenario
-from .planning.control import ControlOutput, DampedInverse, PotentialFieldController
-from .planning.obstacles import Box, Cylinder, Obstacle, ScannedObstacle, Sphere
-from .planning.potentials import Attractive, Firas
 from .scenario import Scenario, load_scenario, paper_scenario
-from .simulation import SimulationResult, StopCriteria, simulate
+from .sim.reference import simulate
+from .sim.result import SimulationResult
+from .sim.stop import StopCriteria
 
 __version__ = "0.1.0"
 

@@ -4,17 +4,25 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .exceptions import ScenarioError, SimulationError
-from .model import MobileManipulator
-from .planning.control import DampedInverse, PotentialFieldController
-from .planning.limits import Limits
-from .planning.potentials import Attractive, Firas
-from .planning.tasks import PAPER_TASKS, ResolvedTasks
+from .control.controller import DampedInverse, PotentialFieldController
+from .control.limits import Limits
+from .control.potentials import Attractive, Firas
+from .control.tasks import PAPER_TASKS, ResolvedTasks
+from .dynamics.model import MobileManipulator
+from .dynamics.robots import home
+from .engine import capability
+from .exceptions import DependencyError, InputError, ScenarioError, SimulationError
 from .scenario import Scenario, build_robot
-from .simulation import PinocchioEngine, SimulationResult, StopCriteria, simulate
+from .sim.reference import PinocchioEngine, simulate
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .engine.loop import Packed
+from .sim.result import SimulationResult
+from .sim.stop import StopCriteria
 
 
 @dataclass(frozen=True)
@@ -68,26 +76,19 @@ def build_controller(
     law: str = "corrected",
     repulsion: str | None = None,
     inverse: DampedInverse = DampedInverse(),
-    compiled: bool = False,
 ) -> PotentialFieldController:
-    """The torque law for ``scenario`` on ``robot``: its tasks, limits and escape (``compiled``: the numba one).
+    """The torque law for ``scenario`` on ``robot``: its tasks, limits and escape.
 
     ``repulsion``: None takes the scenario's.
     """
-    from .robots import home
-
     repulsion = scenario.repulsion if repulsion is None else repulsion
     tasks = ResolvedTasks(robot, scenario.tasks, scenario.kp, scenario.kv)
     X_d = goal_output(robot, scenario, tasks)
-    kwargs: dict = dict(repulsion=repulsion, law=law, inverse=inverse)
-    cls = PotentialFieldController
-    if compiled:
-        from .fast import CompiledController as cls
-    else:
-        kwargs.update(
-            tasks=scenario.tasks, limits=Limits() if scenario.limits else None, escape=scenario.escape, dt=scenario.dt
-        )
-    controller = cls(robot, Attractive(X_d, scenario.kp, scenario.kv), Firas(scenario.k0, scenario.rho0), scenario.obstacles, **kwargs)
+    controller = PotentialFieldController(
+        robot, Attractive(X_d, scenario.kp, scenario.kv), Firas(scenario.k0, scenario.rho0), scenario.obstacles,
+        repulsion=repulsion, law=law, inverse=inverse, tasks=scenario.tasks, limits=Limits() if scenario.limits else None,
+        escape=scenario.escape, dt=scenario.dt,
+    )  # fmt: skip
     controller.set_goal_configuration(scenario.q_goal if scenario.q_goal is not None else home(robot))
     return controller
 
@@ -95,23 +96,10 @@ def build_controller(
 ENGINES = ("auto", "pinocchio", "compiled")
 
 
-def compiled_law_unsupported(robot: MobileManipulator, paper_tasks: bool, repulsion: str, escape: str) -> str | None:
-    """Why the compiled engine cannot run this law on ``robot`` (None: it can); the one list of its reasons."""
-    if robot.params is None:
-        return f"the compiled engine has the paper robot's closed forms only (this robot is {robot.name!r})"
-    if not paper_tasks:
-        return "the compiled engine runs the paper's tasks only"
-    if repulsion == "inertial":
-        return "the compiled engine has the whole-body and paper repulsions only"
-    if escape == "circulation":
-        return "the compiled engine has the detour and no escape (pass --escape detour or none)"
-    return None
-
-
 def compiled_unsupported(robot: MobileManipulator, scenario: Scenario) -> str | None:
     """Why the compiled engine cannot run ``scenario`` on ``robot`` (None: it can)."""
     paper_tasks = tuple(scenario.tasks) == tuple(PAPER_TASKS) and scenario.X_goal is None
-    return compiled_law_unsupported(robot, paper_tasks, scenario.repulsion, scenario.escape)
+    return capability.law_unsupported(robot, paper_tasks, scenario.repulsion, scenario.escape)
 
 
 def choose_engine(engine: str, robot: MobileManipulator, scenario: Scenario | None = None) -> str:
@@ -167,6 +155,24 @@ def check_start(robot: MobileManipulator, scenario: Scenario, controller: Potent
             )
 
 
+def _pack_compiled(controller: PotentialFieldController, dt: float, *, required: bool) -> Packed | None:
+    """The compiled engine's arrays for ``controller`` (None: it cannot run it): the run's one capability check and pack.
+
+    Raises:
+        ScenarioError: ``required`` and the compiled engine cannot run it; the message says why and what to use.
+    """
+    try:
+        from .engine import (
+            loop,  # numba: an optional dependency, loaded only for the compiled engine
+        )
+
+        return loop.pack(controller, dt)
+    except (InputError, DependencyError) as exc:
+        if required:
+            raise ScenarioError(f"engine 'compiled': {exc}; use engine 'pinocchio' (any robot, any law)") from None
+        return None
+
+
 def run_scenario(
     scenario: Scenario,
     law: str = "corrected",
@@ -189,22 +195,24 @@ def run_scenario(
     """
     if repulsion is not None:
         scenario = scenario.replace(repulsion=repulsion)
+    if engine not in ENGINES:
+        raise ScenarioError(f"engine={engine!r} is not an engine; choose one of {list(ENGINES)}")
     robot = build_robot(scenario) if robot is None else robot
-    engine = choose_engine(engine, robot, scenario)
     controller = build_controller(robot, scenario, law, repulsion)
     check_start(robot, scenario, controller)
     names = [o.name for o in scenario.obstacles]
+    packed = None if engine == "pinocchio" else _pack_compiled(controller, scenario.dt, required=engine == "compiled")
+    engine = "pinocchio" if packed is None else "compiled"
     try:
-        if engine == "compiled":
-            from . import loop
+        if packed is not None:
+            from .engine import (
+                loop,  # numba: an optional dependency, loaded only for the compiled engine
+            )
 
-            why = loop.unsupported(controller)
-            if why is not None:
-                raise ScenarioError(f"engine 'compiled': {why}; use engine 'pinocchio' (any robot, any law)")
-            loop.warm_up(controller, scenario.dt)  # compile (or load numba's cache) before the run's clock starts
+            loop.warm_up(packed, robot, scenario.dt)  # compile (or load numba's cache) before the run's clock starts
             result = loop.simulate_compiled(
                 controller, scenario.q_start, duration=scenario.duration, dt=scenario.dt, stop=stop, obstacle_names=names,
-                progress=progress, q_goal=scenario.q_goal,
+                progress=progress, q_goal=scenario.q_goal, packed=packed,
             )  # fmt: skip
         else:
             result = simulate(

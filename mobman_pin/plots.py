@@ -12,8 +12,8 @@ from typing import Any
 import numpy as np
 
 from .exceptions import DependencyError
-from .planning.obstacles import Box, Cylinder, Obstacle, ScannedObstacle, Sphere
-from .simulation import SimulationResult
+from .geometry.obstacles import Box, Cylinder, Obstacle, ScannedObstacle, Sphere
+from .sim.result import SimulationResult
 
 
 def pyplot():

@@ -23,12 +23,15 @@ import numpy as np
 
 from . import plots
 from .console import one_line_warnings
+from .control.controller import LAWS, REPULSIONS
+from .control.escape import ESCAPES
+from .control.potentials import Attractive
+from .dynamics.robots import ROBOTS
+from .engine import capability
 from .exceptions import MobmanError, ScenarioError
-from .pipeline import ENGINES, Run, run_scenario
-from .planning.control import LAWS, REPULSIONS
-from .planning.escape import ESCAPES
-from .planning.potentials import Attractive
+from .pipeline import ENGINES, Run, choose_engine, run_scenario
 from .scenario import (
+    build_robot,
     paper_scenario,
     read_scenario_file,
     scenario_from_dict,
@@ -74,12 +77,6 @@ def _writable_dir(path: Path, option: str) -> None:
             pass
     except OSError as exc:
         raise ScenarioError(f"{option} {path}: cannot write there ({exc.strerror or exc})") from None
-
-
-def _compiled_is_cached() -> bool:
-    """Whether numba has the compiled engine on disk already (the first run after an install compiles it)."""
-    cache = Path(__file__).resolve().parent / "__pycache__"
-    return any(cache.glob("loop.run_chunk-*.nbi"))
 
 
 def parser() -> argparse.ArgumentParser:
@@ -185,7 +182,6 @@ def _scenario(ns: argparse.Namespace):
     """The scenario the options ask for (see the module doc)."""
     robot_table: dict | None = None
     if ns.robot is not None:
-        from .robots import ROBOTS
 
         if not ns.robot.lower().endswith(".urdf") and ns.robot not in ROBOTS:
             raise ScenarioError(f"--robot {ns.robot}: neither a named robot {list(ROBOTS)} nor a .urdf file")
@@ -242,12 +238,10 @@ def _main(ns: argparse.Namespace) -> int:
             from . import viewer  # fails early, with the install hint, if meshcat is missing
 
             viewer.require_meshcat()
-        from .pipeline import choose_engine
-        from .scenario import build_robot
 
         robot = build_robot(scenario)
         engine = choose_engine(ns.engine, robot, scenario)
-        if engine == "compiled" and not _compiled_is_cached():
+        if engine == "compiled" and not capability.is_cached():
             print("compiling the engine (first run after an install only, about a minute) ...", file=sys.stderr, flush=True)
         bar = None
         if not ns.quiet:

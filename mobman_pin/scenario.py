@@ -18,16 +18,19 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .control.controller import REPULSIONS
+from .control.escape import ESCAPES
+from .control.potentials import DEFAULT_RHO0
+from .control.tasks import PAPER_TASKS, TASK_KINDS, Task
+from .dynamics import robots
+from .dynamics.model import MobileManipulator
+from .dynamics.params import PaperParams
+from .dynamics.robots import home
 from .exceptions import MobmanError, ScenarioError
-from .params import PaperParams
-from .planning.control import REPULSIONS
-from .planning.escape import ESCAPES
-from .planning.obstacles import Box, Cylinder, Obstacle, ScannedObstacle, Sphere
-from .planning.potentials import DEFAULT_RHO0
-from .planning.tasks import PAPER_TASKS, TASK_KINDS, Task
+from .geometry.obstacles import Box, Cylinder, Obstacle, ScannedObstacle, Sphere
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .model import MobileManipulator
+    from .dynamics.model import MobileManipulator
 
 #: defaults of a scenario (the paper's section 5), defined once
 DEFAULTS: dict[str, float] = {"kp": 2.0, "k0": 1.0, "rho0": DEFAULT_RHO0, "duration": 20.0, "dt": 1e-3}
@@ -152,8 +155,6 @@ def build_robot(scenario: Scenario) -> MobileManipulator:
 
 
 def _build_robot(name: str, options: Mapping[str, Any], params: PaperParams) -> MobileManipulator:
-    from . import robots
-    from .model import MobileManipulator
 
     if name == "paper":
         return robots.load("paper", params=params, **dict(options))
@@ -282,8 +283,6 @@ class _Reader:
         x, y, phi_deg and the joints: ``joints`` (SI: rad or m) and/or ``joints_deg`` by name, or
         the paper's ``theta_deg``; joints not given take the robot's home posture.
         """
-        from .robots import home
-
         if value is None:
             self.fail(name, "missing; expected a table with x, y, phi_deg and the joints", value)
         self.mapping(name, value)
@@ -313,8 +312,6 @@ class _Reader:
 
     def robot_table(self, value: Any) -> tuple[str, dict[str, Any]]:
         """The ``robot`` table: ``name`` (a named robot) or ``urdf`` (a file) with its options."""
-        from . import robots
-
         self.mapping("robot", value)
         self.only("robot", value, ROBOT_FIELDS)
         if ("name" in value) == ("urdf" in value):

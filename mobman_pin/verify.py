@@ -14,8 +14,8 @@ from typing import Any
 import numpy as np
 
 from .closed_form import ClosedFormModel
-from .model import MobileManipulator
-from .params import PaperParams
+from .dynamics.model import MobileManipulator
+from .dynamics.params import PaperParams
 
 #: term name -> the arguments it takes, built from (q, v, tau, qdot)
 TERMS: dict[str, Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray], tuple]] = {

@@ -27,7 +27,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .exceptions import DependencyError
-from .planning.obstacles import Box, Cylinder, Obstacle, ScannedObstacle, Sphere
+from .geometry.obstacles import Box, Cylinder, Obstacle, ScannedObstacle, Sphere
 
 if TYPE_CHECKING:  # pragma: no cover
     from .pipeline import Run

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from mobman_pin import ScenarioError
-from mobman_pin.planning.control import DampedInverse, PotentialFieldController
-from mobman_pin.planning.obstacles import Box, Cylinder
-from mobman_pin.planning.potentials import Attractive, Firas
+from mobman_pin.control.controller import DampedInverse, PotentialFieldController
+from mobman_pin.control.potentials import Attractive, Firas
+from mobman_pin.geometry.obstacles import Box, Cylinder
 from mobman_pin.scenario import paper_configuration
 from mobman_pin.verify import random_state
 

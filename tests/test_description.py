@@ -11,7 +11,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from mobman_pin import DescriptionError, PaperParams, description
+from mobman_pin import DescriptionError, PaperParams
+from mobman_pin.dynamics import description
 
 REPO = Path(__file__).resolve().parent.parent
 
@@ -79,7 +80,7 @@ def test_wheels_say_their_mass_to_every_tool(tmp_path):
 def test_mujoco_loads_the_urdf():
     """Another engine loads the URDF (through the one adapter the benchmarks use) with the paper's masses."""
     pytest.importorskip("mujoco")
-    from mobman_pin._mujoco import mujoco_model
+    from mobman_pin.dynamics.mujoco import mujoco_model
 
     model = mujoco_model(description.default_urdf_path())
     p = PaperParams()
@@ -129,7 +130,7 @@ def test_wheel_ships_the_urdf_directory(tmp_path):
 
 def test_rendered_urdfs_do_not_shadow_the_package(tmp_path):
     """The cache folder under the temp directory is not an importable name: Python started there still finds the package."""
-    from mobman_pin.params import PaperParams
+    from mobman_pin.dynamics.params import PaperParams
 
     path = description.rendered_urdf(PaperParams(l2=0.61))
     assert path.parent.name == description.CACHE_FOLDER and not path.parent.name.isidentifier()

@@ -42,7 +42,7 @@ def test_every_example_loads(index):
 
 @pytest.mark.parametrize("name", ["tiago", "stretch", "albert"])
 def test_shipped_files_load(name):
-    from mobman_pin import robots
+    from mobman_pin.dynamics import robots
 
     if not robots.available()[name]:
         pytest.skip(f"robot {name!r} is not installed")

@@ -173,8 +173,8 @@ def test_E14_printed_X_unreachable():
 # ---------------------------------------------------------------- section 4
 def test_E11_eq10_sign_of_the_repulsion():
     """Eq. 10's F_oi = +grad phi_oi points into the obstacle; eq. 14 (= -grad phi_oi) points out."""
-    from mobman_pin.planning.obstacles import Sphere
-    from mobman_pin.planning.potentials import Firas
+    from mobman_pin.control.potentials import Firas
+    from mobman_pin.geometry.obstacles import Sphere
 
     obs, firas, h = Sphere(center=np.zeros(3), radius=0.5), Firas(k0=1.0, rho0=1.0), 1e-6
     x = np.array([0.8, 0.1, 0.0])
@@ -191,7 +191,7 @@ def test_E11_eq10_sign_of_the_repulsion():
 
 def test_E12_eq12_damping_is_not_a_gradient(rng):
     """-d phi_d / dX of eq. 11 is -kp (X - X_d) alone; eq. 12's -kp Xdot is a separate damping term."""
-    from mobman_pin.planning.potentials import Attractive
+    from mobman_pin.control.potentials import Attractive
 
     att, h = Attractive(np.zeros(5), kp=2.0, kv=2.0), 1e-6
     X, Xdot = rng.normal(size=5), rng.normal(size=5)

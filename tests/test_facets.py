@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from mobman_pin.planning import facets, gjk
+from mobman_pin.geometry import facets, gjk
 
 
 def _rotation(rng):

@@ -7,13 +7,15 @@ import pytest
 
 pytest.importorskip("numba", reason="numba is not installed (pip install 'mobman-pin[fast]')")
 
-from mobman_pin import fast  # noqa: E402
+import compiled_paper as paper  # noqa: E402  (benchmarks/, on the path by conftest.py)
+
+from mobman_pin.engine import closed_forms as fast  # noqa: E402
 from mobman_pin.pipeline import build_controller, run_scenario  # noqa: E402
 
 #: the paper's unlimited law with the plain field: what the compiled engine runs
 PAPER_LAW = {"limits": False, "escape": "none"}
 from mobman_pin.scenario import paper_scenario  # noqa: E402
-from mobman_pin.simulation import rk4_step  # noqa: E402
+from mobman_pin.sim.reference import rk4_step  # noqa: E402
 from mobman_pin.verify import random_state  # noqa: E402
 
 
@@ -49,7 +51,7 @@ def test_compiled_law_matches_the_controller(robot, rng):
     for _ in range(100):
         q, v, _ = random_state(rng)
         out = ref(q, v)
-        tau, X, Xdot, smin, lam = fast.torque_law(q, v, zero, zero, att.X_d, att.kp, att.kv, inv.epsilon, inv.lambda_max, robot.look_ahead, robot.params.as_tuple(), True, np.eye(5))
+        tau, X, Xdot, smin, lam = paper.torque_law(q, v, zero, zero, att.X_d, att.kp, att.kv, inv.epsilon, inv.lambda_max, robot.look_ahead, robot.params.as_tuple(), True, np.eye(5))
         np.testing.assert_allclose(tau, out.tau, rtol=1e-9, atol=1e-9 * max(1.0, np.max(np.abs(out.tau))))
         assert smin == pytest.approx(out.sigma_min, rel=1e-9) and lam == pytest.approx(out.damping, abs=1e-12)
 
@@ -74,7 +76,7 @@ def test_compiled_controller_per_query_with_obstacles(robot):
     sc = paper_scenario().replace(**PAPER_LAW)
     a = run_scenario(sc, robot=robot, engine="pinocchio").result
     ref = build_controller(robot, sc)
-    comp = build_controller(robot, sc, compiled=True)
+    comp = paper.compiled_controller(robot, sc)
     rows = np.linspace(0, len(a.t) - 1, 200).astype(int)
     pushed = 0
     for k in rows:
@@ -101,13 +103,13 @@ def test_compiled_run_with_obstacles_same_outcome(robot):
 
 def test_compiled_rollout_is_the_stepwise_run(robot):
     """The whole obstacle-free loop in numba equals the compiled engine driven from Python (step by step)."""
-    from mobman_pin.simulation import simulate
+    from mobman_pin.sim.reference import simulate
 
     sc = paper_scenario().replace(**PAPER_LAW).replace(obstacles=(), duration=2.0)
-    controller = build_controller(robot, sc, compiled=True)
-    ref = simulate(robot, controller, sc.q_start, None, sc.duration, sc.dt, X_d=controller.attractive.X_d, engine=fast.CompiledEngine(robot))
+    controller = paper.compiled_controller(robot, sc)
+    ref = simulate(robot, controller, sc.q_start, None, sc.duration, sc.dt, X_d=controller.attractive.X_d, engine=paper.CompiledEngine(robot))
     att = build_controller(robot, sc).attractive
-    q, v, tau, X, Xdot, smin, energy = fast.rollout(
+    q, v, tau, X, Xdot, smin, energy = paper.rollout(
         sc.q_start, np.zeros(5), len(ref.t) - 1, sc.dt, att.X_d, att.kp, att.kv, 0.03, 0.03, robot.look_ahead,
         robot.params.as_tuple(), True,
     )  # fmt: skip
@@ -117,11 +119,12 @@ def test_compiled_rollout_is_the_stepwise_run(robot):
 
 
 def test_compiled_engine_needs_the_paper_robot():
-    from mobman_pin import InputError, MobileManipulator, description
+    from mobman_pin import InputError, MobileManipulator
+    from mobman_pin.dynamics import description
 
     other = MobileManipulator.from_urdf(description.default_urdf_path())
     with pytest.raises(InputError, match="the compiled engine holds the paper robot's closed forms only"):
-        fast.CompiledEngine(other)
+        paper.CompiledEngine(other)
 
 
 def test_compiled_task_space_and_batch(robot, rng):
@@ -149,8 +152,8 @@ def test_batch_rollouts_equal_single_rollouts(robot):
     X_d = np.array([robot.output(sc.q_goal)] * 3)
     kp = np.array([1.0, 2.0, 3.0])
     Q0, V0 = np.array([sc.q_start] * 3), np.zeros((3, 5))
-    q_end, v_end = fast.rollout_batch(Q0, V0, 300, 1e-3, X_d, kp, kp, 0.03, 0.03, robot.look_ahead, p, True)
+    q_end, v_end = paper.rollout_batch(Q0, V0, 300, 1e-3, X_d, kp, kp, 0.03, 0.03, robot.look_ahead, p, True)
     for i in range(3):
-        q, v, *_ = fast.rollout(Q0[i], V0[i], 300, 1e-3, X_d[i], kp[i], kp[i], 0.03, 0.03, robot.look_ahead, p, True)
+        q, v, *_ = paper.rollout(Q0[i], V0[i], 300, 1e-3, X_d[i], kp[i], kp[i], 0.03, 0.03, robot.look_ahead, p, True)
         np.testing.assert_array_equal(q_end[i], q[-1])
         np.testing.assert_array_equal(v_end[i], v[-1])

@@ -11,10 +11,11 @@ import math
 import coal
 import numpy as np
 import pytest
+from gjk_pairs import compiled_pairs  # tests/: the plain compiled pair search
 
-from mobman_pin.planning import gjk
-from mobman_pin.planning.gjk import BOX, CYLINDER, SPHERE, TRIANGLE
-from mobman_pin.planning.obstacles import DISTANCE_REQUEST
+from mobman_pin.geometry import gjk
+from mobman_pin.geometry.gjk import BOX, CYLINDER, SPHERE, TRIANGLE
+from mobman_pin.geometry.obstacles import DISTANCE_REQUEST
 
 I3, Z3 = np.eye(3), np.zeros(3)
 
@@ -157,20 +158,19 @@ def test_compiled_equals_python():
 
 
 def test_compiled_proximity_finds_coal_s_pairs_in_the_paper_scenario():
-    from mobman_pin import robots
-    from mobman_pin.planning.proximity import RobotProximity
+    from mobman_pin.dynamics import robots
+    from mobman_pin.geometry.proximity import RobotProximity
     from mobman_pin.scenario import paper_scenario
 
     if not gjk.COMPILED:
         pytest.skip("numba is not installed")
     robot, sc = robots.load("paper"), paper_scenario()
-    ref = RobotProximity(robot, sc.obstacles, backend="coal")
-    fast = RobotProximity(robot, sc.obstacles, backend="compiled")
+    ref = RobotProximity(robot, sc.obstacles)
     rng = np.random.default_rng(0)
     compared = 0
     for _ in range(300):
         q = np.array([rng.uniform(0, 5), rng.uniform(0, 4), rng.uniform(-3, 3), *rng.uniform(-2, 2, 3)])
-        a, b = ref.pairs(q, cutoff=1.0), fast.pairs(q, cutoff=1.0)
+        a, b = ref.pairs(q, cutoff=1.0), compiled_pairs(ref, q, cutoff=1.0)
         assert [(p.obstacle, p.link) for p in a] == [(p.obstacle, p.link) for p in b]
         for x, y in zip(a, b, strict=True):
             if x.distance > 0.0:
@@ -182,11 +182,14 @@ def test_compiled_proximity_finds_coal_s_pairs_in_the_paper_scenario():
     assert compared >= 1500
 
 
-def test_compiled_proximity_names_what_it_lacks():
-    from mobman_pin import InputError, robots
-    from mobman_pin.planning.proximity import RobotProximity
+def test_compiled_shapes_name_what_they_lack():
+    from mobman_pin import InputError
+    from mobman_pin.dynamics import robots
+    from mobman_pin.geometry.proximity import RobotProximity
 
-    if not gjk.COMPILED:
-        pytest.skip("numba is not installed")
-    with pytest.raises(InputError, match=r"^proximity backend='bvh': expected one of \['coal', 'compiled'\]$"):
-        RobotProximity(robots.load("paper"), [], backend="bvh")
+    if not gjk.COMPILED or not robots.available()["tiago"]:
+        pytest.skip("numba or TIAGo's URDF package is not installed")
+    prox = RobotProximity(robots.load("tiago"), [])
+    name = next(g.name for g in prox.geom_model.geometryObjects if "mesh" in type(g.geometry).__name__.lower() or "BVH" in type(g.geometry).__name__)
+    with pytest.raises(InputError, match=rf"^the compiled proximity cannot run here: link geometry '{name}' is not a sphere, box or cylinder$"):
+        prox.shape_arrays()

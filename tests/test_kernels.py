@@ -7,7 +7,7 @@ import warnings
 import numpy as np
 import pytest
 
-from mobman_pin import kernels, robots
+from mobman_pin.dynamics import kernels, robots
 
 
 def _robots():

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from mobman_pin import ScenarioError
-from mobman_pin.planning.limits import Limits, box_qp, limit_torque
+from mobman_pin.control.limits import Limits, box_qp, limit_torque
 
 
 def _random_qp(rng, n):

@@ -16,9 +16,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from mobman_pin import CollisionError, InputError, loop
+from mobman_pin import CollisionError, InputError
+from mobman_pin.engine import loop
+from mobman_pin.geometry.obstacles import Cylinder
 from mobman_pin.pipeline import build_controller, run_scenario
-from mobman_pin.planning.obstacles import Cylinder
 from mobman_pin.scenario import build_robot, paper_scenario
 
 

@@ -9,7 +9,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from mobman_pin import DescriptionError, InputError, MobileManipulator, ParameterError, description
+from mobman_pin import DescriptionError, InputError, MobileManipulator, ParameterError
+from mobman_pin.dynamics import description
 from mobman_pin.verify import compare, random_state
 
 REL_TOL = 1e-10
@@ -99,7 +100,7 @@ def test_reduced_dynamics_against_full_dynamics(robot, rng):
 @pytest.mark.parametrize("name", ["paper", "tiago", "stretch", "albert"])
 def test_reduced_dynamics_kernel_is_the_products_with_E(name, rng):
     """The public reduced terms (compiled projections, no E formed) against E^T M E, E^T (C E v + M Edot v), E^T G."""
-    from mobman_pin import robots
+    from mobman_pin.dynamics import robots
 
     r = robots.load(name)
     for _ in range(20):
@@ -273,7 +274,7 @@ def test_from_urdf_asymmetric_wheels_put_P_at_their_midpoint(tmp_path, robot):
 def test_mujoco_agrees_on_the_same_urdf(robot, rng):
     """A second engine: MuJoCo's M and bias forces on the URDF with the planar root (1e-12 relative)."""
     mujoco = pytest.importorskip("mujoco")
-    from mobman_pin._mujoco import mujoco_model
+    from mobman_pin.dynamics.mujoco import mujoco_model
 
     model = mujoco_model(description.default_urdf_path())
     data = mujoco.MjData(model)

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from mobman_pin import DifferentialDrive, InputError
-from mobman_pin.nonholonomic import project, task_space
+from mobman_pin.dynamics.nonholonomic import project, task_space
 from mobman_pin.verify import random_state
 
 

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from mobman_pin import InputError, ScenarioError
-from mobman_pin.planning.obstacles import Box, Cylinder, ScannedObstacle, Sphere
+from mobman_pin.geometry.obstacles import Box, Cylinder, ScannedObstacle, Sphere
 
 
 def test_sphere_distance_analytic(rng):

@@ -13,9 +13,10 @@ import numpy as np
 import pytest
 
 from mobman_pin import MobileManipulator
-from mobman_pin.planning import gjk, pairs, tree
-from mobman_pin.planning.obstacles import Box, Cylinder, ScannedObstacle, Sphere
-from mobman_pin.planning.proximity import RobotProximity
+from mobman_pin.engine import tree
+from mobman_pin.geometry import gjk, pairs
+from mobman_pin.geometry.obstacles import Box, Cylinder, ScannedObstacle, Sphere
+from mobman_pin.geometry.proximity import RobotProximity
 
 
 def _walk(robot, rng, centre, n):
@@ -42,7 +43,7 @@ def _coherent_clearances(robot, prox, qs, cutoff):
     moved, prev_R, prev_t = np.zeros(nl), None, None
     out = []
     for q in qs:
-        tree.placements(q, T.parent, T.kind, T.R, T.t, T.axis, T.q_index, T.geom_joint, T.geom_R, T.geom_t, oR, ot, gR, gt)
+        tree.placements(q, T, oR, ot, gR, gt)
         if prev_R is not None:
             moved += [pairs.link_motion(prev_R[i], prev_t[i], gR[i], gt[i], reach[i]) for i in range(nl)]
         prev_R, prev_t = gR.copy(), gt.copy()

@@ -19,7 +19,7 @@ def test_defaults_valid_and_si():
 def test_parameter_tuple_order_is_the_generated_code_order():
     """p's order is defined once (PARAM_ORDER); the generated closed forms unpack the same order."""
     from mobman_pin.closed_form import _generated
-    from mobman_pin.params import PARAM_ORDER
+    from mobman_pin.dynamics.params import PARAM_ORDER
 
     assert _generated.PARAMS == PARAM_ORDER
     p = PaperParams(R=0.11, m_w=1.5)

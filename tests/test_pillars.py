@@ -13,7 +13,7 @@ from __future__ import annotations
 import coal
 import numpy as np
 
-from mobman_pin.planning import gjk, pillars
+from mobman_pin.geometry import gjk, pillars
 
 PILLAR = (gjk.CYLINDER, np.array([0.3, 0.5, 0.0]), np.eye(3), np.array([1.0, 0.5, 0.5]))
 

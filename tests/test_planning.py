@@ -14,10 +14,11 @@ from concurrent.futures import ProcessPoolExecutor
 import numpy as np
 import pytest
 
-from mobman_pin import ScenarioError, robots
+from mobman_pin import ScenarioError
+from mobman_pin.control.potentials import Attractive
+from mobman_pin.dynamics import robots
+from mobman_pin.geometry.obstacles import Sphere
 from mobman_pin.pipeline import choose_engine, run_scenario
-from mobman_pin.planning.obstacles import Sphere
-from mobman_pin.planning.potentials import Attractive
 from mobman_pin.scenario import build_robot, load_scenario, paper_scenario, shipped_scenario
 
 ROBOT_RUNS = [name for name, ok in robots.available().items() if ok and name != "paper"]

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from mobman_pin import ScenarioError
-from mobman_pin.planning.obstacles import Sphere
-from mobman_pin.planning.potentials import Attractive, Firas
+from mobman_pin.control.potentials import Attractive, Firas
+from mobman_pin.geometry.obstacles import Sphere
 
 
 def test_attractive_force_is_minus_gradient_plus_damping(rng):

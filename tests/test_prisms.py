@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from mobman_pin.planning import gjk, prisms
+from mobman_pin.geometry import gjk, prisms
 
 
 def _yaw(a):

@@ -7,12 +7,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from mobman_pin import robots
-from mobman_pin.planning.control import Posture, PotentialFieldController
-from mobman_pin.planning.escape import Circulation, Detour
-from mobman_pin.planning.limits import Limits
-from mobman_pin.planning.potentials import Attractive, Firas
-from mobman_pin.planning.tasks import PAPER_TASKS, ResolvedTasks
+from mobman_pin.control.controller import Posture, PotentialFieldController
+from mobman_pin.control.escape import Circulation, Detour
+from mobman_pin.control.limits import Limits
+from mobman_pin.control.potentials import Attractive, Firas
+from mobman_pin.control.tasks import PAPER_TASKS, ResolvedTasks
+from mobman_pin.dynamics import robots
 
 
 @pytest.fixture(scope="module")

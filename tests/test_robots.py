@@ -13,7 +13,8 @@ import numpy as np
 import pytest
 from kkt_reference import KKTReference
 
-from mobman_pin import PaperParams, robots
+from mobman_pin import PaperParams
+from mobman_pin.dynamics import robots
 from mobman_pin.exceptions import InertiaWarning
 
 NAMES = ("paper", "tiago", "stretch", "albert")
@@ -134,7 +135,7 @@ def test_mujoco_agrees_with_spinning_wheels(rng):
     mujoco = pytest.importorskip("mujoco")
     import pinocchio as pin
 
-    from mobman_pin._mujoco import mujoco_model
+    from mobman_pin.dynamics.mujoco import mujoco_model
 
     robot = _load("paper_mw")
     model = mujoco_model(robot.urdf_path, wheels="joints")

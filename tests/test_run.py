@@ -156,7 +156,7 @@ def test_robot_and_engine_errors(args, message, tmp_path, capsys):
 
 def test_any_urdf_with_its_wheels_and_end_effector(tmp_path):
     """--robot FILE.urdf: the packaged paper URDF, named by hand, drives 2 m ahead."""
-    from mobman_pin.description import default_urdf_path
+    from mobman_pin.dynamics.description import default_urdf_path
 
     code = cli.main(["--robot", str(default_urdf_path()), "--wheel-joints", "right_wheel_joint", "left_wheel_joint",
                      "--ee-frame", "A", "--out", str(tmp_path), "--quiet", "--duration", "0.2"])  # fmt: skip

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from mobman_pin import CollisionError, ScenarioError
+from mobman_pin.geometry.obstacles import Cylinder, ScannedObstacle
 from mobman_pin.pipeline import run_scenario
-from mobman_pin.planning.obstacles import Cylinder, ScannedObstacle
 from mobman_pin.scenario import load_scenario, paper_scenario, scenario_from_dict
 
 

@@ -7,11 +7,12 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from mobman_pin import CollisionError, DivergenceError, LocalMinimumError, SimulationError
+from mobman_pin.control.controller import ControlOutput
+from mobman_pin.geometry.obstacles import Box
 from mobman_pin.pipeline import run_scenario
-from mobman_pin.planning.control import ControlOutput
-from mobman_pin.planning.obstacles import Box
 from mobman_pin.scenario import paper_configuration, paper_scenario
-from mobman_pin.simulation import PinocchioEngine, StopCriteria, simulate
+from mobman_pin.sim.reference import PinocchioEngine, simulate
+from mobman_pin.sim.stop import StopCriteria
 
 Q0 = paper_configuration(0, 0, 0, (0, 60, 120))
 

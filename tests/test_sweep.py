@@ -18,8 +18,8 @@ import numpy as np
 import pytest
 
 from mobman_pin import ScenarioError, SweepError
-from mobman_pin.planning.obstacles import ScannedObstacle
-from mobman_pin.planning.proximity import RobotProximity
+from mobman_pin.geometry.obstacles import ScannedObstacle
+from mobman_pin.geometry.proximity import RobotProximity
 from mobman_pin.scenario import build_robot
 from mobman_pin.sweep import (
     SceneSpec,

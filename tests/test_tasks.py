@@ -6,14 +6,15 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from mobman_pin import ScenarioError, robots
-from mobman_pin.planning.tasks import (
+from mobman_pin import ScenarioError
+from mobman_pin.control.tasks import (
     PAPER_TASKS,
     BasePoint,
     FrameOrientation,
     FramePosition,
     ResolvedTasks,
 )
+from mobman_pin.dynamics import robots
 
 H = 1e-6  # central differences: truncation ~ h^2 |X'''| ~ 1e-12, rounding ~ 1e-16 / h = 1e-10
 

@@ -6,7 +6,7 @@ import numpy as np
 import pinocchio as pin
 
 from mobman_pin import MobileManipulator
-from mobman_pin.planning import tree
+from mobman_pin.engine import tree
 
 
 def _random_q(robot, rng):
@@ -20,7 +20,7 @@ def _random_q(robot, rng):
 def _tree_placements(robot, T, q):
     nj, ng = len(T.parent), len(T.geom_joint)
     oR, ot, gR, gt = np.zeros((nj, 3, 3)), np.zeros((nj, 3)), np.zeros((ng, 3, 3)), np.zeros((ng, 3))
-    tree.placements(q, T.parent, T.kind, T.R, T.t, T.axis, T.q_index, T.geom_joint, T.geom_R, T.geom_t, oR, ot, gR, gt)
+    tree.placements(q, T, oR, ot, gR, gt)
     return oR, ot, gR, gt
 
 
@@ -54,7 +54,7 @@ def test_point_force_is_the_jacobian_transpose(rng):
             Jp = Jw[:3] - pin.skew(p) @ Jw[3:]
             ref = E.T @ (Jp.T @ f)
             gamma = np.zeros(robot.nv)
-            tree.add_point_force(gamma, joint, *p, *f, q[2], T.parent, T.kind, T.axis, T.v_index, oR, ot, T.drive)
+            tree.add_point_force(gamma, joint, tuple(p), tuple(f), q[2], T, oR, ot)
             assert np.abs(gamma - ref).max() <= 1e-12 * max(1.0, np.abs(ref).max()), joint
             checked += 1
     assert checked == 30 * (robot.model.njoints - 1)

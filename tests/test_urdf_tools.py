@@ -8,7 +8,8 @@ import warnings
 import numpy as np
 import pytest
 
-from mobman_pin import DependencyError, DescriptionError, MobileManipulator, description, robots
+from mobman_pin import DependencyError, DescriptionError, MobileManipulator
+from mobman_pin.dynamics import description, robots
 from mobman_pin.exceptions import InertiaWarning
 
 

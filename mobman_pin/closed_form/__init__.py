@@ -19,15 +19,15 @@ from __future__ import annotations
 import numpy as np
 
 from .._validation import as_vector
-from ..exceptions import InputError, ParameterError
-from ..nonholonomic import (
+from ..dynamics.nonholonomic import (
     DifferentialDrive,
     ReducedDynamics,
     TaskSpaceDynamics,
     project,
     task_space,
 )
-from ..params import PaperParams
+from ..dynamics.params import PaperParams
+from ..exceptions import InputError, ParameterError
 from . import _generated as gen
 
 FORMS = ("corrected", "printed", "eq19")

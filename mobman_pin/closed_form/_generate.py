@@ -27,7 +27,7 @@ from pathlib import Path
 import sympy as sp
 from sympy.printing.pycode import PythonCodePrinter
 
-from mobman_pin.params import PARAM_ORDER, WHEEL_WIDTH_RATIO
+from ..dynamics.params import PARAM_ORDER, WHEEL_WIDTH_RATIO
 
 PARAMS = PARAM_ORDER  # the order of p, defined once in params.py
 TARGET = Path(__file__).with_name("_generated.py")

@@ -16,6 +16,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any, NamedTuple
 
+from ..dynamics.robots import load
 from ..exceptions import ScenarioError, SweepError
 from .backends import BACKENDS, run_dask, run_pool
 from .runner import ROW_COLUMNS, Task, error_row
@@ -93,8 +94,6 @@ def check_robot(name: str) -> None:
     Raises:
         DependencyError: the robot's package is not installed.
     """
-    from ..robots import load
-
     load(name)
 
 

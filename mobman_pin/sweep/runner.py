@@ -18,7 +18,9 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from ..exceptions import MobmanError
-from .scenes import SceneSpec, random_scene
+from ..pipeline import run_scenario
+from ..scenario import build_robot
+from .scenes import SceneSpec, random_scene, template
 from .variants import Variant
 
 #: the columns of a row, in order, with their meaning and units
@@ -78,8 +80,6 @@ _ROBOTS: dict[str, Any] = {}  # per process: building a robot costs 0.1-2 s
 
 def _robot(name: str):
     if name not in _ROBOTS:
-        from ..scenario import build_robot
-        from .scenes import template
 
         _ROBOTS[name] = build_robot(template(name))
     return _ROBOTS[name]
@@ -103,8 +103,6 @@ def error_row(task: Task, why: str) -> dict[str, Any]:
 
 def run_task(task: Task) -> dict[str, Any]:
     """Draw the task's scene, simulate it under its variant, and return the row (never raises)."""
-    from ..pipeline import run_scenario
-
     start = time.perf_counter()
     variant = Variant(**task.variant)
     try:

@@ -29,9 +29,11 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ..dynamics.robots import ROBOTS
 from ..exceptions import ScenarioError
-from ..planning.obstacles import Box, Cylinder, Obstacle, ScannedObstacle, Sphere
-from ..scenario import Scenario
+from ..geometry.obstacles import Box, Cylinder, Obstacle, ScannedObstacle, Sphere
+from ..geometry.proximity import RobotProximity
+from ..scenario import Scenario, build_robot, load_scenario, paper_scenario, shipped_scenario
 
 #: obstacle kinds a scene may hold
 SCENE_KINDS = ("pillar", "box", "ball")
@@ -68,7 +70,6 @@ class SceneSpec:
     dt: float = 2e-3
 
     def __post_init__(self) -> None:
-        from ..robots import ROBOTS
 
         if self.robot not in ROBOTS:
             raise ScenarioError(f"scene robot={self.robot!r}: expected a named robot, one of {sorted(ROBOTS)}")
@@ -103,8 +104,6 @@ class Scene(NamedTuple):
 
 def template(robot: str) -> Scenario:
     """The scenario whose robot, posture, tasks and gains a random scene starts from."""
-    from ..scenario import load_scenario, paper_scenario, shipped_scenario
-
     if robot == "paper":
         return paper_scenario()
     return load_scenario(shipped_scenario(robot))
@@ -135,9 +134,6 @@ def random_scene(seed: int, spec: SceneSpec = SceneSpec(), robot=None) -> Scene:
     Raises:
         ScenarioError: a negative or non-integer seed.
     """
-    from ..planning.proximity import RobotProximity
-    from ..scenario import build_robot
-
     if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
         raise ScenarioError(f"seed={seed!r}: expected an integer >= 0")
     base = template(spec.robot)

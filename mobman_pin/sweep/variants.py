@@ -15,10 +15,10 @@ from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
+from ..control.controller import REPULSIONS
+from ..control.escape import ESCAPES
+from ..control.potentials import Attractive
 from ..exceptions import ScenarioError
-from ..planning.control import REPULSIONS
-from ..planning.escape import ESCAPES
-from ..planning.potentials import Attractive
 from ..scenario import Scenario
 
 LAWS = ("corrected", "printed")

@@ -1,0 +1,102 @@
+"""Artificial potentials on the output X (eq. 9-14).
+
+* :class:`Attractive`: phi_d = kp/2 |X - X_d|^2 (eq. 11); its force is
+  -grad phi_d = -kp (X - X_d), to which the controller adds the damping
+  -kv Xdot (eq. 12 prints both as "the gradient", with kv = kp; errata E12).
+* :class:`Firas`: Khatib's FIRAS barrier phi_o = k0/2 (1/rho - 1/rho0)^2 for
+  rho <= rho0, zero beyond (eq. 13); its force -grad phi_o = k0 (1/rho -
+  1/rho0) / rho^2 grad rho (eq. 14) pushes away from the obstacle. (Eq. 10
+  prints F_oi = +grad phi_oi, which would pull the robot in; errata E11.)
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..exceptions import ScenarioError
+from ..jit import jit
+
+
+def _firas_magnitude(rho: float, k0: float, rho0: float) -> float:
+    """|F_o| = k0 (1/rho - 1/rho0) / rho^2 for 0 < rho <= rho0, 0 beyond, inf at contact (eq. 14; the one definition)."""
+    if rho > rho0 or k0 == 0.0:
+        return 0.0
+    if rho <= 0.0:
+        return np.inf
+    return k0 * (1.0 / rho - 1.0 / rho0) / (rho * rho)
+
+
+firas_magnitude = jit(_firas_magnitude)
+
+
+def _check(name: str, value: float, allow_zero: bool = False) -> float:
+    value = float(value)
+    if not np.isfinite(value) or value < 0.0 or (value == 0.0 and not allow_zero):
+        bound = ">= 0" if allow_zero else "> 0"
+        raise ScenarioError(f"{name} must be a finite number {bound}, got {value!r}")
+    return value
+
+
+@dataclass(frozen=True)
+class Attractive:
+    """Attraction to X_d with stiffness ``kp`` [1/s^2] and damping ``kv`` [1/s] (eq. 11-12)."""
+
+    X_d: np.ndarray
+    kp: float = 2.0
+    kv: float = 2.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "kp", _check("kp", self.kp))
+        object.__setattr__(self, "kv", _check("kv", self.kv, allow_zero=True))
+        X_d = np.asarray(self.X_d, dtype=float)
+        if X_d.ndim != 1 or not np.all(np.isfinite(X_d)):
+            raise ScenarioError(f"X_d must be a finite vector, got {self.X_d!r}")
+        object.__setattr__(self, "X_d", X_d)
+
+    def potential(self, X: np.ndarray) -> float:
+        """phi_d = kp/2 |X - X_d|^2 (eq. 11)."""
+        e = X - self.X_d
+        return 0.5 * self.kp * float(e @ e)
+
+    def force(self, X: np.ndarray, Xdot: np.ndarray) -> np.ndarray:
+        """F_d = -kp (X - X_d) - kv Xdot (eq. 12, with the damping named as such)."""
+        return -self.kp * (X - self.X_d) - self.kv * Xdot
+
+    @staticmethod
+    def critical_damping(kp: float) -> float:
+        """kv = 2 sqrt(kp): a critically damped unit-mass response."""
+        return 2.0 * float(np.sqrt(kp))
+
+
+#: the influence distance of the paper scenario and of Firas() [m] (not printed in the paper; chosen here)
+DEFAULT_RHO0 = 1.0
+
+
+@dataclass(frozen=True)
+class Firas:
+    """Khatib's FIRAS repulsion with gain ``k0`` and influence distance ``rho0`` [m] (eq. 13-14)."""
+
+    k0: float = 1.0
+    rho0: float = DEFAULT_RHO0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "k0", _check("k0", self.k0, allow_zero=True))
+        object.__setattr__(self, "rho0", _check("rho0", self.rho0))
+
+    def potential(self, rho: float) -> float:
+        """phi_o(rho) (eq. 13); +inf for rho <= 0."""
+        if rho <= 0.0:
+            return np.inf
+        if rho > self.rho0:
+            return 0.0
+        return 0.5 * self.k0 * (1.0 / rho - 1.0 / self.rho0) ** 2
+
+    def magnitude(self, rho: float) -> float:
+        """|F_o| = k0 (1/rho - 1/rho0) / rho^2 for 0 < rho <= rho0, else 0 (eq. 14)."""
+        return _firas_magnitude(float(rho), self.k0, self.rho0)
+
+    def force(self, rho: float, grad_rho: np.ndarray) -> np.ndarray:
+        """F_o = k0 (1/rho - 1/rho0) / rho^2 grad rho (eq. 14): away from the obstacle."""
+        return self.magnitude(rho) * np.asarray(grad_rho, dtype=float)

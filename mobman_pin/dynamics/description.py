@@ -1,0 +1,143 @@
+"""The robot description: render the packaged xacro to URDF without ROS.
+
+The xacro file lives in the repository's top-level ``urdf/`` directory, which
+the wheel ships as ``mobman_pin/urdf``. Rendering uses xacrodoc (no ROS), and
+the result is validated with yourdfpy.
+
+Command line (re-render the committed ``urdf/mobman.urdf`` with the defaults)::
+
+    python -m mobman_pin.description render
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import os
+import sys
+import tempfile
+from pathlib import Path
+from xml.etree import ElementTree
+
+from ..exceptions import DescriptionError
+from .params import PaperParams
+
+XACRO_NAME = "mobman.urdf.xacro"
+URDF_NAME = "mobman.urdf"
+
+
+def urdf_dir() -> Path:
+    """The directory holding ``mobman.urdf.xacro`` and ``mobman.urdf``.
+
+    In an installed wheel this is ``mobman_pin/urdf`` (package data); in a
+    source checkout it is the repository's top-level ``urdf/``.
+    """
+    package = Path(__file__).resolve().parent.parent  # mobman_pin/
+    candidates = (package / "urdf", package.parent / "urdf")
+    for candidate in candidates:
+        if (candidate / XACRO_NAME).is_file():
+            return candidate
+    raise DescriptionError(f"cannot find {XACRO_NAME}: looked in {candidates[0]} and in {candidates[1]}")
+
+
+def xacro_path() -> Path:
+    """Path of the packaged ``mobman.urdf.xacro``."""
+    return urdf_dir() / XACRO_NAME
+
+
+def default_urdf_path() -> Path:
+    """Path of the packaged ``mobman.urdf``, rendered with :class:`PaperParams` defaults."""
+    return urdf_dir() / URDF_NAME
+
+
+def render_xacro(path: str | os.PathLike[str], args: dict[str, str] | None = None) -> str:
+    """Render a xacro file to a URDF string, with ``args`` for its ``<xacro:arg>``s.
+
+    Raises:
+        DescriptionError: if the file is missing or does not compile; names the file.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise DescriptionError(f"xacro file not found: {path}")
+    try:
+        from xacrodoc import XacroDoc
+
+        doc = XacroDoc.from_file(str(path), subargs=args or {}, walk_up=False)
+        return doc.to_urdf_string()
+    except Exception as exc:  # xacro raises a zoo of types; name the file
+        raise DescriptionError(f"cannot render xacro file {path}: {exc}") from exc
+
+
+def render(params: PaperParams | None = None) -> str:
+    """The URDF text of the paper robot with ``params`` (defaults if None)."""
+    params = PaperParams() if params is None else params
+    args = {k: repr(v) for k, v in params.as_dict().items() if k != "g"}
+    return render_xacro(xacro_path(), args)
+
+
+def validate_urdf(path: str | os.PathLike[str]):
+    """Load ``path`` with yourdfpy; return the ``yourdfpy.URDF``, or raise :class:`DescriptionError`."""
+    path = Path(path)
+    if not path.is_file():
+        raise DescriptionError(f"URDF file not found: {path}")
+    try:
+        root = ElementTree.parse(path).getroot()
+    except ElementTree.ParseError as exc:
+        raise DescriptionError(f"malformed URDF file {path}: {exc}") from exc
+    if root.tag != "robot":
+        raise DescriptionError(f"malformed URDF file {path}: the root element is <{root.tag}>, expected <robot>")
+    try:
+        import yourdfpy
+
+        robot = yourdfpy.URDF.load(str(path), load_meshes=False, build_scene_graph=True)
+    except Exception as exc:
+        raise DescriptionError(f"malformed URDF file {path}: {exc}") from exc
+    if not robot.validate():
+        raise DescriptionError(f"URDF file {path} fails yourdfpy validation")
+    return robot
+
+
+#: where rendered URDFs of non-default parameters are kept, under the temp directory
+CACHE_FOLDER = "mobman-pin-urdf"
+
+
+def rendered_urdf(params: PaperParams | None = None) -> Path:
+    """A URDF file of the paper robot with ``params``, which stays on disk.
+
+    The defaults give the packaged ``mobman.urdf``; other parameters are
+    rendered once into ``<tempdir>/mobman-pin-urdf/`` under a name that hashes the
+    text, so the same parameters reuse the same file. (The folder's name is not
+    an identifier: a ``mobman_pin`` folder in the temp directory would shadow
+    the package for anyone running Python there.)
+    """
+    text = render(params)
+    packaged = default_urdf_path()
+    if packaged.is_file() and packaged.read_text() == text:
+        return packaged
+    folder = Path(tempfile.gettempdir()) / CACHE_FOLDER
+    folder.mkdir(exist_ok=True)
+    path = folder / f"mobman_{hashlib.sha256(text.encode()).hexdigest()[:16]}.urdf"
+    if not path.is_file() or path.read_text() != text:
+        fd, name = tempfile.mkstemp(dir=folder, suffix=".tmp")
+        with os.fdopen(fd, "w") as f:
+            f.write(text)
+        os.replace(name, path)  # atomic: parallel workers never read half a file
+    return path
+
+
+def main(argv: list[str] | None = None) -> int:
+    """The ``python -m mobman_pin.description`` command; returns its exit code."""
+    parser = argparse.ArgumentParser(prog="python -m mobman_pin.description", description=__doc__.split("\n")[0])
+    sub = parser.add_subparsers(dest="cmd", required=True)
+    r = sub.add_parser("render", help="render the xacro with the default parameters")
+    r.add_argument("--out", type=Path, default=None, help="output file (default: the packaged urdf/mobman.urdf)")
+    ns = parser.parse_args(argv)
+    out = ns.out if ns.out is not None else default_urdf_path()
+    out.write_text(render())
+    validate_urdf(out)
+    print(f"wrote {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,311 @@
+"""Reading a differential-drive URDF: meshes, passive joints, wheel geometry, inertia checks.
+
+Everything here works on the URDF's XML (``xml.etree``) and on Pinocchio's
+fixed-base model of it; :mod:`mobman_pin.model` uses the results to build the
+dynamic model. Nothing here needs ROS or any environment variable.
+
+Mesh files (``package://NAME/...``, relative paths, ``file://``) are resolved to
+absolute paths against, in order: the ``package_dirs`` given, the URDF's own
+folder and its parents, ``ROS_PACKAGE_PATH``, and the install folders of the
+robot packages that :mod:`mobman_pin.robots` knows.
+"""
+
+from __future__ import annotations
+
+import os
+import warnings
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from xml.etree import ElementTree
+
+import numpy as np
+
+from ..exceptions import DescriptionError, InertiaWarning
+from .packages import package_search_dirs
+
+#: tolerance on the angle between the two wheel axes, and between an axis and the floor [rad]
+AXIS_TOLERANCE = 1e-3
+#: largest distance of a wheel's centre of mass from its axis [m]
+WHEEL_COM_TOLERANCE = 1e-4
+#: largest asymmetry of a wheel's inertia about its axis, relative to its largest moment
+WHEEL_INERTIA_TOLERANCE = 1e-3
+#: how far the wheel centres may differ along the driving direction or in height [m]
+WHEEL_OFFSET_TOLERANCE = 1e-3
+
+
+# ---------------------------------------------------------------- meshes
+def search_dirs(urdf_path: Path, package_dirs: str | os.PathLike[str] | Sequence[str | os.PathLike[str]] | None) -> list[Path]:
+    """The folders searched for ``package://`` meshes, in order (see the module doc)."""
+    if package_dirs is None:
+        given: list[Path] = []
+    elif isinstance(package_dirs, (str, os.PathLike)):
+        given = [Path(package_dirs)]
+    elif isinstance(package_dirs, Iterable):
+        given = [Path(p) for p in package_dirs]
+    else:
+        raise DescriptionError(f"package_dirs must be a path or a list of paths, got {package_dirs!r}")
+    dirs = list(given)
+    dirs += list(urdf_path.resolve().parents)
+    dirs += [Path(p) for p in os.environ.get("ROS_PACKAGE_PATH", "").split(os.pathsep) if p]
+    dirs += package_search_dirs()
+    seen, out = set(), []
+    for d in dirs:
+        if d not in seen:
+            seen.add(d)
+            out.append(d)
+    return out
+
+
+def resolve_mesh(filename: str, urdf_dir: Path, dirs: Sequence[Path]) -> Path:
+    """The absolute path of a URDF mesh reference, or raise :class:`DescriptionError`."""
+    if filename.startswith("package://"):
+        rest = filename[len("package://") :]
+        package, _, sub = rest.partition("/")
+        tried = []
+        for d in dirs:
+            for candidate in (d / package / sub, d / sub) if d.name == package else (d / package / sub,):
+                tried.append(str(candidate.parent))
+                if candidate.is_file():
+                    return candidate.resolve()
+        raise DescriptionError(
+            f"mesh {filename!r} not found: looked for package {package!r} in {[str(d) for d in dirs]}; "
+            "pass package_dirs= with the folder that holds the package"
+        )
+    path = Path(filename[len("file://") :] if filename.startswith("file://") else filename)
+    if not path.is_absolute():
+        path = urdf_dir / path
+    if not path.is_file():
+        raise DescriptionError(f"mesh {filename!r} not found: looked for {path} (relative to the URDF's folder {urdf_dir})")
+    return path.resolve()
+
+
+def resolve_meshes(root: ElementTree.Element, urdf_path: Path, package_dirs=None) -> None:
+    """Rewrite every ``<mesh filename=...>`` of ``root`` to an absolute path, in place."""
+    dirs = search_dirs(urdf_path, package_dirs)
+    for mesh in root.iter("mesh"):
+        name = mesh.get("filename")
+        if name:
+            mesh.set("filename", str(resolve_mesh(name, urdf_path.resolve().parent, dirs)))
+
+
+# ---------------------------------------------------------------- joints
+@dataclass(frozen=True)
+class JointInfo:
+    """What the URDF says of one joint."""
+
+    name: str
+    type: str  #: revolute, continuous, prismatic, fixed, floating, planar
+    parent: str
+    child: str
+    lower: float  #: position limit (-inf if none) [rad or m]
+    upper: float
+    effort: float  #: effort limit (inf if none) [N m or N]
+    velocity: float  #: velocity limit (inf if none)
+    mimic: bool
+
+
+def _limit(el: ElementTree.Element | None, key: str, default: float) -> float:
+    if el is None or el.get(key) is None:
+        return default
+    try:
+        return float(el.get(key))  # type: ignore[arg-type]
+    except ValueError:
+        return default
+
+
+def joints(root: ElementTree.Element) -> dict[str, JointInfo]:
+    """The joints of a URDF, by name, in file order."""
+    out = {}
+    for j in root.findall("joint"):
+        lim = j.find("limit")
+        kind = j.get("type", "")
+        limited = kind in ("revolute", "prismatic")
+        out[j.get("name", "")] = JointInfo(
+            name=j.get("name", ""),
+            type=kind,
+            parent=j.find("parent").get("link", ""),  # type: ignore[union-attr]
+            child=j.find("child").get("link", ""),  # type: ignore[union-attr]
+            lower=_limit(lim, "lower", -np.inf) if limited else -np.inf,
+            upper=_limit(lim, "upper", np.inf) if limited else np.inf,
+            effort=_limit(lim, "effort", np.inf) if lim is not None else np.inf,
+            velocity=_limit(lim, "velocity", np.inf) if lim is not None else np.inf,
+            mimic=j.find("mimic") is not None,
+        )
+    return out
+
+
+def root_link(root: ElementTree.Element) -> str:
+    """The name of the URDF's root link (the one that is no joint's child)."""
+    children = {j.find("child").get("link") for j in root.findall("joint")}  # type: ignore[union-attr]
+    roots = [link.get("name", "") for link in root.findall("link") if link.get("name") not in children]
+    if len(roots) != 1:
+        raise DescriptionError(f"the URDF must have exactly one root link, got {roots}")
+    return roots[0]
+
+
+def path_to(info: Mapping[str, JointInfo], link: str) -> list[str]:
+    """Names of the joints from the root link down to ``link``, root first."""
+    by_child = {j.child: j for j in info.values()}
+    out = []
+    while link in by_child:
+        j = by_child[link]
+        out.append(j.name)
+        link = j.parent
+    return out[::-1]
+
+
+def passive_joints(info: Mapping[str, JointInfo], wheel_joints: Sequence[str]) -> list[str]:
+    """The joints locked by default, in file order.
+
+    A joint is passive when it is continuous and not a wheel (casters), a mimic
+    joint, a joint with an effort limit of 0 (no actuator), or any movable joint
+    between the root link and a wheel (suspensions).
+    """
+    on_wheel_path = {n for w in wheel_joints for n in path_to(info, info[w].child) if n not in wheel_joints}
+    out = []
+    for j in info.values():
+        if j.name in wheel_joints or j.type == "fixed":
+            continue
+        if j.type == "continuous" or j.mimic or j.effort == 0.0 or j.name in on_wheel_path:
+            out.append(j.name)
+    return out
+
+
+def default_lock_value(j: JointInfo) -> float:
+    """0 clipped into the joint's range: where a passive joint is locked unless told otherwise."""
+    return float(np.clip(0.0, j.lower, j.upper))
+
+
+# ---------------------------------------------------------------- wheels
+def _origin(el: ElementTree.Element | None) -> np.ndarray:
+    """The 4x4 transform of an ``<origin>`` element (identity if absent)."""
+    T = np.eye(4)
+    if el is None:
+        return T
+    xyz = [float(x) for x in el.get("xyz", "0 0 0").split()]
+    r, p, y = (float(x) for x in el.get("rpy", "0 0 0").split())
+    cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
+    T[:3, :3] = np.array(
+        [
+            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+            [-sp, cp * sr, cp * cr],
+        ]
+    )
+    T[:3, 3] = xyz
+    return T
+
+
+def wheel_radius_from_geometry(link: ElementTree.Element, axis: np.ndarray) -> float | None:
+    """The radius of a wheel link about ``axis`` (its joint axis, link frame), from its geometry.
+
+    A cylinder's radius (collision geometry first), else the largest distance
+    of a mesh vertex from the axis (visual meshes first: collision meshes are
+    often boxes or hulls); None if neither exists.
+    """
+    a = axis / np.linalg.norm(axis)
+    for tag in ("collision", "visual"):
+        for el in link.findall(tag):
+            cyl = el.find("geometry/cylinder")
+            if cyl is not None and cyl.get("radius"):
+                return float(cyl.get("radius"))  # type: ignore[arg-type]
+    for tag in ("visual", "collision"):
+        for el in link.findall(tag):
+            mesh = el.find("geometry/mesh")
+            if mesh is None or not mesh.get("filename"):
+                continue
+            try:
+                import trimesh
+
+                m = trimesh.load(mesh.get("filename"), force="mesh")
+            except Exception as exc:  # trimesh raises many types; name the file
+                raise DescriptionError(f"cannot read the wheel mesh {mesh.get('filename')}: {exc}") from exc
+            scale = np.array([float(s) for s in mesh.get("scale", "1 1 1").split()])
+            T = _origin(el.find("origin"))
+            pts = (np.asarray(m.vertices) * scale) @ T[:3, :3].T + T[:3, 3]  # type: ignore[attr-defined]
+            radial = pts - np.outer(pts @ a, a)
+            return float(np.max(np.linalg.norm(radial, axis=1)))
+    return None
+
+
+def check_wheel_inertia(name: str, mass: float, lever: np.ndarray, inertia: np.ndarray, axis: np.ndarray) -> None:
+    """Refuse a wheel whose dynamics would depend on its angle (the angle is not state).
+
+    Args:
+        name: the wheel link, for the message.
+        mass: [kg].
+        lever: the centre of mass in the joint frame [m].
+        inertia: (3, 3) about the centre of mass, joint frame [kg m^2].
+        axis: the joint axis, joint frame.
+    """
+    a = axis / np.linalg.norm(axis)
+    off_axis = float(np.linalg.norm(lever - (lever @ a) * a))
+    if mass > 0.0 and off_axis > WHEEL_COM_TOLERANCE:
+        raise DescriptionError(
+            f"wheel link {name!r}: its centre of mass is {off_axis:.3g} m off its axis "
+            f"(at most {WHEEL_COM_TOLERANCE:g} m): the dynamics would depend on the wheel angle"
+        )
+    # inertia in a frame whose third axis is a: the transverse block must be isotropic, the couplings zero
+    u = np.cross(a, [1.0, 0.0, 0.0] if abs(a[0]) < 0.9 else [0.0, 1.0, 0.0])
+    u /= np.linalg.norm(u)
+    Rw = np.column_stack([u, np.cross(a, u), a])
+    I = Rw.T @ inertia @ Rw
+    scale = float(np.max(np.abs(np.linalg.eigvalsh(inertia)))) if mass > 0.0 else 0.0
+    if scale == 0.0:
+        return
+    transverse = float(np.hypot(I[0, 0] - I[1, 1], 2.0 * I[0, 1]))
+    coupling = float(np.hypot(I[0, 2], I[1, 2]))
+    worst = max(transverse, coupling) / scale
+    if worst > WHEEL_INERTIA_TOLERANCE:
+        raise DescriptionError(
+            f"wheel link {name!r}: its inertia is not symmetric about its axis (asymmetry {worst:.3g} of its largest "
+            f"moment, at most {WHEEL_INERTIA_TOLERANCE:g}): the dynamics would depend on the wheel angle"
+        )
+
+
+# ---------------------------------------------------------------- inertia checks
+@dataclass(frozen=True)
+class InertiaProblem:
+    """One link whose inertia is not physical."""
+
+    link: str
+    problem: str  #: "not positive definite" or "triangle inequality"
+    amount: float  #: by how much [kg m^2]: the most negative moment, or I3 - (I1 + I2)
+
+    def __str__(self) -> str:
+        return f"{self.link} ({self.problem}, by {self.amount:.3g} kg m^2)"
+
+
+def inertia_problems(root: ElementTree.Element) -> list[InertiaProblem]:
+    """Links whose ``<inertial>`` is not positive definite or breaks the triangle inequality."""
+    out = []
+    for link in root.findall("link"):
+        el = link.find("inertial")
+        if el is None:
+            continue
+        mass_el, I_el = el.find("mass"), el.find("inertia")
+        mass = float(mass_el.get("value", "0")) if mass_el is not None else 0.0
+        if I_el is None:
+            continue
+        g = {k: float(I_el.get(k, "0")) for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")}
+        I = np.array([[g["ixx"], g["ixy"], g["ixz"]], [g["ixy"], g["iyy"], g["iyz"]], [g["ixz"], g["iyz"], g["izz"]]])
+        if mass == 0.0 and not I.any():
+            continue  # explicitly massless
+        e = np.sort(np.linalg.eigvalsh(I))
+        name = link.get("name", "")
+        if e[0] <= 0.0:
+            out.append(InertiaProblem(name, "not positive definite", float(e[0])))
+        elif e[2] > e[0] + e[1] * (1.0 + 1e-9):
+            out.append(InertiaProblem(name, "triangle inequality", float(e[2] - e[0] - e[1])))
+    return out
+
+
+def report_inertia(problems: Sequence[InertiaProblem], source: Path, strict: bool) -> None:
+    """Warn (or with ``strict`` raise) about unphysical link inertias."""
+    if not problems:
+        return
+    text = f"{source}: {len(problems)} link(s) with unphysical inertia: {', '.join(str(p) for p in problems)}"
+    if strict:
+        raise DescriptionError(text + " (strict=True)")
+    warnings.warn(text + "; MuJoCo refuses such links, Pinocchio accepts them", InertiaWarning, stacklevel=4)

@@ -1,0 +1,46 @@
+"""What the compiled engine can run: the one list of its reasons, asked once per run.
+
+The compiled engine (:mod:`.loop`) runs the paper robot's closed forms with the
+paper's tasks, whole-body or paper repulsion, the detour or no escape, and link
+and obstacle shapes that its distance kernels hold (:mod:`mobman_pin.geometry.gjk`).
+Everything else runs on the reference engine (:mod:`mobman_pin.sim`).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..control.controller import PotentialFieldController
+from ..dynamics.model import MobileManipulator
+from ..jit import COMPILED, INSTALL_HINT
+
+
+def law_unsupported(robot: MobileManipulator, paper_tasks: bool, repulsion: str, escape: str) -> str | None:
+    """Why the compiled engine cannot run this law on ``robot`` (None: it can)."""
+    if robot.params is None:
+        return f"the compiled engine has the paper robot's closed forms only (this robot is {robot.name!r})"
+    if not paper_tasks:
+        return "the compiled engine runs the paper's tasks only"
+    if repulsion == "inertial":
+        return "the compiled engine has the whole-body and paper repulsions only"
+    if escape == "circulation":
+        return "the compiled engine has the detour and no escape (pass --escape detour or none)"
+    return None
+
+
+def unsupported(controller: PotentialFieldController) -> str | None:
+    """Why the compiled engine cannot run ``controller`` (None: it can): numba, the law, then the shapes."""
+    if not COMPILED:
+        return INSTALL_HINT
+    why = law_unsupported(controller.robot, controller.tasks.is_paper, controller.repulsion_mode, controller.escape)
+    if why is None and controller.obstacles:
+        why = controller.proximity.compiled_unsupported()
+    return why
+
+
+def is_cached() -> bool:
+    """Whether numba's disk cache holds the compiled loop already (the first run after an install compiles it)."""
+    return any((Path(__file__).resolve().parent / "__pycache__").glob("loop.run_chunk-*.nbi"))
+
+
+__all__ = ["is_cached", "law_unsupported", "unsupported"]

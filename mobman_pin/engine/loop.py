@@ -1,0 +1,592 @@
+"""The whole run with obstacles in one compiled loop (numba): the paper robot's default path.
+
+Per step, inside numba: the link placements (:mod:`.planning.tree`), the
+link-obstacle pairs with temporal coherence (:mod:`.planning.pairs`, GJK of
+:mod:`.planning.gjk`), the repulsion (whole-body or the paper's), the
+detour's state machine (:mod:`.planning.escape`), the torque law with the
+joint holds and the torque QP (:mod:`.planning.limits`), the stop rules
+(:func:`mobman_pin.simulation.stop_check`), the recording and the RK4 step of
+the closed forms (:mod:`.fast`). Each of these is the same function the
+Python path (:class:`~mobman_pin.planning.control.PotentialFieldController`
+with :func:`mobman_pin.simulation.simulate`) calls, compiled here; the two
+are held equal per query and over the paper run (``tests/test_loop.py``).
+
+Python builds the arrays once (:func:`pack`) and reads the records back. The
+loop runs in chunks of simulated time so that the progress bar moves and
+Ctrl-C is heard; a run that ends early keeps every row computed.
+
+It runs the paper robot (its closed forms) with the paper's tasks, the
+corrected or printed law, whole-body or paper repulsion, limits on or off,
+and escape ``"detour"`` or ``"none"``; :func:`unsupported` says why not
+otherwise (then :mod:`.pipeline` takes the Pinocchio path).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Sequence
+from typing import NamedTuple
+
+import numpy as np
+
+from .._validation import as_positive, as_vector
+from ..control import escape
+from ..control.controller import PotentialFieldController
+from ..control.potentials import firas_magnitude
+from ..dynamics.model import MobileManipulator
+from ..dynamics.robots import home
+from ..exceptions import InputError
+from ..geometry import gjk, pairs
+from ..geometry.proximity import ShapeArrays
+from ..jit import jit, leaf, parallel, prange
+from ..sim.result import SimulationResult  # fmt: skip
+from ..sim.stop import (
+    AT_REST,
+    BLOWUP,
+    COLLISION,
+    CONVERGED,
+    NO_PROGRESS,
+    NONFINITE_STATE,
+    NONFINITE_TORQUE,
+    RUNNING,
+    StopCriteria,
+    criteria_vector,
+    new_counters,
+    saturation_note,
+    stop_check,
+    stop_message,
+)
+from . import capability, tree
+from . import closed_forms as fast
+from .law import (  # fmt: skip
+    C_BASE_RADIUS,
+    C_BRAKE,
+    C_BUFFER,
+    C_CORRECTED,
+    C_DAMPING,
+    C_DETOUR,
+    C_DT,
+    C_EPS,
+    C_K0,
+    C_L,
+    C_LIMITED,
+    C_LMAX,
+    C_MIN_PROGRESS,
+    C_MU,
+    C_PAPER,
+    C_RHO0,
+    C_SPEED_FRACTION,
+    C_STALL,
+    C_STEP,
+    C_TASK_SPEED,
+    C_TIMEOUT,
+    N_CONSTANTS,
+    law_free,
+    law_front,
+    law_held,
+    law_limited,
+    law_workspace,
+)
+
+
+class Law(NamedTuple):
+    """The law's constant arrays (shapes for the paper robot: nv = 5, three arm joints)."""
+
+    p: np.ndarray  #: the paper robot's parameters (PARAM_INDEX order)
+    c: np.ndarray  #: the law's constants (the C_* slots of :mod:`.law`)
+    bounds: np.ndarray  #: the task rows' bounds (tasks.bounds)
+    effort: np.ndarray  #: (5,) [N m]
+    lower: np.ndarray  #: (3,) the joints' ranges [rad]
+    upper: np.ndarray  #: (3,) [rad]
+    speed: np.ndarray  #: (3,) the joints' speed limits [rad/s]
+
+
+class Goal(NamedTuple):
+    """What a run is asked for: the goal output and the gains (one row per run in a batch)."""
+
+    X_d: np.ndarray  #: (5,) the goal output [m]
+    kp: np.ndarray  #: (5,) per row [1/s^2]
+    kv: np.ndarray  #: (5,) per row [1/s]
+
+
+class Steps(NamedTuple):
+    """The steps one :func:`run_chunk` call takes: k0 .. k1 - 1 of a run of n_steps (rows 0 .. n_steps)."""
+
+    k0: int
+    k1: int
+    n_steps: int
+    dt: float  #: [s]
+    has_goal: bool  #: whether the stop rules read the goal (False: the per-query checks of :func:`law_at`)
+
+
+class Carry(NamedTuple):
+    """The state a run carries from chunk to chunk (:func:`new_carry`); every array is written in place."""
+
+    q: np.ndarray  #: (6,)
+    v: np.ndarray  #: (5,)
+    work: np.ndarray  #: (1,) the work of the torques so far [J]
+    counters: np.ndarray  #: the stop rules' counters (:func:`mobman_pin.sim.stop.new_counters`)
+    detour_state: np.ndarray  #: the detour's state machine (:func:`mobman_pin.control.escape.new_detour_state`)
+    sense: np.ndarray  #: (no,) the detour's sense per obstacle
+    V_svd: np.ndarray  #: (5, 5) the SVD's warm start
+    moved: np.ndarray  #: (nl,) the links' summed motion bounds [m]
+    coherence: pairs.Coherence  #: the pairs' memory (:func:`mobman_pin.geometry.pairs.new_pair_state`)
+    prev_R: np.ndarray  #: (nl, 3, 3) the links' last placements
+    prev_t: np.ndarray  #: (nl, 3) [m]
+
+
+class Records(NamedTuple):
+    """The rows a run writes, named as :class:`~mobman_pin.sim.SimulationResult` names them."""
+
+    q: np.ndarray  #: (n, 6)
+    v: np.ndarray  #: (n, 5)
+    tau: np.ndarray  #: (n, 5) [N m]
+    X: np.ndarray  #: (n, 5) [m]
+    task_error: np.ndarray  #: (n,) [m]; NaN until written
+    clearance: np.ndarray  #: (n, no) [m]
+    lateral_slip: np.ndarray  #: (n,) [m/s]; 0 at row 0
+    sigma_min: np.ndarray  #: (n,)
+    energy: np.ndarray  #: (n,) [J]
+    energy_balance: np.ndarray  #: (n,) [J]
+    tau_request: np.ndarray  #: (n, 5) tau* before the torque QP [N m]
+
+
+class BasePairs(NamedTuple):
+    """The detour's input of one step: per obstacle, the nearest pair of a base link within rho0 (:func:`repulsion`)."""
+
+    obstacle: np.ndarray  #: (no,) int
+    normal: np.ndarray  #: (no, 2) the pair's offset in the floor plane, robot minus obstacle [m]
+    dist: np.ndarray  #: (no,) [m]
+
+
+class Packed(NamedTuple):
+    """Everything the loop reads, built once per run by :func:`pack`."""
+
+    law: Law
+    goal: Goal
+    tree: tree.Tree
+    shapes: ShapeArrays  #: the links and obstacles as gjk shapes
+    reach: np.ndarray  #: (nl,) each link shape's reach [m] (pairs.shape_reach)
+
+
+def pack(controller: PotentialFieldController, dt: float) -> Packed:
+    """The arrays of ``controller``'s law for the loop: the compiled engine's one capability check.
+
+    Raises:
+        InputError: what the loop cannot run (:func:`mobman_pin.engine.capability.unsupported` says why).
+    """
+    why = capability.unsupported(controller)
+    if why is not None:
+        raise InputError(why)
+    robot = controller.robot
+    assert robot.params is not None  # unsupported() said so
+    lim = controller.limits
+    c = np.zeros(N_CONSTANTS)
+    c[C_EPS], c[C_LMAX] = controller.inverse.epsilon, controller.inverse.lambda_max
+    c[C_K0], c[C_RHO0] = controller.firas.k0, controller.firas.rho0
+    c[C_PAPER] = controller.repulsion_mode == "paper"
+    c[C_CORRECTED] = controller.law == "corrected"
+    c[C_LIMITED] = lim is not None
+    if lim is not None:
+        c[C_TASK_SPEED], c[C_BRAKE], c[C_SPEED_FRACTION] = lim.task_speed, lim.brake, lim.speed_fraction
+        c[C_BUFFER], c[C_DAMPING], c[C_MU] = lim.buffer, lim.damping, lim.mu
+    d = controller.detour
+    c[C_DETOUR] = d is not None
+    c[C_DT] = dt
+    if d is not None:
+        c[C_STEP], c[C_STALL], c[C_MIN_PROGRESS], c[C_TIMEOUT] = d.step, d.stall_time, d.min_progress, d.timeout
+    c[C_BASE_RADIUS], c[C_L] = controller.base_radius, robot.look_ahead
+    shapes = controller.proximity.shape_arrays()
+    reach = np.array([pairs.shape_reach(k, s) for k, s in zip(shapes.link_kind, shapes.link_size, strict=True)])
+    law = Law(np.asarray(robot.params.as_tuple(), dtype=float), c, controller.tasks.bounds, robot.effort_limit.astype(float),
+              robot.joint_lower.astype(float), robot.joint_upper.astype(float), robot.velocity_limit.astype(float))  # fmt: skip
+    goal = Goal(controller.attractive.X_d.astype(float), controller.tasks.kp.copy(), controller.tasks.kv.copy())
+    return Packed(law, goal, tree.pack_tree(robot), shapes, reach)
+
+
+@leaf
+def repulsion(q, n_pairs, found, T, oR, ot, c, gamma, base):
+    """Gamma_rep (nv,) of :meth:`PotentialFieldController.repulsion` from the step's pairs; returns the base pairs' count.
+
+    ``found``: the step's pairs (:class:`mobman_pin.geometry.pairs.FoundPairs`, the first ``n_pairs``); ``T`` the tree
+    and (oR, ot) its placements; ``c`` the law's constants. Whole-body mode: FIRAS at each pair within rho0,
+    (J_p S)^T f, into ``gamma``. ``base`` (:class:`BasePairs`, the detour's input): per obstacle, the nearest
+    pair of a base link within rho0. Paper mode: :func:`paper_repulsion`.
+    """
+    index, dist, points = found.ids, found.dist, found.points
+    base_obs, base_normal, base_dist = base
+    geom_joint = T.geom_joint
+    gamma[:] = 0.0
+    k0, rho0 = c[C_K0], c[C_RHO0]
+    n_base = 0
+    for j in range(n_pairs):
+        d = dist[j]
+        if not (0.0 < d < rho0):
+            continue
+        link = index[j, 1]
+        joint = geom_joint[link]
+        ex = points[j, 0, 0] - points[j, 1, 0]
+        ey = points[j, 0, 1] - points[j, 1, 1]
+        ez = points[j, 0, 2] - points[j, 1, 2]
+        if joint == 1:  # a base link: the nearest per obstacle is the detour's
+            k = index[j, 0]
+            m = 0
+            while m < n_base and base_obs[m] != k:
+                m += 1
+            if m == n_base or d < base_dist[m]:
+                base_obs[m], base_normal[m, 0], base_normal[m, 1], base_dist[m] = k, ex, ey, d
+                if m == n_base:
+                    n_base += 1
+        if c[C_PAPER] != 0.0:
+            continue
+        norm = math.sqrt(ex * ex + ey * ey + ez * ez)
+        if norm == 0.0:
+            continue
+        f = firas_magnitude(d, k0, rho0) / norm
+        tree.add_point_force(gamma, joint, (points[j, 0, 0], points[j, 0, 1], points[j, 0, 2]), (f * ex, f * ey, f * ez), q[2], T,
+                             oR, ot)  # fmt: skip
+    return n_base
+
+
+@jit
+def paper_repulsion(X, S, ws, scratch, c, F_extra):
+    """The paper's repulsion into F_extra (5,): FIRAS on A (X[0:3]) and on the base point (X[3:5], with the platform's radius).
+
+    ``S``: the shapes (:class:`~mobman_pin.geometry.proximity.ShapeArrays`); ``ws``, ``scratch``: GJK's and the pairs'.
+    """
+    obs_kind = S.obs_kind
+    F_extra[:] = 0.0
+    k0, rho0 = c[C_K0], c[C_RHO0]
+    for k in range(obs_kind.shape[0]):
+        for which in range(2):
+            if which == 0:
+                d, nx, ny, nz = pairs.point_distance((X[0], X[1], X[2]), 0.0, k, S, ws, scratch)
+            else:
+                d, nx, ny, nz = pairs.point_distance((X[3], X[4], 0.0), c[C_BASE_RADIUS], k, S, ws, scratch)
+            if 0.0 < d < rho0:
+                mag = firas_magnitude(d, k0, rho0)
+                if which == 0:
+                    F_extra[0] += mag * nx
+                    F_extra[1] += mag * ny
+                    F_extra[2] += mag * nz
+                else:
+                    F_extra[3] += mag * nx
+                    F_extra[4] += mag * ny
+
+
+@leaf
+def record_row(k, q, v, tau, X, tau_star, clear, rec):
+    """Row k of the records (:class:`Records`): q, v, tau, X, tau* and the clearances."""
+    r_q, r_v, r_tau, r_X, r_request, r_clear = rec.q, rec.v, rec.tau, rec.X, rec.tau_request, rec.clearance
+    for i in range(6):
+        r_q[k, i] = q[i]
+    for i in range(5):
+        r_v[k, i], r_tau[k, i], r_X[k, i], r_request[k, i] = v[i], tau[i], X[i], tau_star[i]
+    for i in range(clear.shape[0]):
+        r_clear[k, i] = clear[i]
+
+
+@jit
+def run_chunk(steps, crit, law, goal, T, S, reach, carry, rec):
+    """Steps ``steps.k0`` .. ``steps.k1 - 1`` of a run, writing ``carry`` and the rows of ``rec`` in place.
+
+    ``steps``: :class:`Steps`; ``crit``: :func:`mobman_pin.sim.stop.criteria_vector`; ``law``, ``goal``,
+    ``T`` (the tree), ``S`` (the shapes) and ``reach``: of :class:`Packed`; ``carry``: :class:`Carry`;
+    ``rec``: :class:`Records`. Returns (code, k): the stop code of :func:`mobman_pin.sim.stop.stop_check`
+    and the last row written.
+    """
+    k0, k1, n_steps, dt, has_goal = steps
+    p, c, bounds, effort, lower, upper, speed = law
+    X_d, kp, kv = goal
+    q, v, work, counters = carry.q, carry.v, carry.work, carry.counters
+    detour_state, sense, V_svd, co_moved = carry.detour_state, carry.sense, carry.V_svd, carry.moved
+    coherence, prev_R, prev_t = carry.coherence, carry.prev_R, carry.prev_t
+    r_err, r_slip, r_smin, r_energy, r_balance = rec.task_error, rec.lateral_slip, rec.sigma_min, rec.energy, rec.energy_balance
+    T_parent = T.parent
+    link_kind, link_center_local, obs_kind = S.link_kind, S.link_center, S.obs_kind
+    nj, nl, no = T_parent.shape[0], link_kind.shape[0], obs_kind.shape[0]
+    oR, ot = np.empty((nj, 3, 3)), np.empty((nj, 3))
+    gR, gt = np.empty((nl, 3, 3)), np.empty((nl, 3))
+    centers = np.empty((nl, 3))
+    found = pairs.new_found_pairs(nl, no)
+    clear = found.clearance
+    ws = gjk.workspace()
+    scratch = pairs.new_pair_scratch(nl)
+    gamma, F_extra, shift = np.zeros(5), np.zeros(5), np.zeros(2)
+    base = BasePairs(np.empty(max(no, 1), dtype=np.int64), np.empty((max(no, 1), 2)), np.empty(max(no, 1)))
+    base_obs, base_normal, base_dist = base
+    tau, tau_star, Xdot = np.empty(5), np.empty(5), np.empty(5)
+    rho0 = c[C_RHO0]
+    X, J, Jdv = np.empty(5), np.empty((5, 5)), np.empty(5)
+    rk4 = fast.rk4_workspace()
+    Mbar, Vbar, Gbar, a1 = np.empty((5, 5)), np.empty(5), np.empty(5), np.empty(5)
+    q_next, v_next, v_int = np.empty(6), np.empty(5), np.empty(5)
+    lw = law_workspace()
+    for k in range(k0, k1):
+        # --- the law at (q, v)
+        fast.kinematics_into(q, v, p, c[C_L], X, J, Jdv)
+        fast.reduced_into(q, v, p, Mbar, Vbar, Gbar)
+        err2 = 0.0
+        for r in range(5):
+            err2 += (X[r] - X_d[r]) ** 2
+        err = math.sqrt(err2)  # |X - X_d| of the real goal: the detour's input and the stop rules'
+        n_base = 0
+        if no > 0:
+            tree.placements(q, T, oR, ot, gR, gt)
+            pairs.track_links(gR, gt, prev_R, prev_t, co_moved, reach, link_center_local, centers, k == 0)
+            n_pairs = pairs.coherent_pairs(S, pairs.LinkPoses(gR, gt, centers, co_moved), rho0, coherence, found, ws, scratch)
+            n_base = repulsion(q, n_pairs, found, T, oR, ot, c, gamma, base)
+            if c[C_PAPER] != 0.0:
+                paper_repulsion(X, S, ws, scratch[0], c, F_extra)
+        if c[C_DETOUR] != 0.0:
+            escape.detour_update(detour_state, sense, err, X[3], X[4], X_d[3], X_d[4], base_obs, base_normal, base_dist,
+                                 n_base, c[C_DT], c[C_STEP], c[C_STALL], c[C_MIN_PROGRESS], c[C_TIMEOUT])  # fmt: skip
+            shift[0], shift[1] = detour_state[escape.OFFSET_X], detour_state[escape.OFFSET_Y]
+        # the torque law of PotentialFieldController.__call__ in parts: law_front, then law_free (no joint held: the
+        # common case, whose calls are all leaves, without reference counts) or law_held, then law_limited (the
+        # torque QP) when tau* is beyond the limits
+        done = False
+        if law_front(q, v, X, J, Jdv, F_extra, shift, X_d, kp, kv, bounds, c, p, lower, upper, speed, Xdot, lw) == 0:
+            done, smin, _ = law_free(J, Mbar, Vbar, Gbar, gamma, c, effort, tau, tau_star, V_svd, lw)
+        else:
+            smin, _ = law_held(J, Mbar, Vbar, Gbar, gamma, c, tau_star, lw)
+        if not done:
+            law_limited(J, Mbar, c, effort, tau, tau_star, lw)
+        # --- the records of row k
+        record_row(k, q, v, tau, X, tau_star, clear, rec)
+        r_smin[k] = smin
+        r_energy[k] = fast.energy_from(Mbar, q, v, p)
+        r_balance[k] = r_energy[k] - r_energy[0] - work[0]
+        # --- the stop rules
+        v_max = tau_max = 0.0
+        finite = True
+        for i in range(6):
+            if not math.isfinite(q[i]):
+                finite = False
+        for i in range(5):
+            if not math.isfinite(v[i]):
+                finite = False
+            v_max = max(v_max, abs(v[i]))
+            tau_max = max(tau_max, abs(tau[i])) if math.isfinite(tau[i]) else np.inf
+        speed2 = 0.0
+        for r in range(5):
+            speed2 += Xdot[r] ** 2
+        min_clear = np.inf
+        for i in range(no):
+            min_clear = min(min_clear, clear[i])
+        code = stop_check(k, finite, v_max, tau_max, min_clear, err, math.sqrt(speed2), has_goal, counters, crit)
+        if has_goal and code != NONFINITE_STATE and code != COLLISION and code != NONFINITE_TORQUE and code != BLOWUP:
+            r_err[k] = err
+        if code != RUNNING or k == n_steps:
+            return code, k
+        fast.accel_from(Mbar, Vbar, Gbar, tau, rk4[7], a1)
+        fast.rk4_into(q, v, tau, dt, p, a1, rk4, q_next, v_next, v_int)
+        for i in range(5):
+            work[0] += tau[i] * v_int[i]
+        phi_mid = 0.5 * (q[2] + q_next[2])
+        r_slip[k + 1] = abs(math.sin(phi_mid) * (q_next[0] - q[0]) - math.cos(phi_mid) * (q_next[1] - q[1])) / dt
+        q[:] = q_next
+        v[:] = v_next
+    return RUNNING, k1 - 1
+
+
+
+class LawAt(NamedTuple):
+    """The compiled law at one state (:func:`law_at`)."""
+
+    tau: np.ndarray  #: (5,) [N m]
+    tau_request: np.ndarray  #: (5,) tau* before the torque QP [N m]
+    X: np.ndarray  #: (5,)
+    clearance: np.ndarray  #: (no,) [m]
+    sigma_min: float
+
+
+def law_at(controller: PotentialFieldController, q: np.ndarray, v: np.ndarray) -> LawAt:
+    """What the loop's first step computes at (q, v), with a fresh state (no detour under way): per-query checks."""
+    P = pack(controller, 1e-3)
+    rec = _records(0, P)
+    _run(P, np.array(q, dtype=float), np.array(v, dtype=float), 0, 1e-3, StopCriteria(), rec, None, 1.0, has_goal=False)
+    return LawAt(rec.tau[0], rec.tau_request[0], rec.X[0], rec.clearance[0], float(rec.sigma_min[0]))
+
+
+def warm_up(P: Packed, robot: MobileManipulator, dt: float) -> None:
+    """Compile the loop (or load it from numba's disk cache): one step of ``P`` from the robot's home configuration."""
+    _run(P, np.array(home(robot), dtype=float), np.zeros(5), 1, dt, StopCriteria(), _records(1, P), None, dt)
+
+
+def simulate_compiled(
+    controller: PotentialFieldController, q0: np.ndarray, *, duration: float, dt: float, stop: StopCriteria = StopCriteria(),
+    obstacle_names: Sequence[str] = (), progress: Callable[[int], None] | None = None, q_goal: np.ndarray | None = None,
+    chunk: float = 1.0, packed: Packed | None = None,
+) -> SimulationResult:  # fmt: skip
+    """:func:`mobman_pin.sim.simulate` of ``controller`` from (q0, 0), in the compiled loop.
+
+    ``chunk``: the simulated time [s] per compiled call (the progress bar's pace). ``packed``: the
+    controller's :func:`pack` at this dt, if the caller made it already.
+
+    Raises:
+        InputError: a law the loop cannot run (:func:`mobman_pin.engine.capability.unsupported`).
+        DivergenceError, CollisionError, LocalMinimumError: with ``.result`` holding every step computed.
+    """
+    robot = controller.robot
+    q0 = as_vector("q0", q0, robot.nq)
+    duration, dt = as_positive("duration", duration), as_positive("dt", dt)
+    P = pack(controller, dt) if packed is None else packed
+    n_steps = int(round(duration / dt))
+    rec = _records(n_steps, P)
+    counters = new_counters()
+    start = time.perf_counter()
+    code, k = _run(P, np.array(q0, dtype=float), np.zeros(5), n_steps, dt, stop, rec, progress, chunk, counters=counters)
+    wall = time.perf_counter() - start
+    rows = {name: a[: k + 1] for name, a in rec._asdict().items()}
+    obstacle_names = list(obstacle_names) or [o.name for o in controller.obstacles]
+    t = np.arange(k + 1) * dt
+    status, error, message = "finished", None, f"ran the full {duration:g} s"
+    if code != RUNNING:
+        v_max, tau_max = float(np.abs(rows["v"][k]).max()), float(np.abs(rows["tau"][k]).max())
+        status, error, message = stop_message(code, k * dt, stop, float(rows["task_error"][k]), counters, rows["clearance"][k],
+                                              obstacle_names, v_max, tau_max)  # fmt: skip
+    if status == "local minimum":
+        message += saturation_note(robot, rows["tau"][max(0, k - 100) : k + 1])
+    result = SimulationResult(
+        t=t, **rows, status=status, message=message, obstacle_names=tuple(obstacle_names), wall_time=wall, X_d=P.goal.X_d,
+        tau_names=(*robot.wheel_joints, *robot.joint_names), effort_limit=robot.effort_limit.copy(),
+        joint_lower=robot.joint_lower.copy(), joint_upper=robot.joint_upper.copy(), velocity_limit=robot.velocity_limit.copy(),
+        q_goal=None if q_goal is None else np.asarray(q_goal, dtype=float),
+    )  # fmt: skip
+    if error is not None:
+        raise error(message, result)
+    return result
+
+
+@jit
+def new_carry(q, nl, no, nt):
+    """The state a run starts with from configuration q (copied; v = 0): nothing computed, no detour."""
+    return Carry(q.copy(), np.zeros(5), np.zeros(1), new_counters(), escape.new_detour_state(), np.zeros(max(no, 1)), np.eye(5),
+                 np.zeros(nl), pairs.new_pair_state(no, nl, nt), np.zeros((nl, 3, 3)), np.zeros((nl, 3)))  # fmt: skip
+
+
+@jit
+def new_records(n, no):
+    """Empty records of n rows; the task error NaN and the slip 0 until written."""
+    return Records(
+        np.empty((n, 6)), np.empty((n, 5)), np.empty((n, 5)), np.empty((n, 5)), np.full(n, np.nan), np.empty((n, no)), np.zeros(n),
+        np.empty(n), np.empty(n), np.empty(n), np.empty((n, 5)),
+    )  # fmt: skip
+
+
+@parallel
+def rollout_batch(Q0, KP, KV, XD, n_steps, dt, crit, law, T, S, reach):
+    """N runs of the loop at once over every core (numba prange), one per row of Q0 (N, 6), KP, KV, XD (N, 5).
+
+    ``crit``: the stop criteria vector; ``law``, ``T``, ``S``, ``reach``: of :class:`Packed`. Returns per run
+    (code, last row) (N, 2), the final (q, v) (N, 6) and (N, 5), the smallest clearance per obstacle
+    (N, no) [m] and the final |X - X_d| (N,) [m].
+    """
+    N, nl, no, nt = Q0.shape[0], S.link_kind.shape[0], S.obs_kind.shape[0], S.tris.shape[0]
+    out_code = np.zeros((N, 2), dtype=np.int64)
+    q_end, v_end = np.empty((N, 6)), np.empty((N, 5))
+    clear_min, err_end = np.empty((N, no)), np.empty(N)
+    n = n_steps + 1
+    for i in prange(N):
+        rec = new_records(n, no)
+        code, k = run_chunk(Steps(0, n, n_steps, dt, True), crit, law, Goal(XD[i], KP[i], KV[i]), T, S, reach,
+                            new_carry(Q0[i], nl, no, nt), rec)  # fmt: skip
+        out_code[i, 0], out_code[i, 1] = code, k
+        q_end[i], v_end[i] = rec.q[k], rec.v[k]
+        for o in range(no):
+            m = np.inf
+            for r in range(k + 1):
+                m = min(m, rec.clearance[r, o])
+            clear_min[i, o] = m
+        err_end[i] = rec.task_error[k]
+    return out_code, q_end, v_end, clear_min, err_end
+
+
+class BatchResult(NamedTuple):
+    """N runs of :func:`simulate_batch`."""
+
+    status: tuple[str, ...]  #: per run: "converged", "finished", "diverged", "collision", "local minimum"
+    steps: np.ndarray  #: (N,) the rows each run computed (the stop step + 1)
+    q: np.ndarray  #: (N, 6) the final configurations
+    v: np.ndarray  #: (N, 5) the final reduced velocities
+    min_clearance: np.ndarray  #: (N, n_obstacles) [m]
+    task_error: np.ndarray  #: (N,) the final |X - X_d| [m] (NaN when the run stopped on a collision or divergence)
+    wall_time: float  #: [s]
+
+
+def simulate_batch(
+    controller: PotentialFieldController, q0: np.ndarray, *, duration: float, dt: float, kp: np.ndarray | None = None,
+    kv: np.ndarray | None = None, X_d: np.ndarray | None = None, stop: StopCriteria = StopCriteria(),
+) -> BatchResult:  # fmt: skip
+    """N runs of ``controller``'s law with its obstacles in one compiled call over every core.
+
+    ``q0`` (N, 6) the starts; ``kp``, ``kv`` (N,) or (N, 5) and ``X_d`` (N, 5) vary the gains and the
+    goal per run (default: the controller's). Only the outcomes are kept, not the trajectories.
+
+    Raises:
+        InputError: a law the loop cannot run, or arrays of the wrong shape.
+    """
+    P = pack(controller, as_positive("dt", dt))
+    Q0 = np.asarray(q0, dtype=float)
+    if Q0.ndim != 2 or Q0.shape[1] != 6 or not np.all(np.isfinite(Q0)):
+        raise InputError(f"q0 must be a finite array of shape (N, 6), got shape {Q0.shape}")
+    N = Q0.shape[0]
+
+    def rows(name: str, value: np.ndarray | None, default: np.ndarray) -> np.ndarray:
+        if value is None:
+            return np.tile(default, (N, 1))
+        a = np.asarray(value, dtype=float)
+        a = np.repeat(a[:, None], 5, axis=1) if a.ndim == 1 else a
+        if a.shape != (N, 5) or not np.all(np.isfinite(a)):
+            raise InputError(f"{name} must be finite, of shape ({N},) or ({N}, 5), got shape {np.shape(value)}")
+        return np.ascontiguousarray(a)
+
+    KP, KV, XD = rows("kp", kp, P.goal.kp), rows("kv", kv, P.goal.kv), rows("X_d", X_d, P.goal.X_d)
+    n_steps = int(round(as_positive("duration", duration) / dt))
+    start = time.perf_counter()
+    codes, q_end, v_end, clear, err = rollout_batch(Q0, KP, KV, XD, n_steps, dt, criteria_vector(stop, dt), P.law, P.tree, P.shapes,
+                                                    P.reach)  # fmt: skip
+    wall = time.perf_counter() - start
+    status = tuple(STATUS[int(code)] for code in codes[:, 0])
+    return BatchResult(status, codes[:, 1] + 1, q_end, v_end, clear, err, wall)
+
+
+#: a stop code's status
+STATUS = {RUNNING: "finished", CONVERGED: "converged", NONFINITE_STATE: "diverged", COLLISION: "collision",
+          NONFINITE_TORQUE: "diverged", BLOWUP: "diverged", AT_REST: "local minimum", NO_PROGRESS: "local minimum"}  # fmt: skip
+
+
+def _records(n_steps: int, P: Packed) -> Records:
+    return new_records(n_steps + 1, len(P.shapes.obs_kind))
+
+
+def _run(
+    P: Packed, q: np.ndarray, v: np.ndarray, n_steps: int, dt: float, stop: StopCriteria, rec: Records,
+    progress: Callable[[int], None] | None, chunk: float, *, has_goal: bool = True, counters: np.ndarray | None = None,
+) -> tuple[int, int]:  # fmt: skip
+    """Run the loop in chunks of ``chunk`` [s] from (q, v) over n_steps, into ``rec``: (stop code, last row)."""
+    S = P.shapes
+    carry = new_carry(q, len(S.link_kind), len(S.obs_kind), len(S.tris))
+    carry.v[:] = v
+    if counters is not None:
+        carry = carry._replace(counters=counters)
+    crit = criteria_vector(stop, dt)
+    per_chunk = max(1, int(round(chunk / dt)))
+    k0, code, k = 0, RUNNING, 0
+    while True:
+        k1 = min(k0 + per_chunk, n_steps + 1)
+        code, k = run_chunk(Steps(k0, k1, n_steps, float(dt), has_goal), crit, P.law, P.goal, P.tree, S, P.reach, carry, rec)
+        if progress is not None:
+            progress(k)
+        if code != RUNNING or k >= n_steps:
+            return code, k
+        k0 = k + 1
+
+
+__all__ = [
+    "STATUS", "BasePairs", "BatchResult", "Carry", "Goal", "Law", "LawAt", "Packed", "Records", "Steps", "law_at", "new_carry",
+    "new_records", "pack", "paper_repulsion", "record_row", "repulsion", "rollout_batch", "run_chunk", "simulate_batch",
+    "simulate_compiled", "warm_up",
+]

@@ -1,0 +1,272 @@
+"""Obstacles: primitives (sphere, box, cylinder) and partly scanned surfaces (eq. 15).
+
+Every obstacle exposes a coal collision geometry and its placement, so that
+distances and closest points to any robot geometry are computed by coal
+(:func:`Obstacle.distance`). A :class:`ScannedObstacle` is what a sensor saw of
+another obstacle: the part of its surface that faces the sensor and lies inside
+the box a1 < x < b1, a2 < y < b2, a3 < z < b3, as a triangle mesh (coal BVH);
+distances are measured to the seen part only.
+
+All positions are in metres, in the world frame (z = 0 is the axle plane, the
+floor is at z = -R).
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass, field
+from typing import NamedTuple
+
+import coal
+import numpy as np
+
+from .._validation import as_positive, as_vector
+from ..exceptions import ScenarioError
+
+#: GJK to 1e-10 [m]: the default 1e-6 is too coarse for finite-difference checks of grad rho
+DISTANCE_REQUEST = coal.DistanceRequest()
+DISTANCE_REQUEST.gjk_tolerance = 1e-10
+_POINT = coal.Sphere(0.0)
+
+
+class Proximity(NamedTuple):
+    """The closest pair between a robot geometry and an obstacle."""
+
+    distance: float  #: rho [m]; negative when penetrating
+    robot_point: np.ndarray  #: closest point on the robot geometry, (3,) [m], world
+    obstacle_point: np.ndarray  #: closest point on the obstacle, (3,) [m], world
+
+    @property
+    def gradient(self) -> np.ndarray:
+        """The gradient of rho with respect to the robot point: the unit normal away from the obstacle."""
+        d = self.robot_point - self.obstacle_point
+        n = float(np.linalg.norm(d))
+        return d / n if n > 0.0 else np.zeros(3)
+
+
+class Obstacle(ABC):
+    """A static obstacle with a coal geometry at a world placement."""
+
+    name: str
+
+    @property
+    @abstractmethod
+    def geometry(self) -> coal.CollisionGeometry:
+        """The coal geometry, in the obstacle's own frame."""
+
+    @property
+    @abstractmethod
+    def transform(self) -> coal.Transform3s:
+        """The obstacle frame's placement in the world."""
+
+    @abstractmethod
+    def surface(self, resolution: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """A triangulated surface: vertices (n, 3), triangles (m, 3), outward normals (n, 3), world."""
+
+    def distance(self, geometry: coal.CollisionGeometry, transform: coal.Transform3s) -> Proximity:
+        """Distance and closest points between ``geometry`` at ``transform`` and this obstacle (coal)."""
+        res = coal.DistanceResult()
+        coal.distance(geometry, transform, self.geometry, self.transform, DISTANCE_REQUEST, res)
+        return Proximity(res.min_distance, res.getNearestPoint1().copy(), res.getNearestPoint2().copy())
+
+    def distance_to_point(self, point: object, radius: float = 0.0) -> Proximity:
+        """Distance from a point (or a sphere of ``radius`` around it) to the obstacle."""
+        p = as_vector("point", point, 3)
+        geom = _POINT if radius == 0.0 else coal.Sphere(radius)
+        return self.distance(geom, coal.Transform3s(np.eye(3), p))
+
+
+def _yaw(angle: float) -> np.ndarray:
+    c, s = np.cos(angle), np.sin(angle)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+@dataclass(frozen=True)
+class _Primitive(Obstacle):
+    center: np.ndarray
+    name: str = ""
+    _tf: coal.Transform3s = field(init=False, repr=False, compare=False)
+
+    def _finish(self, yaw: float = 0.0) -> None:
+        object.__setattr__(self, "center", as_vector(f"{type(self).__name__.lower()} center", self.center, 3))
+        object.__setattr__(self, "_tf", coal.Transform3s(_yaw(yaw), self.center))
+
+    @property
+    def transform(self) -> coal.Transform3s:
+        """The obstacle's placement in the world frame."""
+        return self._tf
+
+
+@dataclass(frozen=True)
+class Sphere(_Primitive):
+    """A sphere of ``radius`` [m] at ``center`` [m]."""
+
+    radius: float = 0.5
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "radius", as_positive("sphere radius", self.radius))
+        self._finish()
+        object.__setattr__(self, "_geom", coal.Sphere(self.radius))
+
+    @property
+    def geometry(self) -> coal.CollisionGeometry:
+        """The coal shape, in the obstacle's own frame."""
+        return self._geom  # type: ignore[attr-defined]
+
+    def surface(self, resolution: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """A triangulation of the surface with edges of about ``resolution`` [m]: (vertices, triangles, normals)."""
+        n_lat = max(4, int(np.ceil(np.pi * self.radius / resolution)))
+        n_lon = max(8, int(np.ceil(2 * np.pi * self.radius / resolution)))
+        th = np.linspace(0.0, np.pi, n_lat + 1)
+        ph = np.linspace(0.0, 2 * np.pi, n_lon, endpoint=False)
+        T, P = np.meshgrid(th, ph, indexing="ij")
+        normals = np.stack([np.sin(T) * np.cos(P), np.sin(T) * np.sin(P), np.cos(T)], axis=-1).reshape(-1, 3)
+        tris = _grid_triangles(n_lat + 1, n_lon, wrap=True)
+        return self.center + self.radius * normals, tris, normals
+
+
+@dataclass(frozen=True)
+class Box(_Primitive):
+    """An axis-aligned box (yawed by ``yaw`` [rad] about z) of full ``size`` [m] at ``center``."""
+
+    size: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    yaw: float = 0.0
+
+    def __post_init__(self) -> None:
+        size = as_vector("box size", self.size, 3)
+        if np.any(size <= 0):
+            raise ScenarioError(f"box size must be positive in every axis, got {size.tolist()}")
+        object.__setattr__(self, "size", tuple(float(s) for s in size))
+        self._finish(float(self.yaw))
+        object.__setattr__(self, "_geom", coal.Box(*self.size))
+
+    @property
+    def geometry(self) -> coal.CollisionGeometry:
+        """The coal shape, in the obstacle's own frame."""
+        return self._geom  # type: ignore[attr-defined]
+
+    def surface(self, resolution: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """A triangulation of the surface with edges of about ``resolution`` [m]: (vertices, triangles, normals)."""
+        half = np.array(self.size) / 2
+        verts: list[np.ndarray] = []
+        tris: list[np.ndarray] = []
+        normals: list[np.ndarray] = []
+        for axis in range(3):
+            for sign in (-1.0, 1.0):
+                u, w = [a for a in range(3) if a != axis]
+                nu = max(2, int(np.ceil(self.size[u] / resolution)) + 1)
+                nw = max(2, int(np.ceil(self.size[w] / resolution)) + 1)
+                U, W = np.meshgrid(np.linspace(-half[u], half[u], nu), np.linspace(-half[w], half[w], nw), indexing="ij")
+                pts = np.zeros((nu * nw, 3))
+                pts[:, u], pts[:, w], pts[:, axis] = U.ravel(), W.ravel(), sign * half[axis]
+                n = np.zeros(3)
+                n[axis] = sign
+                tris.append(_grid_triangles(nu, nw, wrap=False) + sum(len(v) for v in verts))
+                verts.append(pts)
+                normals.append(np.tile(n, (len(pts), 1)))
+        Rz = _yaw(float(self.yaw))
+        return np.vstack(verts) @ Rz.T + self.center, np.vstack(tris), np.vstack(normals) @ Rz.T
+
+
+@dataclass(frozen=True)
+class Cylinder(_Primitive):
+    """A vertical cylinder of ``radius`` and ``height`` [m], centred at ``center``."""
+
+    radius: float = 0.3
+    height: float = 1.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "radius", as_positive("cylinder radius", self.radius))
+        object.__setattr__(self, "height", as_positive("cylinder height", self.height))
+        self._finish()
+        object.__setattr__(self, "_geom", coal.Cylinder(self.radius, self.height))
+
+    @property
+    def geometry(self) -> coal.CollisionGeometry:
+        """The coal shape, in the obstacle's own frame."""
+        return self._geom  # type: ignore[attr-defined]
+
+    def surface(self, resolution: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """A triangulation of the surface with edges of about ``resolution`` [m]: (vertices, triangles, normals)."""
+        n_lon = max(8, int(np.ceil(2 * np.pi * self.radius / resolution)))
+        n_z = max(2, int(np.ceil(self.height / resolution)) + 1)
+        ph = np.linspace(0.0, 2 * np.pi, n_lon, endpoint=False)
+        Z, P = np.meshgrid(np.linspace(-self.height / 2, self.height / 2, n_z), ph, indexing="ij")
+        normals = np.stack([np.cos(P), np.sin(P), np.zeros_like(P)], axis=-1).reshape(-1, 3)
+        verts = np.column_stack([self.radius * normals[:, :2], Z.ravel()]) + self.center
+        return verts, _grid_triangles(n_z, n_lon, wrap=True), normals  # the side: what a sensor sees of a pillar
+
+
+def _grid_triangles(n_rows: int, n_cols: int, wrap: bool) -> np.ndarray:
+    """Two triangles per cell of a row-major (n_rows, n_cols) vertex grid."""
+    cols = n_cols if wrap else n_cols - 1
+    i, j = np.meshgrid(np.arange(n_rows - 1), np.arange(cols), indexing="ij")
+    a = i * n_cols + j
+    b = i * n_cols + (j + 1) % n_cols
+    c, d = a + n_cols, b + n_cols
+    return np.concatenate([np.stack([a, b, c], -1).reshape(-1, 3), np.stack([b, d, c], -1).reshape(-1, 3)])
+
+
+class ScannedObstacle(Obstacle):
+    """The part of an obstacle's surface a sensor has seen (eq. 15).
+
+    The sensor at ``sensor`` [m] sees the surface points whose outward normal
+    faces it; of those, the ones inside ``box = ((a1, b1), (a2, b2), (a3, b3))``
+    are kept. The seen triangles form a coal mesh; rho and its gradient are
+    measured to it alone.
+
+    Args:
+        source: the full obstacle that was scanned (kept for drawing only).
+        sensor: the sensor position [m], world frame.
+        box: the bounds of eq. 15 [m]; None keeps every visible point.
+        resolution: sampling step on the surface [m].
+    """
+
+    def __init__(
+        self,
+        source: Obstacle,
+        sensor: object,
+        box: tuple[tuple[float, float], tuple[float, float], tuple[float, float]] | None = None,
+        resolution: float = 0.05,
+        name: str = "",
+    ) -> None:
+        self.source = source
+        self.name = name or f"scan of {source.name}"
+        self.sensor = as_vector("sensor", sensor, 3)
+        self.resolution = as_positive("scan resolution", resolution)
+        self.box = None if box is None else np.asarray(box, dtype=float)
+        if self.box is not None and (self.box.shape != (3, 2) or np.any(self.box[:, 0] >= self.box[:, 1])):
+            raise ScenarioError(f"scan box must be ((a1, b1), (a2, b2), (a3, b3)) with a_i < b_i, got {box!r}")
+        verts, tris, normals = source.surface(self.resolution)
+        keep = np.einsum("ij,ij->i", normals, self.sensor - verts) > 0.0
+        if self.box is not None:
+            keep &= np.all((verts > self.box[:, 0]) & (verts < self.box[:, 1]), axis=1)
+        tris = tris[np.all(keep[tris], axis=1)]
+        if len(tris) == 0:
+            raise ScenarioError(f"the sensor at {self.sensor.tolist()} sees nothing of {source.name!r} inside box {box!r}")
+        used = np.unique(tris)
+        remap = np.full(len(verts), -1)
+        remap[used] = np.arange(len(used))
+        self.points = verts[used]  #: the seen surface points, (n, 3) [m], world
+        self.triangles = remap[tris]  #: their triangles, (m, 3)
+        mesh = coal.BVHModelOBBRSS()
+        mesh.beginModel(len(self.triangles), len(self.points))
+        mesh.addVertices(self.points)
+        mesh.addTriangles(self.triangles)
+        mesh.endModel()
+        self._geom = mesh
+        self._tf = coal.Transform3s()
+
+    @property
+    def geometry(self) -> coal.CollisionGeometry:
+        """The coal shape, in the obstacle's own frame."""
+        return self._geom
+
+    @property
+    def transform(self) -> coal.Transform3s:
+        """The obstacle's placement in the world frame."""
+        return self._tf
+
+    def surface(self, resolution: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """A triangulation of the surface with edges of about ``resolution`` [m]: (vertices, triangles, normals)."""
+        return self.source.surface(resolution)

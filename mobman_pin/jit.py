@@ -1,0 +1,45 @@
+"""The one compile switch: numba when it is installed, the plain Python function otherwise.
+
+Every compiled kernel of the package is decorated here, so that the compiled
+engine and the Python path run the same source:
+
+* :data:`jit`: compiled with numba (cached on disk); the function itself without numba.
+* :data:`leaf`: as :data:`jit`, for kernels that allocate nothing (numba refuses to compile one
+  that does), compiled without reference counting. The caller owns every array. Why this
+  matters is in ``docs/design.md`` (reference counts on the hot paths).
+* :data:`parallel`: as :data:`jit`, with numba's ``parallel=True`` for batches over :data:`prange`.
+* :func:`require_numba`: raise :class:`~mobman_pin.DependencyError` with the install hint
+  where a code path needs the compiler, not just the Python fallback.
+"""
+
+from __future__ import annotations
+
+from .exceptions import DependencyError
+
+try:  # numba is optional: without it the same functions run as Python
+    import numba as _nb
+
+    jit = _nb.njit(cache=True)
+    leaf = _nb.njit(cache=True, _nrt=False)  # type: ignore[call-overload]  # numba's private option, not in its stubs
+    parallel = _nb.njit(cache=True, parallel=True)
+    prange = _nb.prange
+    COMPILED = True
+except ImportError:  # pragma: no cover
+
+    def jit(f):  # noqa: D103
+        return f
+
+    leaf = parallel = jit
+    prange = range  # type: ignore[misc]
+    COMPILED = False
+
+INSTALL_HINT = "the compiled engine needs numba: pip install 'mobman-pin[fast]' (or pip install numba)"
+
+
+def require_numba() -> None:
+    """Raise DependencyError (with the install hint) if numba is not installed."""
+    if not COMPILED:
+        raise DependencyError(INSTALL_HINT)
+
+
+__all__ = ["COMPILED", "INSTALL_HINT", "jit", "leaf", "parallel", "prange", "require_numba"]
