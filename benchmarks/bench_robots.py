@@ -1,6 +1,6 @@
 """The named robots: sizes, wheel geometry and the cost of one forward_dynamics call.
 
-For each installed named robot (mobman_pin.robots): nq, nv, Pinocchio's own nv
+For each installed named robot (mobman_pin.dynamics.robots): nq, nv, Pinocchio's own nv
 (wheels as bodies), the wheel radius R and half track D read from the URDF,
 and the median time of ``forward_dynamics`` (checked API) against the naive
 glue (crba + nle, E^T M E, solve) measured in the same process.

@@ -4,7 +4,7 @@
    - naive glue: every term through the public Pinocchio API, all
      link-obstacle pairs every step, RK4 through ``forward_dynamics``;
    - the package's Pinocchio engine (broad phase, one kinematics pass);
-   - the compiled loop (``mobman_pin.loop``: the whole run in numba);
+   - the compiled loop (``mobman_pin.engine.loop``: the whole run in numba);
    the unlimited plain law for 10 s, then the default law (limits, detour)
    over its whole run (26.3 s simulated) on both engines; and MuJoCo
    stepping the bare model (RK4, no controller, no obstacles) for comparison.

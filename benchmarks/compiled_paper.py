@@ -41,6 +41,8 @@ from mobman_pin.engine.law import (
     C_EPS,
     C_LMAX,
     N_CONSTANTS,
+    Goal,
+    Law,
     law_free,
     law_front,
     law_workspace,
@@ -54,7 +56,7 @@ _NO_LIMITS = np.full(5, np.inf)  # no effort, range or speed limits (unused by t
 
 @jit
 def law_constants(epsilon, lambda_max, with_gravity):
-    """The law's constants ``c`` (:mod:`mobman_pin.compiled_law`'s slots) of the unlimited law without obstacles."""
+    """The law's constants ``c`` (:mod:`mobman_pin.engine.law`'s slots) of the unlimited law without obstacles."""
     c = np.zeros(N_CONSTANTS)
     c[C_EPS], c[C_LMAX], c[C_CORRECTED] = epsilon, lambda_max, 1.0 if with_gravity else 0.0
     return c
@@ -67,8 +69,8 @@ def torque_law(q, v, gamma, F_extra, X_d, kp, kv, epsilon, lambda_max, L, p, wit
     ``gamma`` (5,) is the whole-body repulsion in the reduced space [N m];
     ``F_extra`` (5,) is added to F_art (the paper's repulsion on X); kp, kv scalars or (5,);
     ``V_svd`` (5, 5): the SVD's warm start (the last call's right singular vectors; updated).
-    Returns (tau, X, Xdot, sigma_min, lambda). :func:`mobman_pin.compiled_law.law_front` and
-    :func:`~mobman_pin.compiled_law.law_free`, as the whole-run loop calls them.
+    Returns (tau, X, Xdot, sigma_min, lambda). :func:`mobman_pin.engine.law.law_front` and
+    :func:`~mobman_pin.engine.law.law_free`, as the whole-run loop calls them.
     """
     X, J, Jdv = kinematics(q, v, p, L)
     Mbar, Vbar, Gbar = reduced(q, v, p)
@@ -78,7 +80,7 @@ def torque_law(q, v, gamma, F_extra, X_d, kp, kv, epsilon, lambda_max, L, p, wit
     tau, tau_star, Xdot = np.empty(5), np.empty(5), np.empty(5)
     ws = law_workspace()
     c = law_constants(epsilon, lambda_max, with_gravity)
-    law_front(q, v, X, J, Jdv, F_extra, np.zeros(2), X_d, kpa, kva, _NO_BOUNDS, c, p, _NO_LIMITS, _NO_LIMITS, _NO_LIMITS, Xdot, ws)
+    law_front(q, v, (X, J, Jdv), F_extra, np.zeros(2), Goal(X_d, kpa, kva), Law(p, c, _NO_BOUNDS, _NO_LIMITS, _NO_LIMITS, _NO_LIMITS, _NO_LIMITS), Xdot, ws)
     _, smin, lam = law_free(J, Mbar, Vbar, Gbar, gamma, c, _NO_LIMITS, tau, tau_star, V_svd, ws)
     return tau, X, Xdot, smin, lam
 
@@ -115,6 +117,7 @@ def rollout(q0, v0, n_steps, dt, X_d, kp, kv, epsilon, lambda_max, L, p, with_gr
     kpa[:] = kp
     kva[:] = kv
     c = law_constants(epsilon, lambda_max, with_gravity)
+    law = Law(p, c, _NO_BOUNDS, _NO_LIMITS, _NO_LIMITS, _NO_LIMITS, _NO_LIMITS)
     X, J, Jdv = np.empty(5), np.empty((5, 5)), np.empty(5)
     Mbar, Vbar, Gbar, a1 = np.empty((5, 5)), np.empty(5), np.empty(5), np.empty(5)
     tau, tau_star, Xdot = np.empty(5), np.empty(5), np.empty(5)
@@ -124,7 +127,7 @@ def rollout(q0, v0, n_steps, dt, X_d, kp, kv, epsilon, lambda_max, L, p, with_gr
     for k in range(n_steps + 1):
         kinematics_into(q, v, p, L, X, J, Jdv)
         reduced_into(q, v, p, Mbar, Vbar, Gbar)
-        law_front(q, v, X, J, Jdv, zero, shift, X_d, kpa, kva, _NO_BOUNDS, c, p, _NO_LIMITS, _NO_LIMITS, _NO_LIMITS, Xdot, ws)
+        law_front(q, v, (X, J, Jdv), zero, shift, Goal(X_d, kpa, kva), law, Xdot, ws)
         _, smin, _ = law_free(J, Mbar, Vbar, Gbar, zero, c, _NO_LIMITS, tau, tau_star, V_svd, ws)
         s_rec[k] = smin
         e_rec[k] = energy_from(Mbar, q, v, p)
@@ -196,7 +199,7 @@ class CompiledController(PotentialFieldController):
 
 
 class CompiledEngine:
-    """RK4 step and energy from the compiled closed forms (for :func:`mobman_pin.simulation.simulate`)."""
+    """RK4 step and energy from the compiled closed forms (for :func:`mobman_pin.sim.simulate`)."""
 
     def __init__(self, robot) -> None:
         self.p = _check_paper_robot(robot)

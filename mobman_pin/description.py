@@ -2,4 +2,10 @@
 
 from ._deprecated import alias
 
+if __name__ == "__main__":  # the old command, python -m mobman_pin.description render
+    import sys
+
+    from .dynamics.description import main
+
+    sys.exit(main())
 alias(__name__)

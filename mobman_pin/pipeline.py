@@ -185,7 +185,7 @@ def run_scenario(
     """Simulate ``scenario``; a run that diverges, collides or stalls keeps its partial result.
 
     ``engine``: ``"pinocchio"`` (the reference: Pinocchio calls from Python; any robot and law),
-    ``"compiled"`` (the whole run in one numba loop, :mod:`mobman_pin.loop`: the paper robot with
+    ``"compiled"`` (the whole run in one numba loop, :mod:`mobman_pin.engine.loop`: the paper robot with
     the paper's tasks, limits on or off, the detour or no escape) or ``"auto"`` (compiled where it
     can be).
 

@@ -23,8 +23,7 @@ import numpy as np
 
 from . import plots
 from .console import one_line_warnings
-from .control.controller import LAWS, REPULSIONS
-from .control.escape import ESCAPES
+from .control.modes import ESCAPES, LAWS, REPULSIONS
 from .control.potentials import Attractive
 from .dynamics.robots import ROBOTS
 from .engine import capability

@@ -18,8 +18,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .control.controller import REPULSIONS
-from .control.escape import ESCAPES
+from .control.modes import ESCAPES, REPULSIONS, Escape, Repulsion, resolve
 from .control.potentials import DEFAULT_RHO0
 from .control.tasks import PAPER_TASKS, TASK_KINDS, Task
 from .dynamics import robots
@@ -54,7 +53,7 @@ class Scenario:
         obstacles: the obstacles.
         duration, dt: [s].
         params: the paper robot's physical parameters.
-        robot: a named robot (``mobman_pin.robots.ROBOTS``) or a URDF file.
+        robot: a named robot (``mobman_pin.dynamics.robots.ROBOTS``) or a URDF file.
         robot_options: keyword arguments of the robot's constructor (wheel_joints,
             ee_frame, look_ahead, locked_joints) for a URDF file, or overrides.
         tasks: the task list (the paper's X by default).
@@ -82,8 +81,13 @@ class Scenario:
     tasks: tuple[Task, ...] = PAPER_TASKS
     X_goal: np.ndarray | None = None
     limits: bool = True
-    escape: str = "detour"
-    repulsion: str = "whole-body"
+    escape: str = Escape.DETOUR
+    repulsion: str = Repulsion.WHOLE_BODY
+
+    def __post_init__(self) -> None:
+        # the modes, resolved once here (strings in, members kept: a member equals its string)
+        object.__setattr__(self, "escape", resolve(Escape, self.escape, "escape", "an escape method"))
+        object.__setattr__(self, "repulsion", resolve(Repulsion, self.repulsion, "repulsion", "a repulsion model"))
 
     def replace(self, **changes: Any) -> Scenario:
         """A copy with the given fields changed."""

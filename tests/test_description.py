@@ -19,7 +19,7 @@ REPO = Path(__file__).resolve().parent.parent
 
 def test_committed_urdf_is_up_to_date():
     committed = (REPO / "urdf" / "mobman.urdf").read_text()
-    assert committed == description.render(), "urdf/mobman.urdf is stale: run `python -m mobman_pin.description render`"
+    assert committed == description.render(), "urdf/mobman.urdf is stale: run `python -m mobman_pin.dynamics.description render`"
 
 
 def test_xacro_defaults_equal_paper_params_defaults():
@@ -120,7 +120,7 @@ def test_wheel_ships_the_urdf_directory(tmp_path):
     target = tmp_path / "site"
     zipfile.ZipFile(wheel).extractall(target)
     code = (
-        "import mobman_pin, mobman_pin.description as d; "
+        "import mobman_pin, mobman_pin.dynamics.description as d; "
         f"assert str(d.xacro_path()).startswith({str(target)!r}), d.xacro_path(); "
         "assert 'theta3' in d.render(); print('ok')"
     )

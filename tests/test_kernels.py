@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from mobman_pin.dynamics import kernels, robots
+from mobman_pin.jit import COMPILED
 
 
 def _robots():
@@ -49,7 +50,7 @@ def test_model_inputs_are_the_models_maps(all_robots, rng):
         np.testing.assert_allclose(am, robot.velocity_map_dot(q, v) @ v, rtol=0, atol=1e-15)
 
 
-@pytest.mark.skipif(not kernels.COMPILED, reason="numba is not installed: the kernels run as Python only")
+@pytest.mark.skipif(not COMPILED, reason="numba is not installed: the kernels run as Python only")
 def test_compiled_kernels_equal_their_python(rng):
     """The same source, compiled by numba and run by Python (the dispatcher's py_func), to rounding."""
     for n in (3, 5, 9):

@@ -48,9 +48,8 @@ def _coherent_clearances(robot, prox, qs, cutoff):
             moved += [pairs.link_motion(prev_R[i], prev_t[i], gR[i], gt[i], reach[i]) for i in range(nl)]
         prev_R, prev_t = gR.copy(), gt.copy()
         centers = np.einsum("gab,gb->ga", gR, S.link_center) + gt
-        pairs.coherent_pairs(S.link_kind, S.link_size, gR, gt, S.link_radius, centers, moved, S.obs_kind, S.obs_size, S.obs_R, S.obs_t,
-                             S.obs_center, S.obs_radius, S.tri_start, S.tris, S.tri_center, S.tri_radius, cutoff, *state, index, dist,
-                             points, clear, ws, scratch)  # fmt: skip
+        pairs.coherent_pairs(S, pairs.LinkPoses(gR, gt, centers, moved), cutoff, state, pairs.FoundPairs(index, dist, points, clear), ws,
+                             scratch)  # fmt: skip
         out.append(clear.copy())
     return np.array(out)
 

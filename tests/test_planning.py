@@ -60,7 +60,7 @@ def test_paper_run_converges_within_its_limits(runs, name):
     assert s["status"] == "converged", s["message"]
     _within_limits(s)
     assert min(s["min_clearance"].values()) > 0.2  # past the pillar and the ball, which stay where they are
-    assert s["engine_name"] == "compiled"  # the default law runs in the compiled loop (mobman_pin.loop)
+    assert s["engine_name"] == "compiled"  # the default law runs in the compiled loop (mobman_pin.engine.loop)
 
 
 def test_unlimited_plain_law_is_todays_paper_run(runs):

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from mobman_pin import DependencyError, DescriptionError, MobileManipulator
-from mobman_pin.dynamics import description, robots
+from mobman_pin.dynamics import description, packages, robots
 from mobman_pin.exceptions import InertiaWarning
 
 
@@ -123,7 +123,7 @@ def test_unknown_robot_and_missing_package(monkeypatch):
     with pytest.raises(DescriptionError) as err:
         robots.load("wall-e")
     assert str(err.value) == "unknown robot 'wall-e'; the named robots are ['paper', 'tiago', 'stretch', 'albert']"
-    monkeypatch.setattr(robots, "_module_dir", lambda module: None)
+    monkeypatch.setattr(packages, "module_dir", lambda module: None)
     with pytest.raises(DependencyError) as err:
         robots.load("stretch")
     assert str(err.value) == "robot 'stretch' needs its URDF package: pip install hello-robot-stretch-urdf"

@@ -9,7 +9,7 @@ import math as _m
 
 import numpy as np
 
-GENERATOR_SHA256 = "2b2e29aa96616c830727bedb2c8215719195a25139c84a190b2066b9b22e2e66"
+GENERATOR_SHA256 = "0b9e9fe51c723adf90cbf4a346e76aa0def8aaf40f87b3804c11d0179e0e59c6"
 PARAMS = ('R', 'D', 'd', 'l1', 'l2', 'l3', 'r1', 'r2', 'r3', 'm0', 'm1', 'm2', 'm3', 'J0', 'J1', 'J2', 'J3', 'm_w', 'g')
 SYMPY_VERSION = "1.14.0"
 

@@ -63,13 +63,11 @@ from ..dynamics.model import MobileManipulator
 from ..exceptions import ScenarioError
 from ..geometry.obstacles import Obstacle
 from ..geometry.proximity import RobotProximity
-from .escape import ESCAPES, Circulation, Detour
+from .escape import Circulation, Detour
 from .limits import Limits, limit_torque
+from .modes import Escape, Repulsion, TorqueLaw, resolve
 from .potentials import Attractive, Firas
 from .tasks import PAPER_TASKS, ResolvedTasks, Task
-
-LAWS = ("corrected", "printed")
-REPULSIONS = ("whole-body", "inertial", "paper")
 
 
 @dataclass(frozen=True)
@@ -158,28 +156,25 @@ class PotentialFieldController:
         attractive: Attractive,
         firas: Firas,
         obstacles: Sequence[Obstacle] = (),
-        repulsion: str = "whole-body",
-        law: str = "corrected",
+        repulsion: str = Repulsion.WHOLE_BODY,
+        law: str = TorqueLaw.CORRECTED,
         inverse: DampedInverse = DampedInverse(),
         *,
         tasks: Sequence[Task] = PAPER_TASKS,
         posture: Posture = Posture(),
         limits: Limits | None = None,
-        escape: str = "none",
+        escape: str = Escape.NONE,
         dt: float = 1e-3,
     ) -> None:
-        if law not in LAWS:
-            raise ScenarioError(f"law={law!r} is not a torque law; choose one of {list(LAWS)}")
-        if repulsion not in REPULSIONS:
-            raise ScenarioError(f"repulsion={repulsion!r} is not a repulsion model; choose one of {list(REPULSIONS)}")
-        if escape not in ESCAPES:
-            raise ScenarioError(f"escape={escape!r} is not an escape method; choose one of {list(ESCAPES)}")
+        law = resolve(TorqueLaw, law, "law", "a torque law")
+        repulsion = resolve(Repulsion, repulsion, "repulsion", "a repulsion model")
+        escape = resolve(Escape, escape, "escape", "an escape method")
         self.tasks = ResolvedTasks(robot, tasks, attractive.kp, attractive.kv)
         if attractive.X_d.shape != (self.tasks.dim,):
             raise ScenarioError(
                 f"X_d must have {self.tasks.dim} entries (the task rows {self.tasks.names()}), got {attractive.X_d.shape[0]}"
             )
-        if repulsion == "paper" and not self.tasks.is_paper:
+        if repulsion is Repulsion.PAPER and not self.tasks.is_paper:
             raise ScenarioError("repulsion='paper' acts on the paper's outputs (A, then the base point); use repulsion='whole-body' with other tasks")
         self.robot, self.attractive, self.firas = robot, attractive, firas
         self.repulsion_mode, self.law, self.inverse = repulsion, law, inverse
@@ -193,14 +188,14 @@ class PotentialFieldController:
         self._scale = np.ones(robot.nv)
         self._scale[:2] = 1.0 / robot.drive.R  # v_scaled = [R w_r, R w_l, ...]
         self.base_radius = _base_radius(robot)
-        self.circulation = Circulation(len(self.obstacles)) if escape == "circulation" else None
-        self.detour = Detour(len(self.obstacles), dt) if escape == "detour" else None
+        self.circulation = Circulation(len(self.obstacles)) if escape is Escape.CIRCULATION else None
+        self.detour = Detour(len(self.obstacles), dt) if escape is Escape.DETOUR else None
         self._base_rows: slice | None = None
         for t, sl in zip(self.tasks.tasks, self.tasks.slices, strict=True):
             if t.kind == "base":
                 self._base_rows = sl
-        if escape != "none" and self._base_rows is None:
-            raise ScenarioError(f"escape={escape!r} steers the base point: add a base task (kind 'base'), or use escape='none'")
+        if escape is not Escape.NONE and self._base_rows is None:
+            raise ScenarioError(f"escape={escape.value!r} steers the base point: add a base task (kind 'base'), or use escape='none'")
         self._xy_rows = [sl.start for t, sl in zip(self.tasks.tasks, self.tasks.slices, strict=True) if t.kind in ("position", "base")]
         self._base_pairs: list[tuple[int, np.ndarray, float]] = []
 
@@ -236,7 +231,7 @@ class PotentialFieldController:
             F = -self.tasks.kp * e - self.tasks.kv * Xdot + F_extra
         else:
             F = self.tasks.speed_limited_attraction(e, Xdot, speed) + F_extra
-        if self.circulation is not None and self._base_rows is not None and self.obstacles and self.repulsion_mode != "whole-body":
+        if self.circulation is not None and self._base_rows is not None and self.obstacles and self.repulsion_mode is not Repulsion.WHOLE_BODY:
             F[self._base_rows] += self._circulation(q, X, e, speed)
         limits = self.limits
         held = None
@@ -261,7 +256,7 @@ class PotentialFieldController:
                 vdot[held] = a_held[held_j]
                 gamma = np.zeros_like(gamma)
         rhs = rd.Mbar @ vdot + rd.Vbar + gamma
-        if self.law == "corrected":
+        if self.law is TorqueLaw.CORRECTED:
             rhs = rhs + rd.Gbar
         tau_star = np.linalg.solve(rd.Bbar, rhs)
         tau = tau_star
@@ -306,7 +301,7 @@ class PotentialFieldController:
         pairs = self.proximity.pairs(q, update_kinematics=False, cutoff=rho0)
         if self.circulation is not None or self.detour is not None:
             self._base_pairs = _nearest_base_pairs(pairs, len(self.obstacles), rho0)
-        if self.repulsion_mode == "whole-body":
+        if self.repulsion_mode is Repulsion.WHOLE_BODY:
             # sum (J_p S)^T f over the pairs, with J_p = Jv - [p]x Jw, so J_p^T f = Jv^T f + Jw^T (p x f):
             # one Jacobian per joint carries the summed force and moment of its pairs
             wrench = np.zeros((robot.model.njoints, 6))
@@ -336,7 +331,7 @@ class PotentialFieldController:
                 for joint in loaded:
                     Jw = pin.getJointJacobian(robot.model, robot.data, int(joint), pin.ReferenceFrame.WORLD)
                     gamma += E.T @ (Jw.T @ wrench[joint])
-        elif self.repulsion_mode == "inertial":
+        elif self.repulsion_mode is Repulsion.INERTIAL:
             assert Mbar is not None
             E = robot.velocity_map(q)
             Minv = np.linalg.inv(Mbar)

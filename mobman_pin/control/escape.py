@@ -29,8 +29,7 @@ import math
 import numpy as np
 
 from ..jit import jit, leaf
-
-ESCAPES = ("circulation", "detour", "none")
+from .modes import ESCAPES  # noqa: F401  (the names of the escapes, kept here for their old importers)
 
 
 def _tangent(sense: np.ndarray, obstacle: int, nx: float, ny: float, gx: float, gy: float) -> tuple[float, float]:
@@ -62,15 +61,20 @@ DETOUR_STATE = 9
 
 
 def _detour_update(
-    state: np.ndarray, sense: np.ndarray, error: float, bx: float, by: float, gx: float, gy: float,
-    pair_obstacle: np.ndarray, pair_normal: np.ndarray, pair_distance: np.ndarray, n_pairs: int,
-    dt: float, step: float, stall_time: float, min_progress: float, timeout: float,
+    state: np.ndarray, sense: np.ndarray, error: float, base: tuple[float, float], goal: tuple[float, float], pairs: tuple,
+    n_pairs: int, dt: float, params: tuple[float, float, float, float],
 ) -> None:  # fmt: skip
     """One control step of :class:`Detour` on its state vector (the one definition; numba-compatible).
 
     ``state``: the slots K ... COUNT; the shift of the base goal is (state[OFFSET_X], state[OFFSET_Y]).
-    The pairs: (obstacle, horizontal normal (n, 2), distance) of the obstacles near the base, n_pairs of them.
+    ``error``: |X - X_d| [m]; ``base``, ``goal``: the base point and its goal (x, y) [m]. ``pairs``:
+    (obstacle (n,), horizontal normal (n, 2), distance (n,)) of the obstacles near the base, the first
+    n_pairs of them. ``dt`` [s]; ``params``: the detour's (step [m], stall_time [s], min_progress [m], timeout [s]).
     """
+    bx, by = base
+    gx, gy = goal
+    pair_obstacle, pair_normal, pair_distance = pairs
+    step, stall_time, min_progress, timeout = params
     state[K] += 1.0
     k = state[K]
     if state[UNTIL] >= 0.0:
@@ -200,8 +204,8 @@ class Detour:
         normal = np.array([p[1][:2] for p in base_pairs], dtype=float).reshape(n, 2)
         distance = np.array([p[2] for p in base_pairs], dtype=float)
         detour_update(
-            self.state, self.sense.sense, float(error), float(base_xy[0]), float(base_xy[1]), float(goal_xy[0]), float(goal_xy[1]),
-            obstacle, normal, distance, n, float(self.dt), float(self.step), float(self.stall_time), float(self.min_progress),
-            float(self.timeout),
+            self.state, self.sense.sense, float(error), (float(base_xy[0]), float(base_xy[1])), (float(goal_xy[0]), float(goal_xy[1])),
+            (obstacle, normal, distance), n, float(self.dt),
+            (float(self.step), float(self.stall_time), float(self.min_progress), float(self.timeout)),
         )  # fmt: skip
         return self.offset

@@ -6,7 +6,7 @@ the result is validated with yourdfpy.
 
 Command line (re-render the committed ``urdf/mobman.urdf`` with the defaults)::
 
-    python -m mobman_pin.description render
+    python -m mobman_pin.dynamics.description render
 """
 
 from __future__ import annotations
@@ -126,8 +126,8 @@ def rendered_urdf(params: PaperParams | None = None) -> Path:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """The ``python -m mobman_pin.description`` command; returns its exit code."""
-    parser = argparse.ArgumentParser(prog="python -m mobman_pin.description", description=__doc__.split("\n")[0])
+    """The ``python -m mobman_pin.dynamics.description`` command; returns its exit code."""
+    parser = argparse.ArgumentParser(prog="python -m mobman_pin.dynamics.description", description=__doc__.split("\n")[0])
     sub = parser.add_subparsers(dest="cmd", required=True)
     r = sub.add_parser("render", help="render the xacro with the default parameters")
     r.add_argument("--out", type=Path, default=None, help="output file (default: the packaged urdf/mobman.urdf)")

@@ -433,7 +433,7 @@ dls_solve_from = jit(_dls_solve_from)
 def _dls_solve(J: np.ndarray, b: np.ndarray, scale: np.ndarray, epsilon: float, lambda_max: float) -> tuple[np.ndarray, float, float]:
     """x = J# b with J (m, n), n <= m, its columns scaled by ``scale``: (x, sigma_min, lambda).
 
-    :class:`mobman_pin.planning.control.DampedInverse` (Nakamura's schedule) by the Jacobi SVD:
+    :class:`mobman_pin.control.controller.DampedInverse` (Nakamura's schedule) by the Jacobi SVD:
     J# b = V diag(1 / (sigma^2 + lambda^2)) A^T b with Js V = A.
     """
     return dls_solve_from(J, b, scale, epsilon, lambda_max, np.eye(J.shape[1]))

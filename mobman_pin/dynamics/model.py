@@ -80,7 +80,7 @@ class MobileManipulator:
     """A differential-drive mobile manipulator: Pinocchio dynamics projected through S(q).
 
     Build it with :meth:`from_params` (the paper robot), :meth:`from_urdf`, or
-    :func:`mobman_pin.robots.load` (named robots).
+    :func:`mobman_pin.dynamics.robots.load` (named robots).
 
     Args:
         urdf_path: the URDF file.
@@ -234,7 +234,7 @@ class MobileManipulator:
         R = float(wheel_radius)
         D = D_urdf if half_track is None else half_track
         self.drive = DifferentialDrive(R, D, len(active), signs)
-        # the index maps and drive constants of the compiled forward dynamics (mobman_pin.kernels)
+        # the index maps and drive constants of the compiled forward dynamics (mobman_pin.dynamics.kernels)
         self._layout = kernels.layout(model.nv, self._wheel_v, self._arm_v, self._lin_q, self._lin_pub, self._cont_q, self._cont_pub)
         self._drive_consts = np.array([R, D, float(signs[0]), float(signs[1])])
         self._identity = np.eye(self.nv)
@@ -533,7 +533,7 @@ class MobileManipulator:
         """Eq. 7 at (q, v): Mbar, Vbar, Gbar, Bbar (see :meth:`reduced_dynamics_unchecked`).
 
         Three Pinocchio calls (crba, rnea, computeGeneralizedGravity) and compiled projections
-        (:func:`mobman_pin.kernels.reduced_terms`).
+        (:func:`mobman_pin.dynamics.kernels.reduced_terms`).
         """
         if not (
             type(q) is np.ndarray and type(v) is np.ndarray and q.dtype == _F64 and v.dtype == _F64
@@ -546,7 +546,7 @@ class MobileManipulator:
         return out
 
     def reduced_dynamics_kernel(self, q: np.ndarray, v: np.ndarray) -> ReducedDynamics:
-        """:meth:`reduced_dynamics_unchecked` by crba, rnea, the gravity and :mod:`mobman_pin.kernels`; unchecked.
+        """:meth:`reduced_dynamics_unchecked` by crba, rnea, the gravity and :mod:`mobman_pin.dynamics.kernels`; unchecked.
 
         Bbar is a shared read-only identity.
         """
@@ -564,7 +564,7 @@ class MobileManipulator:
         """v' from eq. 7: Mbar v' = Bbar tau - Vbar - Gbar, (nv,) [rad/s^2, m/s^2].
 
         Two Pinocchio calls (crba, rnea) and two compiled kernels
-        (:mod:`mobman_pin.kernels`). Float arrays of the right shapes pass a
+        (:mod:`mobman_pin.dynamics.kernels`). Float arrays of the right shapes pass a
         cheap check; anything else, or a result that is not finite, goes
         through the full checks, which name the bad input.
         """
@@ -606,7 +606,7 @@ class MobileManipulator:
         return out
 
     def forward_dynamics_kernel(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
-        """v' of eq. 7 without input checks, by crba, rnea and :mod:`mobman_pin.kernels` (NaN if Mbar is singular)."""
+        """v' of eq. 7 without input checks, by crba, rnea and :mod:`mobman_pin.dynamics.kernels` (NaN if Mbar is singular)."""
         qm, vm, am = kernels.model_inputs(q, v, self._q_template, self._layout, self._drive_consts)
         M = pin.crba(self.model, self.data, qm)
         h = pin.rnea(self.model, self.data, qm, vm, am)

@@ -1,13 +1,13 @@
 """Reading a differential-drive URDF: meshes, passive joints, wheel geometry, inertia checks.
 
 Everything here works on the URDF's XML (``xml.etree``) and on Pinocchio's
-fixed-base model of it; :mod:`mobman_pin.model` uses the results to build the
+fixed-base model of it; :mod:`mobman_pin.dynamics.model` uses the results to build the
 dynamic model. Nothing here needs ROS or any environment variable.
 
 Mesh files (``package://NAME/...``, relative paths, ``file://``) are resolved to
 absolute paths against, in order: the ``package_dirs`` given, the URDF's own
 folder and its parents, ``ROS_PACKAGE_PATH``, and the install folders of the
-robot packages that :mod:`mobman_pin.robots` knows.
+robot packages that :mod:`mobman_pin.dynamics.robots` knows.
 """
 
 from __future__ import annotations

@@ -11,6 +11,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..control.controller import PotentialFieldController
+from ..control.modes import Escape, Repulsion
 from ..dynamics.model import MobileManipulator
 from ..jit import COMPILED, INSTALL_HINT
 
@@ -21,9 +22,9 @@ def law_unsupported(robot: MobileManipulator, paper_tasks: bool, repulsion: str,
         return f"the compiled engine has the paper robot's closed forms only (this robot is {robot.name!r})"
     if not paper_tasks:
         return "the compiled engine runs the paper's tasks only"
-    if repulsion == "inertial":
+    if repulsion == Repulsion.INERTIAL:
         return "the compiled engine has the whole-body and paper repulsions only"
-    if escape == "circulation":
+    if escape == Escape.CIRCULATION:
         return "the compiled engine has the detour and no escape (pass --escape detour or none)"
     return None
 

@@ -3,7 +3,7 @@
 The generated closed forms (``closed_form/_generated.py``) are plain Python
 with ``math`` and ``numpy``; here numba compiles them together with the
 projection through S(q), the damped least-squares torque law of
-:mod:`mobman_pin.planning.control` and the RK4 step, so that one call does what
+:mod:`mobman_pin.control.controller` and the RK4 step, so that one call does what
 the Pinocchio path does in a dozen. It is the paper robot only (the closed
 forms are), with the corrected forms.
 

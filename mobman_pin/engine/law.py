@@ -1,14 +1,16 @@
 """The torque law's compiled parts, shared by the whole-run loop (:mod:`.loop`) and :mod:`.fast`.
 
-The law of :meth:`mobman_pin.planning.control.PotentialFieldController.__call__` for the paper robot,
+The law of :meth:`mobman_pin.control.controller.PotentialFieldController.__call__` for the paper robot,
 in parts so that the common case allocates nothing and its calls carry no reference counts
-(:data:`mobman_pin.kernels.leaf`): :func:`law_front` (Xdot, the task error, the attraction, b = F -
+(:data:`mobman_pin.jit.leaf`): :func:`law_front` (Xdot, the task error, the attraction, b = F -
 Jdot v, the joint holds), then :func:`law_free` (no joint held: v' = J# b by the warm-started SVD,
 tau* = Mbar v' + Vbar + Gamma_rep (+ Gbar)) or :func:`law_held`, then :func:`law_limited` (the torque
 QP) when tau* is beyond the limits. The law's numbers travel in one vector ``c`` (the C_* slots).
 """
 
 from __future__ import annotations
+
+from typing import NamedTuple
 
 import numpy as np
 
@@ -17,7 +19,7 @@ from ..control.tasks import speed_limited_attraction_into
 from ..dynamics.kernels import dls_solve, dls_solve_into, matvec, spd_solve
 from ..jit import jit, leaf
 
-#: slots of the law's constants ``c`` (:func:`mobman_pin.loop.pack` fills them)
+#: slots of the law's constants ``c`` (:func:`mobman_pin.engine.loop.pack` fills them)
 (C_EPS, C_LMAX, C_K0, C_RHO0, C_PAPER, C_CORRECTED, C_LIMITED, C_TASK_SPEED, C_BRAKE, C_SPEED_FRACTION, C_BUFFER,
  C_DAMPING, C_MU, C_DETOUR, C_DT, C_STEP, C_STALL, C_MIN_PROGRESS, C_TIMEOUT, C_BASE_RADIUS, C_L) = range(21)  # fmt: skip
 N_CONSTANTS = 21
@@ -42,12 +44,37 @@ def torque_request(Mbar, vdot, Vbar, gamma, Gbar, with_gravity, tau_star):
         tau_star[r] = t + Gbar[r] if with_gravity else t
 
 
+class Law(NamedTuple):
+    """The law's constant arrays (shapes for the paper robot: nv = 5, three arm joints)."""
+
+    p: np.ndarray  #: the paper robot's parameters (PARAM_INDEX order)
+    c: np.ndarray  #: the law's constants (the C_* slots of :mod:`.law`)
+    bounds: np.ndarray  #: the task rows' bounds (tasks.bounds)
+    effort: np.ndarray  #: (5,) [N m]
+    lower: np.ndarray  #: (3,) the joints' ranges [rad]
+    upper: np.ndarray  #: (3,) [rad]
+    speed: np.ndarray  #: (3,) the joints' speed limits [rad/s]
+
+
+class Goal(NamedTuple):
+    """What a run is asked for: the goal output and the gains (one row per run in a batch)."""
+
+    X_d: np.ndarray  #: (5,) the goal output [m]
+    kp: np.ndarray  #: (5,) per row [1/s^2]
+    kv: np.ndarray  #: (5,) per row [1/s]
+
+
 @leaf
-def law_front(q, v, X, J, Jdv, F_extra, shift, X_d, kp, kv, bounds, c, p, lower, upper, speed, Xdot, ws):
+def law_front(q, v, kin, F_extra, shift, goal, law, Xdot, ws):
     """The law's first part: Xdot, the task error e, F, b = F - Jdot v, the column scales and the joint holds.
 
+    ``kin``: (X (5,), J (5, 5), Jdot v (5,)) at (q, v); ``F_extra`` (5,): added to F (the paper's repulsion);
+    ``shift`` (2,): the detour's shift of the base goal [m]; ``goal``: :class:`Goal`; ``law``: :class:`Law`.
     Writes Xdot and ws's e, F, b, scale, held and held accelerations; returns how many joints are held.
     """
+    X, J, Jdv = kin
+    X_d, kp, kv = goal
+    p, c, bounds, effort, lower, upper, speed = law
     e, F, b, vdot, scale, held_j, a_held, A = ws
     for r in range(5):
         t = 0.0
@@ -134,11 +161,11 @@ def law_held(J, Mbar, Vbar, Gbar, gamma, c, tau_star, ws):
 
 @jit
 def law_limited(J, Mbar, c, effort, tau, tau_star, ws):
-    """tau from tau* by the torque QP (:func:`mobman_pin.planning.limits.limit_torque_kernel`), the held joints weighted."""
+    """tau from tau* by the torque QP (:func:`mobman_pin.control.limits.limit_torque_kernel`), the held joints weighted."""
     held = np.zeros(5, dtype=np.bool_)
     for i in range(3):
         held[2 + i] = ws[5][i]
     tau[:] = limit_torque_kernel(tau_star, Mbar, J, effort, c[C_MU], held, 100.0)[0]
 
 
-__all__ = ["N_CONSTANTS", "law_free", "law_front", "law_held", "law_limited", "law_workspace", "torque_request"]
+__all__ = ["Goal", "Law", "N_CONSTANTS", "law_free", "law_front", "law_held", "law_limited", "law_workspace", "torque_request"]

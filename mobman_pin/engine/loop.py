@@ -5,10 +5,10 @@ link-obstacle pairs with temporal coherence (:mod:`.planning.pairs`, GJK of
 :mod:`.planning.gjk`), the repulsion (whole-body or the paper's), the
 detour's state machine (:mod:`.planning.escape`), the torque law with the
 joint holds and the torque QP (:mod:`.planning.limits`), the stop rules
-(:func:`mobman_pin.simulation.stop_check`), the recording and the RK4 step of
+(:func:`mobman_pin.sim.stop.stop_check`), the recording and the RK4 step of
 the closed forms (:mod:`.fast`). Each of these is the same function the
-Python path (:class:`~mobman_pin.planning.control.PotentialFieldController`
-with :func:`mobman_pin.simulation.simulate`) calls, compiled here; the two
+Python path (:class:`~mobman_pin.control.controller.PotentialFieldController`
+with :func:`mobman_pin.sim.simulate`) calls, compiled here; the two
 are held equal per query and over the paper run (``tests/test_loop.py``).
 
 Python builds the arrays once (:func:`pack`) and reads the records back. The
@@ -33,6 +33,7 @@ import numpy as np
 from .._validation import as_positive, as_vector
 from ..control import escape
 from ..control.controller import PotentialFieldController
+from ..control.modes import Repulsion, TorqueLaw
 from ..control.potentials import firas_magnitude
 from ..dynamics.model import MobileManipulator
 from ..dynamics.robots import home
@@ -82,32 +83,14 @@ from .law import (  # fmt: skip
     C_TASK_SPEED,
     C_TIMEOUT,
     N_CONSTANTS,
+    Goal,
+    Law,
     law_free,
     law_front,
     law_held,
     law_limited,
     law_workspace,
 )
-
-
-class Law(NamedTuple):
-    """The law's constant arrays (shapes for the paper robot: nv = 5, three arm joints)."""
-
-    p: np.ndarray  #: the paper robot's parameters (PARAM_INDEX order)
-    c: np.ndarray  #: the law's constants (the C_* slots of :mod:`.law`)
-    bounds: np.ndarray  #: the task rows' bounds (tasks.bounds)
-    effort: np.ndarray  #: (5,) [N m]
-    lower: np.ndarray  #: (3,) the joints' ranges [rad]
-    upper: np.ndarray  #: (3,) [rad]
-    speed: np.ndarray  #: (3,) the joints' speed limits [rad/s]
-
-
-class Goal(NamedTuple):
-    """What a run is asked for: the goal output and the gains (one row per run in a batch)."""
-
-    X_d: np.ndarray  #: (5,) the goal output [m]
-    kp: np.ndarray  #: (5,) per row [1/s^2]
-    kv: np.ndarray  #: (5,) per row [1/s]
 
 
 class Steps(NamedTuple):
@@ -185,8 +168,8 @@ def pack(controller: PotentialFieldController, dt: float) -> Packed:
     c = np.zeros(N_CONSTANTS)
     c[C_EPS], c[C_LMAX] = controller.inverse.epsilon, controller.inverse.lambda_max
     c[C_K0], c[C_RHO0] = controller.firas.k0, controller.firas.rho0
-    c[C_PAPER] = controller.repulsion_mode == "paper"
-    c[C_CORRECTED] = controller.law == "corrected"
+    c[C_PAPER] = controller.repulsion_mode is Repulsion.PAPER
+    c[C_CORRECTED] = controller.law is TorqueLaw.CORRECTED
     c[C_LIMITED] = lim is not None
     if lim is not None:
         c[C_TASK_SPEED], c[C_BRAKE], c[C_SPEED_FRACTION] = lim.task_speed, lim.brake, lim.speed_fraction
@@ -340,14 +323,14 @@ def run_chunk(steps, crit, law, goal, T, S, reach, carry, rec):
             if c[C_PAPER] != 0.0:
                 paper_repulsion(X, S, ws, scratch[0], c, F_extra)
         if c[C_DETOUR] != 0.0:
-            escape.detour_update(detour_state, sense, err, X[3], X[4], X_d[3], X_d[4], base_obs, base_normal, base_dist,
-                                 n_base, c[C_DT], c[C_STEP], c[C_STALL], c[C_MIN_PROGRESS], c[C_TIMEOUT])  # fmt: skip
+            escape.detour_update(detour_state, sense, err, (X[3], X[4]), (X_d[3], X_d[4]), base, n_base, c[C_DT],
+                                 (c[C_STEP], c[C_STALL], c[C_MIN_PROGRESS], c[C_TIMEOUT]))  # fmt: skip
             shift[0], shift[1] = detour_state[escape.OFFSET_X], detour_state[escape.OFFSET_Y]
         # the torque law of PotentialFieldController.__call__ in parts: law_front, then law_free (no joint held: the
         # common case, whose calls are all leaves, without reference counts) or law_held, then law_limited (the
         # torque QP) when tau* is beyond the limits
         done = False
-        if law_front(q, v, X, J, Jdv, F_extra, shift, X_d, kp, kv, bounds, c, p, lower, upper, speed, Xdot, lw) == 0:
+        if law_front(q, v, (X, J, Jdv), F_extra, shift, goal, law, Xdot, lw) == 0:
             done, smin, _ = law_free(J, Mbar, Vbar, Gbar, gamma, c, effort, tau, tau_star, V_svd, lw)
         else:
             smin, _ = law_held(J, Mbar, Vbar, Gbar, gamma, c, tau_star, lw)

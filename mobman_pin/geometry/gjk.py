@@ -199,10 +199,8 @@ workspace = jit(_workspace)
 
 
 def _gjk(
-    kind_a: int, size_a: np.ndarray, R_a: np.ndarray, t_a: np.ndarray,
-    kind_b: int, size_b: np.ndarray, R_b: np.ndarray, t_b: np.ndarray,
-    ws: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray], pa: np.ndarray, pb: np.ndarray,
-    gx: float, gy: float, gz: float, seed_a: np.ndarray, seed_b: np.ndarray, seeded: bool,
+    shape_a: tuple, shape_b: tuple, ws: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray], pa: np.ndarray, pb: np.ndarray,
+    guess: tuple[float, float, float], seed_a: np.ndarray, seed_b: np.ndarray, seeded: bool,
 ) -> tuple[float, bool]:  # fmt: skip
     """:func:`distance_from`'s GJK: (distance, whether it stopped on the tolerance or a contact).
 
@@ -213,7 +211,12 @@ def _gjk(
     link, are within the square of the step's motion of this step's, and GJK only polishes them.
     Otherwise the first search direction is (gx, gy, gz), from a toward b (zero: the centres'
     offset). The result is the same to the tolerance; only the iterations differ.
+
+    ``shape_a``, ``shape_b``: (kind, size (3,), R (3, 3), t (3,)) as :func:`support` reads them; ``guess``: (gx, gy, gz).
     """
+    kind_a, size_a, R_a, t_a = shape_a
+    kind_b, size_b, R_b, t_b = shape_b
+    gx, gy, gz = guess
     simplex, vectors, lam, fl = ws
     W, A, B, W0, A0, B0 = simplex[0], simplex[1], simplex[2], simplex[3], simplex[4], simplex[5]
     v, v0, a, b = vectors[0], vectors[1], vectors[2], vectors[3]
@@ -313,10 +316,8 @@ gjk = leaf(_gjk)
 
 
 def _distance_from(
-    kind_a: int, size_a: np.ndarray, R_a: np.ndarray, t_a: np.ndarray,
-    kind_b: int, size_b: np.ndarray, R_b: np.ndarray, t_b: np.ndarray,
-    ws: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray], pa: np.ndarray, pb: np.ndarray,
-    gx: float, gy: float, gz: float, seed_a: np.ndarray, seed_b: np.ndarray, seeded: bool,
+    shape_a: tuple, shape_b: tuple, ws: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray], pa: np.ndarray, pb: np.ndarray,
+    guess: tuple[float, float, float], seed_a: np.ndarray, seed_b: np.ndarray, seeded: bool,
 ) -> float:  # fmt: skip
     """:func:`distance_into` warm-started: from the points ``seed_a`` of a and ``seed_b`` of b, or a direction.
 
@@ -325,12 +326,13 @@ def _distance_from(
     link, are within the square of the step's motion of this step's, and GJK only polishes them.
     A seeded run that stops short of the tolerance (on its no-progress guard: a flat face against
     a curved one, where |v|^2 cannot improve in floating point) is run again cold, from the
-    centres, which stalls nearer the truth (4e-10 m against coal at 1e-14). Otherwise the first search direction is (gx, gy, gz), from a toward b (zero:
-    the centres' offset). The result is the same to the tolerance; only the iterations differ.
+    centres, which stalls nearer the truth (4e-10 m against coal at 1e-14). Otherwise the first search direction is
+    ``guess`` = (gx, gy, gz), from a toward b (zero: the centres' offset). The result is the same to the tolerance;
+    only the iterations differ. ``shape_a``, ``shape_b``: (kind, size, R, t) as :func:`support` reads them.
     """
-    d, converged = gjk(kind_a, size_a, R_a, t_a, kind_b, size_b, R_b, t_b, ws, pa, pb, gx, gy, gz, seed_a, seed_b, seeded)
+    d, converged = gjk(shape_a, shape_b, ws, pa, pb, guess, seed_a, seed_b, seeded)
     if seeded and not converged:
-        d, _ = gjk(kind_a, size_a, R_a, t_a, kind_b, size_b, R_b, t_b, ws, pa, pb, 0.0, 0.0, 0.0, seed_a, seed_b, False)
+        d, _ = gjk(shape_a, shape_b, ws, pa, pb, (0.0, 0.0, 0.0), seed_a, seed_b, False)
     return d
 
 
@@ -343,7 +345,7 @@ def _distance_into(
     ws: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray], pa: np.ndarray, pb: np.ndarray,
 ) -> float:  # fmt: skip
     """:func:`distance` without allocating: the closest points go into ``pa``, ``pb``; ``ws`` from :func:`workspace`."""
-    return distance_from(kind_a, size_a, R_a, t_a, kind_b, size_b, R_b, t_b, ws, pa, pb, 0.0, 0.0, 0.0, pa, pb, False)
+    return distance_from((kind_a, size_a, R_a, t_a), (kind_b, size_b, R_b, t_b), ws, pa, pb, (0.0, 0.0, 0.0), pa, pb, False)
 
 
 distance_into = leaf(_distance_into)

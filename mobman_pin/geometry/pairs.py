@@ -1,6 +1,6 @@
 """The link-obstacle pairs of one step, with temporal coherence: plain numba-compatible functions.
 
-:func:`mobman_pin.planning.gjk.link_obstacle_pairs` bounds each pair by
+:func:`mobman_pin.geometry.gjk.link_obstacle_pairs` bounds each pair by
 bounding spheres; along a run a much tighter bound is at hand: a pair's last
 exact distance, less how far the link can have moved since. A link's points
 move by at most |t' - t| + |R' - R|_F r per step (r: the farthest point of the
@@ -149,7 +149,7 @@ def _scan_distance(
         d = face_distance(kind, size, R, t, tris[first], pa, pb)
         if d < 0.0:
             # (a triangle's size and t are unused: seg[0] stands in for them)
-            d = distance_from(kind, size, R, t, TRIANGLE, seg[0], tris[first], seg[0], ws, pa, pb, guess[0], guess[1], guess[2], pa, pb, False)
+            d = distance_from(link, (TRIANGLE, seg[0], tris[first], seg[0]), ws, pa, pb, (guess[0], guess[1], guess[2]), pa, pb, False)
         tri_last_d[first], tri_last_moved[first] = d, moved
         best = first
         if d > 0.0 and scan_behind(tris, j0, j1, first, pa, pb, cert):
@@ -162,7 +162,7 @@ def _scan_distance(
             continue  # its geometric bound: it cannot be nearer
         dj = face_distance(kind, size, R, t, tris[j], pj, qj)
         if dj < 0.0:
-            dj = distance_from(kind, size, R, t, TRIANGLE, seg[0], tris[j], seg[0], ws, pj, qj, guess[0], guess[1], guess[2], pj, qj, False)
+            dj = distance_from(link, (TRIANGLE, seg[0], tris[j], seg[0]), ws, pj, qj, (guess[0], guess[1], guess[2]), pj, qj, False)
         tri_last_d[j], tri_last_moved[j] = dj, moved
         if dj < d:
             d, best = dj, j
@@ -291,8 +291,8 @@ def _coherent_pairs(
                         pj[c] = link_R[i, c, 0] * last_local[k, i, 0] + link_R[i, c, 1] * last_local[k, i, 1] \
                             + link_R[i, c, 2] * last_local[k, i, 2] + link_t[i, c]  # fmt: skip
                         qj[c] = last_pb[k, i, c]
-                d = distance_from(link_kind[i], link_size[i], link_R[i], link_t[i], obs_kind[k], obs_size[k], obs_R[k], obs_t[k],
-                                  ws, pa, pb, g[0], g[1], g[2], pj, qj, seeded)  # fmt: skip
+                d = distance_from((link_kind[i], link_size[i], link_R[i], link_t[i]), (obs_kind[k], obs_size[k], obs_R[k], obs_t[k]), ws,
+                                  pa, pb, (g[0], g[1], g[2]), pj, qj, seeded)  # fmt: skip
             if seeds:
                 for c in range(3):  # the closest points: the next step's GJK seed
                     last_pb[k, i, c] = pb[c]
@@ -349,7 +349,7 @@ def _point_distance(
 ) -> tuple[float, float, float, float]:
     """The distance from a ball (centre p (3,) [m], ``radius``; 0: the point) to obstacle k of ``S``, and the unit normal away from it.
 
-    :meth:`mobman_pin.planning.obstacles.Obstacle.distance_to_point` and its gradient, for the paper's repulsion.
+    :meth:`mobman_pin.geometry.obstacles.Obstacle.distance_to_point` and its gradient, for the paper's repulsion.
     """
     px, py, pz = p
     obs_kind, obs_size, obs_R, obs_t, tri_start, tris = S.obs_kind, S.obs_size, S.obs_R, S.obs_t, S.tri_start, S.tris

@@ -118,8 +118,8 @@ def simulate(
     local-minimum checks; ``q_goal`` adds the final configuration error to the
     summary. ``progress(k)`` is called every
     100 steps. ``engine`` (step and energy) defaults to :class:`PinocchioEngine`;
-    :class:`mobman_pin.fast.CompiledEngine` steps the closed forms (the whole compiled run,
-    law and obstacles included, is :func:`mobman_pin.loop.simulate_compiled`).
+    :class:`CompiledEngine (benchmarks/compiled_paper.py)` steps the closed forms (the whole compiled run,
+    law and obstacles included, is :func:`mobman_pin.engine.loop.simulate_compiled`).
 
     Raises:
         DivergenceError, CollisionError, LocalMinimumError: with ``.result``

@@ -47,7 +47,7 @@ class SceneSpec:
     """The distribution of random scenes.
 
     Attributes:
-        robot: a named robot (``mobman_pin.robots.ROBOTS``).
+        robot: a named robot (``mobman_pin.dynamics.robots.ROBOTS``).
         density: obstacles per square metre of the corridor, in [0, 2].
         distance: the range of start-to-goal distances of the base [m].
         spread: the largest angle of the goal's direction from +x [deg].

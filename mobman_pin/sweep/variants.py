@@ -15,13 +15,10 @@ from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from ..control.controller import REPULSIONS
-from ..control.escape import ESCAPES
+from ..control.modes import ESCAPES, LAWS, REPULSIONS
 from ..control.potentials import Attractive
 from ..exceptions import ScenarioError
 from ..scenario import Scenario
-
-LAWS = ("corrected", "printed")
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,43 @@
+"""Every script of examples/ runs as a user runs it, and the README shows each one as it is."""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+EXAMPLES = sorted((ROOT / "examples").glob("*.py"))
+#: what each example must print (its own result, not a number it computed itself)
+EXPECTED = {
+    "batch.py": r"\d+ of 16 converged in [\d.]+ s",
+    "custom_urdf.py": r"MobileManipulator\('mobman', nq=6, nv=5",
+    "named_robot_dynamics.py": r"TIAGo at rest, no torque: \|v'\| = 9\.81",  # free fall of the whole robot: g
+    "paper_scenario.py": r"converged at t = 26\.311 s, .* on the compiled engine",
+    "sweep.py": r"4 runs in [\d.]+ s into ",
+}
+
+
+def test_every_example_is_checked():
+    assert [p.name for p in EXAMPLES] == sorted(EXPECTED)
+
+
+@pytest.mark.parametrize("path", EXAMPLES, ids=[p.stem for p in EXAMPLES])
+def test_example_runs(path, tmp_path):
+    if path.name == "named_robot_dynamics.py":
+        pytest.importorskip("example_robot_data")
+    done = subprocess.run([sys.executable, str(path)], cwd=tmp_path, capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert "Traceback" not in done.stderr
+    assert re.search(EXPECTED[path.name], done.stdout), done.stdout
+
+
+def test_the_readme_shows_the_examples_as_they_are():
+    readme = (ROOT / "README.md").read_text()
+    blocks = re.findall(r"```python\n# examples/(\w+\.py)\n(.*?)```", readme, flags=re.S)
+    assert len(blocks) >= 3
+    for name, body in blocks:
+        assert body.strip() == (ROOT / "examples" / name).read_text().strip(), name

@@ -1,0 +1,83 @@
+"""The layout holds: old module paths alias the new ones (with a warning), no compiled kernel takes a long list."""
+
+from __future__ import annotations
+
+import ast
+import importlib
+import sys
+import warnings
+from pathlib import Path
+
+import pytest
+
+import mobman_pin
+from mobman_pin._deprecated import MOVED
+
+PACKAGE = Path(mobman_pin.__file__).resolve().parent
+#: the decorators (and wrappers) that compile a kernel: mobman_pin.jit's
+COMPILERS = {"jit", "leaf", "parallel"}
+
+
+def test_every_public_name_imports():
+    assert sorted(mobman_pin.__all__) == sorted(set(mobman_pin.__all__))
+    for name in mobman_pin.__all__:
+        assert getattr(mobman_pin, name) is not None, name
+
+
+@pytest.mark.parametrize("old", sorted(MOVED))
+def test_an_old_module_path_is_the_new_module_with_a_warning(old):
+    new = importlib.import_module(MOVED[old])
+    sys.modules.pop(old, None)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        got = importlib.import_module(old)
+    assert got is new
+    assert [str(w.message) for w in caught if w.category is DeprecationWarning] == [
+        f"{old} is deprecated; import {MOVED[old]} instead (the old path goes in the next release)"
+    ]
+
+
+def test_the_package_itself_imports_no_old_path():
+    for old in MOVED:
+        sys.modules.pop(old, None)
+    modules = sorted(
+        ".".join(("mobman_pin", *p.relative_to(PACKAGE).with_suffix("").parts)).removesuffix(".__init__")
+        for p in PACKAGE.rglob("*.py") if "planning" not in p.parts and p.name != "__main__.py"
+    )  # fmt: skip
+    modules = [m for m in modules if m not in MOVED]
+    assert len(modules) >= 50
+    code = "import importlib, warnings; warnings.simplefilter('error', DeprecationWarning)\n" + "".join(
+        f"importlib.import_module({m!r})\n" for m in modules
+    )
+    import subprocess
+
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr[-2000:]
+
+
+def _compiled_functions():
+    """(module path, name, parameter count) of every function of the package that mobman_pin.jit compiles."""
+    out = []
+    for path in sorted(PACKAGE.rglob("*.py")):
+        if path.name == "_generated.py":
+            continue  # sympy's output: (q, qd, p, L) at most, and not decorated here
+        tree = ast.parse(path.read_text())
+        wrapped = {  # f = leaf(_f) at module level
+            node.value.args[0].id
+            for node in tree.body
+            if isinstance(node, ast.Assign) and isinstance(node.value, ast.Call) and isinstance(node.value.func, ast.Name)
+            and node.value.func.id in COMPILERS and node.value.args and isinstance(node.value.args[0], ast.Name)
+        }  # fmt: skip
+        for node in ast.walk(tree):
+            if not isinstance(node, ast.FunctionDef):
+                continue
+            decorated = any(isinstance(d, ast.Name) and d.id in COMPILERS for d in node.decorator_list)
+            if decorated or node.name in wrapped:
+                out.append((path.relative_to(PACKAGE).as_posix(), node.name, len(node.args.args) + len(node.args.kwonlyargs)))
+    return out
+
+
+def test_no_compiled_function_takes_more_than_twelve_parameters():
+    found = _compiled_functions()
+    assert len(found) >= 60  # the scan sees the kernels (a broken scan would pass on nothing)
+    assert [f for f in found if f[2] > 12] == []
