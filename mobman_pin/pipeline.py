@@ -198,7 +198,7 @@ def run_scenario(
     if engine not in ENGINES:
         raise ScenarioError(f"engine={engine!r} is not an engine; choose one of {list(ENGINES)}")
     robot = build_robot(scenario) if robot is None else robot
-    controller = build_controller(robot, scenario, law, repulsion)
+    controller = build_controller(robot, scenario, law)  # the scenario holds the repulsion now
     check_start(robot, scenario, controller)
     names = [o.name for o in scenario.obstacles]
     packed = None if engine == "pinocchio" else _pack_compiled(controller, scenario.dt, required=engine == "compiled")
@@ -209,7 +209,7 @@ def run_scenario(
                 loop,  # numba: an optional dependency, loaded only for the compiled engine
             )
 
-            loop.warm_up(packed, robot, scenario.dt)  # compile (or load numba's cache) before the run's clock starts
+            loop.warm_up(packed, scenario.q_start, scenario.dt)  # compile (or load numba's cache) before the run's clock starts
             result = loop.simulate_compiled(
                 controller, scenario.q_start, duration=scenario.duration, dt=scenario.dt, stop=stop, obstacle_names=names,
                 progress=progress, q_goal=scenario.q_goal, packed=packed,

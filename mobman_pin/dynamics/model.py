@@ -430,10 +430,9 @@ class MobileManipulator:
         return ReducedDynamics(Et @ M @ E, Et @ V_plus, Et @ G, np.eye(self.nv))
 
     def forward_dynamics_unchecked(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
-        """v' of eq. 7 without input checks (Cholesky of Mbar).
+        """v' of eq. 7 without input checks: the Cholesky solve of Mbar v' = tau - Vbar - Gbar (reduced_dynamics_unchecked).
 
-        Not :meth:`forward_dynamics_kernel` (twice as fast) yet: Stretch's shipped scenario ends 0.17 m
-        from its goal in a local minimum with the kernel's rounding, and converges with this one.
+        The reference engine's step uses this form, not the compiled kernel (see docs/design.md, traps).
         """
         rd = self.reduced_dynamics_unchecked(q, v)
         return _spd_solve(rd.Mbar, tau - rd.Vbar - rd.Gbar)

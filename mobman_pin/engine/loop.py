@@ -35,8 +35,6 @@ from ..control import escape
 from ..control.controller import PotentialFieldController
 from ..control.modes import Repulsion, TorqueLaw
 from ..control.potentials import firas_magnitude
-from ..dynamics.model import MobileManipulator
-from ..dynamics.robots import home
 from ..exceptions import InputError
 from ..geometry import gjk, pairs
 from ..geometry.proximity import ShapeArrays
@@ -393,9 +391,9 @@ def law_at(controller: PotentialFieldController, q: np.ndarray, v: np.ndarray) -
     return LawAt(rec.tau[0], rec.tau_request[0], rec.X[0], rec.clearance[0], float(rec.sigma_min[0]))
 
 
-def warm_up(P: Packed, robot: MobileManipulator, dt: float) -> None:
-    """Compile the loop (or load it from numba's disk cache): one step of ``P`` from the robot's home configuration."""
-    _run(P, np.array(home(robot), dtype=float), np.zeros(5), 1, dt, StopCriteria(), _records(1, P), None, dt)
+def warm_up(P: Packed, q0: np.ndarray, dt: float) -> None:
+    """Compile the loop (or load it from numba's disk cache): one step of ``P`` from (q0 (6,), 0), its result dropped."""
+    _run(P, np.array(q0, dtype=float), np.zeros(5), 1, dt, StopCriteria(), _records(1, P), None, dt)
 
 
 def simulate_compiled(
