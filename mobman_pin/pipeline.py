@@ -18,6 +18,7 @@ from .engine import capability
 from .exceptions import DependencyError, InputError, ScenarioError, SimulationError
 from .scenario import Scenario, build_robot
 from .sim.reference import PinocchioEngine, simulate
+from .sim.result import record_steps, row_floats
 
 if TYPE_CHECKING:  # pragma: no cover
     from .engine.loop import Packed
@@ -200,6 +201,8 @@ def run_scenario(
     robot = build_robot(scenario) if robot is None else robot
     controller = build_controller(robot, scenario, law)  # the scenario holds the repulsion now
     check_start(robot, scenario, controller)
+    # the run's length against its records' memory, before any compiling or stepping
+    record_steps(scenario.duration, scenario.dt, row_floats(robot.nq, robot.nv, controller.tasks.dim, len(scenario.obstacles)))
     names = [o.name for o in scenario.obstacles]
     packed = None if engine == "pinocchio" else _pack_compiled(controller, scenario.dt, required=engine == "compiled")
     engine = "pinocchio" if packed is None else "compiled"

@@ -15,13 +15,13 @@ when the run converged without collision.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
+import traceback
 from pathlib import Path
 
 import numpy as np
 
-from . import plots
+from . import plots, strict_json
 from .console import one_line_warnings
 from .control.modes import ESCAPES, LAWS, REPULSIONS
 from .control.potentials import Attractive
@@ -63,7 +63,8 @@ def _positive(text: str) -> float:
 EXIT_CODES = """exit status:
   0  the run converged without collision
   1  the run ended without converging (local minimum, collision, divergence, or time out); an error: line says why
-  2  bad input (option, scenario file, output folder) or a missing dependency; nothing was simulated"""
+  2  bad input (option, scenario file, output folder) or a missing dependency; nothing was simulated
+  3  an internal error (a bug: please report it); an error: line names it, --debug prints the traceback"""
 
 
 def _writable_dir(path: Path, option: str) -> None:
@@ -103,6 +104,7 @@ def parser() -> argparse.ArgumentParser:
     )  # fmt: skip
     p.add_argument("--out", type=Path, default=Path("out"), help="output directory (default out/)")
     p.add_argument("--quiet", action="store_true", help="no progress bar (none either when the output is not a terminal)")
+    p.add_argument("--debug", action="store_true", help="print the traceback of an internal error (exit status 3)")
     p.add_argument("--meshcat", action="store_true", help="replay the run in the meshcat viewer (needs meshcat; default off)")
     p.add_argument("--html", type=Path, help="write a self-contained HTML animation to this file (needs meshcat; default none)")
     return p
@@ -173,7 +175,7 @@ def write_outputs(run: Run, out: Path) -> dict:
         dt=run.scenario.dt,
         params=run.scenario.params.as_dict(),
     )
-    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    (out / "summary.json").write_text(strict_json.dumps(summary, indent=2))
     return summary
 
 
@@ -191,6 +193,9 @@ def _scenario(ns: argparse.Namespace):
             robot_table["ee_frame"] = ns.ee_frame
     elif ns.wheel_joints or ns.ee_frame:
         raise ScenarioError("--wheel-joints and --ee-frame describe a URDF file: pass it with --robot FILE.urdf")
+    if ns.robot == "paper" and (ns.wheel_joints or ns.ee_frame):
+        raise ScenarioError("--robot paper has its wheel joints and end effector fixed (right_wheel_joint, left_wheel_joint; A): "
+                            "--wheel-joints and --ee-frame name those of a URDF file or of another named robot")
     if ns.scenario is not None:
         data, source = read_scenario_file(ns.scenario), str(ns.scenario)
     elif robot_table is not None and "name" in robot_table and robot_table["name"] != "paper":
@@ -210,7 +215,14 @@ def main(argv: list[str] | None = None) -> int:
     """The ``python -m mobman_pin.run`` command; returns its exit code (see ``EXIT_CODES``)."""
     ns = parser().parse_args(argv)
     with one_line_warnings():
-        return _main(ns)
+        try:
+            return _main(ns)
+        except Exception as exc:  # not the package's own error (those are bad input, exit 2): a bug
+            if ns.debug:
+                traceback.print_exc()
+            hint = "" if ns.debug else " (--debug prints the traceback)"
+            print(f"error: internal error: {type(exc).__name__}: {exc}{hint}", file=sys.stderr)
+            return 3
 
 
 def _main(ns: argparse.Namespace) -> int:

@@ -11,7 +11,7 @@ from __future__ import annotations
 import json
 import math
 import tomllib
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -88,6 +88,11 @@ class Scenario:
         # the modes, resolved once here (strings in, members kept: a member equals its string)
         object.__setattr__(self, "escape", resolve(Escape, self.escape, "escape", "an escape method"))
         object.__setattr__(self, "repulsion", resolve(Repulsion, self.repulsion, "repulsion", "a repulsion model"))
+        first: dict[str, int] = {}
+        for i, o in enumerate(self.obstacles):  # the names key the clearances, the summaries and the legends
+            if o.name in first:
+                raise ScenarioError(f"obstacles[{i}] has the name of obstacles[{first[o.name]}], {o.name!r}: obstacle names must be unique")
+            first[o.name] = i
 
     def replace(self, **changes: Any) -> Scenario:
         """A copy with the given fields changed."""
@@ -236,7 +241,7 @@ def scenario_from_dict(data: Mapping[str, Any], source: str = "scenario", robot:
         kv=r.number("gains.kv", gains.get("kv", kp), nonnegative=True),
         k0=r.number("gains.k0", gains.get("k0", base["k0"]), nonnegative=True),
         rho0=r.number("gains.rho0", gains.get("rho0", base["rho0"]), positive=True),
-        obstacles=tuple(r.obstacle(f"obstacles[{i}]", o) for i, o in enumerate(obstacles_data)),
+        obstacles=r.obstacles(obstacles_data),
         duration=r.number("duration", data.get("duration", base["duration"]), positive=True),
         dt=r.number("dt", data.get("dt", base["dt"]), positive=True),
         params=params,
@@ -368,6 +373,16 @@ class _Reader:
                     self.fail(f"{where}.frame", "expected a frame name", t["frame"])
                 kw["frame"] = t["frame"]
             out.append(TASK_KINDS[kind](**kw))
+        return tuple(out)
+
+    def obstacles(self, data: Sequence[Any]) -> tuple[Obstacle, ...]:
+        out: list[Obstacle] = []
+        for i, value in enumerate(data):
+            o = self.obstacle(f"obstacles[{i}]", value)
+            for j, other in enumerate(out):
+                if other.name == o.name:
+                    self.fail(f"obstacles[{i}].name", f"the name of obstacles[{j}] too; obstacle names must be unique", o.name)
+            out.append(o)
         return tuple(out)
 
     def obstacle(self, name: str, value: Any) -> Obstacle:

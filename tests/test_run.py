@@ -12,6 +12,15 @@ import pytest
 from mobman_pin import run as cli
 
 
+def _refuse(token: str) -> float:
+    raise ValueError(f"{token} is not JSON")
+
+
+def read_json(text: str):
+    """A strict JSON parser: NaN, Infinity and -Infinity are refused (RFC 8259)."""
+    return json.loads(text, parse_constant=_refuse)
+
+
 @pytest.fixture(scope="module")
 def default_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("out")
@@ -22,7 +31,7 @@ def default_run(tmp_path_factory):
 def test_default_run_meets_the_done_criteria(default_run):
     code, out = default_run
     assert code == 0
-    s = json.loads((out / "summary.json").read_text())
+    s = read_json((out / "summary.json").read_text())
     assert s["converged"] is True and s["status"] == "converged"
     assert s["final_task_error"] < 0.01
     assert all(c > 0 for c in s["min_clearance"].values()) and len(s["min_clearance"]) == 2
@@ -55,7 +64,7 @@ def test_failed_run_exits_nonzero_and_saves(tmp_path):
     }))  # fmt: skip
     code = cli.main(["--scenario", str(scenario), "--out", str(tmp_path / "o"), "--quiet"])
     assert code == 1
-    s = json.loads((tmp_path / "o" / "summary.json").read_text())
+    s = read_json((tmp_path / "o" / "summary.json").read_text())
     assert s["status"] == "collision" and s["steps"] > 100
     assert (tmp_path / "o" / "trajectory.npz").exists()
 
@@ -112,7 +121,7 @@ def test_help_documents_exit_codes_and_defaults(capsys):
 
 def test_default_run_reports_robot_joints_and_limits(default_run):
     _, out = default_run
-    s = json.loads((out / "summary.json").read_text())
+    s = read_json((out / "summary.json").read_text())
     assert s["robot"] == "paper" and s["joint_names"] == ["theta1", "theta2", "theta3"]
     assert s["limits_enforced"] is True and s["escape"] == "detour" and s["tasks"] == ["A.x", "A.y", "A.z", "L.x", "L.y"]
     assert s["effort_limit"] == [60.0, 60.0, 200.0, 200.0, 200.0]  # the URDF's (urdf/mobman.urdf.xacro)
@@ -121,7 +130,7 @@ def test_default_run_reports_robot_joints_and_limits(default_run):
 
 def test_no_limits_no_escape_is_todays_run(tmp_path):
     code = cli.main(["--out", str(tmp_path), "--quiet", "--no-limits", "--escape", "none"])
-    s = json.loads((tmp_path / "summary.json").read_text())
+    s = read_json((tmp_path / "summary.json").read_text())
     assert code == 0 and s["message"].startswith("converged at t = 10.558 s") and s["engine"] == "compiled"
     assert s["limits_enforced"] is False and s["limits"]["max_torque_ratio"]["theta2"] > 6.0
 
@@ -130,7 +139,7 @@ def test_robot_option_runs_the_shipped_scenario(tmp_path, capsys):
     pytest.importorskip("example_robot_data")
     code = cli.main(["--robot", "tiago", "--out", str(tmp_path), "--quiet", "--duration", "0.3"])
     assert code == 1  # 0.3 s is not enough to arrive
-    s = json.loads((tmp_path / "summary.json").read_text())
+    s = read_json((tmp_path / "summary.json").read_text())
     assert s["robot"] == "tiago" and s["scenario"] == "TIAGo: around a crate, torso up"
     assert s["joint_names"][:2] == ["torso_lift_joint", "arm_1_joint"] and len(s["tau_names"]) == 12
     err = capsys.readouterr().err
@@ -145,6 +154,9 @@ def test_robot_option_runs_the_shipped_scenario(tmp_path, capsys):
         (["--robot", "nowhere.urdf"], "error: nowhere.urdf: field 'robot.urdf': no such file, got 'nowhere.urdf'"),
         (["--robot", "r2d2"], "error: --robot r2d2: neither a named robot ['paper', 'tiago', 'stretch', 'albert'] nor a .urdf file"),
         (["--ee-frame", "A"], "error: --wheel-joints and --ee-frame describe a URDF file: pass it with --robot FILE.urdf"),
+        (["--robot", "paper", "--ee-frame", "nope"],
+         "error: --robot paper has its wheel joints and end effector fixed (right_wheel_joint, left_wheel_joint; A): "
+         "--wheel-joints and --ee-frame name those of a URDF file or of another named robot"),
         (["--engine", "compiled", "--escape", "circulation"],
          "error: engine 'compiled': the compiled engine has the detour and no escape (pass --escape detour or none); use engine 'pinocchio' (any robot, any law)"),
     ],
@@ -160,5 +172,36 @@ def test_any_urdf_with_its_wheels_and_end_effector(tmp_path):
 
     code = cli.main(["--robot", str(default_urdf_path()), "--wheel-joints", "right_wheel_joint", "left_wheel_joint",
                      "--ee-frame", "A", "--out", str(tmp_path), "--quiet", "--duration", "0.2"])  # fmt: skip
-    s = json.loads((tmp_path / "summary.json").read_text())
+    s = read_json((tmp_path / "summary.json").read_text())
     assert code == 1 and s["scenario"] == "mobman: 2 m ahead" and s["joint_names"] == ["theta1", "theta2", "theta3"]
+
+
+@pytest.mark.parametrize("debug", [False, True])
+def test_an_internal_error_exits_3_with_an_error_line(debug, tmp_path, capsys, monkeypatch):
+    def boom(*args, **kwargs):
+        raise RuntimeError("boom")
+
+    monkeypatch.setattr(cli, "run_scenario", boom)
+    code = cli.main(["--out", str(tmp_path), "--quiet", *(["--debug"] if debug else [])])
+    err = capsys.readouterr().err
+    assert code == 3
+    if debug:
+        assert "Traceback (most recent call last)" in err and err.strip().splitlines()[-1] == "error: internal error: RuntimeError: boom"
+    else:
+        assert "Traceback" not in err
+        assert err.strip().splitlines()[-1] == "error: internal error: RuntimeError: boom (--debug prints the traceback)"
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        # (10**15 + 1) rows of 34 floats (t, q 6, v, tau, tau* 5 each, X 5, 2 clearances, 5 scalars): 2.72e17 B = 2.53e8 GiB
+        (["--duration", "1e12"], "error: duration = 1e+12 s at dt = 0.001 s is 1000000000000001 recorded steps, 2.53e+08 GiB of "
+                                 "records (at most 4 GiB): shorten the run or coarsen dt"),
+        (["--duration", "0.0004"], "error: dt = 0.001 s is larger than duration = 0.0004 s: the run would take no step"),
+    ],
+)  # fmt: skip
+def test_run_lengths_are_bounded_before_anything_runs(args, message, tmp_path, capsys):
+    assert cli.main([*args, "--out", str(tmp_path), "--quiet"]) == 2
+    assert capsys.readouterr().err.strip().splitlines()[-1] == message
+    assert not (tmp_path / "summary.json").exists()

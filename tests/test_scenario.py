@@ -120,6 +120,9 @@ def test_toml_and_json_files(tmp_path):
         ({"params": {"m9": 1.0}}, "field 'params': unknown parameter(s) ['m9']"),
         ({"params": {"l2": -1.0}}, "field 'params': parameter l2=-1.0 is invalid"),
         ({"colour": "red"}, "field 'colour': unknown field"),
+        ({"obstacles": [{"kind": "sphere", "name": "ball", "center": [3, 0, 0], "radius": 0.2},
+                        {"kind": "box", "name": "ball", "center": [3, 2, 0], "size": [1, 1, 1]}]},
+         "field 'obstacles[1].name': the name of obstacles[0] too; obstacle names must be unique, got 'ball'"),
     ],
 )
 def test_bad_files_name_the_field(tmp_path, patch, message):
@@ -152,3 +155,12 @@ def test_from_dict_defaults():
     sc = scenario_from_dict({"start": {"x": 0, "y": 0, "phi_deg": 0, "theta_deg": [0, 60, 120]},
                              "goal": {"x": 1, "y": 0, "phi_deg": 0, "theta_deg": [0, 60, 120]}})  # fmt: skip
     assert sc.obstacles == () and sc.kp == 2.0 and sc.kv == 2.0
+
+
+def test_obstacle_names_are_unique_in_any_scenario():
+    from mobman_pin import Sphere
+
+    twins = (Sphere(name="ball", center=np.array([3.0, 0, 0]), radius=0.2), Sphere(name="ball", center=np.array([3.0, 2, 0]), radius=0.2))
+    with pytest.raises(ScenarioError) as err:
+        paper_scenario().replace(obstacles=twins)
+    assert str(err.value) == "obstacles[1] has the name of obstacles[0], 'ball': obstacle names must be unique"

@@ -178,3 +178,16 @@ def test_bad_arguments(robot):
         simulate(robot, None, Q0, duration=1.0, dt=0.0)
     with pytest.raises(InputError, match=r"^q0 must have shape \(6,\), got shape \(5,\)$"):
         simulate(robot, None, Q0[:5])
+
+
+def test_a_run_of_no_step_or_of_too_many_is_refused_before_allocating(robot):
+    from mobman_pin import InputError
+
+    q0 = paper_configuration(0, 0, 0, (0, 60, 120))
+    with pytest.raises(InputError) as err:
+        simulate(robot, None, q0, duration=0.3, dt=0.5)
+    assert str(err.value) == "dt = 0.5 s is larger than duration = 0.3 s: the run would take no step"
+    with pytest.raises(InputError) as err:
+        simulate(robot, None, q0, duration=1e9, dt=1e-3)  # 1e12 rows of 32 floats (t, q 6, v, tau, tau* 5 each, X 5, 5 scalars): 256 TB
+    assert str(err.value) == ("duration = 1e+09 s at dt = 0.001 s is 1000000000001 recorded steps, 2.38e+05 GiB of records "
+                              "(at most 4 GiB): shorten the run or coarsen dt")  # fmt: skip

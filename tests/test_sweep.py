@@ -308,3 +308,19 @@ def test_outcome_map_keeps_critical_damping_in_one_column():
     assert xs == [1.0, 4.0] and ys == [1.0, "critical"]
     np.testing.assert_array_equal(runs, [[2, 1], [3, 2]])
     np.testing.assert_array_equal(rate, [[0.5, 0.0], [1.0, 0.5]])
+
+
+def test_a_diverged_row_keeps_its_message():
+    """A run that ends in an error (here a divergence) is a row with the run's status and its message."""
+    from types import SimpleNamespace
+
+    from mobman_pin import DivergenceError
+    from mobman_pin.pipeline import run_scenario
+    from mobman_pin.scenario import paper_scenario
+    from mobman_pin.sweep.runner import outcome
+
+    res = run_scenario(paper_scenario().replace(duration=0.01)).result
+    run = SimpleNamespace(result=res, error=DivergenceError("blow-up at t = 0.934 s", res), engine_name="compiled")
+    row = outcome(run)
+    assert row["error"] == "DivergenceError: blow-up at t = 0.934 s" and row["engine"] == "compiled"
+    assert "error" not in outcome(SimpleNamespace(result=res, error=None, engine_name="compiled"))

@@ -39,7 +39,7 @@ from ..exceptions import InputError
 from ..geometry import gjk, pairs
 from ..geometry.proximity import ShapeArrays
 from ..jit import jit, leaf, parallel, prange
-from ..sim.result import SimulationResult  # fmt: skip
+from ..sim.result import SimulationResult, record_steps, row_floats  # fmt: skip
 from ..sim.stop import (
     AT_REST,
     BLOWUP,
@@ -413,8 +413,8 @@ def simulate_compiled(
     robot = controller.robot
     q0 = as_vector("q0", q0, robot.nq)
     duration, dt = as_positive("duration", duration), as_positive("dt", dt)
+    n_steps = record_steps(duration, dt, row_floats(robot.nq, robot.nv, 5, len(controller.obstacles)))
     P = pack(controller, dt) if packed is None else packed
-    n_steps = int(round(duration / dt))
     rec = _records(n_steps, P)
     counters = new_counters()
     start = time.perf_counter()
@@ -525,7 +525,7 @@ def simulate_batch(
         return np.ascontiguousarray(a)
 
     KP, KV, XD = rows("kp", kp, P.goal.kp), rows("kv", kv, P.goal.kv), rows("X_d", X_d, P.goal.X_d)
-    n_steps = int(round(as_positive("duration", duration) / dt))
+    n_steps = record_steps(as_positive("duration", duration), dt, 0)  # only the outcomes are kept: no records to bound
     start = time.perf_counter()
     codes, q_end, v_end, clear, err = rollout_batch(Q0, KP, KV, XD, n_steps, dt, criteria_vector(stop, dt), P.law, P.tree, P.shapes,
                                                     P.reach)  # fmt: skip

@@ -21,7 +21,7 @@ from .._validation import as_positive, as_vector
 from ..control.controller import ControlOutput
 from ..dynamics.model import MobileManipulator
 from ..exceptions import MobmanError
-from .result import SimulationResult
+from .result import SimulationResult, record_steps, row_floats
 from .stop import (
     BLOWUP,
     COLLISION,
@@ -133,8 +133,8 @@ def simulate(
     goal = None if X_d is None else as_vector("X_d", X_d, m)
     q_goal_arr = None if q_goal is None else as_vector("q_goal", q_goal, robot.nq)
     task_error = tasks.error if tasks is not None else (lambda X_, g_: X_ - g_)
-    n_steps = int(round(duration / dt))
     n_obs = len(obstacle_names)
+    n_steps = record_steps(duration, dt, row_floats(robot.nq, robot.nv, m, n_obs))
     rec = {
         "t": np.empty(n_steps + 1), "q": np.empty((n_steps + 1, robot.nq)), "v": np.empty((n_steps + 1, robot.nv)),
         "tau": np.empty((n_steps + 1, robot.nv)), "X": np.empty((n_steps + 1, m)), "task_error": np.full(n_steps + 1, np.nan),

@@ -8,6 +8,34 @@ from pathlib import Path
 
 import numpy as np
 
+from ..exceptions import InputError
+
+#: the most memory a run's records may take [bytes]: a longer run is refused before anything is allocated
+MAX_RECORD_BYTES = 4 * 2**30
+
+
+def row_floats(nq: int, nv: int, m: int, n_obstacles: int) -> int:
+    """The floats of one recorded row: t, q, v, tau, tau*, X, the clearances and five scalars."""
+    return 1 + nq + 3 * nv + m + n_obstacles + 5
+
+
+def record_steps(duration: float, dt: float, floats_per_row: int) -> int:
+    """The steps of a run of ``duration`` [s] at ``dt`` [s], checked against its records' memory.
+
+    Raises:
+        InputError: dt larger than the duration (no step), or records larger than :data:`MAX_RECORD_BYTES`.
+    """
+    if dt > duration:
+        raise InputError(f"dt = {dt:g} s is larger than duration = {duration:g} s: the run would take no step")
+    n = int(round(duration / dt))
+    need = (n + 1) * floats_per_row * 8
+    if need > MAX_RECORD_BYTES:
+        raise InputError(
+            f"duration = {duration:g} s at dt = {dt:g} s is {n + 1} recorded steps, {need / 2**30:.3g} GiB of records "
+            f"(at most {MAX_RECORD_BYTES / 2**30:g} GiB): shorten the run or coarsen dt"
+        )
+    return n
+
 
 @dataclass(frozen=True)
 class SimulationResult:
@@ -132,4 +160,4 @@ class SimulationResult:
         )  # fmt: skip
 
 
-__all__ = ["SimulationResult"]
+__all__ = ["MAX_RECORD_BYTES", "SimulationResult", "record_steps", "row_floats"]

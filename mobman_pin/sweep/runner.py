@@ -112,8 +112,8 @@ def run_task(task: Task) -> dict[str, Any]:
         sc = variant.apply(scene.scenario)
         meta = dict(
             n_obstacles=len(sc.obstacles), dropped=scene.dropped, distance=float(np.hypot(*sc.q_goal[:2])),
-            repulsion=sc.repulsion, kp=float(sc.kp), kv=float(sc.kv), k0=float(sc.k0), rho0=float(sc.rho0),
-            limits=bool(sc.limits), escape=sc.escape,
+            repulsion=str(sc.repulsion), kp=float(sc.kp), kv=float(sc.kv), k0=float(sc.k0), rho0=float(sc.rho0),
+            limits=bool(sc.limits), escape=str(sc.escape),
         )  # fmt: skip
     except Exception as exc:  # noqa: BLE001 - a bad scene is a row, not a lost sweep
         return _row(task, variant, error=_message(exc), wall_time=time.perf_counter() - start)
@@ -128,7 +128,9 @@ def outcome(run) -> dict[str, Any]:
     """The row's figures of a finished (or failed) :class:`~mobman_pin.pipeline.Run`."""
     res = run.result
     n = len(res.t)
-    out: dict[str, Any] = {"engine": run.engine_name, "status": res.status, "steps": n}
+    out: dict[str, Any] = {"engine": str(run.engine_name), "status": res.status, "steps": n}
+    if run.error is not None:  # a diverged, collided or stalled run: its message, as the command line prints it
+        out["error"] = _message(run.error)
     if n == 0:
         return out
     err = res.task_error

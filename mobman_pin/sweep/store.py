@@ -25,6 +25,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+from .. import strict_json
 from ..exceptions import DependencyError, SweepError
 
 FORMATS = ("parquet", "csv")
@@ -84,7 +85,7 @@ class SweepStore:
         try:
             self.rows_dir.mkdir(parents=True, exist_ok=True)
             tmp = meta.with_suffix(".tmp")
-            tmp.write_text(json.dumps({"hash": self.hash, "format": fmt, "definition": self.definition}, indent=2, sort_keys=True))
+            tmp.write_text(strict_json.dumps({"hash": self.hash, "format": fmt, "definition": self.definition}, indent=2, sort_keys=True))
             os.replace(tmp, meta)
         except OSError as exc:
             raise SweepError(f"cannot write the sweep to {str(self.folder)!r}: {exc.strerror or exc}") from exc
