@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import plots, strict_json
+from . import plots, strict_json, viewer
 from .console import one_line_warnings
 from .control.modes import ESCAPES, LAWS, REPULSIONS
 from .control.potentials import Attractive
@@ -246,7 +246,6 @@ def _main(ns: argparse.Namespace) -> int:
         if ns.html:
             _writable_dir(ns.html.parent, "--html")
         if ns.meshcat or ns.html:
-            from . import viewer  # fails early, with the install hint, if meshcat is missing
 
             viewer.require_meshcat()
 

@@ -8,13 +8,14 @@ naming the field, before any simulation.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import tomllib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
@@ -27,9 +28,6 @@ from .dynamics.params import PaperParams
 from .dynamics.robots import home
 from .exceptions import MobmanError, ScenarioError
 from .geometry.obstacles import Box, Cylinder, Obstacle, ScannedObstacle, Sphere
-
-if TYPE_CHECKING:  # pragma: no cover
-    from .dynamics.model import MobileManipulator
 
 #: defaults of a scenario (the paper's section 5), defined once
 DEFAULTS: dict[str, float] = {"kp": 2.0, "k0": 1.0, "rho0": DEFAULT_RHO0, "duration": 20.0, "dt": 1e-3}
@@ -96,8 +94,6 @@ class Scenario:
 
     def replace(self, **changes: Any) -> Scenario:
         """A copy with the given fields changed."""
-        import dataclasses
-
         return dataclasses.replace(self, **changes)
 
 

@@ -18,6 +18,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from ..exceptions import DependencyError, DescriptionError
 from . import packages
 from .description import default_urdf_path
@@ -145,8 +147,6 @@ def load(name: str, **overrides: Any):
 
 def home(robot) -> Any:
     """The home configuration q of a named robot (x = y = phi = 0), or zeros clipped into the joint ranges."""
-    import numpy as np
-
     posture = ROBOTS[robot.name].home if robot.name in ROBOTS else {}
     q = np.zeros(robot.nq)
     for k, n in enumerate(robot.joint_names):
