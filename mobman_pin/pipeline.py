@@ -147,13 +147,16 @@ def check_start(robot: MobileManipulator, scenario: Scenario, controller: Potent
             if not (lo - 1e-9 <= qq[3 + i] <= hi + 1e-9):
                 raise ScenarioError(f"the {which} puts joint {name!r} at {qq[3 + i]:.6g}, outside its range [{lo:.6g}, {hi:.6g}]")
     if controller.obstacles:
-        clear = controller.proximity.clearances(controller.proximity.pairs(q))
-        i = int(np.argmin(clear))
-        if clear[i] <= 0.0:
-            raise ScenarioError(
-                f"the start is in collision with obstacle {controller.obstacles[i].name!r} "
-                f"(clearance {clear[i]:.3g} m); move the start or the obstacle"
-            )
+        for which, qq in (("start", q), ("goal", scenario.q_goal)):
+            if qq is None:
+                continue
+            clear = controller.proximity.clearances(controller.proximity.pairs(np.asarray(qq, dtype=float)))
+            i = int(np.argmin(clear))
+            if clear[i] <= 0.0:
+                raise ScenarioError(
+                    f"the {which} is in collision with obstacle {controller.obstacles[i].name!r} "
+                    f"(clearance {clear[i]:.3g} m); move the {which} or the obstacle"
+                )
 
 
 def _pack_compiled(controller: PotentialFieldController, dt: float, *, required: bool) -> Packed | None:
@@ -194,16 +197,18 @@ def run_scenario(
         ScenarioError: bad input (a start in collision or outside the joint ranges, an engine that
             cannot run the scenario), before any simulation.
     """
+    if not isinstance(scenario, Scenario):
+        raise InputError(f"scenario must be a Scenario (paper_scenario(), load_scenario(path)), got {type(scenario).__name__} {scenario!r}")
     if repulsion is not None:
         scenario = scenario.replace(repulsion=repulsion)
     if engine not in ENGINES:
         raise ScenarioError(f"engine={engine!r} is not an engine; choose one of {list(ENGINES)}")
     robot = build_robot(scenario) if robot is None else robot
+    # the run's length against its records' memory, before any compiling or stepping
+    record_steps(scenario.duration, scenario.dt, row_floats(robot.nq, robot.nv, sum(t.dim for t in scenario.tasks), len(scenario.obstacles)))
     controller = build_controller(robot, scenario, law)  # the scenario holds the repulsion now
     check_start(robot, scenario, controller)
-    # the run's length against its records' memory, before any compiling or stepping
-    record_steps(scenario.duration, scenario.dt, row_floats(robot.nq, robot.nv, controller.tasks.dim, len(scenario.obstacles)))
-    names = [o.name for o in scenario.obstacles]
+    names = [o.name or f"obstacles[{i}]" for i, o in enumerate(scenario.obstacles)]  # unique: the scenario checks
     packed = None if engine == "pinocchio" else _pack_compiled(controller, scenario.dt, required=engine == "compiled")
     engine = "pinocchio" if packed is None else "compiled"
     try:

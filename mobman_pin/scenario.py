@@ -88,7 +88,7 @@ class Scenario:
         object.__setattr__(self, "repulsion", resolve(Repulsion, self.repulsion, "repulsion", "a repulsion model"))
         first: dict[str, int] = {}
         for i, o in enumerate(self.obstacles):  # the names key the clearances, the summaries and the legends
-            if o.name in first:
+            if o.name and o.name in first:  # (an unnamed obstacle is reported as obstacles[i])
                 raise ScenarioError(f"obstacles[{i}] has the name of obstacles[{first[o.name]}], {o.name!r}: obstacle names must be unique")
             first[o.name] = i
 

@@ -112,6 +112,15 @@ def test_start_in_collision_is_refused_before_simulating(robot):
     assert str(err.value).endswith(" m); move the start or the obstacle")
 
 
+def test_goal_in_collision_is_refused_before_simulating(robot):
+    goal_xy = paper_scenario().q_goal[:2]
+    sc = paper_scenario().replace(obstacles=(Sphere(center=np.array([*goal_xy, 0.3]), radius=0.3, name="ongoal"),))
+    with pytest.raises(ScenarioError) as err:
+        run_scenario(sc, robot=robot)
+    assert str(err.value).startswith("the goal is in collision with obstacle 'ongoal' (clearance -0.")
+    assert str(err.value).endswith(" m); move the goal or the obstacle")
+
+
 def test_start_outside_a_joint_range_is_refused(robot):
     q = paper_scenario().q_start.copy()
     q[4] = 7.0

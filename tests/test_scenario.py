@@ -164,3 +164,12 @@ def test_obstacle_names_are_unique_in_any_scenario():
     with pytest.raises(ScenarioError) as err:
         paper_scenario().replace(obstacles=twins)
     assert str(err.value) == "obstacles[1] has the name of obstacles[0], 'ball': obstacle names must be unique"
+
+
+def test_unnamed_obstacles_are_reported_by_their_index(robot):
+    from mobman_pin import Sphere, run_scenario
+
+    far = (Sphere(center=np.array([9.0, 9.0, 0.3]), radius=0.2), Sphere(center=np.array([9.0, -9.0, 0.3]), radius=0.2))
+    run = run_scenario(paper_scenario().replace(obstacles=far, duration=0.01), robot=robot)
+    assert run.result.obstacle_names == ("obstacles[0]", "obstacles[1]")
+    assert sorted(run.result.summary()["min_clearance"]) == ["obstacles[0]", "obstacles[1]"]

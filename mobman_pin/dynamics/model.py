@@ -246,6 +246,8 @@ class MobileManipulator:
 
         if look_ahead is None:
             look_ahead = max(float(model.inertias[1].lever[0]), 0.5 * self.drive.D)
+        if isinstance(look_ahead, bool) or not isinstance(look_ahead, int | float | np.floating | np.integer):
+            raise InputError(f"look_ahead must be a number [m] (the base point's distance ahead of P), got {look_ahead!r}")
         look_ahead = float(look_ahead)
         if not np.isfinite(look_ahead) or look_ahead == 0.0:
             raise ParameterError(
@@ -355,6 +357,8 @@ class MobileManipulator:
     @classmethod
     def from_urdf(cls, path: str | os.PathLike[str], **kwargs: object) -> MobileManipulator:
         """Any differential-drive URDF (see the class for the keyword arguments)."""
+        if not isinstance(path, str | os.PathLike):
+            raise InputError(f"path must be the path of a URDF file (str or os.PathLike), got {type(path).__name__} {path!r}")
         path = Path(path)
         if not path.is_file():
             raise DescriptionError(f"URDF file not found: {path}")

@@ -20,7 +20,7 @@ import numpy as np
 from .._validation import as_positive, as_vector
 from ..control.controller import ControlOutput
 from ..dynamics.model import MobileManipulator
-from ..exceptions import MobmanError
+from ..exceptions import InputError, MobmanError
 from .result import SimulationResult, record_steps, row_floats
 from .stop import (
     BLOWUP,
@@ -125,6 +125,8 @@ def simulate(
         DivergenceError, CollisionError, LocalMinimumError: with ``.result``
             holding every step computed up to the event.
     """
+    if controller is not None and not callable(controller):
+        raise InputError(f"controller must be None or callable as controller(q, v) -> ControlOutput, got {type(controller).__name__}")
     q = as_vector("q0", q0, robot.nq)
     v = np.zeros(robot.nv) if v0 is None else as_vector("v0", v0, robot.nv)
     duration, dt = as_positive("duration", duration), as_positive("dt", dt)

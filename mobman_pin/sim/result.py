@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._validation import as_positive
 from ..exceptions import InputError
 
 #: the most memory a run's records may take [bytes]: a longer run is refused before anything is allocated
@@ -25,6 +26,7 @@ def record_steps(duration: float, dt: float, floats_per_row: int) -> int:
     Raises:
         InputError: dt larger than the duration (no step), or records larger than :data:`MAX_RECORD_BYTES`.
     """
+    duration, dt = as_positive("duration", duration), as_positive("dt", dt)
     if dt > duration:
         raise InputError(f"dt = {dt:g} s is larger than duration = {duration:g} s: the run would take no step")
     n = int(round(duration / dt))
