@@ -135,8 +135,10 @@ def read_scenario_file(path: str | Path) -> dict[str, Any]:
             if not isinstance(data, dict):
                 raise ScenarioError(f"scenario file {path}: expected a JSON object at the top level")
             return data
-    except (tomllib.TOMLDecodeError, json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise ScenarioError(f"scenario file {path} is malformed: {exc}") from exc
+    except RecursionError:
+        raise ScenarioError(f"scenario file {path} is malformed: nested too deeply") from None
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError, ValueError) as exc:  # ValueError: JSON's, and integers too long to read
+        raise ScenarioError(f"scenario file {path} is malformed: {exc}") from None
     raise ScenarioError(f"scenario file {path}: unknown format {path.suffix!r}; expected .toml or .json")
 
 
@@ -269,7 +271,8 @@ class _Reader:
             self.fail(f"{where}{unknown[0]}", f"unknown field; valid fields are {list(allowed)}", value[unknown[0]])
 
     def number(self, name: str, value: Any, positive: bool = False, nonnegative: bool = False) -> float:
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        too_big = isinstance(value, int) and abs(value) > 1e308  # an integer beyond a float's range: math.isfinite overflows
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or too_big or not math.isfinite(value):
             self.fail(name, "expected a finite number", value)
         if positive and value <= 0:
             self.fail(name, "expected a number > 0", value)

@@ -173,3 +173,27 @@ def test_unnamed_obstacles_are_reported_by_their_index(robot):
     run = run_scenario(paper_scenario().replace(obstacles=far, duration=0.01), robot=robot)
     assert run.result.obstacle_names == ("obstacles[0]", "obstacles[1]")
     assert sorted(run.result.summary()["min_clearance"]) == ["obstacles[0]", "obstacles[1]"]
+
+
+def test_parser_limits_are_scenario_errors(tmp_path):
+    import tomllib
+
+    data = tomllib.loads(TOML)
+    data["duration"] = 424242.0  # a placeholder for the literals below (json cannot write a 5000-digit integer)
+    text = json.dumps(data)
+    assert text.count("424242.0") == 1
+    huge = tmp_path / "huge.json"
+    huge.write_text(text.replace("424242.0", "1" + "0" * 400))
+    with pytest.raises(ScenarioError) as err:
+        load_scenario(huge)
+    assert str(err.value) == f"{huge}: field 'duration': expected a finite number, got 1{'0' * 400}"
+    longer = tmp_path / "longer.json"
+    longer.write_text(text.replace("424242.0", "1" + "0" * 5000))
+    with pytest.raises(ScenarioError) as err:
+        load_scenario(longer)
+    assert str(err.value).startswith(f"scenario file {longer} is malformed: Exceeds the limit (4300 digits) for integer string conversion")
+    deep = tmp_path / "deep.json"
+    deep.write_text('{"a": ' + "[" * 200_000 + "]" * 200_000 + "}")
+    with pytest.raises(ScenarioError) as err:
+        load_scenario(deep)
+    assert str(err.value) == f"scenario file {deep} is malformed: nested too deeply"
