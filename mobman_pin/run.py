@@ -67,6 +67,10 @@ EXIT_CODES = """exit status:
   3  an internal error (a bug: please report it); an error: line names it, --debug prints the traceback"""
 
 
+#: the files a run writes into --out
+OUTPUTS = ("summary.json", "trajectory.npz", "fig2_wheel_torques.png", "fig3_link_torques.png", "top_view.png", "task_error_clearance.png")
+
+
 def _writable_dir(path: Path, option: str) -> None:
     """Create ``path`` and check that a file can be written in it, before any simulation."""
     import tempfile
@@ -243,7 +247,12 @@ def _main(ns: argparse.Namespace) -> int:
             changes["escape"] = ns.escape
         scenario = scenario.replace(**changes)
         _writable_dir(ns.out, "--out")
+        for name in OUTPUTS:  # the files the run will write: none may be a folder (checked before simulating)
+            if (ns.out / name).is_dir():
+                raise ScenarioError(f"--out {ns.out}: {name} exists there as a folder; remove it or choose another --out")
         if ns.html:
+            if ns.html.is_dir():
+                raise ScenarioError(f"--html {ns.html}: is a folder; name the HTML file to write")
             _writable_dir(ns.html.parent, "--html")
         if ns.meshcat or ns.html:
 

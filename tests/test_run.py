@@ -205,3 +205,15 @@ def test_run_lengths_are_bounded_before_anything_runs(args, message, tmp_path, c
     assert cli.main([*args, "--out", str(tmp_path), "--quiet"]) == 2
     assert capsys.readouterr().err.strip().splitlines()[-1] == message
     assert not (tmp_path / "summary.json").exists()
+
+
+def test_output_paths_are_checked_before_simulating(tmp_path, capsys):
+    (tmp_path / "o" / "summary.json").mkdir(parents=True)
+    assert cli.main(["--out", str(tmp_path / "o"), "--quiet"]) == 2
+    assert capsys.readouterr().err.strip().splitlines()[-1] == (
+        f"error: --out {tmp_path / 'o'}: summary.json exists there as a folder; remove it or choose another --out"
+    )
+    (tmp_path / "page").mkdir()
+    assert cli.main(["--out", str(tmp_path / "p"), "--quiet", "--html", str(tmp_path / "page")]) == 2
+    assert capsys.readouterr().err.strip().splitlines()[-1] == f"error: --html {tmp_path / 'page'}: is a folder; name the HTML file to write"
+    assert not (tmp_path / "p" / "trajectory.npz").exists()  # nothing was simulated
