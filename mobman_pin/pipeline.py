@@ -103,6 +103,11 @@ def compiled_unsupported(robot: MobileManipulator, scenario: Scenario) -> str | 
     return capability.law_unsupported(robot, paper_tasks, scenario.repulsion, scenario.escape)
 
 
+def _refused(why: str) -> ScenarioError:
+    """The error of ``engine="compiled"`` where it cannot run: why, and what to use."""
+    return ScenarioError(f"engine 'compiled': {why}; use engine 'pinocchio' (any robot, any law)")
+
+
 def choose_engine(engine: str, robot: MobileManipulator, scenario: Scenario | None = None) -> str:
     """``auto`` is ``compiled`` where it can run the scenario and numba is installed, else ``pinocchio``.
 
@@ -116,7 +121,7 @@ def choose_engine(engine: str, robot: MobileManipulator, scenario: Scenario | No
     )  # fmt: skip
     if engine == "compiled":
         if why is not None:
-            raise ScenarioError(f"engine 'compiled': {why}; use engine 'pinocchio' (any robot, any law)")
+            raise _refused(why)
         return engine
     if engine == "pinocchio" or why is not None:
         return "pinocchio"
@@ -173,7 +178,7 @@ def _pack_compiled(controller: PotentialFieldController, dt: float, *, required:
         return loop.pack(controller, dt)
     except (InputError, DependencyError) as exc:
         if required:
-            raise ScenarioError(f"engine 'compiled': {exc}; use engine 'pinocchio' (any robot, any law)") from None
+            raise _refused(str(exc)) from None
         return None
 
 

@@ -67,8 +67,9 @@ EXIT_CODES = """exit status:
   3  an internal error (a bug: please report it); an error: line names it, --debug prints the traceback"""
 
 
-#: the files a run writes into --out
-OUTPUTS = ("summary.json", "trajectory.npz", "fig2_wheel_torques.png", "fig3_link_torques.png", "top_view.png", "task_error_clearance.png")
+#: the files a run writes into --out (:func:`write_outputs`)
+FIGURES = ("fig2_wheel_torques.png", "fig3_link_torques.png", "top_view.png", "task_error_clearance.png")
+OUTPUTS = ("summary.json", "trajectory.npz", *FIGURES)
 
 
 def _writable_dir(path: Path, option: str) -> None:
@@ -157,10 +158,11 @@ def write_outputs(run: Run, out: Path) -> dict:
     """Plots, summary.json and trajectory.npz of a run into ``out``."""
     out.mkdir(parents=True, exist_ok=True)
     r = run.result
-    plots.wheel_torques(r, out / "fig2_wheel_torques.png")
-    plots.link_torques(r, out / "fig3_link_torques.png")
-    plots.top_view(r, run.scenario.obstacles, out / "top_view.png", **top_view_rows(run))
-    plots.task_error_and_clearance(r, out / "task_error_clearance.png")
+    wheels, links, top, error = (out / name for name in FIGURES)
+    plots.wheel_torques(r, wheels)
+    plots.link_torques(r, links)
+    plots.top_view(r, run.scenario.obstacles, top, **top_view_rows(run))
+    plots.task_error_and_clearance(r, error)
     r.save_npz(out / "trajectory.npz")
     summary = r.summary()
     summary.update(
