@@ -27,6 +27,7 @@ from .exceptions import (
     ScenarioError,
     SimulationError,
     SweepError,
+    SweepWarning,
 )
 from .geometry.obstacles import Box, Cylinder, Obstacle, ScannedObstacle, Sphere
 from .pipeline import Run, build_controller, run_scenario
@@ -73,5 +74,6 @@ __all__ = [
     "ScenarioError",
     "SimulationError",
     "SweepError",
+    "SweepWarning",
     "TaskSpaceDynamics",
 ]

@@ -38,6 +38,10 @@ class SweepError(MobmanError):
     """A sweep that cannot start or go on: its output folder, its backend or its scheduler."""
 
 
+class SweepWarning(UserWarning):
+    """A sweep went on past something a user should know: a part file moved aside, a stale lock taken over, a coarse dt."""
+
+
 class InertiaWarning(UserWarning):
     """A link of the URDF has an inertia that is not physical (see ``strict=``)."""
 
@@ -74,5 +78,6 @@ __all__ = [
     "CollisionError",
     "LocalMinimumError",
     "SweepError",
+    "SweepWarning",
     "InertiaWarning",
 ]

@@ -141,6 +141,17 @@ def test_summary_counts_each_outcome():
     assert s.loc["a", "label"] == "repulsion=paper"
 
 
+def test_blow_up_values_stay_out_of_the_medians():
+    """A diverged row's peak torque (1e10 x the limit) is how it failed, not what the law asks: it is left out."""
+    rows = pd.DataFrame(
+        {"variant": ["a"] * 4, "repulsion": ["paper"] * 4, "status": ["converged", "converged", "diverged", "diverged"],
+         "t_converged": [3.0, 5.0, np.nan, np.nan], "peak_tau_ratio": [0.5, 0.7, 9.45e10, 3e9], "wall_time": [1.0] * 4}
+    )  # fmt: skip
+    s = summary(rows).iloc[0]
+    assert s["peak_tau_ratio_median"] == pytest.approx(0.6) and s["over_limit"] == 0.0
+    assert s["diverged"] == 0.5
+
+
 # ---------------------------------------------------------------- runs and rows
 def test_a_row_is_its_run(paper):
     from mobman_pin.pipeline import run_scenario

@@ -30,7 +30,8 @@ DEFAULT_SET = ("limits=false", "escape=none")
 EXIT_CODES = """exit status:
   0  every run of the sweep has a row (whatever its outcome)
   1  some runs were lost (their worker died three times); they are error rows
-  2  bad input (option, density, variant, output folder, scheduler) or a missing dependency
+  2  bad input (option, density, variant, output folder, scheduler), a folder another sweep holds or that
+     cannot be written, or a missing dependency
   130  interrupted (Ctrl-C); the rows written so far are kept, the same command resumes"""
 
 

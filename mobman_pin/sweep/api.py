@@ -12,13 +12,15 @@ import dataclasses
 import math
 import os
 import time
+import warnings
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any, NamedTuple
 
 from ..dynamics.robots import load
-from ..exceptions import ScenarioError, SweepError
+from ..exceptions import ScenarioError, SweepError, SweepWarning
 from .backends import BACKENDS, run_dask, run_pool
+from .lock import folder_lock
 from .runner import ROW_COLUMNS, Task, error_row
 from .scenes import SceneSpec
 from .store import SweepStore
@@ -26,6 +28,9 @@ from .variants import Variant
 
 #: the sweep format's version: part of the definition, so rows of an older format are never mixed in
 SWEEP_VERSION = 1
+
+#: the coarsest step whose outcomes were checked against dt = 1 ms [s] (docs/planning.md, "The step")
+CHECKED_DT = 2e-3
 
 
 class SweepResult(NamedTuple):
@@ -127,7 +132,11 @@ def run_sweep(
     Raises:
         ScenarioError: a bad scene spec, density, count or variant, before anything runs.
         SweepError: a bad backend, batch or worker count, an ``out`` that holds another sweep
-            (without ``overwrite``), or a scheduler that cannot be reached.
+            (without ``overwrite``) or is locked by a live one (see :mod:`~mobman_pin.sweep.lock`),
+            a scheduler that cannot be reached, or a row file that cannot be written.
+
+    Warns:
+        SweepWarning: ``spec.dt`` coarser than the checked 2 ms; a part file moved aside; a stale lock taken over.
     """
     if backend not in BACKENDS:
         raise SweepError(f"backend={backend!r}: expected one of {list(BACKENDS)}")
@@ -137,47 +146,54 @@ def run_sweep(
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise SweepError(f"workers={workers!r}: expected an integer >= 1")
     tasks = sweep_tasks(scenes, spec, densities, variants, seed)
+    if spec.dt > CHECKED_DT * (1 + 1e-9):
+        warnings.warn(
+            f"dt={spec.dt:g} s is coarser than the checked {1e3 * CHECKED_DT:g} ms: against dt = 1 ms, the outcome "
+            "agreed in 97.9 % of 240 runs at 2 ms and in 88 % at 5 ms (docs/planning.md)",
+            SweepWarning, stacklevel=2,
+        )  # fmt: skip
     check_robot(spec.robot)
-    store = SweepStore(out, definition(spec, densities, variants, seed), fmt=fmt, overwrite=overwrite)
-    done = store.done()
-    todo = [t for t in tasks if (t.scene, Variant(**t.variant).key) not in done]
-    if batch is None:
-        batch = max(1, min(16, math.ceil(len(todo) / (8 * workers))))
-    if isinstance(batch, bool) or not isinstance(batch, int) or batch < 1:
-        raise SweepError(f"batch={batch!r}: expected an integer >= 1")
-    columns = list(ROW_COLUMNS)
-    counts = {"ran": 0, "lost": 0}
-    run_time = [0.0]
+    with folder_lock(out):
+        store = SweepStore(out, definition(spec, densities, variants, seed), fmt=fmt, overwrite=overwrite, columns=list(ROW_COLUMNS))
+        done = store.done()
+        todo = [t for t in tasks if (t.scene, Variant(**t.variant).key) not in done]
+        if batch is None:
+            batch = max(1, min(16, math.ceil(len(todo) / (8 * workers))))
+        if isinstance(batch, bool) or not isinstance(batch, int) or batch < 1:
+            raise SweepError(f"batch={batch!r}: expected an integer >= 1")
+        columns = list(ROW_COLUMNS)
+        counts = {"ran": 0, "lost": 0}
+        run_time = [0.0]
 
-    def on_done(batch_tasks: Sequence[Task], rows: list[dict[str, Any]]) -> None:
-        store.write(rows, columns)
-        counts["ran"] += len(rows)
-        run_time[0] += sum(float(r["wall_time"]) for r in rows)
-        if progress is not None:
-            progress(counts["ran"], len(todo))
+        def on_done(batch_tasks: Sequence[Task], rows: list[dict[str, Any]]) -> None:
+            store.write(rows, columns)
+            counts["ran"] += len(rows)
+            run_time[0] += sum(float(r["wall_time"]) for r in rows)
+            if progress is not None:
+                progress(counts["ran"], len(todo))
 
-    def on_lost(batch_tasks: Sequence[Task], why: str) -> None:
-        rows = [error_row(t, why) for t in batch_tasks]
-        store.write(rows, columns)
-        counts["lost"] += len(rows)
-        counts["ran"] += len(rows)
-        if progress is not None:
-            progress(counts["ran"], len(todo))
+        def on_lost(batch_tasks: Sequence[Task], why: str) -> None:
+            rows = [error_row(t, why) for t in batch_tasks]
+            store.write(rows, columns)
+            counts["lost"] += len(rows)
+            counts["ran"] += len(rows)
+            if progress is not None:
+                progress(counts["ran"], len(todo))
 
-    start = time.perf_counter()
-    if todo:
-        batches = _batches(todo, batch)
-        if backend == "pool":
-            run_pool(batches, workers, on_done, on_lost)
-        else:
-            run_dask(batches, workers, on_done, on_lost, scheduler=scheduler)
-    elapsed = time.perf_counter() - start
-    store.consolidate()
-    wanted = {(t.scene, Variant(**t.variant).key) for t in tasks}
-    rows = store.read()
-    if len(rows):
-        keep = [(int(s), str(v)) in wanted for s, v in zip(rows["scene"], rows["variant"], strict=True)]
-        rows = rows[keep].reset_index(drop=True)
-    return SweepResult(
-        rows, store.folder, counts["ran"], len(tasks) - len(todo), counts["lost"], elapsed, run_time[0], workers, backend
-    )
+        start = time.perf_counter()
+        if todo:
+            batches = _batches(todo, batch)
+            if backend == "pool":
+                run_pool(batches, workers, on_done, on_lost)
+            else:
+                run_dask(batches, workers, on_done, on_lost, scheduler=scheduler)
+        elapsed = time.perf_counter() - start
+        store.consolidate()
+        wanted = {(t.scene, Variant(**t.variant).key) for t in tasks}
+        rows = store.read()
+        if len(rows):
+            keep = [(int(s), str(v)) in wanted for s, v in zip(rows["scene"], rows["variant"], strict=True)]
+            rows = rows[keep].reset_index(drop=True)
+        return SweepResult(
+            rows, store.folder, counts["ran"], len(tasks) - len(todo), counts["lost"], elapsed, run_time[0], workers, backend
+        )

@@ -4,15 +4,31 @@ Both take the same batches of :class:`~mobman_pin.sweep.runner.Task` and hand
 each batch's rows to ``on_done`` as it finishes, in completion order; the
 rows themselves do not depend on the backend.
 
+Every worker exits when its client dies, however it dies (SIGKILL
+included): a pool worker watches its parent's pid, and Dask's worker
+processes watch a pipe from their nanny, which runs in the client.
+
 Dask workers execute code the client sends them (pickled functions and
-arguments): use a scheduler you trust. Without ``scheduler`` a
-``LocalCluster`` is started on 127.0.0.1 with its dashboard off, and closed
-at the end.
+arguments), so a cluster must not accept strangers:
+
+- Without ``scheduler``, a ``LocalCluster`` is started on 127.0.0.1 over TLS
+  with temporary credentials (``Security.temporary()``: a fresh key pair held
+  in this process's memory, never written to disk). A local process without
+  them is refused at the handshake. Dask always starts an HTTP server on the
+  scheduler and on each worker (even with the dashboard off, it serves
+  ``/json/identity.json``); here they get no route and are closed as soon as
+  the cluster is up.
+- With ``scheduler``, the security settings are Dask's own configuration
+  (``distributed.comm.tls.*``, e.g. ``DASK_DISTRIBUTED__COMM__TLS__CA_FILE``),
+  through ``Security()``. A ``tcp://`` scheduler is unauthenticated: use one
+  you trust.
 """
 
 from __future__ import annotations
 
 import os
+import threading
+import time
 from collections.abc import Callable, Sequence
 from contextlib import contextmanager
 from typing import Any
@@ -67,9 +83,21 @@ def run_pool(batches: Sequence[Sequence[Task]], workers: int, on_done: OnDone, o
         on_lost(b, "the worker process died while running it (three times)")
 
 
-def _note_pid(pids) -> None:
-    """A worker's initializer: tell the client its pid (so that an interrupt can stop it)."""
+#: how often a pool worker checks that its client is alive [s]
+WATCH_PERIOD = 0.5
+
+
+def _watch_parent(parent: int) -> None:
+    """Exit this process (at once, without cleanup) when ``parent`` is no longer its parent."""
+    while os.getppid() == parent:
+        time.sleep(WATCH_PERIOD)
+    os._exit(1)  # the client is gone: nobody will read this worker's rows
+
+
+def _worker_start(pids, parent: int) -> None:
+    """A pool worker's initializer: tell the client its pid (so that an interrupt can stop it), and watch it."""
     pids.put(os.getpid())
+    threading.Thread(target=_watch_parent, args=(parent,), name="watch-client", daemon=True).start()
 
 
 def _pool_round(batches: list[list[Task]], workers: int, fn, on_done: OnDone) -> list[list[Task]]:
@@ -83,7 +111,7 @@ def _pool_round(batches: list[list[Task]], workers: int, fn, on_done: OnDone) ->
     pids = ctx.SimpleQueue()
     failed = []
     with _single_threaded_children():
-        pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_note_pid, initargs=(pids,))
+        pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_worker_start, initargs=(pids, os.getpid()))
     try:
         futures = {pool.submit(fn, b): b for b in batches}
         for fut in as_completed(futures):
@@ -108,22 +136,65 @@ def _pool_round(batches: list[list[Task]], workers: int, fn, on_done: OnDone) ->
     return failed
 
 
+def _stop_http_server(dask_worker=None, dask_scheduler=None) -> None:
+    """Close a Dask server's HTTP server (run on its event loop by ``Client.run``)."""
+    server = dask_worker if dask_worker is not None else dask_scheduler
+    server.http_server.stop()
+    server.services.pop("dashboard", None)
+
+
+def _no_http_plugin_class():
+    from distributed.diagnostics.plugin import WorkerPlugin
+
+    class NoHttp(WorkerPlugin):
+        """Close the worker's HTTP server when it joins."""
+
+        name = "mobman-no-http"
+
+        def setup(self, worker) -> None:
+            _stop_http_server(dask_worker=worker)
+
+    return NoHttp
+
+
+def _NoHttp():  # noqa: N802 - a factory: the plugin class needs distributed, imported late
+    return _no_http_plugin_class()()
+
+
+def local_cluster(workers: int):
+    """A LocalCluster of ``workers`` processes on 127.0.0.1, over TLS with temporary credentials, without HTTP.
+
+    Returns ``(client, cluster)``; the client holds the credentials (``client.security``).
+    """
+    import dask
+    from dask.distributed import Client, LocalCluster
+    from distributed.security import Security
+
+    security = Security.temporary()
+    no_routes: dict[str, list[str]] = {"distributed.scheduler.http.routes": [], "distributed.worker.http.routes": []}
+    with _single_threaded_children(), dask.config.set(no_routes):
+        cluster = LocalCluster(
+            n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1", protocol="tls", security=security,
+            dashboard_address=None, worker_dashboard_address=None, silence_logs=40,  # logging.ERROR
+        )  # fmt: skip
+    client = Client(cluster, security=security)
+    client.run_on_scheduler(_stop_http_server)
+    client.register_plugin(_NoHttp())  # every worker, including one the nanny restarts
+    return client, cluster
+
+
 def _dask_client(scheduler: str | None, workers: int, timeout: float):
     try:
-        from dask.distributed import Client, LocalCluster
+        from dask.distributed import Client
+        from distributed.security import Security
     except ImportError as exc:
         raise DependencyError("--backend dask needs dask.distributed: pip install 'mobman-pin[sweep]' (or pip install 'dask[distributed]')") from exc
-    if scheduler is not None:
-        try:
-            return Client(scheduler, timeout=timeout), None
-        except (OSError, TimeoutError, ValueError, TypeError) as exc:
-            raise SweepError(f"cannot reach the Dask scheduler at {scheduler!r} within {timeout:g} s: {exc}") from exc
-    with _single_threaded_children():
-        cluster = LocalCluster(
-            n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None,
-            silence_logs=40,  # logging.ERROR
-        )  # fmt: skip
-    return Client(cluster), cluster
+    if scheduler is None:
+        return local_cluster(workers)
+    try:
+        return Client(scheduler, timeout=timeout, security=Security()), None  # Security(): Dask's configuration
+    except (OSError, TimeoutError, ValueError, TypeError) as exc:
+        raise SweepError(f"cannot reach the Dask scheduler at {scheduler!r} within {timeout:g} s: {exc}") from exc
 
 
 def run_dask(

@@ -18,6 +18,9 @@ from ..plots import pyplot
 from .store import pandas
 from .variants import from_key
 
+#: outcomes whose torques do not enter the summaries' medians and shares (see :func:`summary`)
+UNMEASURED = ("diverged", "error")
+
 #: the outcomes a row's status can take, in the order the summary lists them
 OUTCOMES = ("converged", "local minimum", "collision", "diverged", "finished", "error")
 
@@ -52,6 +55,11 @@ def summary(rows, by: Sequence[str] = ("variant",)):
     ``<outcome>_lo`` / ``<outcome>_hi`` for each of :data:`OUTCOMES`, ``t_converged_median`` [s],
     ``peak_tau_ratio_median``, ``over_limit`` (rate of runs with a torque above its limit),
     ``wall_time_median`` [s].
+
+    The outcome rates count every row. The torque medians and ``over_limit`` leave out the rows
+    in :data:`UNMEASURED`: a diverged run's last steps hold blow-up values (a peak τ ratio of 1e10)
+    that say how it failed, not what the law asks of the motors, and an error row has none.
+    Their share is the ``diverged`` and ``error`` rates.
     """
     pd = pandas()
     varied = _varied(rows)
@@ -69,10 +77,10 @@ def summary(rows, by: Sequence[str] = ("variant",)):
             line[f"{o}_lo"], line[f"{o}_hi"] = wilson(k, n)
         conv = group.loc[group["status"] == "converged", "t_converged"]
         line["t_converged_median"] = float(conv.median()) if len(conv) else math.nan
-        ratio = group["peak_tau_ratio"].dropna()
+        ratio = group.loc[~group["status"].isin(UNMEASURED), "peak_tau_ratio"].dropna()
         line["peak_tau_ratio_median"] = float(ratio.median()) if len(ratio) else math.nan
         line["over_limit"] = float((ratio > 1.0 + 1e-9).mean()) if len(ratio) else math.nan
-        line["wall_time_median"] = float(group["wall_time"].median())
+        line["wall_time_median"] = float(group.loc[group["status"] != "error", "wall_time"].median())
         out.append(line)
     return pd.DataFrame(out)
 

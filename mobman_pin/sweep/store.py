@@ -5,6 +5,7 @@ Layout of ``folder``::
     sweep.json          the definition (scene spec, densities, variants, seed) and its hash
     rows/part-*.parquet one file per finished batch (or .csv), written atomically
     rows.parquet        every row, sorted by scene and variant (written at the end)
+    corrupt/            parts that could not be read, moved aside (their rows run again)
 
 A part is written by the client as soon as its batch is back, through a
 temporary file and a rename, so a worker (or the client) that dies loses no
@@ -13,6 +14,13 @@ definition differs from the sweep's raises :class:`~mobman_pin.SweepError`
 unless ``overwrite=True``; the scene count is not part of the definition,
 so a sweep can be extended (``--scenes 1000`` after ``--scenes 200`` runs
 800 more scenes per density pattern and keeps the first rows).
+
+A part that cannot be read (garbage, empty, truncated, or columns other than
+the sweep's) is moved to ``corrupt/`` with a :class:`~mobman_pin.SweepWarning`:
+its rows count as not done, so the next run computes them again, and every
+readable part is kept. A write that fails (a full disk, a read-only folder) is
+a :class:`~mobman_pin.SweepError` naming the folder; the parts written before
+it stay.
 """
 
 from __future__ import annotations
@@ -21,12 +29,13 @@ import hashlib
 import json
 import os
 import shutil
+import warnings
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 from .. import strict_json
-from ..exceptions import DependencyError, SweepError
+from ..exceptions import DependencyError, SweepError, SweepWarning
 
 FORMATS = ("parquet", "csv")
 
@@ -49,7 +58,10 @@ def definition_hash(definition: Mapping[str, Any]) -> str:
 class SweepStore:
     """The rows of one sweep definition in ``folder``."""
 
-    def __init__(self, folder: str | Path, definition: Mapping[str, Any], fmt: str = "parquet", overwrite: bool = False) -> None:
+    def __init__(
+        self, folder: str | Path, definition: Mapping[str, Any], fmt: str = "parquet", overwrite: bool = False,
+        columns: Sequence[str] | None = None,
+    ) -> None:  # fmt: skip
         if fmt not in FORMATS:
             raise SweepError(f"format={fmt!r}: expected one of {list(FORMATS)}")
         if fmt == "parquet":
@@ -60,6 +72,8 @@ class SweepStore:
         self.folder = Path(folder)
         self.fmt = fmt
         self.definition = dict(definition)
+        #: a part whose columns are not these is corrupt (None: it needs "scene" and "variant" only)
+        self.columns = None if columns is None else list(columns)
         self.hash = definition_hash(self.definition)
         self.rows_dir = self.folder / "rows"
         meta = self.folder / "sweep.json"
@@ -93,11 +107,48 @@ class SweepStore:
             stale.unlink(missing_ok=True)
         self._parts = len(list(self.rows_dir.glob(f"part-*.{fmt}")))
 
-    def read(self):
-        """Every row written so far, as a DataFrame sorted by scene and variant (empty if none)."""
+    def _read_part(self, path: Path):
+        """One part as a DataFrame; ValueError or OSError if it is not a part of this sweep."""
         pd = pandas()
-        parts = sorted(self.rows_dir.glob(f"part-*.{self.fmt}"))
-        frames = [pd.read_parquet(p) if self.fmt == "parquet" else pd.read_csv(p, keep_default_na=False, na_values=["nan", "NaN", ""]) for p in parts]
+        if self.fmt == "parquet":
+            frame = pd.read_parquet(path)
+        else:
+            frame = pd.read_csv(path, keep_default_na=False, na_values=["nan", "NaN", ""])
+        if self.columns is not None:
+            wrong = list(frame.columns) != self.columns
+        else:
+            wrong = not {"scene", "variant"} <= set(frame.columns)
+        if wrong:
+            raise ValueError(f"its columns are not the sweep's: {list(frame.columns)[:4]}...")
+        return frame
+
+    def _set_aside(self, path: Path, why: Exception) -> None:
+        """Move an unreadable part to ``corrupt/`` (never over another) and warn."""
+        corrupt = self.folder / "corrupt"
+        dest = corrupt / path.name
+        n = 1
+        while dest.exists():
+            dest, n = corrupt / f"{path.stem}.{n}{path.suffix}", n + 1
+        reason = str(why).strip().splitlines()[0] if str(why).strip() else type(why).__name__
+        try:
+            corrupt.mkdir(exist_ok=True)
+            os.replace(path, dest)
+        except OSError as exc:
+            raise SweepError(f"{str(path)!r} cannot be read ({reason}) nor moved aside: {exc.strerror or exc}") from exc
+        warnings.warn(f"{str(path)!r} cannot be read ({reason}); moved to {str(dest)!r}, its rows will run again", SweepWarning, stacklevel=3)
+
+    def read(self):
+        """Every row written so far, as a DataFrame sorted by scene and variant (empty if none).
+
+        A part that cannot be read is moved to ``corrupt/`` with a warning, and its rows are not in the result.
+        """
+        pd = pandas()
+        frames = []
+        for p in sorted(self.rows_dir.glob(f"part-*.{self.fmt}")):
+            try:
+                frames.append(self._read_part(p))
+            except (OSError, ValueError, KeyError) as exc:  # pyarrow's ArrowInvalid and pandas' ParserError are ValueErrors
+                self._set_aside(p, exc)
         frames = [f for f in frames if len(f)]
         if not frames:
             return pd.DataFrame()
@@ -116,8 +167,11 @@ class SweepStore:
         """Write one part (atomically) and return its path."""
         pd = pandas()
         frame = pd.DataFrame(list(rows), columns=list(columns))
+        path = self.rows_dir / f"part-{self._parts + 1:06d}-{os.getpid()}.{self.fmt}"
+        while path.exists():  # never over a part (numbers shift when one is set aside)
+            self._parts += 1
+            path = self.rows_dir / f"part-{self._parts + 1:06d}-{os.getpid()}.{self.fmt}"
         self._parts += 1
-        path = self.rows_dir / f"part-{self._parts:06d}-{os.getpid()}.{self.fmt}"
         self._write_atomically(frame, path)
         return path
 
@@ -131,8 +185,15 @@ class SweepStore:
     def _write_atomically(self, frame, path: Path) -> None:
         """Write ``frame`` to ``path`` through a hidden temporary file and a rename: never half a file."""
         tmp = path.parent / f".{path.name}.tmp"
-        if self.fmt == "parquet":
-            frame.to_parquet(tmp, index=False)
-        else:
-            frame.to_csv(tmp, index=False)
-        os.replace(tmp, path)
+        try:
+            with open(tmp, "wb") as f:  # opened here: an OSError then carries the system's reason (strerror)
+                if self.fmt == "parquet":
+                    frame.to_parquet(f, index=False)
+                else:
+                    frame.to_csv(f, index=False)
+            os.replace(tmp, path)
+        except OSError as exc:
+            raise SweepError(
+                f"cannot write {str(path)!r}: {exc.strerror or exc}; the rows written before are kept, and the same "
+                "command resumes"
+            ) from exc
