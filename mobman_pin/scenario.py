@@ -202,6 +202,8 @@ def scenario_from_dict(data: Mapping[str, Any], source: str = "scenario", robot:
         except ScenarioError:
             raise
         except MobmanError as exc:
+            if str(exc).startswith(f"{source}: "):  # --robot FILE.urdf: the file is the source, named once
+                raise ScenarioError(str(exc)) from exc
             raise ScenarioError(f"{source}: field 'robot': {exc}") from exc
     gains = data.get("gains", {})
     r.mapping("gains", gains)

@@ -106,3 +106,13 @@ def test_bad_obstacles():
         Box(center=np.zeros(3), size=(1.0, 0.0, 1.0))
     with pytest.raises(InputError, match=r"^cylinder height must be a positive finite number, got 0.0$"):
         Cylinder(center=np.zeros(3), height=0.0)
+
+
+def test_a_scan_s_size_is_known_before_it_is_made():
+    """surface_size (the memory check of a scan) counts what surface() makes, at fine and coarse resolutions."""
+    from mobman_pin import Box, Cylinder, Sphere
+
+    shapes = [Sphere(center=[3, 3, 0.7], radius=0.22), Box(center=[3, 3, 0.5], size=(1, 0.5, 0.4)), Cylinder(center=[3, 3, 0.5], radius=0.3, height=1)]
+    for shape in shapes:
+        for res in (0.5, 0.08, 0.01, 0.003):
+            assert shape.surface_size(res) == len(shape.surface(res)[0]), (shape, res)

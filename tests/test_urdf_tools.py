@@ -162,3 +162,69 @@ def test_default_look_ahead_is_ahead_of_P():
         warnings.simplefilter("ignore", InertiaWarning)
         robot = robots.load("tiago", look_ahead=None)
     assert robot.look_ahead == pytest.approx(0.5 * 0.2022, rel=1e-12)
+
+
+# ---------------------------------------------------------------- broken URDFs, read from their text (issue 21)
+LINK3_INERTIAL = '<mass value="1.0"/>\n      <inertia ixx="0.02" ixy="0" ixz="0" iyy="0.02" iyz="0" izz="0.02"/>'
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "message"),
+    [
+        ('<mass value="1.0"/>', '<mass value="nan"/>', "link 'link3': mass value='nan': expected a finite number"),
+        ('<mass value="1.0"/>', '<mass value="abc"/>', "link 'link3': mass value='abc' is not a number"),
+        ('<mass value="1.0"/>', '<mass value="-1.0"/>', "link 'link3': mass value='-1.0': expected a mass >= 0 [kg]"),
+        ('ixx="0.05"', 'ixx="inf"', "link 'link2': inertia ixx='inf': expected a finite number"),
+        ('<joint name="theta3"', '<joint name="theta2"', "two joints are named 'theta2'; joint names must be unique"),
+        ('<link name="A">', '<link name="caster"/>\n  <link name="A">', "two links are named 'caster'; link names must be unique"),
+        ("</robot>", '<joint name="loop" type="fixed"><parent link="link1"/><child link="link3"/></joint>\n</robot>',
+         "link 'link3' is the child of two joints, 'theta3' and 'loop': a kinematic loop, which a URDF cannot describe (keep one joint)"),
+        ('<child link="A"/>', '<child link="nowhere"/>', "joint 'A_joint' names the child link 'nowhere', which the URDF does not define"),
+    ],
+    ids=["nan mass", "text mass", "negative mass", "inf inertia", "duplicate joint", "duplicate link", "loop", "missing link"],
+)
+def test_broken_urdf_text_is_refused_naming_it(tmp_path, old, new, message):
+    path = _variant(tmp_path, old, new)
+    with pytest.raises(DescriptionError) as err:
+        MobileManipulator.from_urdf(path)
+    assert str(err.value) == f"{path}: {message}"
+
+
+def test_a_body_with_a_negative_moment_is_refused(tmp_path):
+    path = _variant(tmp_path, LINK3_INERTIAL, LINK3_INERTIAL.replace('izz="0.02"', 'izz="-0.5"'))
+    with pytest.raises(DescriptionError) as err, warnings.catch_warnings():
+        warnings.simplefilter("ignore", InertiaWarning)
+        MobileManipulator.from_urdf(path)
+    assert str(err.value) == (
+        f"{path}: the body moved by joint 'theta3' (links ['link3', 'A']) has a negative principal moment of inertia, "
+        "-0.5 kg m^2 about its centre of mass: the mass matrix is not positive definite; fix those links' <inertia>"
+    )
+
+
+def test_a_joint_that_moves_no_mass_is_refused(tmp_path):
+    path = _variant(tmp_path, LINK3_INERTIAL, '<mass value="0"/>\n      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>')
+    with pytest.raises(DescriptionError) as err:
+        MobileManipulator.from_urdf(path)
+    assert str(err.value) == (
+        f"{path}: joint 'theta3' moves no mass or inertia (its column of the reduced mass matrix is zero): give the links "
+        "it carries an <inertial>, or lock it (locked_joints=)"
+    )
+
+
+def test_swapped_wheel_joints_are_refused_with_the_fix():
+    with pytest.raises(DescriptionError) as err:
+        MobileManipulator.from_urdf(description.default_urdf_path(), wheel_joints=("left_wheel_joint", "right_wheel_joint"))
+    assert str(err.value) == (
+        "wheel_joints=['left_wheel_joint', 'right_wheel_joint'] are swapped: 'left_wheel_joint' is on the left of the root "
+        "link and 'right_wheel_joint' on its right, so the robot would be built facing backwards; pass "
+        "wheel_joints=['right_wheel_joint', 'left_wheel_joint'] (the right wheel first)"
+    )
+
+
+def test_a_sphere_wheel_takes_its_radius_from_the_primitive(tmp_path):
+    """tiago_dual's wheels are collision spheres (0.0985 m) whose visual mesh reaches 0.09831 m: the primitive wins."""
+    cyl = '<collision>\n      <origin rpy="1.5707963267948966 0 0" xyz="0 0 0"/>\n      <geometry>\n        <cylinder length="0.04000000000000001" radius="0.1"/>'
+    sphere = '<collision>\n      <origin rpy="1.5707963267948966 0 0" xyz="0 0 0"/>\n      <geometry>\n        <sphere radius="0.11"/>'
+    path = _variant(tmp_path, cyl, sphere, count=2)
+    assert path.read_text().count('<sphere radius="0.11"/>') == 2
+    assert MobileManipulator.from_urdf(path).drive.R == 0.11

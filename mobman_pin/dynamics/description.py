@@ -21,6 +21,7 @@ from xml.etree import ElementTree
 
 from ..exceptions import DescriptionError
 from .params import PaperParams
+from .urdf import check_inertials, check_tree
 
 XACRO_NAME = "mobman.urdf.xacro"
 URDF_NAME = "mobman.urdf"
@@ -86,6 +87,8 @@ def validate_urdf(path: str | os.PathLike[str]):
         raise DescriptionError(f"malformed URDF file {path}: {exc}") from exc
     if root.tag != "robot":
         raise DescriptionError(f"malformed URDF file {path}: the root element is <{root.tag}>, expected <robot>")
+    check_tree(root, path)
+    check_inertials(root, path)  # before any parser drops what it cannot read
     try:
         import yourdfpy
 

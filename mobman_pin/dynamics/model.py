@@ -135,6 +135,8 @@ class MobileManipulator:
         params: PaperParams | None = None,
         name: str | None = None,
     ) -> None:
+        if isinstance(gravity, bool) or not isinstance(gravity, int | float | np.floating | np.integer) or not math.isfinite(gravity):
+            raise ParameterError(f"gravity={gravity!r}: expected a finite number [m/s^2] (its magnitude, along -z)")
         self.urdf_path = Path(urdf_path)
         self.params = params
         self.name = name or self.urdf_path.stem
@@ -268,6 +270,44 @@ class MobileManipulator:
         self.ee_frame = ee_frame
         self.ee_frame_id = model.getFrameId(ee_frame)
         self.look_ahead_frame_id = model.getFrameId(LOOK_AHEAD_FRAME)
+        self._check_mass_matrix()
+
+    def _check_mass_matrix(self) -> None:
+        """Refuse a body with a negative moment of inertia, or a joint that moves no mass, naming it.
+
+        Either makes the reduced mass matrix lose its positive definiteness, and every step fail.
+        A body is a joint's link with every link fixed (or locked) to it.
+        """
+        model = self.model
+        for j in range(1, model.njoints):
+            I = np.array(model.inertias[j].inertia)
+            e = np.linalg.eigvalsh(I)
+            if e[0] < -1e-9 * max(abs(e[-1]), 1e-300):
+                links = [f.name for f in model.frames if f.type == pin.FrameType.BODY and f.parentJoint == j]
+                owner = "the base" if j == 1 else f"joint {model.names[j]!r}"
+                raise DescriptionError(
+                    f"{self.urdf_path}: the body moved by {owner} (links {links}) has a negative principal moment of "
+                    f"inertia, {e[0]:.3g} kg m^2 about its centre of mass: the mass matrix is not positive definite; "
+                    "fix those links' <inertia>"
+                )
+        q = np.zeros(self.nq)
+        M = pin.crba(self.model, self.data, self.model_configuration(q))
+        M = np.triu(M) + np.triu(M, 1).T
+        E = self.velocity_map(q)
+        Mr = E.T @ M @ E
+        scale = max(float(np.max(np.abs(np.diag(Mr)))), 1e-300)
+        names = ("right wheel", "left wheel", *self.joint_names)
+        for k, name in enumerate(names):
+            if Mr[k, k] <= 1e-12 * scale:
+                raise DescriptionError(
+                    f"{self.urdf_path}: joint {name!r} moves no mass or inertia (its column of the reduced mass matrix "
+                    "is zero): give the links it carries an <inertial>, or lock it (locked_joints=)"
+                )
+        if np.linalg.eigvalsh(Mr)[0] <= 1e-12 * scale:
+            raise DescriptionError(
+                f"{self.urdf_path}: the reduced mass matrix is singular at the neutral configuration (smallest eigenvalue "
+                f"{np.linalg.eigvalsh(Mr)[0]:.3g}): some motion of the joints moves no mass"
+            )
 
     # ------------------------------------------------------------------ construction helpers
     def _check_wheel_joints(self, info: Mapping[str, urdf_tools.JointInfo], wheel_joints: tuple[str, ...]) -> None:
@@ -333,6 +373,12 @@ class MobileManipulator:
         y = np.array([axle[0], axle[1], 0.0])
         y /= np.linalg.norm(y)
         z = np.array([0.0, 0.0, 1.0])
+        if np.cross(y, z)[0] < -0.5:  # the heading they give is the root link's -x (REP 103: x is forward)
+            raise DescriptionError(
+                f"wheel_joints={list(names)} are swapped: {names[0]!r} is on the left of the root link and {names[1]!r} "
+                f"on its right, so the robot would be built facing backwards; pass wheel_joints={[names[1], names[0]]} "
+                "(the right wheel first)"
+            )
         T = np.eye(4)
         T[:3, :3] = np.column_stack([np.cross(y, z), y, z])
         T[:3, 3] = 0.5 * (centres[0] + centres[1])

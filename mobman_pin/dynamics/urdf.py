@@ -12,6 +12,7 @@ robot packages that :mod:`mobman_pin.dynamics.robots` knows.
 
 from __future__ import annotations
 
+import math
 import os
 import warnings
 from collections.abc import Iterable, Mapping, Sequence
@@ -200,16 +201,19 @@ def _origin(el: ElementTree.Element | None) -> np.ndarray:
 def wheel_radius_from_geometry(link: ElementTree.Element, axis: np.ndarray) -> float | None:
     """The radius of a wheel link about ``axis`` (its joint axis, link frame), from its geometry.
 
-    A cylinder's radius (collision geometry first), else the largest distance
-    of a mesh vertex from the axis (visual meshes first: collision meshes are
-    often boxes or hulls); None if neither exists.
+    A cylinder's or a sphere's radius (collision geometry first), else the
+    largest distance of a mesh vertex from the axis (visual meshes first:
+    collision meshes are often boxes or hulls); None if neither exists. A
+    primitive is the URDF's own number: tiago_dual's wheels are collision
+    spheres of 0.0985 m, whose visual mesh reaches 0.09831 m.
     """
     a = axis / np.linalg.norm(axis)
     for tag in ("collision", "visual"):
         for el in link.findall(tag):
-            cyl = el.find("geometry/cylinder")
-            if cyl is not None and cyl.get("radius"):
-                return float(cyl.get("radius"))  # type: ignore[arg-type]
+            for kind in ("cylinder", "sphere"):
+                prim = el.find(f"geometry/{kind}")
+                if prim is not None and prim.get("radius"):
+                    return float(prim.get("radius"))  # type: ignore[arg-type]
     for tag in ("visual", "collision"):
         for el in link.findall(tag):
             mesh = el.find("geometry/mesh")
@@ -262,6 +266,94 @@ def check_wheel_inertia(name: str, mass: float, lever: np.ndarray, inertia: np.n
             f"wheel link {name!r}: its inertia is not symmetric about its axis (asymmetry {worst:.3g} of its largest "
             f"moment, at most {WHEEL_INERTIA_TOLERANCE:g}): the dynamics would depend on the wheel angle"
         )
+
+
+# ---------------------------------------------------------------- the tree and the inertial values, from the text
+#: the most movable joints a URDF may have: Pinocchio's data grows as about 33 nv^3 bytes on a chain
+#: (measured: 2.1 GB at nv = 405), and a model is built three times
+MAX_MOVABLE_JOINTS = 300
+#: bytes of one Pinocchio data per nv^3, measured on chains of 100 to 400 joints
+DATA_BYTES_PER_NV3 = 33
+
+
+def check_tree(root: ElementTree.Element, source: Path) -> None:
+    """Refuse what makes the URDF not a tree, or too large to build.
+
+    Raises:
+        DescriptionError: naming the duplicate, the loop or the missing link; or the number of movable joints
+            and the memory they would need, above :data:`MAX_MOVABLE_JOINTS`.
+    """
+    movable = sum(1 for j in root.findall("joint") if j.get("type", "fixed") != "fixed")
+    if movable > MAX_MOVABLE_JOINTS:
+        need = DATA_BYTES_PER_NV3 * float(movable + 3) ** 3 / 2**30
+        raise DescriptionError(
+            f"{source}: {movable} movable joints, more than the {MAX_MOVABLE_JOINTS} a model is built for (Pinocchio's "
+            f"data alone would need about {need:.3g} GiB); fix the unused joints in the URDF (type=\"fixed\")"
+        )
+    seen: set[str] = set()
+    for link in root.findall("link"):
+        name = link.get("name", "")
+        if name in seen:
+            raise DescriptionError(f"{source}: two links are named {name!r}; link names must be unique")
+        seen.add(name)
+    names: set[str] = set()
+    parent_of: dict[str, str] = {}
+    for j in root.findall("joint"):
+        name = j.get("name", "")
+        if name in names:
+            raise DescriptionError(f"{source}: two joints are named {name!r}; joint names must be unique")
+        names.add(name)
+        parent, child = j.find("parent"), j.find("child")
+        if parent is None or child is None or not parent.get("link") or not child.get("link"):
+            raise DescriptionError(f"{source}: joint {name!r} needs a <parent link=...> and a <child link=...>")
+        for role, link_name in (("parent", parent.get("link", "")), ("child", child.get("link", ""))):
+            if link_name not in seen:
+                raise DescriptionError(f"{source}: joint {name!r} names the {role} link {link_name!r}, which the URDF does not define")
+        c = child.get("link", "")
+        if c in parent_of:
+            raise DescriptionError(
+                f"{source}: link {c!r} is the child of two joints, {parent_of[c]!r} and {name!r}: a kinematic loop, "
+                "which a URDF cannot describe (keep one joint)"
+            )
+        parent_of[c] = name
+
+
+def _number(el: ElementTree.Element, key: str, where: str, source: Path) -> float:
+    text = el.get(key, "0")
+    try:
+        value = float(text)
+    except ValueError:
+        raise DescriptionError(f"{source}: {where} {key}={text!r} is not a number") from None
+    if not math.isfinite(value):
+        raise DescriptionError(f"{source}: {where} {key}={text!r}: expected a finite number")
+    return value
+
+
+def check_inertials(root: ElementTree.Element, source: Path) -> None:
+    """Refuse an ``<inertial>`` whose values cannot be simulated, read from the text before urdfdom drops them.
+
+    urdfdom drops an inertial with a NaN mass (the link becomes massless and the run goes on), and
+    accepts NaN moments. A negative moment is judged on the rigid body the link belongs to, once the
+    fixed joints are folded (see ``MobileManipulator``): a tiny one on a link fused into a heavy body is
+    harmless (TIAGo's antenna links have -3.5e-8 kg m^2).
+
+    Raises:
+        DescriptionError: a mass or inertia entry that is not a finite number, or a negative mass;
+            names the link and the value.
+    """
+    for link in root.findall("link"):
+        el = link.find("inertial")
+        if el is None:
+            continue
+        where = f"link {link.get('name', '')!r}:"
+        mass_el, I_el = el.find("mass"), el.find("inertia")
+        if mass_el is not None:
+            mass = _number(mass_el, "value", f"{where} mass", source)
+            if mass < 0.0:
+                raise DescriptionError(f"{source}: {where} mass value={mass_el.get('value')!r}: expected a mass >= 0 [kg]")
+        if I_el is not None:
+            for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz"):
+                _number(I_el, k, f"{where} inertia", source)
 
 
 # ---------------------------------------------------------------- inertia checks

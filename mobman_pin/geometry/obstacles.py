@@ -13,6 +13,8 @@ floor is at z = -R).
 
 from __future__ import annotations
 
+import math
+
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 from typing import NamedTuple
@@ -113,6 +115,11 @@ class Sphere(_Primitive):
         """The coal shape, in the obstacle's own frame."""
         return self._geom  # type: ignore[attr-defined]
 
+    def surface_size(self, resolution: float) -> int:
+        """The number of vertices :meth:`surface` makes at ``resolution`` [m]."""
+        n_lat = max(4, math.ceil(math.pi * self.radius / resolution))
+        return (n_lat + 1) * max(8, math.ceil(2 * math.pi * self.radius / resolution))
+
     def surface(self, resolution: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """A triangulation of the surface with edges of about ``resolution`` [m]: (vertices, triangles, normals)."""
         n_lat = max(4, int(np.ceil(np.pi * self.radius / resolution)))
@@ -144,6 +151,11 @@ class Box(_Primitive):
     def geometry(self) -> coal.CollisionGeometry:
         """The coal shape, in the obstacle's own frame."""
         return self._geom  # type: ignore[attr-defined]
+
+    def surface_size(self, resolution: float) -> int:
+        """The number of vertices :meth:`surface` makes at ``resolution`` [m]."""
+        n = [max(2, math.ceil(s / resolution) + 1) for s in self.size]
+        return 2 * (n[0] * n[1] + n[1] * n[2] + n[0] * n[2])
 
     def surface(self, resolution: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """A triangulation of the surface with edges of about ``resolution`` [m]: (vertices, triangles, normals)."""
@@ -186,6 +198,10 @@ class Cylinder(_Primitive):
         """The coal shape, in the obstacle's own frame."""
         return self._geom  # type: ignore[attr-defined]
 
+    def surface_size(self, resolution: float) -> int:
+        """The number of vertices :meth:`surface` makes at ``resolution`` [m]."""
+        return max(8, math.ceil(2 * math.pi * self.radius / resolution)) * max(2, math.ceil(self.height / resolution) + 1)
+
     def surface(self, resolution: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """A triangulation of the surface with edges of about ``resolution`` [m]: (vertices, triangles, normals)."""
         n_lon = max(8, int(np.ceil(2 * np.pi * self.radius / resolution)))
@@ -205,6 +221,12 @@ def _grid_triangles(n_rows: int, n_cols: int, wrap: bool) -> np.ndarray:
     b = i * n_cols + (j + 1) % n_cols
     c, d = a + n_cols, b + n_cols
     return np.concatenate([np.stack([a, b, c], -1).reshape(-1, 3), np.stack([b, d, c], -1).reshape(-1, 3)])
+
+
+#: the most surface points a scan may sample (the memory of the triangulation is checked before it is made)
+MAX_SURFACE_POINTS = 2_000_000
+#: the memory a surface point costs while a scan is made: vertex, normal, two triangles, mask and temporaries [B]
+BYTES_PER_POINT = 160
 
 
 class ScannedObstacle(Obstacle):
@@ -237,6 +259,14 @@ class ScannedObstacle(Obstacle):
         self.box = None if box is None else np.asarray(box, dtype=float)
         if self.box is not None and (self.box.shape != (3, 2) or np.any(self.box[:, 0] >= self.box[:, 1])):
             raise ScenarioError(f"scan box must be ((a1, b1), (a2, b2), (a3, b3)) with a_i < b_i, got {box!r}")
+        size = source.surface_size(self.resolution) if hasattr(source, "surface_size") else 0
+        if size > MAX_SURFACE_POINTS:
+            finest = self.resolution * math.sqrt(size / MAX_SURFACE_POINTS) * 1.01
+            raise ScenarioError(
+                f"scan resolution {self.resolution:g} m would sample {size:,} points on {source.name or type(source).__name__.lower()!r} (about "
+                f"{size * BYTES_PER_POINT / 2**30:.3g} GiB), more than the {MAX_SURFACE_POINTS:,} allowed: expected a "
+                f"resolution of at least {finest:.2g} m"
+            )
         verts, tris, normals = source.surface(self.resolution)
         keep = np.einsum("ij,ij->i", normals, self.sensor - verts) > 0.0
         if self.box is not None:

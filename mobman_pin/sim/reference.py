@@ -95,6 +95,17 @@ class PinocchioEngine:
         return self.robot.energy_unchecked(q, v)
 
 
+def check_output(out: object, nv: int) -> None:
+    """Refuse what a controller returned if it is not a ControlOutput with tau of shape (nv,)."""
+    if not isinstance(out, ControlOutput):
+        raise InputError(
+            f"the controller returned a {type(out).__name__}: expected a ControlOutput (tau, X, Xdot, clearance, sigma_min, "
+            "damping)"
+        )
+    if np.shape(out.tau) != (nv,):
+        raise InputError(f"the controller returned tau of shape {np.shape(out.tau)}: expected ({nv},) (wheels first, then the joints)")
+
+
 def simulate(
     robot: MobileManipulator,
     controller: Controller | None,
@@ -130,6 +141,11 @@ def simulate(
     q = as_vector("q0", q0, robot.nq)
     v = np.zeros(robot.nv) if v0 is None else as_vector("v0", v0, robot.nv)
     duration, dt = as_positive("duration", duration), as_positive("dt", dt)
+    if float(np.abs(v).max()) > stop.max_speed:
+        raise InputError(
+            f"v0 has |v| = {float(np.abs(v).max()):.3g} [rad/s or m/s], above the blow-up limit stop.max_speed="
+            f"{stop.max_speed:g}: the run would stop as diverged at t = 0"
+        )
     tasks = getattr(controller, "tasks", None)
     m = tasks.dim if tasks is not None else 5
     goal = None if X_d is None else as_vector("X_d", X_d, m)
@@ -156,6 +172,8 @@ def simulate(
     for k in range(n_steps + 1):
         if controller is not None:
             out = controller(q, v)
+            if k == 0:
+                check_output(out, robot.nv)
             tau, X, Xdot, clear, smin = out.tau, out.X, out.Xdot, out.clearance, out.sigma_min
             if out.tau_request is not None:
                 rec["tau_request"][k], has_request = out.tau_request, True
