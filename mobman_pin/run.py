@@ -76,6 +76,8 @@ def _writable_dir(path: Path, option: str) -> None:
     """Create ``path`` and check that a file can be written in it, before any simulation."""
     import tempfile
 
+    if path.exists() and not path.is_dir():
+        raise ScenarioError(f"{option} {path}: is a file, not a folder; name a folder to write into")
     try:
         path.mkdir(parents=True, exist_ok=True)
         with tempfile.NamedTemporaryFile(dir=path):

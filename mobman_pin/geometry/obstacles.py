@@ -14,7 +14,6 @@ floor is at z = -R).
 from __future__ import annotations
 
 import math
-
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 from typing import NamedTuple

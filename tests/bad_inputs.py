@@ -1,0 +1,73 @@
+"""The files of the bad-input battery (tests/test_bad_input.py): broken URDFs and scenario files, by name."""
+
+from __future__ import annotations
+
+from mobman_pin.dynamics import description
+
+URDF = description.default_urdf_path().read_text()
+L3 = '<mass value="1.0"/>\n      <inertia ixx="0.02" ixy="0" ixz="0" iyy="0.02" iyz="0" izz="0.02"/>'
+
+def urdf(old, new):
+    assert old in URDF, old
+    return URDF.replace(old, new, 1)
+
+def chain(n):
+    parent, extra = "link3", []
+    for i in range(n):
+        extra.append(f'<link name="x{i}"/><joint name="xj{i}" type="revolute"><parent link="{parent}"/><child link="x{i}"/>'
+                     '<axis xyz="0 1 0"/><limit lower="-1" upper="1" effort="10" velocity="1"/></joint>')
+        parent = f"x{i}"
+    return URDF.replace("</robot>", "".join(extra) + "</robot>")
+
+GOOD = '''name = "s"
+duration = 5.0
+[start]
+x = 0.0
+y = 0.0
+phi_deg = 0.0
+theta_deg = [0.0, 60.0, 120.0]
+[goal]
+x = 5.0
+y = 4.0
+phi_deg = 30.0
+theta_deg = [60.0, 10.0, 20.0]
+'''
+SCAN = GOOD + '''[[obstacles]]
+kind = "scan"
+name = "ball"
+sensor = [0.2, 0.0, 0.8]
+resolution = 1e-5
+source = { kind = "sphere", center = [3.75, 3.65, 0.7], radius = 0.22 }
+'''
+FILES = {
+    "nan_mass.urdf": urdf('<mass value="1.0"/>', '<mass value="nan"/>'),
+    "nan_inertia.urdf": urdf('ixx="0.05"', 'ixx="nan"'),
+    "neg_mass.urdf": urdf('<mass value="1.0"/>', '<mass value="-1.0"/>'),
+    "text_mass.urdf": urdf('<mass value="1.0"/>', '<mass value="heavy"/>'),
+    "neg_inertia.urdf": urdf(L3, L3.replace('izz="0.02"', 'izz="-0.5"')),
+    "massless.urdf": urdf(L3, '<mass value="0"/>\n      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>'),
+    "dup_joint.urdf": urdf('<joint name="theta3"', '<joint name="theta2"'),
+    "dup_link.urdf": urdf('<link name="A">', '<link name="caster"/>\n  <link name="A">'),
+    "loop.urdf": urdf("</robot>", '<joint name="loop" type="fixed"><parent link="link1"/><child link="link3"/></joint></robot>'),
+    "missing_link.urdf": urdf('<child link="A"/>', '<child link="nowhere"/>'),
+    "chain.urdf": chain(3000),
+    "malformed.urdf": URDF[: len(URDF) // 2],
+    "not_robot.urdf": "<model/>",
+    "good.toml": GOOD,
+    "scan.toml": SCAN,
+    "huge_int.json": '{"start": {"x": 0, "y": 0, "phi_deg": 0, "theta_deg": [0, 60, 120]}, '
+                     '"goal": {"x": 5, "y": 4, "phi_deg": 30, "theta_deg": [60, 10, 20]}, "duration": 1' + "0" * 400 + "}",
+    "digits.json": '{"duration": ' + "1" * 5000 + "}",
+    "deep.json": "[" * 200000 + "]" * 200000,
+    "bad.toml": "duration = = 3",
+    "unknown.toml": GOOD + "speed = 3\n",
+    "dup_names.toml": GOOD + '[[obstacles]]\nkind = "sphere"\nname = "b"\ncenter = [2, 2, 0.5]\nradius = 0.2\n[[obstacles]]\nkind = "sphere"\nname = "b"\ncenter = [3, 2, 0.5]\nradius = 0.2\n',
+    "goal_in_obstacle.toml": GOOD + '[[obstacles]]\nkind = "cylinder"\nname = "pillar"\ncenter = [5.0, 4.0, 0.5]\nradius = 0.6\nheight = 1.0\n',
+    "start_in_obstacle.toml": GOOD + '[[obstacles]]\nkind = "cylinder"\nname = "pillar"\ncenter = [0.0, 0.0, 0.5]\nradius = 0.6\nheight = 1.0\n',
+    "neg_radius.toml": GOOD + '[[obstacles]]\nkind = "sphere"\ncenter = [2, 2, 0.5]\nradius = -0.2\n',
+    "bad_kind.toml": GOOD + '[[obstacles]]\nkind = "cone"\ncenter = [2, 2, 0.5]\n',
+    "short_theta.toml": GOOD.replace("theta_deg = [0.0, 60.0, 120.0]", "theta_deg = [0.0, 60.0]"),
+    "neg_kp.toml": GOOD + "[gains]\nkp = -1.0\n",
+    "bad_param.toml": GOOD + "[params]\nl2 = -0.45\n",
+    "a_file": "x",
+}

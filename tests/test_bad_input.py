@@ -1,0 +1,191 @@
+"""The bad-input battery (issue 21): every case is refused with exit status 2, one exact error line, no traceback.
+
+The command lines run in this process (``main(argv)``); the files they name are written by the ``files``
+fixture (``tests/bad_inputs.py``). ``{d}`` in a case is that folder and ``{paper}`` the paper robot's URDF.
+The API's cases are at the end: the exception type and its exact message.
+"""
+
+from __future__ import annotations
+
+import os
+import socket
+
+import numpy as np
+import pytest
+from bad_inputs import FILES
+
+from mobman_pin import (
+    DescriptionError,
+    InputError,
+    MobileManipulator,
+    ParameterError,
+    ScannedObstacle,
+    ScenarioError,
+    Sphere,
+    paper_scenario,
+    run_scenario,
+    simulate,
+)
+from mobman_pin import run as run_cli
+from mobman_pin.dynamics.description import default_urdf_path
+from mobman_pin.sweep import __main__ as sweep_cli
+
+PAPER = str(default_urdf_path())
+
+RUN_CASES = [
+    (["--duration", "2e5"], "error: duration = 200000 s at dt = 0.001 s is 200000001 recorded steps, 50.7 GiB of records (at most 4 GiB): shorten the run or coarsen dt"),
+    (["--duration", "1e12"], "error: duration = 1e+12 s at dt = 0.001 s is 1000000000000001 recorded steps, 2.53e+08 GiB of records (at most 4 GiB): shorten the run or coarsen dt"),
+    (["--dt", "1e-12"], "error: duration = 30 s at dt = 1e-12 s is 30000000000001 recorded steps, 7.6e+06 GiB of records (at most 4 GiB): shorten the run or coarsen dt"),
+    (["--dt", "0.5", "--duration", "0.3"], "error: dt = 0.5 s is larger than duration = 0.3 s: the run would take no step"),
+    (["--dt", "0"], "python -m mobman_pin.run: error: argument --dt: expected a positive number, got '0'"),
+    (["--dt", "-1"], "python -m mobman_pin.run: error: argument --dt: expected a positive number, got '-1'"),
+    (["--duration", "nan"], "python -m mobman_pin.run: error: argument --duration: expected a positive number, got 'nan'"),
+    (["--kv", "abc"], "python -m mobman_pin.run: error: argument --kv: --kv takes a number >= 0 or 'critical', got 'abc'"),
+    (["--kv", "-1"], "python -m mobman_pin.run: error: argument --kv: --kv takes a number >= 0 or 'critical', got '-1'"),
+    (["--robot", "nope"], "error: --robot nope: neither a named robot ['paper', 'tiago', 'stretch', 'albert'] nor a .urdf file"),
+    (["--robot", "{d}/missing.urdf"], "error: {d}/missing.urdf: field 'robot.urdf': no such file, got '{d}/missing.urdf'"),
+    (["--robot", "{d}/nan_mass.urdf"], "error: {d}/nan_mass.urdf: link 'link3': mass value='nan': expected a finite number"),
+    (["--robot", "{d}/nan_inertia.urdf"], "error: {d}/nan_inertia.urdf: link 'link2': inertia ixx='nan': expected a finite number"),
+    (["--robot", "{d}/neg_mass.urdf"], "error: {d}/neg_mass.urdf: link 'link3': mass value='-1.0': expected a mass >= 0 [kg]"),
+    (["--robot", "{d}/text_mass.urdf"], "error: {d}/text_mass.urdf: link 'link3': mass value='heavy' is not a number"),
+    (["--robot", "{d}/neg_inertia.urdf"], "error: {d}/neg_inertia.urdf: the body moved by joint 'theta3' (links ['link3', 'A']) has a negative principal moment of inertia, -0.5 kg m^2 about its centre of mass: the mass matrix is not positive definite; fix those links' <inertia>"),
+    (["--robot", "{d}/massless.urdf"], "error: {d}/massless.urdf: joint 'theta3' moves no mass or inertia (its column of the reduced mass matrix is zero): give the links it carries an <inertial>, or lock it (locked_joints=)"),
+    (["--robot", "{d}/dup_joint.urdf"], "error: {d}/dup_joint.urdf: two joints are named 'theta2'; joint names must be unique"),
+    (["--robot", "{d}/dup_link.urdf"], "error: {d}/dup_link.urdf: two links are named 'caster'; link names must be unique"),
+    (["--robot", "{d}/loop.urdf"], "error: {d}/loop.urdf: link 'link3' is the child of two joints, 'theta3' and 'loop': a kinematic loop, which a URDF cannot describe (keep one joint)"),
+    (["--robot", "{d}/missing_link.urdf"], "error: {d}/missing_link.urdf: joint 'A_joint' names the child link 'nowhere', which the URDF does not define"),
+    (["--robot", "{d}/chain.urdf"], "error: {d}/chain.urdf: 3005 movable joints, more than the 300 a model is built for (Pinocchio's data alone would need about 836 GiB); fix the unused joints in the URDF (type=\"fixed\")"),
+    (["--robot", "{d}/malformed.urdf"], "error: {d}/malformed.urdf: field 'robot': malformed URDF file {d}/malformed.urdf: unclosed token: line 114, column 6"),
+    (["--robot", "{d}/not_robot.urdf"], "error: {d}/not_robot.urdf: field 'robot': malformed URDF file {d}/not_robot.urdf: the root element is <model>, expected <robot>"),
+    (["--robot", "{paper}", "--wheel-joints", "left_wheel_joint", "right_wheel_joint"], "error: {paper}: field 'robot': wheel_joints=['left_wheel_joint', 'right_wheel_joint'] are swapped: 'left_wheel_joint' is on the left of the root link and 'right_wheel_joint' on its right, so the robot would be built facing backwards; pass wheel_joints=['right_wheel_joint', 'left_wheel_joint'] (the right wheel first)"),
+    (["--robot", "{paper}", "--wheel-joints", "a", "b"], "error: {paper}: field 'robot': URDF file {paper} has no joint 'a'; its movable joints are ['right_wheel_joint', 'left_wheel_joint', 'theta1', 'theta2', 'theta3']"),
+    (["--robot", "{paper}", "--ee-frame", "nope"], "error: {paper}: field 'robot': URDF file {paper} has no frame 'nope' for the end effector; its links are ['mobman_P', 'base_link', 'caster', 'left_wheel', 'right_wheel', 'link1', 'link2', 'link3', 'A']"),
+    (["--robot", "paper", "--ee-frame", "nope"], "error: --robot paper has its wheel joints and end effector fixed (right_wheel_joint, left_wheel_joint; A): --wheel-joints and --ee-frame name those of a URDF file or of another named robot"),
+    (["--wheel-joints", "a", "b"], "error: --wheel-joints and --ee-frame describe a URDF file: pass it with --robot FILE.urdf"),
+    (["--scenario", "{d}/scan.toml"], "error: {d}/scan.toml: field 'obstacles[0]': scan resolution 1e-05 m would sample 9,554,112,027 points on 'sphere obstacles[0].source' (about 1.42e+03 GiB), more than the 2,000,000 allowed: expected a resolution of at least 0.0007 m"),
+    (["--scenario", "{d}/huge_int.json"], "error: {d}/huge_int.json: field 'duration': expected a finite number, got 10000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000000"),
+    (["--scenario", "{d}/digits.json"], "error: scenario file {d}/digits.json is malformed: Exceeds the limit (4300 digits) for integer string conversion: value has 5000 digits; use sys.set_int_max_str_digits() to increase the limit"),
+    (["--scenario", "{d}/deep.json"], "error: scenario file {d}/deep.json is malformed: nested too deeply"),
+    (["--scenario", "{d}/bad.toml"], "error: scenario file {d}/bad.toml is malformed: Invalid value (at line 1, column 12)"),
+    (["--scenario", "{d}/unknown.toml"], "error: {d}/unknown.toml: field 'goal.speed': unknown field; valid fields are ['x', 'y', 'phi_deg', 'theta_deg', 'joints', 'joints_deg'], got 3"),
+    (["--scenario", "{d}/dup_names.toml"], "error: {d}/dup_names.toml: field 'obstacles[1].name': the name of obstacles[0] too; obstacle names must be unique, got 'b'"),
+    (["--scenario", "{d}/goal_in_obstacle.toml"], "error: the goal is in collision with obstacle 'pillar' (clearance -0.449 m); move the goal or the obstacle"),
+    (["--scenario", "{d}/start_in_obstacle.toml"], "error: the start is in collision with obstacle 'pillar' (clearance -0.452 m); move the start or the obstacle"),
+    (["--scenario", "{d}/neg_radius.toml"], "error: {d}/neg_radius.toml: field 'obstacles[0].radius': expected a number > 0, got -0.2"),
+    (["--scenario", "{d}/bad_kind.toml"], "error: {d}/bad_kind.toml: field 'obstacles[0].kind': expected one of ['sphere', 'box', 'cylinder', 'scan'], got 'cone'"),
+    (["--scenario", "{d}/short_theta.toml"], "error: {d}/short_theta.toml: field 'start.theta_deg': expected a list of 3 numbers, got [0.0, 60.0]"),
+    (["--scenario", "{d}/neg_kp.toml"], "error: {d}/neg_kp.toml: field 'gains.kp': expected a number > 0, got -1.0"),
+    (["--scenario", "{d}/bad_param.toml"], "error: {d}/bad_param.toml: field 'params': parameter l2=-0.45 is invalid: expected a length > 0 [m]"),
+    (["--scenario", "{d}/missing.toml"], "error: scenario file not found: {d}/missing.toml"),
+    (["--scenario", "{d}/a_file"], "error: scenario file {d}/a_file: unknown format ''; expected .toml or .json"),
+    (["--out", "{d}/a_file"], "error: --out {d}/a_file: is a file, not a folder; name a folder to write into"),
+    (["--html", "{d}"], "error: --html {d}: is a folder; name the HTML file to write"),
+    (["--out", "{d}/o"], "error: --out {d}/o: summary.json exists there as a folder; remove it or choose another --out"),
+    (["--engine", "compiled", "--repulsion", "inertial"], "error: engine 'compiled': the compiled engine has the whole-body and paper repulsions only; use engine 'pinocchio' (any robot, any law)"),
+    (["--law", "nope"], "python -m mobman_pin.run: error: argument --law: invalid choice: 'nope' (choose from 'corrected', 'printed')"),
+]
+
+SWEEP_CASES = [
+    (["--densities", "3"], "error: scene density=3.0 is out of range: expected a number in [0, 2]"),
+    (["--vary", "kd=1,2"], "error: unknown variant field 'kd': expected one of ['repulsion', 'kp', 'kv', 'k0', 'rho0', 'limits', 'escape', 'law']"),
+    (["--scenes", "0"], "error: scenes=0: expected an integer in [1, 10000000]"),
+    (["--vary", "kv=1,2", "--set", "kv=3"], "error: variant field 'kv' is both swept (--vary) and held (--set)"),
+    (["--backend", "pool", "--scheduler", "tcp://127.0.0.1:9"], "error: a scheduler address needs backend 'dask'"),
+    (["--workers", "0"], "error: workers=0: expected an integer >= 1"),
+    (["--batch", "0"], "error: batch=0: expected an integer >= 1"),
+    (["--out", "{d}/a_file"], "error: the output '{d}/a_file' is a file, not a folder"),
+    (["--kinds", "cone"], "error: scene kinds=['cone']: expected a non-empty list from ['pillar', 'box', 'ball']"),
+    (["--robot", "nope"], "error: scene robot='nope': expected a named robot, one of ['albert', 'paper', 'stretch', 'tiago']"),
+    (["--scenes", "abc"], "python -m mobman_pin.sweep: error: argument --scenes: invalid int value: 'abc'"),
+    (["--densities", "a,b"], "python -m mobman_pin.sweep: error: argument --densities: expected numbers separated by commas, got 'a,b'"),
+    (["--duration", "-1"], "error: scene duration=-1.0 is out of range: expected a number in [0.001, 3600]"),
+    (["--dt", "0"], "error: scene dt=0.0 is out of range: expected a number in [1e-05, 0.05]"),
+    (["--scanned", "2"], "error: scene scanned=2.0 is out of range: expected a number in [0, 1]"),
+    (["--out", "{d}/locked"], "error: another sweep (pid {pid} on this host) is writing into '{d}/locked'; wait for it to end, or choose another --out"),
+    (["--vary", "kp=a,b"], "error: variant kp='a': expected a number"),
+    (["--set", "kp=1,2"], "error: --set kp: expected one value, got [1.0, 2.0]"),
+    (["--seed", "-1"], "error: seed=-1: expected an integer >= 0"),
+]
+
+
+@pytest.fixture(scope="module")
+def files(tmp_path_factory):
+    d = tmp_path_factory.mktemp("bad")
+    for name, text in FILES.items():
+        (d / name).write_text(text)
+    (d / "o" / "summary.json").mkdir(parents=True)
+    (d / "locked").mkdir()  # held by this process, which is alive
+    (d / "locked" / ".lock").write_text(f'{{"pid": {os.getpid()}, "host": "{socket.gethostname()}", "started": 0}}')
+    return d
+
+
+def _refused(main, argv, d, capsys) -> str:
+    argv = [a.replace("{d}", str(d)).replace("{paper}", PAPER) for a in argv]
+    if "--out" not in argv:
+        argv += ["--out", str(d / "x")]
+    try:
+        code = main([*argv, "--quiet"])
+    except SystemExit as exc:  # argparse's own refusals
+        code = exc.code
+    err = capsys.readouterr().err
+    assert "Traceback" not in err
+    assert code == 2, err
+    return err.strip().splitlines()[-1].replace(str(d), "{d}").replace(PAPER, "{paper}").replace(f"pid {os.getpid()} ", "pid {pid} ")
+
+
+@pytest.mark.filterwarnings("ignore::UserWarning")
+@pytest.mark.parametrize(("argv", "line"), RUN_CASES, ids=[" ".join(a).replace("{d}/", "") for a, _ in RUN_CASES])
+def test_run_refuses(argv, line, files, capsys):
+    assert _refused(run_cli.main, argv, files, capsys) == line
+
+
+@pytest.mark.filterwarnings("ignore::UserWarning")
+@pytest.mark.parametrize(("argv", "line"), SWEEP_CASES, ids=[" ".join(a).replace("{d}/", "") for a, _ in SWEEP_CASES])
+def test_sweep_refuses(argv, line, files, capsys):
+    assert _refused(sweep_cli.main, argv, files, capsys) == line
+
+
+# ---------------------------------------------------------------- the API
+def _never(q, v):
+    return np.zeros(5)
+
+
+API_CASES = [
+    ("from_urdf(None)", lambda r: MobileManipulator.from_urdf(None), InputError,
+     "path must be the path of a URDF file (str or os.PathLike), got NoneType None"),
+    ("look_ahead='a'", lambda r: MobileManipulator.from_urdf(PAPER, look_ahead="a"), InputError,
+     "look_ahead must be a number [m] (the base point's distance ahead of P), got 'a'"),
+    ("gravity=nan", lambda r: MobileManipulator.from_urdf(PAPER, gravity=float("nan")), ParameterError,
+     "gravity=nan: expected a finite number [m/s^2] (its magnitude, along -z)"),
+    ("one wheel", lambda r: MobileManipulator.from_urdf(PAPER, wheel_joints=("right_wheel_joint",)), DescriptionError,
+     "wheel_joints must name the right and the left wheel joint, got ['right_wheel_joint']"),
+    ("a missing URDF", lambda r: MobileManipulator.from_urdf("nowhere.urdf"), DescriptionError, "URDF file not found: nowhere.urdf"),
+    ("run_scenario('paper')", lambda r: run_scenario("paper"), InputError,
+     "scenario must be a Scenario (paper_scenario(), load_scenario(path)), got str 'paper'"),
+    ("dt=-1", lambda r: run_scenario(paper_scenario().replace(dt=-1.0)), InputError, "dt must be a positive finite number, got -1.0"),
+    ("duration=1e9", lambda r: run_scenario(paper_scenario().replace(duration=1e9)), InputError,
+     "duration = 1e+09 s at dt = 0.001 s is 1000000000001 recorded steps, 2.53e+05 GiB of records (at most 4 GiB): shorten the run or coarsen dt"),
+    ("controller=42", lambda r: simulate(r, 42, np.zeros(6), duration=0.01), InputError,
+     "controller must be None or callable as controller(q, v) -> ControlOutput, got int"),
+    ("a controller returning an array", lambda r: simulate(r, _never, np.zeros(6), duration=0.01), InputError,
+     "the controller returned a ndarray: expected a ControlOutput (tau, X, Xdot, clearance, sigma_min, damping)"),
+    ("v0=1e200", lambda r: simulate(r, None, np.zeros(6), np.full(5, 1e200), duration=0.01), InputError,
+     "v0 has |v| = 1e+200 [rad/s or m/s], above the blow-up limit stop.max_speed=10000: the run would stop as diverged at t = 0"),
+    ("scan resolution 1e-5", lambda r: ScannedObstacle(Sphere(center=[3.75, 3.65, 0.7], radius=0.22, name="ball"), [0.2, 0, 0.8], resolution=1e-5),
+     ScenarioError, "scan resolution 1e-05 m would sample 9,554,112,027 points on 'ball' (about 1.42e+03 GiB), more than the 2,000,000 "
+     "allowed: expected a resolution of at least 0.0007 m"),
+    ("duplicate obstacle names", lambda r: paper_scenario().replace(obstacles=(Sphere(center=[2, 2, 0.5], radius=0.2, name="b"),
+                                                                               Sphere(center=[3, 2, 0.5], radius=0.2, name="b"))),
+     ScenarioError, "obstacles[1] has the name of obstacles[0], 'b': obstacle names must be unique"),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize(("call", "kind", "message"), [c[1:] for c in API_CASES], ids=[c[0] for c in API_CASES])
+def test_api_refuses(call, kind, message, robot):
+    with pytest.raises(kind) as err:
+        call(robot)
+    assert str(err.value) == message
+
+
+def test_the_battery_is_large():
+    assert len(RUN_CASES) + len(SWEEP_CASES) + len(API_CASES) >= 60
