@@ -67,6 +67,10 @@ EXIT_CODES = """exit status:
   3  an internal error (a bug: please report it); an error: line names it, --debug prints the traceback"""
 
 
+#: the compile time of the first run, measured by benchmarks/bench_compile.py (results/bench_compile.json: 88 s
+#: cold against 5 s warm, on the 2-core machine)
+COMPILE_NOTICE = "about 1.5 min on 2 cores"
+
 #: the files a run writes into --out (:func:`write_outputs`)
 FIGURES = ("fig2_wheel_torques.png", "fig3_link_torques.png", "top_view.png", "task_error_clearance.png")
 OUTPUTS = ("summary.json", "trajectory.npz", *FIGURES)
@@ -265,7 +269,7 @@ def _main(ns: argparse.Namespace) -> int:
         robot = build_robot(scenario)
         engine = choose_engine(ns.engine, robot, scenario)
         if engine == "compiled" and not capability.is_cached():
-            print("compiling the engine (first run after an install only, about a minute) ...", file=sys.stderr, flush=True)
+            print(f"compiling the engine (the first run after an install only: {COMPILE_NOTICE}) ...", file=sys.stderr, flush=True)
         bar = None
         if not ns.quiet:
             from tqdm import tqdm

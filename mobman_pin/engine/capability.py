@@ -8,6 +8,8 @@ Everything else runs on the reference engine (:mod:`mobman_pin.sim`).
 
 from __future__ import annotations
 
+import os
+
 from pathlib import Path
 
 from ..control.controller import PotentialFieldController
@@ -41,7 +43,11 @@ def unsupported(controller: PotentialFieldController) -> str | None:
 
 def is_cached() -> bool:
     """Whether numba's disk cache holds the compiled loop already (the first run after an install compiles it)."""
-    return any((Path(__file__).resolve().parent / "__pycache__").glob("loop.run_chunk-*.nbi"))
+    here = Path(__file__).resolve().parent
+    user = os.environ.get("NUMBA_CACHE_DIR")  # numba then keeps the cache in <dir>/<folder name>_<hash of its path>/
+    if user:
+        return any(Path(user).glob(f"{here.name}_*/loop.run_chunk-*.nbi"))
+    return any((here / "__pycache__").glob("loop.run_chunk-*.nbi"))
 
 
 __all__ = ["is_cached", "law_unsupported", "unsupported"]
