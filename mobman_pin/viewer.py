@@ -26,6 +26,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from . import browser
+from .browser import find_chromium as find_chromium  # re-exported: whether screenshots can be taken
 from .exceptions import DependencyError
 from .geometry.obstacles import Box, Cylinder, Obstacle, ScannedObstacle, Sphere
 
@@ -65,9 +67,10 @@ class _RecordingWindow:
         import meshcat
 
         js = (Path(meshcat.__file__).parent / "viewer" / "dist" / "main.min.js").read_text()
-        cmds = "\n".join(
-            f'fetch("data:application/octet-binary;base64,{base64.b64encode(b).decode()}")'
-            ".then(r => r.arrayBuffer()).then(b => viewer.handle_command_bytearray(new Uint8Array(b)));"
+        cmds = "\n".join(  # one after the other, in the order they were sent
+            f'loading = loading.then(() => fetch("data:application/octet-binary;base64,{base64.b64encode(b).decode()}"))'
+            ".then(r => r.arrayBuffer()).then(b => viewer.handle_command_bytearray(new Uint8Array(b)))"
+            ".catch(e => window.mobmanFailed.push(String(e)));"  # one object meshcat cannot read costs only itself
             for b in self.commands.values()
         )
         return _PAGE.format(js=js, commands=cmds)
@@ -82,20 +85,27 @@ _PAGE = """<!DOCTYPE html>
 <div id="meshcat-pane"></div>
 <script>{js}</script>
 <script>
+// window.mobmanReady: true once every command is decoded, the #t seek done and two frames drawn (for screenshots)
+window.mobmanReady = false;
+window.mobmanFailed = [];  // the commands meshcat could not handle, with their errors
 var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
+var loading = Promise.resolve();
 {commands}
-// #t=SECONDS: pause the animation at that time (for screenshots and reports)
-(function () {{
+loading.then(function () {{
+  function ready() {{
+    requestAnimationFrame(function () {{ requestAnimationFrame(function () {{ window.mobmanReady = true; }}); }});
+  }}
+  // #t=SECONDS: pause the animation at that time (for screenshots and reports)
   var m = /t=([0-9.]+)/.exec(window.location.hash);
-  if (!m) return;
+  if (!m) {{ ready(); return; }}
   var t = parseFloat(m[1]);
   var timer = setInterval(function () {{
     var a = viewer.animator;
     if (a && a.actions && a.actions.length > 0) {{
-      clearInterval(timer); a.pause(); a.seek(t); viewer.set_dirty();
+      clearInterval(timer); a.pause(); a.seek(t); viewer.set_dirty(); ready();
     }}
   }}, 20);
-}})();
+}});
 </script>
 </body>
 </html>
@@ -252,48 +262,17 @@ def replay_live(run: Run, hold: bool | None = None) -> None:
         input("replay done; press Enter to close the viewer ")
 
 
-CHROMIUM_NAMES = ("chromium", "chromium-browser", "google-chrome", "google-chrome-stable")
-
-
-def find_chromium() -> str | None:
-    """Path of a Chromium/Chrome binary, or None."""
-    import shutil
-
-    for name in CHROMIUM_NAMES:
-        path = shutil.which(name)
-        if path:
-            return path
-    return None
-
-
 def screenshot(html: str | Path, png: str | Path, t: float | None = None, size: tuple[int, int] = (1000, 750), timeout: float = 300.0) -> Path:
     """Render ``html`` (at animation time ``t`` [s], or playing) in headless Chromium to ``png``.
 
-    Uses software WebGL (SwiftShader), a fresh profile and no network services.
-    Raises DependencyError when no Chromium is installed.
-    """
-    import subprocess
-    import tempfile
+    The page is shot once it has decoded every command and drawn (:mod:`mobman_pin.browser`), however
+    long that takes up to ``timeout`` [s]: a fixed budget shot large exports half-built, or hung.
 
-    binary = find_chromium()
-    if binary is None:
-        raise DependencyError("screenshots need Chromium: apt-get install chromium")
+    Raises:
+        DependencyError: no Chromium is installed, it failed, or the page was not ready within ``timeout``.
+    """
     url = Path(html).resolve().as_uri() + (f"#t={t:.3f}" if t is not None else "")
-    png = Path(png).resolve()
-    with tempfile.TemporaryDirectory(prefix="mobman_chromium_") as profile:
-        cmd = [
-            binary, "--headless", "--no-sandbox", "--disable-gpu", "--enable-unsafe-swiftshader",
-            "--use-angle=swiftshader", "--no-first-run", "--disable-background-networking",
-            "--disable-component-update", "--disable-sync", f"--user-data-dir={profile}",
-            f"--window-size={size[0]},{size[1]}", f"--screenshot={png}", "--virtual-time-budget=5000", url,
-        ]  # fmt: skip
-        try:
-            subprocess.run(cmd, capture_output=True, timeout=timeout, check=False)
-        except subprocess.TimeoutExpired:
-            raise DependencyError(f"Chromium ({binary}) took more than {timeout:g} s to render {html}") from None
-    if not png.is_file():
-        raise DependencyError(f"Chromium ({binary}) wrote no screenshot of {html}")
-    return png
+    return browser.screenshot(url, Path(png).resolve(), size, timeout, what=str(html))
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -89,3 +89,33 @@ def test_viewer_cli_reads_its_input_and_never_writes_it(exported, tmp_path, caps
         assert viewer.main([str(path), "--png", str(tmp_path / "a.png"), "--time", "1"]) == 0
         assert (tmp_path / "a.png").stat().st_size > 10_000
         assert path.read_bytes() == before and path.stat().st_mtime_ns == stamp  # read, not re-written
+
+
+_SLOW_PAGE = """<!DOCTYPE html><html><body style="margin:0; background:white"><script>
+window.mobmanReady = false;  // a scene that takes 7 s of real work to build, as a large export does
+var until = Date.now() + 7000;
+(function build() {
+  if (Date.now() < until) { setTimeout(build, 50); return; }
+  document.body.style.background = "rgb(255, 0, 0)";
+  requestAnimationFrame(function () { requestAnimationFrame(function () { window.mobmanReady = true; }); });
+})();
+</script></body></html>"""
+
+
+@pytest.mark.skipif(viewer.find_chromium() is None, reason="Chromium is not installed (apt-get install chromium)")
+def test_a_screenshot_waits_for_the_scene_not_for_a_budget(tmp_path):
+    """Chromium's --screenshot with a 5 s virtual-time budget shoots this page white; the page is shot once ready."""
+    from PIL import Image
+
+    from mobman_pin import browser
+
+    page = tmp_path / "slow.html"
+    page.write_text(_SLOW_PAGE)
+    png = browser.screenshot(page.as_uri(), tmp_path / "slow.png", (200, 150), timeout=60.0)
+    img = np.asarray(Image.open(png).convert("RGB")).astype(int)
+    assert img.shape == (150, 200, 3)
+    assert (img[..., 0] > 240).all() and (img[..., 1] < 15).all() and (img[..., 2] < 15).all()  # red: built
+    never = tmp_path / "never.html"
+    never.write_text("<html><script>window.mobmanReady = false;</script></html>")
+    with pytest.raises(DependencyError, match=r"^Chromium \(.*\): never\.html was not ready within 3 s$"):
+        browser.screenshot(never.as_uri(), tmp_path / "never.png", (200, 150), timeout=3.0, what="never.html")

@@ -9,7 +9,6 @@ Everything else runs on the reference engine (:mod:`mobman_pin.sim`).
 from __future__ import annotations
 
 import os
-
 from pathlib import Path
 
 from ..control.controller import PotentialFieldController
