@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
-import json
 import os
 import platform
 import time
 from collections.abc import Callable
 
 import numpy as np
+
+from mobman_pin import strict_json
 
 
 def per_call(fn: Callable[[], object], n: int, repeats: int) -> dict[str, float]:
@@ -41,7 +42,7 @@ def machine() -> dict[str, object]:
 def write_json(path: str | None, payload: dict) -> None:
     if path:
         with open(path, "w") as f:
-            json.dump(payload, f, indent=2)
+            f.write(strict_json.dumps(payload, indent=2))  # null, not NaN: every JSON file is strict
         print(f"wrote {path}")
 
 

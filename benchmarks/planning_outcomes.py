@@ -11,7 +11,6 @@ top view of each robot's shipped scenario.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import time
 import warnings
@@ -21,6 +20,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _timing import machine, table  # noqa: E402
 
+from mobman_pin import strict_json  # noqa: E402
 from mobman_pin.control.potentials import Attractive  # noqa: E402
 from mobman_pin.dynamics import robots  # noqa: E402, F401  (fast: loaded once here, before the workers fork)
 from mobman_pin.pipeline import run_scenario  # noqa: E402
@@ -94,7 +94,7 @@ def main(argv: list[str] | None = None) -> int:
     for b in body:
         print("| " + " | ".join(b) + " |")
     if ns.json:
-        ns.json.write_text(json.dumps({"machine": machine(), "rows": rows}, indent=2))
+        ns.json.write_text(strict_json.dumps({"machine": machine(), "rows": rows}, indent=2))
     return 0
 
 

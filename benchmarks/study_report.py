@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from mobman_pin import strict_json
 from mobman_pin.sweep.report import markdown, summary, wilson
 
 
@@ -153,7 +154,7 @@ def main(argv: list[str] | None = None) -> int:
     if ns.png:
         shutil.copy(ns.main / "success_vs_density.png", ns.png)
     if ns.json:
-        Path(ns.json).write_text(json.dumps(result, indent=1, default=float))
+        Path(ns.json).write_text(strict_json.dumps(result, indent=1, default=float))
         print(f"wrote {ns.json}")
     return 0
 

@@ -15,6 +15,10 @@ import pytest
 BENCH = Path(__file__).resolve().parent.parent / "benchmarks"
 
 
+def _refuse(name: str):
+    raise ValueError(f"{name} is not JSON")
+
+
 @pytest.mark.bench
 @pytest.mark.parametrize("script, keys", [
     ("bench_dynamics.py", {"machine", "per_call", "batch_states_per_s"}),
@@ -30,7 +34,7 @@ def test_quick_benchmark_writes_json(tmp_path, script, keys):
     run = subprocess.run([sys.executable, str(BENCH / script), "--quick", "--json", str(out), *extra],
                          capture_output=True, text=True, timeout=600)  # fmt: skip
     assert run.returncode == 0, run.stderr[-2000:]
-    data = json.loads(out.read_text())
+    data = json.loads(out.read_text(), parse_constant=_refuse)  # strict: NaN and Infinity are not JSON
     assert keys <= set(data)
     if script == "bench_dynamics.py":  # the closed forms agree with Pinocchio in the benchmark too
         diffs = [r["max_rel_diff_vs_pinocchio"] for r in data["per_call"].values() if r["max_rel_diff_vs_pinocchio"] is not None]
