@@ -42,6 +42,10 @@ class SweepWarning(UserWarning):
     """A sweep went on past something a user should know: a part file moved aside, a stale lock taken over, a coarse dt."""
 
 
+class DescriptionWarning(UserWarning):
+    """A robot description that can be run but lacks something a user should give (a wheel effort limit)."""
+
+
 class InertiaWarning(UserWarning):
     """A link of the URDF has an inertia that is not physical (see ``strict=``)."""
 
@@ -80,4 +84,5 @@ __all__ = [
     "SweepError",
     "SweepWarning",
     "InertiaWarning",
+    "DescriptionWarning",
 ]

@@ -15,6 +15,7 @@ when the run converged without collision.
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import traceback
 from pathlib import Path
@@ -90,6 +91,17 @@ def _writable_dir(path: Path, option: str) -> None:
         raise ScenarioError(f"{option} {path}: cannot write there ({exc.strerror or exc})") from None
 
 
+def _lock(text: str) -> tuple[str, float]:
+    name, eq, value = text.partition("=")
+    try:
+        number = float(value)
+    except ValueError:
+        number = math.nan
+    if not eq or not name or not math.isfinite(number):
+        raise argparse.ArgumentTypeError(f"expected JOINT=VALUE with VALUE a number [rad or m], got {text!r}")
+    return name, number
+
+
 def parser() -> argparse.ArgumentParser:
     """The command line of ``python -m mobman_pin.run``."""
     p = argparse.ArgumentParser(
@@ -99,6 +111,11 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--robot", help="a named robot (paper, tiago, stretch, albert) or a URDF file (default: the scenario's, else paper)")
     p.add_argument("--wheel-joints", nargs=2, metavar=("RIGHT", "LEFT"), help="the wheel joints of a URDF file (default: the model's)")
     p.add_argument("--ee-frame", help="the end-effector frame of a URDF file (default: the model's)")
+    p.add_argument("--package-dir", action="append", type=Path, metavar="DIR",
+                   help="a folder holding the URDF's package:// packages, repeatable (default: the URDF's folder and parents, ROS_PACKAGE_PATH)")
+    p.add_argument("--lock", action="append", type=_lock, metavar="JOINT=VALUE",
+                   help="lock a joint at VALUE [rad or m], repeatable (default: casters, hands, mimic and unactuated joints)")
+    p.add_argument("--free", action="append", metavar="JOINT", help="free a joint that is locked by default, repeatable")
     p.add_argument("--scenario", type=Path, help="a TOML or JSON scenario file (default: the paper's, or the robot's shipped one)")
     p.add_argument("--duration", type=_positive, help="simulated time [s] (default: the scenario's; 30 for the paper's)")
     p.add_argument("--dt", type=_positive, help="integration step [s] (default 0.001)")
@@ -175,6 +192,7 @@ def write_outputs(run: Run, out: Path) -> dict:
         scenario=run.scenario.name,
         robot=run.robot.name,
         joint_names=list(run.robot.joint_names),
+        locked_joints={n: {"value": v, "reason": run.robot.lock_reasons[n]} for n, v in run.robot.locked_joints.items()},
         tasks=run.controller.tasks.names(),
         limits_enforced=run.controller.limits is not None,
         escape=run.controller.escape,
@@ -203,11 +221,17 @@ def _scenario(ns: argparse.Namespace):
             robot_table["wheel_joints"] = list(ns.wheel_joints)
         if ns.ee_frame:
             robot_table["ee_frame"] = ns.ee_frame
-    elif ns.wheel_joints or ns.ee_frame:
-        raise ScenarioError("--wheel-joints and --ee-frame describe a URDF file: pass it with --robot FILE.urdf")
-    if ns.robot == "paper" and (ns.wheel_joints or ns.ee_frame):
+        if ns.package_dir:
+            robot_table["package_dirs"] = [str(d.resolve()) for d in ns.package_dir]
+        if ns.lock:
+            robot_table["locked_joints"] = dict(ns.lock)
+        if ns.free:
+            robot_table["free_joints"] = list(ns.free)
+    elif ns.wheel_joints or ns.ee_frame or ns.package_dir or ns.lock or ns.free:
+        raise ScenarioError("--wheel-joints, --ee-frame, --package-dir, --lock and --free describe a robot: pass it with --robot")
+    if ns.robot == "paper" and (ns.wheel_joints or ns.ee_frame or ns.package_dir or ns.lock or ns.free):
         raise ScenarioError("--robot paper has its wheel joints and end effector fixed (right_wheel_joint, left_wheel_joint; A): "
-                            "--wheel-joints and --ee-frame name those of a URDF file or of another named robot")
+                            "--wheel-joints, --ee-frame, --package-dir, --lock and --free are for a URDF file or another named robot")
     if ns.scenario is not None:
         data, source = read_scenario_file(ns.scenario), str(ns.scenario)
     elif robot_table is not None and "name" in robot_table and robot_table["name"] != "paper":

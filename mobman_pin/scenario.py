@@ -53,7 +53,8 @@ class Scenario:
         params: the paper robot's physical parameters.
         robot: a named robot (``mobman_pin.dynamics.robots.ROBOTS``) or a URDF file.
         robot_options: keyword arguments of the robot's constructor (wheel_joints,
-            ee_frame, look_ahead, locked_joints) for a URDF file, or overrides.
+            ee_frame, look_ahead, locked_joints, package_dirs) for a URDF file, or overrides
+            (a named robot's locked_joints are merged with its own; None frees a joint).
         tasks: the task list (the paper's X by default).
         X_goal: the task outputs' goal, when it is not the goal configuration's.
         limits: obey the URDF's effort and joint limits (False: the paper's unlimited law).
@@ -174,7 +175,7 @@ def _build_robot(name: str, options: Mapping[str, Any], params: PaperParams) -> 
 
 
 TOP_LEVEL = ("name", "robot", "duration", "dt", "start", "goal", "gains", "params", "obstacles", "tasks", "limits", "escape", "repulsion")
-ROBOT_FIELDS = ("name", "urdf", "wheel_joints", "ee_frame", "look_ahead", "locked_joints")
+ROBOT_FIELDS = ("name", "urdf", "wheel_joints", "ee_frame", "look_ahead", "locked_joints", "free_joints", "package_dirs", "wheel_effort")
 
 
 def scenario_from_dict(data: Mapping[str, Any], source: str = "scenario", robot: MobileManipulator | None = None) -> Scenario:
@@ -341,6 +342,22 @@ class _Reader:
         if "locked_joints" in value:
             self.mapping("robot.locked_joints", value["locked_joints"])
             options["locked_joints"] = {k: self.number(f"robot.locked_joints.{k}", x) for k, x in value["locked_joints"].items()}
+        if "free_joints" in value:  # TOML has no null: the joints a default lock (caster, hand...) would hold
+            free = value["free_joints"]
+            if not (isinstance(free, list) and all(isinstance(x, str) for x in free)):
+                self.fail("robot.free_joints", "expected a list of joint names", free)
+            both = sorted(set(free) & set(options.get("locked_joints", {})))
+            if both:
+                self.fail("robot.free_joints", f"{both} are in locked_joints too", free)
+            options["locked_joints"] = {**options.get("locked_joints", {}), **dict.fromkeys(free)}
+        if "wheel_effort" in value:
+            options["wheel_effort"] = self.number("robot.wheel_effort", value["wheel_effort"], positive=True)
+        if "package_dirs" in value:
+            dirs = value["package_dirs"]
+            if not (isinstance(dirs, list) and all(isinstance(x, str) for x in dirs)):
+                self.fail("robot.package_dirs", "expected a list of folders", dirs)
+            here = Path(self.source).parent if Path(self.source).is_file() else Path()
+            options["package_dirs"] = [str(here / d) if not Path(d).is_absolute() else d for d in dirs]
         if "name" in value:
             if value["name"] not in robots.ROBOTS:
                 self.fail("robot.name", f"expected one of {list(robots.ROBOTS)}", value["name"])

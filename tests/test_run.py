@@ -153,10 +153,10 @@ def test_robot_option_runs_the_shipped_scenario(tmp_path, capsys):
          "error: engine 'compiled': the compiled engine has the paper robot's closed forms only (this robot is 'tiago'); use engine 'pinocchio' (any robot, any law)"),
         (["--robot", "nowhere.urdf"], "error: nowhere.urdf: field 'robot.urdf': no such file, got 'nowhere.urdf'"),
         (["--robot", "r2d2"], "error: --robot r2d2: neither a named robot ['paper', 'tiago', 'stretch', 'albert'] nor a .urdf file"),
-        (["--ee-frame", "A"], "error: --wheel-joints and --ee-frame describe a URDF file: pass it with --robot FILE.urdf"),
+        (["--ee-frame", "A"], "error: --wheel-joints, --ee-frame, --package-dir, --lock and --free describe a robot: pass it with --robot"),
         (["--robot", "paper", "--ee-frame", "nope"],
          "error: --robot paper has its wheel joints and end effector fixed (right_wheel_joint, left_wheel_joint; A): "
-         "--wheel-joints and --ee-frame name those of a URDF file or of another named robot"),
+         "--wheel-joints, --ee-frame, --package-dir, --lock and --free are for a URDF file or another named robot"),
         (["--engine", "compiled", "--escape", "circulation"],
          "error: engine 'compiled': the compiled engine has the detour and no escape (pass --escape detour or none); use engine 'pinocchio' (any robot, any law)"),
     ],

@@ -2,13 +2,20 @@
 
 from __future__ import annotations
 
+import json
 import re
 import warnings
 
 import numpy as np
 import pytest
 
-from mobman_pin import DependencyError, DescriptionError, MobileManipulator
+from mobman_pin import (
+    DependencyError,
+    DescriptionError,
+    MobileManipulator,
+    ParameterError,
+    ScenarioError,
+)
 from mobman_pin.dynamics import description, packages, robots
 from mobman_pin.exceptions import InertiaWarning
 
@@ -88,7 +95,7 @@ def test_missing_mesh_names_the_file_and_the_folders(tmp_path):
         MobileManipulator.from_urdf(path)
     msg = str(err.value)
     assert msg.startswith("mesh 'package://nowhere_pkg/meshes/caster.stl' not found: looked for package 'nowhere_pkg' in [")
-    assert str(tmp_path) in msg and msg.endswith("pass package_dirs= with the folder that holds the package")
+    assert str(tmp_path) in msg and msg.endswith("pass package_dirs= (--package-dir) with the folder that holds the package")
 
 
 def test_relative_mesh_missing(tmp_path):
@@ -228,3 +235,133 @@ def test_a_sphere_wheel_takes_its_radius_from_the_primitive(tmp_path):
     path = _variant(tmp_path, cyl, sphere, count=2)
     assert path.read_text().count('<sphere radius="0.11"/>') == 2
     assert MobileManipulator.from_urdf(path).drive.R == 0.11
+
+
+# ---------------------------------------------------------------- which joints are locked, and why (issue 19, point 5)
+_BODY = '<inertial><mass value="0.2"/><inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.001"/></inertial>'
+_EXTRA = f"""
+  <link name="swivel">{_BODY}</link><link name="caster_wheel">{_BODY}</link>
+  <link name="head">{_BODY}</link><link name="finger">{_BODY}</link>
+  <joint name="caster_swivel" type="continuous"><parent link="base_link"/><child link="swivel"/><origin xyz="-0.3 0 0"/><axis xyz="0 0 1"/></joint>
+  <joint name="caster_spin" type="continuous"><parent link="swivel"/><child link="caster_wheel"/><axis xyz="0 1 0"/></joint>
+  <joint name="head_pan" type="continuous"><parent link="link1"/><child link="head"/><origin xyz="0 0 0.3"/><axis xyz="0 0 1"/><limit effort="5" velocity="1"/></joint>
+  <joint name="finger_joint" type="prismatic"><parent link="A"/><child link="finger"/><axis xyz="0 1 0"/><limit effort="10" lower="0" upper="0.04" velocity="0.1"/></joint>
+</robot>"""
+
+
+def _arm_with_roll_casters_and_hand(tmp_path):
+    return _variant(tmp_path, '<joint name="theta3" type="revolute">', '<joint name="theta3" type="continuous">').read_text()
+
+
+def test_casters_are_off_the_arm_and_hands_are_locked(tmp_path):
+    """A continuous joint on the arm (a roll joint) stays actuated; casters hang from the base; hands are locked."""
+    text = _arm_with_roll_casters_and_hand(tmp_path).replace("</robot>", _EXTRA)
+    path = tmp_path / "roll.urdf"
+    path.write_text(text)
+    robot = MobileManipulator.from_urdf(path)
+    assert robot.joint_names == ("theta1", "head_pan", "theta2", "theta3")  # Pinocchio's depth-first order
+    assert robot.joint_types[3] == "continuous"
+    assert robot.lock_reasons == {
+        "caster_swivel": "caster (continuous, on the base, off the arm)",
+        "caster_spin": "caster (continuous, on the base, off the arm)",
+        "finger_joint": "below the end effector (hand)",
+    }
+    assert repr(robot).endswith(
+        "locked={'caster (continuous, on the base, off the arm)': ['caster_swivel', 'caster_spin'], "
+        "'below the end effector (hand)': ['finger_joint']})"
+    )
+    freed = MobileManipulator.from_urdf(path, locked_joints={"finger_joint": None, "theta2": 0.5})
+    assert freed.joint_names == ("theta1", "head_pan", "theta3", "finger_joint")
+    assert freed.lock_reasons["theta2"] == "locked_joints" and "finger_joint" not in freed.lock_reasons
+
+
+def test_a_missing_mesh_in_a_found_package_names_the_file(tmp_path):
+    """The package is there but not the file: saying 'package not found' sent users looking for the wrong thing."""
+    (tmp_path / "pkgs" / "my_robot" / "meshes").mkdir(parents=True)
+    path = _variant(tmp_path, '<sphere radius="0.05"/>', '<mesh filename="package://my_robot/meshes/caster.stl"/>')
+    with pytest.raises(DescriptionError) as err:
+        MobileManipulator.from_urdf(path, package_dirs=tmp_path / "pkgs")
+    assert str(err.value) == (
+        f"mesh 'package://my_robot/meshes/caster.stl' not found: package 'my_robot' is at '{tmp_path / 'pkgs' / 'my_robot'}', "
+        "but it has no 'meshes/caster.stl'"
+    )
+
+
+def test_without_wheel_joints_the_error_names_the_option(tmp_path):
+    path = _variant(tmp_path, '<joint name="right_wheel_joint"', '<joint name="r_drive"')
+    with pytest.raises(DescriptionError) as err:
+        MobileManipulator.from_urdf(path)
+    assert str(err.value) == (
+        f"URDF file {path} has no joint 'right_wheel_joint'; its movable joints are ['r_drive', 'left_wheel_joint', 'theta1', "
+        "'theta2', 'theta3']: name the wheels with wheel_joints=(RIGHT, LEFT) (--wheel-joints RIGHT LEFT)"
+    )
+
+
+def test_scenarios_and_the_command_line_free_and_lock_joints(tmp_path, capsys):
+    from mobman_pin import run as cli
+    from mobman_pin.scenario import build_robot, load_scenario
+
+    urdf = tmp_path / "roll.urdf"
+    urdf.write_text(_arm_with_roll_casters_and_hand(tmp_path).replace("</robot>", _EXTRA))
+    scenario = tmp_path / "s.toml"
+    scenario.write_text(
+        f'[robot]\nurdf = "{urdf.name}"\nfree_joints = ["finger_joint"]\nlocked_joints = {{ theta2 = 0.5 }}\n'
+        '[start]\nx = 0.0\ny = 0.0\nphi_deg = 0.0\n[goal]\nx = 2.0\ny = 0.0\nphi_deg = 0.0\n'
+    )
+    robot = build_robot(load_scenario(scenario))
+    assert robot.joint_names == ("theta1", "head_pan", "theta3", "finger_joint")
+    assert robot.lock_reasons == {"caster_swivel": "caster (continuous, on the base, off the arm)",
+                                  "caster_spin": "caster (continuous, on the base, off the arm)", "theta2": "locked_joints"}  # fmt: skip
+    both = tmp_path / "both.toml"
+    both.write_text(scenario.read_text().replace("theta2 = 0.5", "finger_joint = 0.01"))
+    with pytest.raises(ScenarioError) as err:
+        load_scenario(both)
+    assert str(err.value) == f"{both}: field 'robot.free_joints': ['finger_joint'] are in locked_joints too, got ['finger_joint']"
+    args = ["--robot", str(urdf), "--free", "finger_joint", "--lock", "theta2=0.5", "--duration", "0.01", "--out", str(tmp_path / "o"), "--quiet"]
+    cli.main(args)
+    summary = json.loads((tmp_path / "o" / "summary.json").read_text())
+    assert summary["joint_names"] == ["theta1", "head_pan", "theta3", "finger_joint"]
+    assert summary["locked_joints"] == {
+        "caster_swivel": {"value": 0.0, "reason": "caster (continuous, on the base, off the arm)"},
+        "caster_spin": {"value": 0.0, "reason": "caster (continuous, on the base, off the arm)"},
+        "theta2": {"value": 0.5, "reason": "locked_joints"},
+    }
+    capsys.readouterr()
+    with pytest.raises(SystemExit) as exit_:
+        cli.main(["--robot", str(urdf), "--lock", "theta2", "--out", str(tmp_path / "o")])
+    assert exit_.value.code == 2
+    assert capsys.readouterr().err.strip().splitlines()[-1] == (
+        "python -m mobman_pin.run: error: argument --lock: expected JOINT=VALUE with VALUE a number [rad or m], got 'theta2'"
+    )
+
+
+def test_a_named_robot_s_locks_are_merged_with_the_caller_s():
+    if not robots.available()["albert"]:
+        pytest.skip(robots.spec("albert").install)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", InertiaWarning)
+        albert = robots.load("albert", locked_joints={"mmrobot_joint7": 0.0})
+    assert albert.locked_joints["mmrobot_finger_joint1"] == albert.locked_joints["mmrobot_finger_joint2"] == 0.02  # the spec's
+    assert "mmrobot_joint7" not in albert.joint_names
+
+
+def test_wheels_without_an_effort_limit_warn_and_take_the_scenario_s(tmp_path):
+    """Stretch's URDF gives its wheels no effort limit: they ran with unbounded torque, silently."""
+    from mobman_pin.exceptions import DescriptionWarning
+
+    path = _variant(tmp_path, '<limit effort="60" velocity="30"/>', '', count=2)
+    assert '<limit effort="60" velocity="30"/>' not in path.read_text()
+    with pytest.warns(DescriptionWarning) as caught:
+        unbounded = MobileManipulator.from_urdf(path)
+    assert [str(w.message) for w in caught] == [
+        f"{path}: the wheel joints ['right_wheel_joint', 'left_wheel_joint'] have no effort limit, so their torque is unbounded; "
+        "give one with wheel_effort= [N m] (a scenario's robot.wheel_effort)"
+    ]
+    assert np.isinf(unbounded.effort_limit[:2]).all()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", DescriptionWarning)
+        bounded = MobileManipulator.from_urdf(path, wheel_effort=12.5)
+    assert bounded.effort_limit[:2].tolist() == [12.5, 12.5] and bounded.effort_limit[2:].tolist() == [200.0, 200.0, 200.0]
+    with pytest.raises(ParameterError) as err:
+        MobileManipulator.from_urdf(path, wheel_effort=-1.0)
+    assert str(err.value) == "wheel_effort=-1.0: expected a finite number > 0 [N m]"

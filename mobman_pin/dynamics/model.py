@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import math
 import os
+import warnings
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from xml.etree import ElementTree
@@ -41,7 +42,7 @@ import numpy as np
 import pinocchio as pin
 
 from .._validation import as_rows, as_vector
-from ..exceptions import DescriptionError, InputError, ParameterError
+from ..exceptions import DescriptionError, DescriptionWarning, InputError, ParameterError
 from . import description, kernels
 from . import urdf as urdf_tools
 from .nonholonomic import DifferentialDrive, ReducedDynamics, TaskSpaceDynamics
@@ -101,6 +102,9 @@ class MobileManipulator:
             the robot packages' folders are searched too.
         gravity: [m/s^2], along -z.
         strict: raise (rather than warn) on links with unphysical inertia.
+        wheel_effort: the wheels' effort limit [N m], over the URDF's; needed where the URDF
+            has none (Stretch): without it their torque is unbounded, with a
+            :class:`~mobman_pin.exceptions.DescriptionWarning`.
         params: the :class:`PaperParams`, for the paper robot.
         name: a label for the repr.
 
@@ -132,6 +136,7 @@ class MobileManipulator:
         package_dirs: str | os.PathLike[str] | Sequence[str | os.PathLike[str]] | None = None,
         gravity: float = 9.81,
         strict: bool = False,
+        wheel_effort: float | None = None,
         params: PaperParams | None = None,
         name: str | None = None,
     ) -> None:
@@ -148,8 +153,12 @@ class MobileManipulator:
         wheel_joints = tuple(wheel_joints)
         self.wheel_joints = wheel_joints
         self._check_wheel_joints(info, wheel_joints)
-        locked = self._locked(info, wheel_joints, locked_joints)
+        link_names = {link.get("name") for link in root.findall("link")}
+        ee_link = ee_frame if ee_frame in link_names else (info[ee_frame].child if ee_frame in info else None)
+        locked, reasons = self._locked(info, wheel_joints, locked_joints, ee_link)
         self.locked_joints: dict[str, float] = locked
+        #: why each locked joint is locked (``urdf.SUSPENSION``, ``CASTER``, ``HAND``... or ``GIVEN``: locked_joints=)
+        self.lock_reasons: dict[str, str] = reasons
 
         # --- where P is and which way the base drives, from the fixed-base model
         xml = ElementTree.tostring(root, encoding="unicode")
@@ -230,6 +239,18 @@ class MobileManipulator:
         self.joint_lower = np.array([info[n].lower for n in self.joint_names])
         self.joint_upper = np.array([info[n].upper for n in self.joint_names])
         self.effort_limit = np.array([info[n].effort for n in (*wheel_joints, *self.joint_names)])
+        if wheel_effort is not None:
+            if isinstance(wheel_effort, bool) or not isinstance(wheel_effort, int | float | np.floating | np.integer) or not (
+                math.isfinite(wheel_effort) and wheel_effort > 0
+            ):
+                raise ParameterError(f"wheel_effort={wheel_effort!r}: expected a finite number > 0 [N m]")
+            self.effort_limit[:2] = float(wheel_effort)
+        elif not np.all(np.isfinite(self.effort_limit[:2])):
+            warnings.warn(
+                f"{self.urdf_path}: the wheel joints {list(wheel_joints)} have no effort limit, so their torque is unbounded; "
+                "give one with wheel_effort= [N m] (a scenario's robot.wheel_effort)",
+                DescriptionWarning, stacklevel=3,
+            )  # fmt: skip
         self.velocity_limit = np.array([info[n].velocity for n in self.joint_names])
         self.joint_types = tuple(info[n].type for n in self.joint_names)
 
@@ -316,14 +337,19 @@ class MobileManipulator:
         for n in wheel_joints:
             if n not in info:
                 movable = [j.name for j in info.values() if j.type != "fixed"]
-                raise DescriptionError(f"URDF file {self.urdf_path} has no joint {n!r}; its movable joints are {movable}")
+                raise DescriptionError(
+                    f"URDF file {self.urdf_path} has no joint {n!r}; its movable joints are {movable}: name the wheels with "
+                    "wheel_joints=(RIGHT, LEFT) (--wheel-joints RIGHT LEFT)"
+                )
             if info[n].type not in ("continuous", "revolute"):
                 raise DescriptionError(f"wheel joint {n!r} of {self.urdf_path} is {info[n].type}; expected continuous or revolute")
 
     def _locked(
-        self, info: Mapping[str, urdf_tools.JointInfo], wheels: tuple[str, ...], given: Mapping[str, float | None] | None
-    ) -> dict[str, float]:
-        locked = {n: urdf_tools.default_lock_value(info[n]) for n in urdf_tools.passive_joints(info, wheels)}
+        self, info: Mapping[str, urdf_tools.JointInfo], wheels: tuple[str, ...], given: Mapping[str, float | None] | None,
+        ee_link: str | None,
+    ) -> tuple[dict[str, float], dict[str, str]]:  # fmt: skip
+        reasons = urdf_tools.passive_joints(info, wheels, ee_link)
+        locked = {n: urdf_tools.default_lock_value(info[n]) for n in reasons}
         must = {n for w in wheels for n in urdf_tools.path_to(info, info[w].child) if n not in wheels and info[n].type != "fixed"}
         for n, value in (given or {}).items():
             if n not in info or info[n].type == "fixed":
@@ -334,11 +360,14 @@ class MobileManipulator:
                 if n in must:
                     raise DescriptionError(f"joint {n!r} lies between the root and a wheel and must stay locked")
                 locked.pop(n, None)
+                reasons.pop(n, None)
                 continue
             if isinstance(value, bool) or not isinstance(value, (int, float, np.floating)) or not math.isfinite(value):
                 raise DescriptionError(f"locked_joints[{n!r}] must be a finite number (or None), got {value!r}")
             locked[n] = float(value)
-        return {n: locked[n] for n in info if n in locked}  # file order
+            reasons[n] = urdf_tools.GIVEN
+        order = [n for n in info if n in locked]  # file order
+        return {n: locked[n] for n in order}, {n: reasons[n] for n in order}
 
     @staticmethod
     def _axis(root: ElementTree.Element, joint: str) -> np.ndarray:
@@ -413,8 +442,15 @@ class MobileManipulator:
     def __repr__(self) -> str:
         return (
             f"MobileManipulator({self.name!r}, nq={self.nq}, nv={self.nv}, R={self.drive.R:.4g} m, D={self.drive.D:.4g} m, "
-            f"look_ahead={self.look_ahead:.4g} m ahead of P, ee_frame={self.ee_frame!r}, locked={len(self.locked_joints)} joints)"
+            f"look_ahead={self.look_ahead:.4g} m ahead of P, ee_frame={self.ee_frame!r}, locked={self.locked_by_reason()})"
         )
+
+    def locked_by_reason(self) -> dict[str, list[str]]:
+        """Every locked joint, grouped by why it is locked (see :attr:`lock_reasons`)."""
+        out: dict[str, list[str]] = {}
+        for name, reason in self.lock_reasons.items():
+            out.setdefault(reason, []).append(name)
+        return out
 
     # ------------------------------------------------------------------ sizes
     @property

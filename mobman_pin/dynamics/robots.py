@@ -141,7 +141,8 @@ def load(name: str, **overrides: Any):
     kwargs: dict[str, Any] = dict(
         wheel_joints=s.wheel_joints, ee_frame=s.ee_frame, look_ahead=s.look_ahead, locked_joints=dict(s.locked_joints), name=name, **s.options
     )
-    kwargs.update(overrides)
+    locks = {**kwargs["locked_joints"], **dict(overrides.pop("locked_joints", None) or {})}  # merged: None frees one
+    kwargs.update(overrides, locked_joints=locks)
     return MobileManipulator(s.urdf(), **kwargs)
 
 

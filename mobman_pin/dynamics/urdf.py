@@ -69,9 +69,15 @@ def resolve_mesh(filename: str, urdf_dir: Path, dirs: Sequence[Path]) -> Path:
                 tried.append(str(candidate.parent))
                 if candidate.is_file():
                     return candidate.resolve()
+        found = [d / package for d in dirs if (d / package).is_dir()] + [d for d in dirs if d.name == package and d.is_dir()]
+        if found:  # the package is there: the file is what is missing
+            raise DescriptionError(
+                f"mesh {filename!r} not found: package {package!r} is at {str(found[0])!r}, but it has no {sub!r}"
+                + (f" (nor do its other copies {[str(f) for f in found[1:]]})" if len(found) > 1 else "")
+            )
         raise DescriptionError(
             f"mesh {filename!r} not found: looked for package {package!r} in {[str(d) for d in dirs]}; "
-            "pass package_dirs= with the folder that holds the package"
+            "pass package_dirs= (--package-dir) with the folder that holds the package"
         )
     path = Path(filename[len("file://") :] if filename.startswith("file://") else filename)
     if not path.is_absolute():
@@ -156,21 +162,50 @@ def path_to(info: Mapping[str, JointInfo], link: str) -> list[str]:
     return out[::-1]
 
 
-def passive_joints(info: Mapping[str, JointInfo], wheel_joints: Sequence[str]) -> list[str]:
-    """The joints locked by default, in file order.
+#: why a joint is locked by default (``MobileManipulator.lock_reasons``)
+SUSPENSION = "between the root and a wheel (suspension)"
+MIMIC = "mimic joint"
+UNACTUATED = "no actuator (effort limit 0)"
+HAND = "below the end effector (hand)"
+CASTER = "caster (continuous, on the base, off the arm)"
+GIVEN = "locked_joints"
 
-    A joint is passive when it is continuous and not a wheel (casters), a mimic
-    joint, a joint with an effort limit of 0 (no actuator), or any movable joint
-    between the root link and a wheel (suspensions).
+
+def passive_joints(info: Mapping[str, JointInfo], wheel_joints: Sequence[str], ee_link: str | None = None) -> dict[str, str]:
+    """The joints locked by default, in file order, with the reason.
+
+    - every movable joint between the root link and a wheel (suspensions);
+    - a mimic joint, and a joint with an effort limit of 0 (no actuator);
+    - every joint below the last movable joint on the path to ``ee_link`` that is not on it
+      (hands and fingers: they move with the end effector and are no task's);
+    - a caster: a continuous joint off the path to ``ee_link`` whose movable joints above are all
+      locked by default (it hangs from the base). A continuous joint on the arm is an arm joint
+      (TIAGo's and many 7-DoF arms' roll joints are continuous).
+
+    ``ee_link``: the end effector's link (None: no arm path is known, and no joint is a hand's).
     """
-    on_wheel_path = {n for w in wheel_joints for n in path_to(info, info[w].child) if n not in wheel_joints}
-    out = []
-    for j in info.values():
-        if j.name in wheel_joints or j.type == "fixed":
+    wheels = set(wheel_joints)
+    on_wheel_path = {n for w in wheel_joints for n in path_to(info, info[w].child) if n not in wheels}
+    ee_path = set(path_to(info, ee_link)) if ee_link is not None else set()
+    arm = [n for n in path_to(info, ee_link) if info[n].type != "fixed"] if ee_link is not None else []
+    wrist = arm[-1] if arm else None
+    reasons: dict[str, str] = {}
+    # parents before children, so that a caster's swivel is decided before its wheel
+    for j in sorted(info.values(), key=lambda j: len(path_to(info, j.child))):
+        if j.name in wheels or j.type == "fixed":
             continue
-        if j.type == "continuous" or j.mimic or j.effort == 0.0 or j.name in on_wheel_path:
-            out.append(j.name)
-    return out
+        above = [n for n in path_to(info, j.parent) if info[n].type != "fixed"]
+        if j.name in on_wheel_path:
+            reasons[j.name] = SUSPENSION
+        elif j.mimic:
+            reasons[j.name] = MIMIC
+        elif j.effort == 0.0:
+            reasons[j.name] = UNACTUATED
+        elif wrist is not None and j.name not in ee_path and wrist in above:
+            reasons[j.name] = HAND
+        elif j.type == "continuous" and j.name not in ee_path and all(n in reasons or n in wheels for n in above):
+            reasons[j.name] = CASTER
+    return {n: reasons[n] for n in info if n in reasons}
 
 
 def default_lock_value(j: JointInfo) -> float:
