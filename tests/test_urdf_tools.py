@@ -365,3 +365,17 @@ def test_wheels_without_an_effort_limit_warn_and_take_the_scenario_s(tmp_path):
     with pytest.raises(ParameterError) as err:
         MobileManipulator.from_urdf(path, wheel_effort=-1.0)
     assert str(err.value) == "wheel_effort=-1.0: expected a finite number > 0 [N m]"
+
+
+def test_tiago_dual_s_hand_below_the_end_effector_is_locked():
+    """tiago_dual: the right arm's tool is the end effector; its hand's 36 joints are locked as a hand's, the arm is free."""
+    if not robots.available()["tiago"]:
+        pytest.skip(robots.spec("tiago").install)
+    path = robots.spec("tiago").urdf().parent / "tiago_dual.urdf"
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", InertiaWarning)
+        robot = MobileManipulator.from_urdf(path, wheel_joints=("wheel_right_joint", "wheel_left_joint"), ee_frame="arm_right_tool_link")
+    hand = robot.locked_by_reason()["below the end effector (hand)"]
+    assert len(hand) == 36 and all(n.startswith("hand_right_") for n in hand)
+    assert {f"arm_right_{i}_joint" for i in range(1, 8)} <= set(robot.joint_names)
+    assert robot.drive.R == 0.0985  # its wheels' collision spheres
