@@ -88,7 +88,7 @@ def build_controller(
     controller = PotentialFieldController(
         robot, Attractive(X_d, scenario.kp, scenario.kv), Firas(scenario.k0, scenario.rho0), scenario.obstacles,
         repulsion=repulsion, law=law, inverse=inverse, tasks=scenario.tasks, limits=Limits() if scenario.limits else None,
-        escape=scenario.escape, dt=scenario.dt,
+        escape=scenario.escape, dt=scenario.dt, goal_scaling=scenario.goal_scaling,
     )  # fmt: skip
     controller.set_goal_configuration(scenario.q_goal if scenario.q_goal is not None else home(robot))
     return controller

@@ -25,7 +25,7 @@ import numpy as np
 from . import plots, strict_json, viewer
 from .console import one_line_warnings
 from .control.modes import ESCAPES, LAWS, REPULSIONS
-from .control.potentials import Attractive
+from .control.potentials import Attractive, GoalScaling
 from .dynamics.robots import ROBOTS
 from .engine import capability
 from .exceptions import MobmanError, ScenarioError
@@ -124,6 +124,8 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--repulsion", choices=REPULSIONS, default=None,
                    help="where repulsion acts: whole-body (forces on every link), inertial (accelerations of every link), paper (A and the base) (default: the scenario's; whole-body for the paper's)")  # fmt: skip
     p.add_argument("--no-obstacles", action="store_true", help="remove every obstacle (default: keep them)")
+    p.add_argument("--goal-scaling", action="store_true",
+                   help="fade the repulsion near the goal, min(1, |X - X_d| / 1 m)^2 (Ge & Cui 2000) (default: the scenario's, plain FIRAS)")
     p.add_argument("--no-limits", action="store_true", help="the paper's unlimited law: no effort, range or speed limits (default: obey the URDF's)")
     p.add_argument("--escape", choices=ESCAPES, default=None, help="local-minimum escape (default: the scenario's, detour)")
     p.add_argument(
@@ -275,6 +277,8 @@ def _main(ns: argparse.Namespace) -> int:
             changes["obstacles"] = ()
         if ns.no_limits:
             changes["limits"] = False
+        if ns.goal_scaling:
+            changes["goal_scaling"] = GoalScaling()
         if ns.escape is not None:
             changes["escape"] = ns.escape
         scenario = scenario.replace(**changes)

@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from .control.modes import ESCAPES, REPULSIONS, Escape, Repulsion, resolve
-from .control.potentials import DEFAULT_RHO0
+from .control.potentials import DEFAULT_RHO0, GoalScaling
 from .control.tasks import PAPER_TASKS, TASK_KINDS, Task
 from .dynamics import robots
 from .dynamics.model import MobileManipulator
@@ -62,6 +62,8 @@ class Scenario:
         repulsion: where and how the obstacles push: ``"whole-body"`` (forces [N] on every
             link), ``"inertial"`` (accelerations of every link's closest point; for real
             robots) or ``"paper"`` (A and the base point only).
+        goal_scaling: the repulsion faded near the goal (:class:`~mobman_pin.control.potentials.GoalScaling`;
+            a file's ``goal_scaling = true`` or ``{ rho_s = 1.0, n = 2.0 }``); None: plain FIRAS.
     """
 
     name: str
@@ -82,6 +84,7 @@ class Scenario:
     limits: bool = True
     escape: str = Escape.DETOUR
     repulsion: str = Repulsion.WHOLE_BODY
+    goal_scaling: GoalScaling | None = None
 
     def __post_init__(self) -> None:
         # the modes, resolved once here (strings in, members kept: a member equals its string)
@@ -174,7 +177,8 @@ def _build_robot(name: str, options: Mapping[str, Any], params: PaperParams) -> 
     return MobileManipulator.from_urdf(path, **dict(options))
 
 
-TOP_LEVEL = ("name", "robot", "duration", "dt", "start", "goal", "gains", "params", "obstacles", "tasks", "limits", "escape", "repulsion")
+TOP_LEVEL = ("name", "robot", "duration", "dt", "start", "goal", "gains", "params", "obstacles", "tasks", "limits", "escape", "repulsion",
+             "goal_scaling")  # fmt: skip
 ROBOT_FIELDS = ("name", "urdf", "wheel_joints", "ee_frame", "look_ahead", "locked_joints", "free_joints", "package_dirs", "wheel_effort")
 
 
@@ -232,6 +236,18 @@ def scenario_from_dict(data: Mapping[str, Any], source: str = "scenario", robot:
     repulsion = data.get("repulsion", "whole-body")
     if repulsion not in REPULSIONS:
         r.fail("repulsion", f"expected one of {list(REPULSIONS)}", repulsion)
+    scaling = data.get("goal_scaling", False)
+    if scaling is True:
+        goal_scaling: GoalScaling | None = GoalScaling()
+    elif scaling is False:
+        goal_scaling = None
+    else:
+        r.mapping("goal_scaling", scaling)
+        r.only("goal_scaling", scaling, ("rho_s", "n"))
+        goal_scaling = GoalScaling(
+            r.number("goal_scaling.rho_s", scaling.get("rho_s", 1.0), positive=True),
+            r.number("goal_scaling.n", scaling.get("n", 2.0), positive=True),
+        )
     q_start = r.configuration("start", data.get("start"), robot)
     q_goal = r.configuration("goal", goal, robot) if goal is not None else None
     return Scenario(
@@ -253,6 +269,7 @@ def scenario_from_dict(data: Mapping[str, Any], source: str = "scenario", robot:
         limits=limits,
         escape=escape,
         repulsion=repulsion,
+        goal_scaling=goal_scaling,
     )
 
 

@@ -9,7 +9,7 @@
 from .controller import ControlOutput, DampedInverse, Posture, PotentialFieldController
 from .escape import Circulation, Detour
 from .limits import Limits
-from .potentials import Attractive, Firas
+from .potentials import Attractive, Firas, GoalScaling
 from .tasks import PAPER_TASKS, ResolvedTasks, Task
 
-__all__ = ["Attractive", "Circulation", "ControlOutput", "DampedInverse", "Detour", "Firas", "Limits", "PAPER_TASKS", "Posture", "PotentialFieldController", "ResolvedTasks", "Task"]
+__all__ = ["Attractive", "Circulation", "ControlOutput", "DampedInverse", "Detour", "Firas", "GoalScaling", "Limits", "PAPER_TASKS", "Posture", "PotentialFieldController", "ResolvedTasks", "Task"]

@@ -66,7 +66,7 @@ from ..geometry.proximity import RobotProximity
 from .escape import Circulation, Detour
 from .limits import Limits, limit_torque
 from .modes import Escape, Repulsion, TorqueLaw, resolve
-from .potentials import Attractive, Firas
+from .potentials import Attractive, Firas, GoalScaling
 from .tasks import PAPER_TASKS, ResolvedTasks, Task
 
 
@@ -148,6 +148,7 @@ class PotentialFieldController:
         posture: the null-space posture task (used when J has fewer rows than nv).
         limits: joint-range barriers and the torque QP; None for the unlimited law.
         escape: ``"circulation"`` or ``"none"`` (:mod:`.escape`).
+        goal_scaling: the repulsion scaled down near the goal (:class:`~.potentials.GoalScaling`); None: plain FIRAS.
     """
 
     def __init__(
@@ -165,6 +166,7 @@ class PotentialFieldController:
         limits: Limits | None = None,
         escape: str = Escape.NONE,
         dt: float = 1e-3,
+        goal_scaling: GoalScaling | None = None,
     ) -> None:
         law = resolve(TorqueLaw, law, "law", "a torque law")
         repulsion = resolve(Repulsion, repulsion, "repulsion", "a repulsion model")
@@ -179,6 +181,7 @@ class PotentialFieldController:
         self.robot, self.attractive, self.firas = robot, attractive, firas
         self.repulsion_mode, self.law, self.inverse = repulsion, law, inverse
         self.posture, self.limits, self.escape = posture, limits, escape
+        self.goal_scaling = goal_scaling
         n_joints = robot.nv - 2
         if posture.q_ref is not None and np.shape(posture.q_ref) != (n_joints,):
             raise ScenarioError(f"Posture.q_ref must have {n_joints} entries (robot.joint_names), got {np.shape(posture.q_ref)}")
@@ -220,6 +223,9 @@ class PotentialFieldController:
         rd = robot.reduced_dynamics_unchecked(q, v)
         gamma, F_extra, clearance = self.repulsion(q, X, rd.Mbar)
         e = self.tasks.error(X, self.attractive.X_d)
+        if self.goal_scaling is not None:  # of the real goal's distance, as the compiled loop's
+            s = self.goal_scaling.scale(math.sqrt(float(e @ e)))
+            gamma, F_extra = s * gamma, s * F_extra
         if self.detour is not None and self._base_rows is not None:
             sl = self._base_rows
             shift = self.detour.update(float(np.linalg.norm(e)), X[sl], self.attractive.X_d[sl], self._base_pairs if self.obstacles else [])

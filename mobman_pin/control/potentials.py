@@ -7,6 +7,13 @@
   rho <= rho0, zero beyond (eq. 13); its force -grad phi_o = k0 (1/rho -
   1/rho0) / rho^2 grad rho (eq. 14) pushes away from the obstacle. (Eq. 10
   prints F_oi = +grad phi_oi, which would pull the robot in; errata E11.)
+* :class:`GoalScaling`: the repulsion scaled by s = min(1, rho_g / rho_s)^n, rho_g
+  the distance to the goal |X - X_d| (after Ge & Cui 2000): near the goal the
+  repulsion fades, so that an obstacle within rho0 of the goal no longer holds
+  the robot off it. The scaled field keeps Ge & Cui's first term only: the
+  second, -phi_o grad s (an extra pull to the goal), is left out, so the field
+  is not a gradient; the goal is its equilibrium all the same, since s = 0
+  there.
 """
 
 from __future__ import annotations
@@ -29,6 +36,16 @@ def _firas_magnitude(rho: float, k0: float, rho0: float) -> float:
 
 
 firas_magnitude = jit(_firas_magnitude)
+
+
+def _goal_scale(rho_g: float, rho_s: float, n: float) -> float:
+    """s = min(1, rho_g / rho_s)^n, the repulsion's factor at distance rho_g from the goal; 1 when rho_s = 0 (off)."""
+    if rho_s <= 0.0 or rho_g >= rho_s:
+        return 1.0
+    return (rho_g / rho_s) ** n
+
+
+goal_scale = jit(_goal_scale)
 
 
 def _check(name: str, value: float, allow_zero: bool = False) -> float:
@@ -68,6 +85,26 @@ class Attractive:
     def critical_damping(kp: float) -> float:
         """kv = 2 sqrt(kp): a critically damped unit-mass response."""
         return 2.0 * float(np.sqrt(kp))
+
+
+@dataclass(frozen=True)
+class GoalScaling:
+    """The repulsion scaled by min(1, |X - X_d| / rho_s)^n near the goal (see the module doc).
+
+    ``rho_s`` [m, or the task rows' units]: the distance to the goal below which the repulsion fades;
+    ``n``: how fast (2: the repulsion vanishes faster than the attraction, so the goal stays attractive).
+    """
+
+    rho_s: float = 1.0
+    n: float = 2.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "rho_s", _check("goal_scaling.rho_s", self.rho_s))
+        object.__setattr__(self, "n", _check("goal_scaling.n", self.n))
+
+    def scale(self, rho_g: float) -> float:
+        """s(rho_g) in [0, 1]."""
+        return _goal_scale(float(rho_g), self.rho_s, self.n)
 
 
 #: the influence distance of the paper scenario and of Firas() [m] (not printed in the paper; chosen here)

@@ -21,8 +21,9 @@ from ..jit import jit, leaf
 
 #: slots of the law's constants ``c`` (:func:`mobman_pin.engine.loop.pack` fills them)
 (C_EPS, C_LMAX, C_K0, C_RHO0, C_PAPER, C_CORRECTED, C_LIMITED, C_TASK_SPEED, C_BRAKE, C_SPEED_FRACTION, C_BUFFER,
- C_DAMPING, C_MU, C_DETOUR, C_DT, C_STEP, C_STALL, C_MIN_PROGRESS, C_TIMEOUT, C_BASE_RADIUS, C_L) = range(21)  # fmt: skip
-N_CONSTANTS = 21
+ C_DAMPING, C_MU, C_DETOUR, C_DT, C_STEP, C_STALL, C_MIN_PROGRESS, C_TIMEOUT, C_BASE_RADIUS, C_L, C_GOAL_RHO,
+ C_GOAL_N) = range(23)  # fmt: skip
+N_CONSTANTS = 23
 
 
 @jit

@@ -34,7 +34,7 @@ from .._validation import as_positive, as_vector
 from ..control import escape
 from ..control.controller import PotentialFieldController
 from ..control.modes import Repulsion, TorqueLaw
-from ..control.potentials import firas_magnitude
+from ..control.potentials import firas_magnitude, goal_scale
 from ..exceptions import InputError
 from ..geometry import gjk, pairs
 from ..geometry.proximity import ShapeArrays
@@ -67,6 +67,8 @@ from .law import (  # fmt: skip
     C_DETOUR,
     C_DT,
     C_EPS,
+    C_GOAL_N,
+    C_GOAL_RHO,
     C_K0,
     C_L,
     C_LIMITED,
@@ -178,6 +180,8 @@ def pack(controller: PotentialFieldController, dt: float) -> Packed:
     if d is not None:
         c[C_STEP], c[C_STALL], c[C_MIN_PROGRESS], c[C_TIMEOUT] = d.step, d.stall_time, d.min_progress, d.timeout
     c[C_BASE_RADIUS], c[C_L] = controller.base_radius, robot.look_ahead
+    if controller.goal_scaling is not None:  # C_GOAL_RHO = 0: plain FIRAS
+        c[C_GOAL_RHO], c[C_GOAL_N] = controller.goal_scaling.rho_s, controller.goal_scaling.n
     shapes = controller.proximity.shape_arrays()
     reach = np.array([pairs.shape_reach(k, s) for k, s in zip(shapes.link_kind, shapes.link_size, strict=True)])
     law = Law(np.asarray(robot.params.as_tuple(), dtype=float), c, controller.tasks.bounds, robot.effort_limit.astype(float),
@@ -320,6 +324,11 @@ def run_chunk(steps, crit, law, goal, T, S, reach, carry, rec):
             n_base = repulsion(q, n_pairs, found, T, oR, ot, c, gamma, base)
             if c[C_PAPER] != 0.0:
                 paper_repulsion(X, S, ws, scratch[0], c, F_extra)
+            if c[C_GOAL_RHO] > 0.0:  # the repulsion faded near the goal (GoalScaling)
+                s_goal = goal_scale(err, c[C_GOAL_RHO], c[C_GOAL_N])
+                for r in range(5):
+                    gamma[r] *= s_goal
+                    F_extra[r] *= s_goal
         if c[C_DETOUR] != 0.0:
             escape.detour_update(detour_state, sense, err, (X[3], X[4]), (X_d[3], X_d[4]), base, n_base, c[C_DT],
                                  (c[C_STEP], c[C_STALL], c[C_MIN_PROGRESS], c[C_TIMEOUT]))  # fmt: skip

@@ -27,7 +27,7 @@ from .store import SweepStore
 from .variants import Variant
 
 #: the sweep format's version: part of the definition, so rows of an older format are never mixed in
-SWEEP_VERSION = 1
+SWEEP_VERSION = 2  # 2: the goal_scaling column
 
 #: the coarsest step whose outcomes were checked against dt = 1 ms [s] (docs/planning.md, "The step")
 CHECKED_DT = 2e-3

@@ -44,7 +44,7 @@ def wilson(k: int, n: int, z: float = 1.959963984540054) -> tuple[float, float]:
 
 def _varied(rows) -> list[str]:
     """The variant columns that take more than one value in ``rows``."""
-    cols = ["repulsion", "kp", "kv", "k0", "rho0", "limits", "escape", "law"]
+    cols = ["repulsion", "kp", "kv", "k0", "rho0", "limits", "escape", "goal_scaling", "law"]
     return [c for c in cols if c in rows and rows[c].nunique(dropna=False) > 1]
 
 

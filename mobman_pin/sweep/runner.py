@@ -39,6 +39,7 @@ ROW_COLUMNS: dict[str, str] = {
     "rho0": "influence distance used [m]",
     "limits": "effort and joint limits enforced",
     "escape": "local-minimum escape used",
+    "goal_scaling": "repulsion faded near the goal (GoalScaling) or plain FIRAS",
     "law": "torque law",
     "engine": "the engine that stepped it (pinocchio or compiled)",
     "status": "converged, finished, local minimum, collision, diverged or error",
@@ -89,7 +90,7 @@ def _row(task: Task, variant: Variant, **values: Any) -> dict[str, Any]:
     row: dict[str, Any] = dict.fromkeys(ROW_COLUMNS, math.nan)
     row.update(scene=task.scene, seed=task.seed, density=float(task.density), variant=variant.key, law=variant.law)
     row.update(
-        n_obstacles=0, dropped=0, repulsion="", limits=False, escape="", engine="", status="error", nearest_obstacle="", steps=0,
+        n_obstacles=0, dropped=0, repulsion="", limits=False, escape="", goal_scaling=False, engine="", status="error", nearest_obstacle="", steps=0,
         peak_tau_joint="", error="", range_violation=0.0, speed_violation=0.0,
     )  # fmt: skip
     row.update(values)
@@ -113,7 +114,7 @@ def run_task(task: Task) -> dict[str, Any]:
         meta = dict(
             n_obstacles=len(sc.obstacles), dropped=scene.dropped, distance=float(np.hypot(*sc.q_goal[:2])),
             repulsion=str(sc.repulsion), kp=float(sc.kp), kv=float(sc.kv), k0=float(sc.k0), rho0=float(sc.rho0),
-            limits=bool(sc.limits), escape=str(sc.escape),
+            limits=bool(sc.limits), escape=str(sc.escape), goal_scaling=sc.goal_scaling is not None,
         )  # fmt: skip
     except Exception as exc:  # noqa: BLE001 - a bad scene is a row, not a lost sweep
         return _row(task, variant, error=_message(exc), wall_time=time.perf_counter() - start)

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from ..control.modes import ESCAPES, LAWS, REPULSIONS
-from ..control.potentials import Attractive
+from ..control.potentials import Attractive, GoalScaling
 from ..exceptions import ScenarioError
 from ..scenario import Scenario
 
@@ -33,6 +33,7 @@ class Variant:
         rho0: influence distance [m].
         limits: obey the URDF's effort and joint limits.
         escape: ``"detour"``, ``"circulation"`` or ``"none"``.
+        goal_scaling: the repulsion faded near the goal (GoalScaling()) or not; None keeps the scene's.
         law: ``"corrected"`` (gravity compensated) or ``"printed"`` (the paper's eq. 11).
     """
 
@@ -44,6 +45,7 @@ class Variant:
     limits: bool | None = None
     escape: str | None = None
     law: str = "corrected"
+    goal_scaling: bool | None = None
 
     def __post_init__(self) -> None:
         choices = {"repulsion": REPULSIONS, "escape": ESCAPES, "law": LAWS}
@@ -58,8 +60,10 @@ class Variant:
         if self.kv is not None and self.kv != "critical":
             if isinstance(self.kv, bool) or not isinstance(self.kv, int | float) or self.kv < 0:
                 raise ScenarioError(f"variant kv={self.kv!r}: expected a number >= 0 or 'critical'")
-        if self.limits is not None and not isinstance(self.limits, bool):
-            raise ScenarioError(f"variant limits={self.limits!r}: expected true or false")
+        for name in ("limits", "goal_scaling"):
+            value = getattr(self, name)
+            if value is not None and not isinstance(value, bool):
+                raise ScenarioError(f"variant {name}={value!r}: expected true or false")
 
     def apply(self, scenario: Scenario) -> Scenario:
         """``scenario`` with this variant's choices."""
@@ -73,6 +77,8 @@ class Variant:
             changes["kv"] = Attractive.critical_damping(kp)
         elif self.kv is not None:
             changes["kv"] = float(self.kv)
+        if self.goal_scaling is not None:
+            changes["goal_scaling"] = GoalScaling() if self.goal_scaling else None
         return scenario.replace(**changes)
 
     def fields(self) -> dict[str, Any]:
@@ -107,12 +113,12 @@ def _parse_value(name: str, text: str) -> Any:
     text = text.strip()
     if name in ("repulsion", "escape", "law"):
         return text
-    if name == "limits":
+    if name in ("limits", "goal_scaling"):
         if text.lower() in ("true", "on", "yes", "1"):
             return True
         if text.lower() in ("false", "off", "no", "0"):
             return False
-        raise ScenarioError(f"variant limits={text!r}: expected true or false")
+        raise ScenarioError(f"variant {name}={text!r}: expected true or false")
     if name == "kv" and text == "critical":
         return text
     try:
