@@ -250,7 +250,8 @@ def test_from_urdf_missing_joints_and_frames(tmp_path):
         MobileManipulator.from_urdf(path)
     assert str(err.value) == (
         f"URDF file {path} has no joint 'left_wheel_joint'; its movable joints are "
-        "['right_wheel_joint', 'port_wheel_joint', 'theta1', 'theta2', 'theta3']"
+        "['right_wheel_joint', 'port_wheel_joint', 'theta1', 'theta2', 'theta3']: name the wheels with wheel_joints=(RIGHT, LEFT) "
+        "(--wheel-joints RIGHT LEFT)"
     )
     with pytest.raises(DescriptionError) as err:
         MobileManipulator.from_urdf(description.default_urdf_path(), ee_frame="gripper")

@@ -110,7 +110,7 @@ def test_variant_changes_the_scenario():
 
 
 def test_variant_errors_name_the_field():
-    with pytest.raises(ScenarioError, match=r"^unknown variant field 'kd': expected one of \['repulsion', 'kp', 'kv', 'k0', 'rho0', 'limits', 'escape', 'law'\]$"):
+    with pytest.raises(ScenarioError, match=r"^unknown variant field 'kd': expected one of \['repulsion', 'kp', 'kv', 'k0', 'rho0', 'limits', 'escape', 'law', 'goal_scaling'\]$"):
         variant_grid({"kd": [1.0]})
     with pytest.raises(ScenarioError, match=r"^variant repulsion='magnetic': expected one of \['whole-body', 'inertial', 'paper'\]$"):
         Variant(repulsion="magnetic")
