@@ -83,6 +83,19 @@ class _Pipe:
 def screenshot(url: str, png: str | Path, size: tuple[int, int], timeout: float, settle: float = 2.0, what: str = "") -> Path:
     """Load ``url`` in headless Chromium, wait until the page is ready, and write its screenshot to ``png``.
 
+    See :func:`render` (which also reads a value off the page).
+    """
+    return render(url, png, size, timeout, settle, what)[0]
+
+
+def render(
+    url: str, png: str | Path, size: tuple[int, int], timeout: float, settle: float = 2.0, what: str = "", report: str | None = None
+) -> tuple[Path, Any]:  # fmt: skip
+    """Load ``url`` in headless Chromium, wait until the page is ready, write its screenshot to ``png``.
+
+    Returns the PNG's path and the value of the JavaScript expression ``report``, evaluated once the
+    page is ready (None without one): e.g. the export's ``window.mobmanFailed``.
+
     Args:
         url: the page (a ``file://`` URI, with a ``#fragment`` if wanted).
         png: the PNG to write.
@@ -90,6 +103,7 @@ def screenshot(url: str, png: str | Path, size: tuple[int, int], timeout: float,
         timeout: the most time the whole screenshot may take [s].
         settle: for a page without ``mobmanReady``, the wait after its load event [s].
         what: the page's name in messages (default the URL).
+        report: a JavaScript expression whose value (JSON-able) is returned, read after the screenshot.
 
     Raises:
         DependencyError: no Chromium, or it failed, or the page was not ready within ``timeout``.
@@ -142,6 +156,9 @@ def screenshot(url: str, png: str | Path, size: tuple[int, int], timeout: float,
                 time.sleep(0.1)
             data = pipe.call("Page.captureScreenshot", {"format": "png"}, session)["data"]
             png.write_bytes(base64.b64decode(data))
+            value = None
+            if report is not None:
+                value = pipe.call("Runtime.evaluate", {"expression": report, "returnByValue": True}, session)["result"].get("value")
             try:
                 pipe.call("Browser.close")
             except (DependencyError, TimeoutError):
@@ -156,7 +173,7 @@ def screenshot(url: str, png: str | Path, size: tuple[int, int], timeout: float,
             except subprocess.TimeoutExpired:
                 proc.kill()
                 proc.wait()
-    return png
+    return png, value
 
 
-__all__ = ["CHROMIUM_NAMES", "find_chromium", "screenshot"]
+__all__ = ["CHROMIUM_NAMES", "find_chromium", "render", "screenshot"]

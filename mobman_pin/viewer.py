@@ -19,8 +19,10 @@ the package works.
 from __future__ import annotations
 
 import base64
+import json
 import sys
 import time
+import warnings
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -28,7 +30,7 @@ import numpy as np
 
 from . import browser
 from .browser import find_chromium as find_chromium  # re-exported: whether screenshots can be taken
-from .exceptions import DependencyError
+from .exceptions import DependencyError, DescriptionWarning
 from .geometry.obstacles import Box, Cylinder, Obstacle, ScannedObstacle, Sphere
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -49,6 +51,29 @@ def require_meshcat() -> Any:
     return meshcat
 
 
+def as_one_obj(geometry: dict) -> None:
+    """Rewrite an OBJ mesh of several objects as one OBJ object, in place.
+
+    meshcat's viewer merges an OBJ's objects (``o`` or ``g`` lines) into one geometry, and gets
+    null when their attributes differ: the link is then missing from the page (Albert's Panda
+    link5, link6 and hand: its hand was drawn apart from an arm that ended at link4). trimesh
+    writes the mesh again as one object; every other geometry is left as it is.
+    """
+    if geometry.get("type") not in ("_meshfile", "_meshfile_geometry") or geometry.get("format") != "obj":
+        return
+    data = geometry["data"]
+    data = getattr(data, "data", data)  # meshcat may pack a file's bytes as a msgpack Ext
+    text = data if isinstance(data, str) else bytes(data).decode("utf-8", "replace")
+    if sum(line[:2] in ("o ", "g ") for line in text.splitlines()) <= 1:
+        return
+    import io
+
+    import trimesh
+
+    mesh = trimesh.load(io.BytesIO(text.encode()), file_type="obj", force="mesh")
+    geometry["data"] = mesh.export(file_type="obj")  # type: ignore[call-arg]  # trimesh: file_obj=None returns the text
+
+
 class _RecordingWindow:
     """Stands in for meshcat's ViewerWindow: keeps the latest command per (type, path, property)."""
 
@@ -59,6 +84,9 @@ class _RecordingWindow:
         import umsgpack
 
         data = command.lower()
+        if data["type"] == "set_object":
+            for geometry in data["object"].get("geometries", []):
+                as_one_obj(geometry)
         key = (data["type"], data["path"], str(data.get("property", "")))
         self.commands.pop(key, None)  # re-insert: the newest command goes last
         self.commands[key] = umsgpack.packb(data)
@@ -70,8 +98,8 @@ class _RecordingWindow:
         cmds = "\n".join(  # one after the other, in the order they were sent
             f'loading = loading.then(() => fetch("data:application/octet-binary;base64,{base64.b64encode(b).decode()}"))'
             ".then(r => r.arrayBuffer()).then(b => viewer.handle_command_bytearray(new Uint8Array(b)))"
-            ".catch(e => window.mobmanFailed.push(String(e)));"  # one object meshcat cannot read costs only itself
-            for b in self.commands.values()
+            f'.catch(e => window.mobmanFailed.push({json.dumps(path)} + ": " + String(e)));'  # it costs only itself
+            for (_, path, _), b in self.commands.items()
         )
         return _PAGE.format(js=js, commands=cmds)
 
@@ -270,9 +298,19 @@ def screenshot(html: str | Path, png: str | Path, t: float | None = None, size: 
 
     Raises:
         DependencyError: no Chromium is installed, it failed, or the page was not ready within ``timeout``.
+
+    Warns:
+        DescriptionWarning: objects the page could not draw (the export lists them in ``window.mobmanFailed``).
     """
     url = Path(html).resolve().as_uri() + (f"#t={t:.3f}" if t is not None else "")
-    return browser.screenshot(url, Path(png).resolve(), size, timeout, what=str(html))
+    shot, failed = browser.render(url, Path(png).resolve(), size, timeout, what=str(html), report="window.mobmanFailed || []")
+    if failed:
+        warnings.warn(
+            f"{html}: {len(failed)} object(s) meshcat could not draw, missing from the picture: {'; '.join(failed[:3])}"
+            + (" ..." if len(failed) > 3 else ""),
+            DescriptionWarning, stacklevel=2,
+        )  # fmt: skip
+    return shot
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -119,3 +119,43 @@ def test_a_screenshot_waits_for_the_scene_not_for_a_budget(tmp_path):
     never.write_text("<html><script>window.mobmanReady = false;</script></html>")
     with pytest.raises(DependencyError, match=r"^Chromium \(.*\): never\.html was not ready within 3 s$"):
         browser.screenshot(never.as_uri(), tmp_path / "never.png", (200, 150), timeout=3.0, what="never.html")
+
+
+#: two objects, the first without texture coordinates, the second with them (as Albert's Panda link5.obj)
+_TWO_OBJECTS = """o without_uv
+v 0 0 0
+v 0.1 0 0
+v 0 0.1 0
+vn 0 0 1
+f 1//1 2//1 3//1
+o with_uv
+v 0 0 0.1
+v 0.1 0 0.1
+v 0 0.1 0.1
+vt 0 0
+vt 1 0
+vt 0 1
+f 4/1/1 5/2/1 6/3/1
+"""
+
+
+@pytest.mark.skipif(viewer.find_chromium() is None, reason="Chromium is not installed (apt-get install chromium)")
+def test_an_obj_of_several_objects_is_drawn(tmp_path, recwarn):
+    """meshcat's viewer cannot merge OBJ objects whose attributes differ (Albert's Panda link5, link6, hand): rewritten, they are drawn."""
+    import warnings
+
+    from mobman_pin import DescriptionWarning
+    from mobman_pin.dynamics.description import default_urdf_path
+
+    (tmp_path / "two.obj").write_text(_TWO_OBJECTS)
+    text = default_urdf_path().read_text()
+    old = '<cylinder length="0.4" radius="0.048"/>'
+    assert old in text
+    (tmp_path / "robot.urdf").write_text(text.replace(old, '<mesh filename="two.obj"/>', 1))
+    sc = paper_scenario().replace(robot=str(tmp_path / "robot.urdf"), duration=0.02, obstacles=())
+    run = run_scenario(sc)
+    page = tmp_path / "two.html"
+    viewer.export_html(run, page)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", DescriptionWarning)  # a missing object warns: it must not
+        viewer.screenshot(page, tmp_path / "two.png", t=0.0)
