@@ -59,3 +59,8 @@ def as_positive(name: str, value: object) -> float:
     if not np.isfinite(x) or x <= 0.0:
         raise InputError(f"{name} must be a positive finite number, got {x!r}")
     return x
+
+
+def is_number(value: object) -> bool:
+    """Whether ``value`` is a real number (an int, a float or a numpy scalar of either; a bool is not)."""
+    return not isinstance(value, bool) and isinstance(value, int | float | np.floating | np.integer)

@@ -244,9 +244,10 @@ def scenario_from_dict(data: Mapping[str, Any], source: str = "scenario", robot:
     else:
         r.mapping("goal_scaling", scaling)
         r.only("goal_scaling", scaling, ("rho_s", "n"))
+        default = GoalScaling()
         goal_scaling = GoalScaling(
-            r.number("goal_scaling.rho_s", scaling.get("rho_s", 1.0), positive=True),
-            r.number("goal_scaling.n", scaling.get("n", 2.0), positive=True),
+            r.number("goal_scaling.rho_s", scaling.get("rho_s", default.rho_s), positive=True),
+            r.number("goal_scaling.n", scaling.get("n", default.n), positive=True),
         )
     q_start = r.configuration("start", data.get("start"), robot)
     q_goal = r.configuration("goal", goal, robot) if goal is not None else None

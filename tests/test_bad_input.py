@@ -133,16 +133,15 @@ def _refused(main, argv, d, capsys) -> str:
     return err.strip().splitlines()[-1].replace(str(d), "{d}").replace(PAPER, "{paper}").replace(f"pid {os.getpid()} ", "pid {pid} ")
 
 
-@pytest.mark.filterwarnings("ignore::UserWarning")
-@pytest.mark.parametrize(("argv", "line"), RUN_CASES, ids=[" ".join(a).replace("{d}/", "") for a, _ in RUN_CASES])
-def test_run_refuses(argv, line, files, capsys):
-    assert _refused(run_cli.main, argv, files, capsys) == line
+#: (command, argv, line): both commands' cases, named "run: ..." and "sweep: ..."
+COMMAND_CASES = [(run_cli.main, a, line) for a, line in RUN_CASES] + [(sweep_cli.main, a, line) for a, line in SWEEP_CASES]
+COMMAND_IDS = [f"{cmd}: " + " ".join(a).replace("{d}/", "") for cmd, cases in (("run", RUN_CASES), ("sweep", SWEEP_CASES)) for a, _ in cases]
 
 
 @pytest.mark.filterwarnings("ignore::UserWarning")
-@pytest.mark.parametrize(("argv", "line"), SWEEP_CASES, ids=[" ".join(a).replace("{d}/", "") for a, _ in SWEEP_CASES])
-def test_sweep_refuses(argv, line, files, capsys):
-    assert _refused(sweep_cli.main, argv, files, capsys) == line
+@pytest.mark.parametrize(("main", "argv", "line"), COMMAND_CASES, ids=COMMAND_IDS)
+def test_the_commands_refuse(main, argv, line, files, capsys):
+    assert _refused(main, argv, files, capsys) == line
 
 
 # ---------------------------------------------------------------- the API

@@ -379,3 +379,26 @@ def test_tiago_dual_s_hand_below_the_end_effector_is_locked():
     assert len(hand) == 36 and all(n.startswith("hand_right_") for n in hand)
     assert {f"arm_right_{i}_joint" for i in range(1, 8)} <= set(robot.joint_names)
     assert robot.drive.R == 0.0985  # its wheels' collision spheres
+
+
+def test_two_joints_on_one_axis_are_refused(tmp_path):
+    """theta3 and a twin on the same axis through the same point, a massless link between: each column of the reduced
+    mass matrix is nonzero, but their difference moves nothing (M singular), so every step would fail.
+    """
+    twin = '<joint name="theta3" type="revolute">\n    <parent link="link2"/>\n    <child link="mid"/>'
+    path = _variant(tmp_path, '<joint name="theta3" type="revolute">\n    <parent link="link2"/>\n    <child link="link3"/>', twin)
+    text = path.read_text().replace(
+        "</robot>",
+        '<link name="mid"/><joint name="twin" type="revolute"><parent link="mid"/><child link="link3"/><axis xyz="0 -1 0"/>'
+        '<limit effort="200" lower="-6" upper="6" velocity="10"/></joint></robot>',
+    )
+    path.write_text(text)
+    with pytest.raises(DescriptionError) as err:
+        MobileManipulator.from_urdf(path)
+    m = re.fullmatch(
+        re.escape(f"{path}: the reduced mass matrix is singular at the neutral configuration (smallest eigenvalue ")
+        + r"(\S+)" + re.escape("): some motion of the joints moves no mass"),
+        str(err.value),
+    )
+    assert m is not None, str(err.value)
+    assert abs(float(m.group(1))) < 1e-9  # zero but for rounding: theta3 - twin moves no mass

@@ -41,7 +41,7 @@ from xml.etree import ElementTree
 import numpy as np
 import pinocchio as pin
 
-from .._validation import as_rows, as_vector
+from .._validation import as_rows, as_vector, is_number
 from ..exceptions import DescriptionError, DescriptionWarning, InputError, ParameterError
 from . import description, kernels
 from . import urdf as urdf_tools
@@ -140,7 +140,7 @@ class MobileManipulator:
         params: PaperParams | None = None,
         name: str | None = None,
     ) -> None:
-        if isinstance(gravity, bool) or not isinstance(gravity, int | float | np.floating | np.integer) or not math.isfinite(gravity):
+        if not (is_number(gravity) and math.isfinite(gravity)):
             raise ParameterError(f"gravity={gravity!r}: expected a finite number [m/s^2] (its magnitude, along -z)")
         self.urdf_path = Path(urdf_path)
         self.params = params
@@ -240,9 +240,7 @@ class MobileManipulator:
         self.joint_upper = np.array([info[n].upper for n in self.joint_names])
         self.effort_limit = np.array([info[n].effort for n in (*wheel_joints, *self.joint_names)])
         if wheel_effort is not None:
-            if isinstance(wheel_effort, bool) or not isinstance(wheel_effort, int | float | np.floating | np.integer) or not (
-                math.isfinite(wheel_effort) and wheel_effort > 0
-            ):
+            if not (is_number(wheel_effort) and math.isfinite(wheel_effort) and wheel_effort > 0):
                 raise ParameterError(f"wheel_effort={wheel_effort!r}: expected a finite number > 0 [N m]")
             self.effort_limit[:2] = float(wheel_effort)
         elif not np.all(np.isfinite(self.effort_limit[:2])):
@@ -269,7 +267,7 @@ class MobileManipulator:
 
         if look_ahead is None:
             look_ahead = max(float(model.inertias[1].lever[0]), 0.5 * self.drive.D)
-        if isinstance(look_ahead, bool) or not isinstance(look_ahead, int | float | np.floating | np.integer):
+        if not is_number(look_ahead):
             raise InputError(f"look_ahead must be a number [m] (the base point's distance ahead of P), got {look_ahead!r}")
         look_ahead = float(look_ahead)
         if not np.isfinite(look_ahead) or look_ahead == 0.0:
@@ -324,10 +322,11 @@ class MobileManipulator:
                     f"{self.urdf_path}: joint {name!r} moves no mass or inertia (its column of the reduced mass matrix "
                     "is zero): give the links it carries an <inertial>, or lock it (locked_joints=)"
                 )
-        if np.linalg.eigvalsh(Mr)[0] <= 1e-12 * scale:
+        smallest = float(np.linalg.eigvalsh(Mr)[0])
+        if smallest <= 1e-12 * scale:
             raise DescriptionError(
                 f"{self.urdf_path}: the reduced mass matrix is singular at the neutral configuration (smallest eigenvalue "
-                f"{np.linalg.eigvalsh(Mr)[0]:.3g}): some motion of the joints moves no mass"
+                f"{smallest:.3g}): some motion of the joints moves no mass"
             )
 
     # ------------------------------------------------------------------ construction helpers

@@ -186,8 +186,9 @@ def passive_joints(info: Mapping[str, JointInfo], wheel_joints: Sequence[str], e
     """
     wheels = set(wheel_joints)
     on_wheel_path = {n for w in wheel_joints for n in path_to(info, info[w].child) if n not in wheels}
-    ee_path = set(path_to(info, ee_link)) if ee_link is not None else set()
-    arm = [n for n in path_to(info, ee_link) if info[n].type != "fixed"] if ee_link is not None else []
+    to_ee = path_to(info, ee_link) if ee_link is not None else []
+    ee_path = set(to_ee)
+    arm = [n for n in to_ee if info[n].type != "fixed"]
     wrist = arm[-1] if arm else None
     reasons: dict[str, str] = {}
     # parents before children, so that a caster's swivel is decided before its wheel

@@ -143,22 +143,17 @@ def _stop_http_server(dask_worker=None, dask_scheduler=None) -> None:
     server.services.pop("dashboard", None)
 
 
-def _no_http_plugin_class():
+def _no_http_plugin():
+    """A worker plugin that closes each worker's HTTP server when it joins (distributed is imported late)."""
     from distributed.diagnostics.plugin import WorkerPlugin
 
     class NoHttp(WorkerPlugin):
-        """Close the worker's HTTP server when it joins."""
-
         name = "mobman-no-http"
 
         def setup(self, worker) -> None:
             _stop_http_server(dask_worker=worker)
 
-    return NoHttp
-
-
-def _NoHttp():  # noqa: N802 - a factory: the plugin class needs distributed, imported late
-    return _no_http_plugin_class()()
+    return NoHttp()
 
 
 def local_cluster(workers: int):
@@ -179,7 +174,7 @@ def local_cluster(workers: int):
         )  # fmt: skip
     client = Client(cluster, security=security)
     client.run_on_scheduler(_stop_http_server)
-    client.register_plugin(_NoHttp())  # every worker, including one the nanny restarts
+    client.register_plugin(_no_http_plugin())  # every worker, including one the nanny restarts
     return client, cluster
 
 
