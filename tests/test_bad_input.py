@@ -27,7 +27,9 @@ from mobman_pin import (
     simulate,
 )
 from mobman_pin import run as run_cli
+from mobman_pin.control import ControlOutput
 from mobman_pin.dynamics.description import default_urdf_path
+from mobman_pin.scenario import scenario_from_dict
 from mobman_pin.sweep import __main__ as sweep_cli
 
 PAPER = str(default_urdf_path())
@@ -149,6 +151,13 @@ def _never(q, v):
     return np.zeros(5)
 
 
+def _wrong_tau(q, v):
+    return ControlOutput(np.zeros(3), np.zeros(5), np.zeros(5), np.zeros(0), 1.0, 0.0)
+
+
+_SCENE = {"start": {"x": 0, "y": 0, "phi_deg": 0}, "goal": {"x": 2, "y": 0, "phi_deg": 0}}
+
+
 API_CASES = [
     ("from_urdf(None)", lambda r: MobileManipulator.from_urdf(None), InputError,
      "path must be the path of a URDF file (str or os.PathLike), got NoneType None"),
@@ -168,6 +177,12 @@ API_CASES = [
      "controller must be None or callable as controller(q, v) -> ControlOutput, got int"),
     ("a controller returning an array", lambda r: simulate(r, _never, np.zeros(6), duration=0.01), InputError,
      "the controller returned a ndarray: expected a ControlOutput (tau, X, Xdot, clearance, sigma_min, damping)"),
+    ("a controller returning tau of the wrong shape", lambda r: simulate(r, _wrong_tau, np.zeros(6), duration=0.01), InputError,
+     "the controller returned tau of shape (3,): expected (5,) (wheels first, then the joints)"),
+    ("free_joints not a list", lambda r: scenario_from_dict({**_SCENE, "robot": {"urdf": PAPER, "free_joints": "theta2"}}),
+     ScenarioError, "scenario: field 'robot.free_joints': expected a list of joint names, got 'theta2'"),
+    ("package_dirs not a list", lambda r: scenario_from_dict({**_SCENE, "robot": {"urdf": PAPER, "package_dirs": 3}}),
+     ScenarioError, "scenario: field 'robot.package_dirs': expected a list of folders, got 3"),
     ("v0=1e200", lambda r: simulate(r, None, np.zeros(6), np.full(5, 1e200), duration=0.01), InputError,
      "v0 has |v| = 1e+200 [rad/s or m/s], above the blow-up limit stop.max_speed=10000: the run would stop as diverged at t = 0"),
     ("scan resolution 1e-5", lambda r: ScannedObstacle(Sphere(center=[3.75, 3.65, 0.7], radius=0.22, name="ball"), [0.2, 0, 0.8], resolution=1e-5),

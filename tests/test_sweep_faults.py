@@ -205,6 +205,10 @@ def test_the_lock_names_its_owner_and_is_released(tmp_path):
     with pytest.raises(SweepError, match=r"^another sweep \(pid 1 on host 'elsewhere'\) holds .*; if it is no longer running, delete that file$"):
         with folder_lock(tmp_path / "l"):
             pass
+    path.write_text("")  # created, not yet written: another sweep taking the lock now
+    with pytest.raises(SweepError, match=r"^'.*\.lock' is being written by another sweep; try again in a few seconds$"):
+        with folder_lock(tmp_path / "l"):
+            pass
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         os.utime(path, (0, 0))
@@ -259,3 +263,13 @@ def test_a_dask_sweep_runs_on_the_secured_cluster(tmp_path):
     pytest.importorskip("distributed")
     done = run_sweep(scenes=1, out=tmp_path / "d", spec=SHORT, densities=[0.3], variants=VARIANTS, backend="dask", workers=1)
     assert (done.ran, done.lost, len(done.rows)) == (2, 0, 2) and (done.rows["status"] != "error").all()
+
+
+def test_a_coarse_step_warns_with_the_measured_agreement(tmp_path):
+    (tmp_path / "a_file").write_text("x")
+    with pytest.warns(SweepWarning) as caught, pytest.raises(SweepError):  # warned before anything runs
+        run_sweep(scenes=1, out=tmp_path / "a_file", spec=SHORT, densities=[0.3], variants=VARIANTS)
+    assert [str(w.message) for w in caught] == [
+        "dt=0.005 s is coarser than the checked 2 ms: against dt = 1 ms, the outcome agreed in 97.9 % of 240 runs at 2 ms "
+        "and in 88 % at 5 ms (docs/planning.md)"
+    ]

@@ -187,8 +187,11 @@ LINK3_INERTIAL = '<mass value="1.0"/>\n      <inertia ixx="0.02" ixy="0" ixz="0"
         ("</robot>", '<joint name="loop" type="fixed"><parent link="link1"/><child link="link3"/></joint>\n</robot>',
          "link 'link3' is the child of two joints, 'theta3' and 'loop': a kinematic loop, which a URDF cannot describe (keep one joint)"),
         ('<child link="A"/>', '<child link="nowhere"/>', "joint 'A_joint' names the child link 'nowhere', which the URDF does not define"),
+        ('<parent link="link3"/>\n    <child link="A"/>', '<child link="A"/>',
+         "joint 'A_joint' needs a <parent link=...> and a <child link=...>"),
     ],
-    ids=["nan mass", "text mass", "negative mass", "inf inertia", "duplicate joint", "duplicate link", "loop", "missing link"],
+    ids=["nan mass", "text mass", "negative mass", "inf inertia", "duplicate joint", "duplicate link", "loop", "missing link",
+         "no parent"],
 )
 def test_broken_urdf_text_is_refused_naming_it(tmp_path, old, new, message):
     path = _variant(tmp_path, old, new)
