@@ -2,18 +2,29 @@
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pinocchio as pin
+import pytest
 
-from mobman_pin import MobileManipulator
+from mobman_pin.dynamics import robots
 from mobman_pin.engine import tree
+
+
+@pytest.fixture(scope="module", params=("paper", "stretch", "albert"))
+def robot(request):
+    """The paper robot, Stretch (a prismatic lift and arm) and Albert (a Panda arm)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # Stretch's wheel effort
+        return robots.load(request.param)
 
 
 def _random_q(robot, rng):
     q = np.zeros(robot.nq)
     q[:2] = rng.uniform(-3, 3, 2)
     q[2] = rng.uniform(-np.pi, np.pi)
-    q[3:] = rng.uniform(np.maximum(robot.joint_lower, -3), np.minimum(robot.joint_upper, 3))
+    q[3:] = rng.uniform(np.maximum(np.nan_to_num(robot.joint_lower, nan=-3), -3), np.minimum(np.nan_to_num(robot.joint_upper, nan=3), 3))
     return q
 
 
@@ -24,8 +35,7 @@ def _tree_placements(robot, T, q):
     return oR, ot, gR, gt
 
 
-def test_geometry_placements_are_pinocchios(rng):
-    robot = MobileManipulator.from_params()
+def test_geometry_placements_are_pinocchios(robot, rng):
     T = tree.pack_tree(robot)
     gd = robot.collision_model.createData()
     for _ in range(50):
@@ -34,12 +44,11 @@ def test_geometry_placements_are_pinocchios(rng):
         pin.forwardKinematics(robot.model, robot.data, robot.model_configuration(q))
         pin.updateGeometryPlacements(robot.model, robot.data, robot.collision_model, gd)
         for g, M in enumerate(gd.oMg):
-            assert np.abs(gR[g] - M.rotation).max() <= 1e-14 and np.abs(gt[g] - M.translation).max() <= 1e-14
+            assert np.abs(gR[g] - M.rotation).max() <= 1e-13 and np.abs(gt[g] - M.translation).max() <= 1e-13  # rounding along a 9-joint chain
 
 
-def test_point_force_is_the_jacobian_transpose(rng):
+def test_point_force_is_the_jacobian_transpose(robot, rng):
     """Gamma = E^T J_p^T f with J_p from getFrameJacobian-style J = Jv - [p]x Jw on the joint's WORLD Jacobian."""
-    robot = MobileManipulator.from_params()
     T = tree.pack_tree(robot)
     checked = 0
     for _ in range(30):
