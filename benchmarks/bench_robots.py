@@ -17,10 +17,9 @@ from __future__ import annotations
 
 import argparse
 import sys
+import time
 import warnings
 from pathlib import Path
-
-import time
 
 import numpy as np
 import pinocchio as pin

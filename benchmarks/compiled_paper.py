@@ -52,6 +52,17 @@ from mobman_pin.pipeline import goal_output
 
 _NO_BOUNDS = np.array([0, 5], dtype=np.int64)  # the law's task rows as one task (unused by the unlimited law)
 _NO_LIMITS = np.full(5, np.inf)  # no effort, range or speed limits (unused by the unlimited law)
+_NO_JOINT_LIMITS = np.full(3, np.inf)
+_FRAMES = np.zeros(2, dtype=np.int64)  # the tree's frames (unused: the closed forms)
+_NO_POSTURE = np.zeros(3)  # the posture's reference (unused: J is square)
+
+
+@jit
+def paper_law(p, c):
+    """The unlimited law's :class:`~mobman_pin.engine.law.Law` of the paper robot (p: its parameters)."""
+    scale = np.ones(5)
+    scale[0], scale[1] = 1.0 / p[0], 1.0 / p[0]  # the wheel columns as rim speed
+    return Law(p, c, _NO_BOUNDS, _NO_LIMITS, _NO_JOINT_LIMITS, _NO_JOINT_LIMITS, _NO_JOINT_LIMITS, scale, _FRAMES)
 
 
 @jit
@@ -78,10 +89,10 @@ def torque_law(q, v, gamma, F_extra, X_d, kp, kv, epsilon, lambda_max, L, p, wit
     kpa[:] = kp
     kva[:] = kv
     tau, tau_star, Xdot = np.empty(5), np.empty(5), np.empty(5)
-    ws = law_workspace()
-    c = law_constants(epsilon, lambda_max, with_gravity)
-    law_front(q, v, (X, J, Jdv), F_extra, np.zeros(2), Goal(X_d, kpa, kva), Law(p, c, _NO_BOUNDS, _NO_LIMITS, _NO_LIMITS, _NO_LIMITS, _NO_LIMITS), Xdot, ws)
-    _, smin, lam = law_free(J, Mbar, Vbar, Gbar, gamma, c, _NO_LIMITS, tau, tau_star, V_svd, ws)
+    ws = law_workspace(5, 5)
+    law = paper_law(p, law_constants(epsilon, lambda_max, with_gravity))
+    law_front(q, v, (X, J, Jdv), F_extra, np.zeros(2), Goal(X_d, kpa, kva, _NO_POSTURE), law, Xdot, ws)
+    _, smin, lam = law_free(J, Mbar, Vbar, Gbar, gamma, law, tau, tau_star, V_svd, ws)
     return tau, X, Xdot, smin, lam
 
 
@@ -116,19 +127,18 @@ def rollout(q0, v0, n_steps, dt, X_d, kp, kv, epsilon, lambda_max, L, p, with_gr
     kpa, kva = np.empty(5), np.empty(5)
     kpa[:] = kp
     kva[:] = kv
-    c = law_constants(epsilon, lambda_max, with_gravity)
-    law = Law(p, c, _NO_BOUNDS, _NO_LIMITS, _NO_LIMITS, _NO_LIMITS, _NO_LIMITS)
+    law = paper_law(p, law_constants(epsilon, lambda_max, with_gravity))
     X, J, Jdv = np.empty(5), np.empty((5, 5)), np.empty(5)
     Mbar, Vbar, Gbar, a1 = np.empty((5, 5)), np.empty(5), np.empty(5), np.empty(5)
     tau, tau_star, Xdot = np.empty(5), np.empty(5), np.empty(5)
-    V_svd, ws, rk = np.eye(5), law_workspace(), rk4_workspace()
+    V_svd, ws, rk = np.eye(5), law_workspace(5, 5), rk4_workspace()
     q, v = q0.copy(), v0.copy()
     q_next, v_next, v_int = np.empty(6), np.empty(5), np.empty(5)
     for k in range(n_steps + 1):
         kinematics_into(q, v, p, L, X, J, Jdv)
         reduced_into(q, v, p, Mbar, Vbar, Gbar)
-        law_front(q, v, (X, J, Jdv), zero, shift, Goal(X_d, kpa, kva), law, Xdot, ws)
-        _, smin, _ = law_free(J, Mbar, Vbar, Gbar, zero, c, _NO_LIMITS, tau, tau_star, V_svd, ws)
+        law_front(q, v, (X, J, Jdv), zero, shift, Goal(X_d, kpa, kva, _NO_POSTURE), law, Xdot, ws)
+        _, smin, _ = law_free(J, Mbar, Vbar, Gbar, zero, law, tau, tau_star, V_svd, ws)
         s_rec[k] = smin
         e_rec[k] = energy_from(Mbar, q, v, p)
         if not _record(k, q, v, tau, X, Xdot, q_rec, v_rec, tau_rec, X_rec, Xd_rec):

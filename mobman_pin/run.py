@@ -295,6 +295,8 @@ def _main(ns: argparse.Namespace) -> int:
             viewer.require_meshcat()
 
         robot = build_robot(scenario)
+        if ns.repulsion is not None:  # the engine is chosen for the law that runs
+            scenario = scenario.replace(repulsion=ns.repulsion)
         engine = choose_engine(ns.engine, robot, scenario)
         if engine == "compiled" and not capability.is_cached():
             print(f"compiling the engine (the first run after an install only: {COMPILE_NOTICE}) ...", file=sys.stderr, flush=True)

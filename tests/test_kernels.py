@@ -7,6 +7,7 @@ import warnings
 import numpy as np
 import pytest
 
+from mobman_pin.control.controller import DampedInverse
 from mobman_pin.dynamics import kernels, robots
 from mobman_pin.jit import COMPILED
 
@@ -64,3 +65,27 @@ def test_compiled_kernels_equal_their_python(rng):
 
 def test_spd_solve_flags_an_indefinite_matrix():
     assert np.isnan(kernels.spd_solve(np.array([[1.0, 2.0], [2.0, 1.0]]), np.ones(2))).all()
+
+
+@pytest.mark.parametrize("m, n", [(5, 5), (5, 12), (5, 9), (3, 7), (6, 4)])
+def test_damped_inverse_and_null_space_are_the_svds(m, n, rng):
+    """dls_solve_into + null_space_add = DampedInverse.solve_with_null_space (numpy's SVD), redundant J included.
+
+    With more columns than rows the Jacobi sweep leaves n - m columns at rounding level: they are the null space, not
+    singular vectors (sigma_min is the smallest of the m singular values, as numpy's), undamped or damped.
+    """
+    checked = 0
+    for trial in range(40):
+        J, b, scale, p = rng.normal(size=(m, n)), rng.normal(size=m), rng.uniform(0.5, 2.0, n), rng.normal(size=n)
+        if trial % 4 == 0:
+            J[:, 0] *= 1e-3  # a weak column
+        inverse = DampedInverse(epsilon=0.5 if trial % 2 else 0.01, lambda_max=0.3)  # damped, then mostly undamped
+        x_ref, smin_ref, lam_ref, N = inverse.solve_with_null_space(J, b, scale)
+        V, A, x = np.eye(n), np.empty((m, n)), np.empty(n)
+        smin, lam = kernels.dls_solve_into(J, b, scale, inverse.epsilon, inverse.lambda_max, V, A, x)
+        assert smin == pytest.approx(smin_ref, abs=1e-13) and lam == pytest.approx(lam_ref, abs=1e-13)
+        np.testing.assert_allclose(x, x_ref, atol=1e-11 * max(1.0, np.abs(x_ref).max()))
+        kernels.null_space_add(A, V, scale, lam, p, x)
+        np.testing.assert_allclose(x, x_ref + N @ p, atol=1e-11 * max(1.0, np.abs(x_ref).max()))
+        checked += 1
+    assert checked == 40

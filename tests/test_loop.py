@@ -157,3 +157,21 @@ def test_batch_equals_the_runs_one_by_one(reference):
     assert len(set(map(tuple, batch.q))) == 3  # the gains and starts reached the runs
     with pytest.raises(InputError, match=r"^kp must be finite, of shape \(3,\) or \(3, 5\), got shape \(2,\)$"):
         loop.simulate_batch(controller, starts, duration=1.0, dt=sc.dt, kp=kps[:2])
+
+
+def test_the_paper_robot_through_the_tree_kernels(reference, rng):
+    """The loop on the tree kernels (as for every other robot) = on the closed forms: per query to 1e-9, and the run's outcome."""
+    sc, robot, ref = reference
+    controller = build_controller(robot, sc)
+    controller.detour = None
+    for q, v in _states(ref, 40):
+        closed, tree = loop.law_at(controller, q, v), loop.law_at(controller, q, v, closed_forms=False)
+        scale = max(1.0, float(np.abs(closed.tau_request).max()))
+        assert np.abs(tree.tau_request - closed.tau_request).max() <= 1e-9 * scale
+        assert np.abs(tree.X - closed.X).max() <= 1e-12
+    controller = build_controller(robot, sc)
+    P = loop.pack(controller, sc.dt, closed_forms=False)
+    got = loop.simulate_compiled(controller, sc.q_start, duration=sc.duration, dt=sc.dt, packed=P)
+    assert got.status == ref.result.status == "converged"
+    assert abs(len(got.t) - len(ref.result.t)) <= 1
+    assert np.abs(got.energy_balance).max() <= 1e-6  # the tree's energy and RK4 balance the torques' work

@@ -218,7 +218,7 @@ def output_terms(
 
 @jit
 def sigma_min(J: np.ndarray, scale: np.ndarray) -> float:
-    """The smallest singular value of J (m, n), n <= m, its columns divided by ``scale`` (Jacobi SVD)."""
+    """The smallest of the min(m, n) singular values of J (m, n), its columns divided by ``scale`` (Jacobi SVD)."""
     m, n = J.shape
     A = np.empty((m, n))
     for r in range(m):
@@ -304,9 +304,16 @@ def _jacobi_rotate(A: np.ndarray, V: np.ndarray) -> None:
 
     With A = J V on entry, A = J V on exit too, and A_i = sigma_i u_i: an SVD of J, accurate to
     rounding also for small singular values. From the last step's V (a warm start) A is nearly
-    orthogonal already and one or two sweeps finish it.
+    orthogonal already and one or two sweeps finish it. With more columns than rows (a redundant
+    robot) n - m columns go to zero; a pair with a column below 1e-15 of J's norm is left alone, since
+    rounding keeps such a column from ever being orthogonal to the others.
     """
     m, n = A.shape
+    total = 0.0
+    for k in range(m):
+        for c in range(n):
+            total += A[k, c] * A[k, c]
+    negligible = 1e-30 * total
     for _ in range(60):
         rotated = False
         for i in range(n - 1):
@@ -316,7 +323,7 @@ def _jacobi_rotate(A: np.ndarray, V: np.ndarray) -> None:
                     alpha += A[k, i] * A[k, i]
                     beta += A[k, j] * A[k, j]
                     gamma += A[k, i] * A[k, j]
-                if gamma == 0.0 or abs(gamma) <= 1e-16 * math.sqrt(alpha * beta):
+                if gamma == 0.0 or abs(gamma) <= 1e-16 * math.sqrt(alpha * beta) or min(alpha, beta) <= negligible:
                     continue
                 rotated = True
                 zeta = (beta - alpha) / (2.0 * gamma)
@@ -337,14 +344,31 @@ jacobi_rotate = leaf(_jacobi_rotate)
 
 
 def _min_column_norm2(A: np.ndarray) -> float:
-    """The smallest squared column norm of A: sigma_min^2 once :func:`jacobi_rotate` has made the columns orthogonal."""
-    s2 = np.inf
-    for c in range(A.shape[1]):
+    """sigma_min^2 once :func:`jacobi_rotate` has made A's columns orthogonal.
+
+    The smallest of the min(m, n) largest squared column norms: with more columns than rows, the other n - m are the
+    null space's zeros.
+    """
+    m, n = A.shape
+    k = min(m, n)
+    # the k-th largest of the n norms, by counting: norm c is it when fewer than k are larger and at least k are >= it
+    best = 0.0
+    for c in range(n):
         t = 0.0
-        for r in range(A.shape[0]):
+        for r in range(m):
             t += A[r, c] * A[r, c]
-        s2 = min(s2, t)
-    return s2
+        larger = not_smaller = 0
+        for d in range(n):
+            u = 0.0
+            for r in range(m):
+                u += A[r, d] * A[r, d]
+            if u > t:
+                larger += 1
+            if u >= t:
+                not_smaller += 1
+        if larger < k <= not_smaller:
+            best = t
+    return best if n > 0 else np.inf
 
 
 min_column_norm2 = leaf(_min_column_norm2)
@@ -395,7 +419,8 @@ def _dls_solve_into(
                 t += J[r, k] * scale[k] * V[k, c]
             A[r, c] = t
     jacobi_rotate(A, V)
-    smin = math.sqrt(min_column_norm2(A)) if n > 0 else 0.0
+    smin2 = min_column_norm2(A)  # the columns below it are J's null space (a redundant robot): left out
+    smin = math.sqrt(smin2) if n > 0 else 0.0
     lam2 = 0.0
     if smin < epsilon:
         lam2 = lambda_max * lambda_max * (1.0 - (smin / epsilon) ** 2)
@@ -406,6 +431,8 @@ def _dls_solve_into(
         for r in range(m):
             s2 += A[r, c] * A[r, c]
             t += A[r, c] * b[r]
+        if s2 < smin2:  # a null-space column: not a singular vector of J
+            continue
         y = t / (s2 + lam2)
         for r in range(n):
             x[r] += V[r, c] * y
@@ -415,6 +442,34 @@ def _dls_solve_into(
 
 
 dls_solve_into = leaf(_dls_solve_into)
+
+
+def _null_space_add(A: np.ndarray, V: np.ndarray, scale: np.ndarray, lam: float, p: np.ndarray, x: np.ndarray) -> None:
+    """x (n,) += N p, N = I - J# J of :meth:`DampedInverse.solve_with_null_space`, from :func:`dls_solve_into`'s A and V.
+
+    In the scaled velocities N_s = I - V diag(sigma^2 / (sigma^2 + lambda^2)) V^T, and N = S N_s S^-1 with
+    S = diag(scale): x += p - S V f (V^T S^-1 p), f the column factors.
+    """
+    m, n = A.shape
+    lam2 = lam * lam
+    smin2 = min_column_norm2(A)
+    for r in range(n):
+        x[r] += p[r]
+    for c in range(n):
+        s2 = 0.0
+        for r in range(m):
+            s2 += A[r, c] * A[r, c]
+        if s2 < smin2:  # a null-space column: N keeps it whole
+            continue
+        d = 0.0
+        for r in range(n):
+            d += V[r, c] * p[r] / scale[r]
+        coeff = s2 / (s2 + lam2) * d
+        for r in range(n):
+            x[r] -= scale[r] * V[r, c] * coeff
+
+
+null_space_add = leaf(_null_space_add)
 
 
 def _dls_solve_from(
@@ -431,7 +486,7 @@ dls_solve_from = jit(_dls_solve_from)
 
 
 def _dls_solve(J: np.ndarray, b: np.ndarray, scale: np.ndarray, epsilon: float, lambda_max: float) -> tuple[np.ndarray, float, float]:
-    """x = J# b with J (m, n), n <= m, its columns scaled by ``scale``: (x, sigma_min, lambda).
+    """x = J# b with J (m, n), its columns scaled by ``scale``: (x, sigma_min, lambda).
 
     :class:`mobman_pin.control.controller.DampedInverse` (Nakamura's schedule) by the Jacobi SVD:
     J# b = V diag(1 / (sigma^2 + lambda^2)) A^T b with Js V = A.
@@ -442,4 +497,4 @@ def _dls_solve(J: np.ndarray, b: np.ndarray, scale: np.ndarray, epsilon: float, 
 dls_solve = jit(_dls_solve)
 
 
-__all__ = ["cholesky_solve_into", "dls_solve", "dls_solve_from", "dls_solve_into", "jacobi_rotate", "jacobi_svd", "jacobi_svd_from", "base_columns", "layout", "matvec", "model_inputs", "output_terms", "project_vector", "reduced_project", "reduced_solve", "reduced_terms", "sigma_min", "task_space_terms", "spd_solve"]
+__all__ = ["cholesky_solve_into", "dls_solve", "dls_solve_from", "dls_solve_into", "jacobi_rotate", "jacobi_svd", "jacobi_svd_from", "base_columns", "layout", "matvec", "model_inputs", "null_space_add", "output_terms", "project_vector", "reduced_project", "reduced_solve", "reduced_terms", "sigma_min", "task_space_terms", "spd_solve"]

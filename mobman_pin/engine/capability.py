@@ -1,8 +1,9 @@
 """What the compiled engine can run: the one list of its reasons, asked once per run.
 
-The compiled engine (:mod:`.loop`) runs the paper robot's closed forms with the
-paper's tasks, whole-body or paper repulsion, the detour or no escape, and link
-and obstacle shapes that its distance kernels hold (:mod:`mobman_pin.geometry.gjk`).
+The compiled engine (:mod:`.loop`) runs any robot (the paper robot on its closed
+forms, every other on the tree kernels) with the paper's tasks, whole-body or
+paper repulsion, the detour or no escape, and link and obstacle shapes that its
+distance kernels hold (:mod:`mobman_pin.geometry.gjk`).
 Everything else runs on the reference engine (:mod:`mobman_pin.sim`).
 """
 
@@ -19,8 +20,6 @@ from ..jit import COMPILED, INSTALL_HINT
 
 def law_unsupported(robot: MobileManipulator, paper_tasks: bool, repulsion: str, escape: str) -> str | None:
     """Why the compiled engine cannot run this law on ``robot`` (None: it can)."""
-    if robot.params is None:
-        return f"the compiled engine has the paper robot's closed forms only (this robot is {robot.name!r})"
     if not paper_tasks:
         return "the compiled engine runs the paper's tasks only"
     if repulsion == Repulsion.INERTIAL:

@@ -1,11 +1,13 @@
 """The torque law's compiled parts, shared by the whole-run loop (:mod:`.loop`) and :mod:`.fast`.
 
-The law of :meth:`mobman_pin.control.controller.PotentialFieldController.__call__` for the paper robot,
-in parts so that the common case allocates nothing and its calls carry no reference counts
-(:data:`mobman_pin.jit.leaf`): :func:`law_front` (Xdot, the task error, the attraction, b = F -
-Jdot v, the joint holds), then :func:`law_free` (no joint held: v' = J# b by the warm-started SVD,
-tau* = Mbar v' + Vbar + Gamma_rep (+ Gbar)) or :func:`law_held`, then :func:`law_limited` (the torque
-QP) when tau* is beyond the limits. The law's numbers travel in one vector ``c`` (the C_* slots).
+The law of :meth:`mobman_pin.control.controller.PotentialFieldController.__call__` for any robot
+(nv reduced velocities, m task rows), in parts so that the common case allocates nothing and its
+calls carry no reference counts (:data:`mobman_pin.jit.leaf`): :func:`law_front` (Xdot, the task
+error, the attraction, b = F - Jdot v, the joint holds, the null-space posture), then
+:func:`law_free` (no joint held: v' = J# b by the warm-started SVD, plus N v'_posture when m < nv,
+tau* = Mbar v' + Vbar + Gamma_rep (+ Gbar)) or :func:`law_held`, then :func:`law_limited` (the
+torque QP) when tau* is beyond the limits. The law's numbers travel in one vector ``c`` (the C_*
+slots).
 """
 
 from __future__ import annotations
@@ -16,28 +18,43 @@ import numpy as np
 
 from ..control.limits import joint_holds_into, limit_torque_kernel
 from ..control.tasks import speed_limited_attraction_into
-from ..dynamics.kernels import dls_solve, dls_solve_into, matvec, spd_solve
+from ..dynamics.kernels import dls_solve_into, matvec, null_space_add, spd_solve
 from ..jit import jit, leaf
 
 #: slots of the law's constants ``c`` (:func:`mobman_pin.engine.loop.pack` fills them)
 (C_EPS, C_LMAX, C_K0, C_RHO0, C_PAPER, C_CORRECTED, C_LIMITED, C_TASK_SPEED, C_BRAKE, C_SPEED_FRACTION, C_BUFFER,
  C_DAMPING, C_MU, C_DETOUR, C_DT, C_STEP, C_STALL, C_MIN_PROGRESS, C_TIMEOUT, C_BASE_RADIUS, C_L, C_GOAL_RHO,
- C_GOAL_N) = range(23)  # fmt: skip
-N_CONSTANTS = 23
+ C_GOAL_N, C_CLOSED, C_POSTURE_KP, C_POSTURE_KV, C_WHEEL_DAMPING, C_INERTIAL) = range(28)  # fmt: skip
+N_CONSTANTS = 28
+
+
+class LawWork(NamedTuple):
+    """Scratch of the law's parts (:func:`law_workspace`)."""
+
+    e: np.ndarray  #: (m,) the task error
+    F: np.ndarray  #: (m,) the task acceleration
+    b: np.ndarray  #: (m,) F - Jdot v
+    vdot: np.ndarray  #: (nv,) v'
+    held: np.ndarray  #: (nv - 2,) bool: the joints the limits hold
+    a_held: np.ndarray  #: (nv - 2,) their accelerations
+    A: np.ndarray  #: (m, nv) the SVD's J V
+    posture: np.ndarray  #: (nv,) v'_posture (read when m < nv)
 
 
 @jit
-def law_workspace():
-    """Scratch of the law's parts: e, F, b, v', the column scales, the held flags and accelerations, and the SVD's A."""
-    return np.empty(5), np.empty(5), np.empty(5), np.empty(5), np.empty(5), np.zeros(3, dtype=np.bool_), np.zeros(3), np.empty((5, 5))
+def law_workspace(m, nv):
+    """Scratch of the law's parts for m task rows and nv reduced velocities."""
+    return LawWork(np.empty(m), np.empty(m), np.empty(m), np.empty(nv), np.zeros(nv - 2, dtype=np.bool_), np.zeros(nv - 2),
+                   np.empty((m, nv)), np.zeros(nv))  # fmt: skip
 
 
 @leaf
 def torque_request(Mbar, vdot, Vbar, gamma, Gbar, with_gravity, tau_star):
-    """tau* = Mbar v' + Vbar (+ Gamma_rep unless None) (+ Gbar), (5,); Bbar = S^T B is the identity."""
-    for r in range(5):
+    """tau* = Mbar v' + Vbar (+ Gamma_rep unless None) (+ Gbar), (nv,); Bbar = S^T B is the identity."""
+    n = tau_star.shape[0]
+    for r in range(n):
         t = 0.0
-        for k in range(5):
+        for k in range(n):
             t += Mbar[r, k] * vdot[k]
         t = t + Vbar[r]
         if gamma is not None:
@@ -46,23 +63,26 @@ def torque_request(Mbar, vdot, Vbar, gamma, Gbar, with_gravity, tau_star):
 
 
 class Law(NamedTuple):
-    """The law's constant arrays (shapes for the paper robot: nv = 5, three arm joints)."""
+    """The law's constant arrays (nv reduced velocities, nv - 2 joints, m task rows)."""
 
-    p: np.ndarray  #: the paper robot's parameters (PARAM_INDEX order)
+    p: np.ndarray  #: the paper robot's parameters (PARAM_INDEX order) when c[C_CLOSED]; unused otherwise
     c: np.ndarray  #: the law's constants (the C_* slots of :mod:`.law`)
     bounds: np.ndarray  #: the task rows' bounds (tasks.bounds)
-    effort: np.ndarray  #: (5,) [N m]
-    lower: np.ndarray  #: (3,) the joints' ranges [rad]
-    upper: np.ndarray  #: (3,) [rad]
-    speed: np.ndarray  #: (3,) the joints' speed limits [rad/s]
+    effort: np.ndarray  #: (nv,) [N m]
+    lower: np.ndarray  #: (nv - 2,) the joints' ranges [rad or m]
+    upper: np.ndarray  #: (nv - 2,) [rad or m]
+    speed: np.ndarray  #: (nv - 2,) the joints' speed limits [rad/s or m/s]
+    scale: np.ndarray  #: (nv,) J's column scales: 1 / R for the wheels (rim speed), 1 for the joints
+    frames: np.ndarray  #: (2,) int: the tree's frames of the end effector and of the base's look-ahead point
 
 
 class Goal(NamedTuple):
-    """What a run is asked for: the goal output and the gains (one row per run in a batch)."""
+    """What a run is asked for: the goal output, the gains and the posture (one row per run in a batch)."""
 
-    X_d: np.ndarray  #: (5,) the goal output [m]
-    kp: np.ndarray  #: (5,) per row [1/s^2]
-    kv: np.ndarray  #: (5,) per row [1/s]
+    X_d: np.ndarray  #: (m,) the goal output [m]
+    kp: np.ndarray  #: (m,) per row [1/s^2]
+    kv: np.ndarray  #: (m,) per row [1/s]
+    q_ref: np.ndarray  #: (nv - 2,) the null-space posture's joint reference [rad or m]
 
 
 @leaf
@@ -74,99 +94,111 @@ def law_front(q, v, kin, F_extra, shift, goal, law, Xdot, ws):
     Writes Xdot and ws's e, F, b, scale, held and held accelerations; returns how many joints are held.
     """
     X, J, Jdv = kin
-    X_d, kp, kv = goal
-    p, c, bounds, effort, lower, upper, speed = law
-    e, F, b, vdot, scale, held_j, a_held, A = ws
-    for r in range(5):
+    X_d, kp, kv, q_ref = goal
+    c, lower, upper, speed = law.c, law.lower, law.upper, law.speed
+    e, F, b, post = ws.e, ws.F, ws.b, ws.posture
+    m, nv = J.shape
+    for r in range(m):
         t = 0.0
-        for k in range(5):
+        for k in range(nv):
             t += J[r, k] * v[k]
         Xdot[r] = t
         e[r] = X[r] - X_d[r]
-    e[0] -= shift[0]
+    e[0] -= shift[0]  # the paper's rows: A's x, y and the base point's move together (the arm does not stretch)
     e[1] -= shift[1]
     e[3] -= shift[0]
     e[4] -= shift[1]
     if c[C_LIMITED] == 0.0:
-        for r in range(5):
+        for r in range(m):
             F[r] = -kp[r] * e[r] - kv[r] * Xdot[r]
     else:
-        speed_limited_attraction_into(e, Xdot, kp, kv, bounds, c[C_TASK_SPEED], F)
-    for r in range(5):
+        speed_limited_attraction_into(e, Xdot, kp, kv, law.bounds, c[C_TASK_SPEED], F)
+    for r in range(m):
         b[r] = F[r] + F_extra[r] - Jdv[r]
-        scale[r] = 1.0 / p[0] if r < 2 else 1.0  # columns scaled: wheels as rim speed
+    if m < nv:  # the null-space posture (Posture): the joints toward q_ref, the wheels and joints damped
+        post[0], post[1] = -c[C_WHEEL_DAMPING] * v[0], -c[C_WHEEL_DAMPING] * v[1]
+        for i in range(2, nv):
+            post[i] = -c[C_POSTURE_KP] * (q[i + 1] - q_ref[i - 2]) - c[C_POSTURE_KV] * v[i]
     if c[C_LIMITED] == 0.0:
         return 0
-    return joint_holds_into(q[3:], v[2:], lower, upper, speed, c[C_SPEED_FRACTION], c[C_BRAKE], c[C_BUFFER], c[C_DAMPING], held_j,
-                            a_held)  # fmt: skip
+    return joint_holds_into(q[3:], v[2:], lower, upper, speed, c[C_SPEED_FRACTION], c[C_BRAKE], c[C_BUFFER], c[C_DAMPING], ws.held,
+                            ws.a_held)  # fmt: skip
 
 
 @leaf
-def law_free(J, Mbar, Vbar, Gbar, gamma, c, effort, tau, tau_star, V_svd, ws):
-    """The law's rest when no joint is held: v' = J# b (the SVD warm-started), tau* = Mbar v' + Vbar + Gamma_rep (+ Gbar).
+def law_free(J, Mbar, Vbar, Gbar, gamma, law, tau, tau_star, V_svd, ws):
+    """The law's rest when no joint is held: v' = J# b (+ N v'_posture), tau* = Mbar v' + Vbar + Gamma_rep (+ Gbar).
 
-    Writes tau* and, when the limits are off or tau* is within them, tau; returns (whether it did, sigma_min, lambda).
+    The SVD is warm-started; the posture enters when J has fewer rows than columns. Writes tau* and, when the limits are off or tau* is within them, tau; returns (whether it did, sigma_min, lambda).
     """
-    e, F, b, vdot, scale, held_j, a_held, A = ws
-    smin, lam = dls_solve_into(J, b, scale, c[C_EPS], c[C_LMAX], V_svd, A, vdot)
+    c, effort, scale, vdot = law.c, law.effort, law.scale, ws.vdot
+    m, nv = J.shape
+    smin, lam = dls_solve_into(J, ws.b, scale, c[C_EPS], c[C_LMAX], V_svd, ws.A, vdot)
+    if m < nv:
+        null_space_add(ws.A, V_svd, scale, lam, ws.posture, vdot)
     torque_request(Mbar, vdot, Vbar, gamma, Gbar, c[C_CORRECTED] != 0.0, tau_star)
     within = True
-    for r in range(5):
+    for r in range(nv):
         if not abs(tau_star[r]) <= effort[r]:
             within = False
     done = c[C_LIMITED] == 0.0 or within
     if done:
-        for r in range(5):
+        for r in range(nv):
             tau[r] = tau_star[r]
     return done, smin, lam
 
 
 @jit
-def law_held(J, Mbar, Vbar, Gbar, gamma, c, tau_star, ws):
+def law_held(J, Mbar, Vbar, Gbar, gamma, law, tau_star, ws):
     """The law's rest when joints are held: their accelerations fixed, the others by J# b, Gamma_rep folded into v'.
 
-    Writes tau*; returns (sigma_min, lambda).
+    The posture enters in the free columns' null space. Writes tau*; returns (sigma_min, lambda).
     """
-    e, F, b, vdot, scale, held_j, a_held, A = ws
-    held = np.zeros(5, dtype=np.bool_)
+    c, vdot, held_j, a_held = law.c, ws.vdot, ws.held, ws.a_held
+    m, nv = J.shape
+    held = np.zeros(nv, dtype=np.bool_)
     vdot[:] = 0.0
     nf = 0
-    for i in range(5):
+    for i in range(nv):
         if i >= 2 and held_j[i - 2]:
             held[i] = True
             vdot[i] = a_held[i - 2]
         else:
             nf += 1
     free = np.empty(nf, dtype=np.int64)
-    m = 0
-    for i in range(5):
+    k = 0
+    for i in range(nv):
         if not held[i]:
-            free[m] = i
-            m += 1
-    bh = b - matvec(J, vdot)  # vdot holds the held rows only
-    Jf = np.empty((5, nf))
-    sf = np.empty(nf)
+            free[k] = i
+            k += 1
+    bh = ws.b - matvec(J, vdot)  # vdot holds the held rows only
+    Jf = np.empty((m, nf))
+    sf, pf = np.empty(nf), np.empty(nf)
     for a in range(nf):
         Jf[:, a] = J[:, free[a]]
-        sf[a] = scale[free[a]]
-    vf, smin, lam = dls_solve(Jf, bh, sf, c[C_EPS], c[C_LMAX])
+        sf[a], pf[a] = law.scale[free[a]], ws.posture[free[a]]
+    Vf, Af, vf = np.eye(nf), np.empty((m, nf)), np.empty(nf)
+    smin, lam = dls_solve_into(Jf, bh, sf, c[C_EPS], c[C_LMAX], Vf, Af, vf)
+    if m < nf:
+        null_space_add(Af, Vf, sf, lam, pf, vf)
     for a in range(nf):
         vdot[free[a]] = vf[a]
     # the limits override the repulsion too: fold Gamma_rep into v' and hold the held joints' rows
     fold = spd_solve(Mbar, gamma)
-    for i in range(5):
+    for i in range(nv):
         vdot[i] = a_held[i - 2] if held[i] else vdot[i] + fold[i]
     torque_request(Mbar, vdot, Vbar, None, Gbar, c[C_CORRECTED] != 0.0, tau_star)  # Gamma_rep is in v' now
     return smin, lam
 
 
 @jit
-def law_limited(J, Mbar, c, effort, tau, tau_star, ws):
+def law_limited(J, Mbar, law, tau, tau_star, ws):
     """tau from tau* by the torque QP (:func:`mobman_pin.control.limits.limit_torque_kernel`), the held joints weighted."""
-    held = np.zeros(5, dtype=np.bool_)
-    for i in range(3):
-        held[2 + i] = ws[5][i]
-    tau[:] = limit_torque_kernel(tau_star, Mbar, J, effort, c[C_MU], held, 100.0)[0]
+    nv = tau.shape[0]
+    held = np.zeros(nv, dtype=np.bool_)
+    for i in range(nv - 2):
+        held[2 + i] = ws.held[i]
+    tau[:] = limit_torque_kernel(tau_star, Mbar, J, law.effort, law.c[C_MU], held, 100.0)[0]
 
 
-__all__ = ["Goal", "Law", "N_CONSTANTS", "law_free", "law_front", "law_held", "law_limited", "law_workspace", "torque_request"]
+__all__ = ["Goal", "Law", "LawWork", "N_CONSTANTS", "law_free", "law_front", "law_held", "law_limited", "law_workspace", "torque_request"]

@@ -1,12 +1,14 @@
-"""The whole run with obstacles in one compiled loop (numba): the paper robot's default path.
+"""The whole run with obstacles in one compiled loop (numba), for any robot.
 
-Per step, inside numba: the link placements (:mod:`.planning.tree`), the
-link-obstacle pairs with temporal coherence (:mod:`.planning.pairs`, GJK of
-:mod:`.planning.gjk`), the repulsion (whole-body or the paper's), the
-detour's state machine (:mod:`.planning.escape`), the torque law with the
-joint holds and the torque QP (:mod:`.planning.limits`), the stop rules
-(:func:`mobman_pin.sim.stop.stop_check`), the recording and the RK4 step of
-the closed forms (:mod:`.fast`). Each of these is the same function the
+Per step, inside numba: the model's terms (:mod:`.terms`: the paper robot's
+closed forms, or the tree kernels of :mod:`.rigid` for any other robot), the
+link placements (:mod:`.tree`), the link-obstacle pairs with temporal
+coherence (:mod:`mobman_pin.geometry.pairs`, GJK of :mod:`mobman_pin.geometry.gjk`),
+the repulsion (whole-body or the paper's), the detour's state machine
+(:mod:`mobman_pin.control.escape`), the torque law with the null-space posture,
+the joint holds and the torque QP (:mod:`.law`), the stop rules
+(:func:`mobman_pin.sim.stop.stop_check`), the recording and the RK4 step
+(:mod:`.terms`). Each of these is the same function the
 Python path (:class:`~mobman_pin.control.controller.PotentialFieldController`
 with :func:`mobman_pin.sim.simulate`) calls, compiled here; the two
 are held equal per query and over the paper run (``tests/test_loop.py``).
@@ -15,10 +17,10 @@ Python builds the arrays once (:func:`pack`) and reads the records back. The
 loop runs in chunks of simulated time so that the progress bar moves and
 Ctrl-C is heard; a run that ends early keeps every row computed.
 
-It runs the paper robot (its closed forms) with the paper's tasks, the
-corrected or printed law, whole-body or paper repulsion, limits on or off,
-and escape ``"detour"`` or ``"none"``; :func:`unsupported` says why not
-otherwise (then :mod:`.pipeline` takes the Pinocchio path).
+It runs any robot with the paper's tasks, the corrected or printed law,
+whole-body or paper repulsion, limits on or off, and escape ``"detour"`` or
+``"none"``; :func:`mobman_pin.engine.capability.unsupported` says why not
+otherwise (then :mod:`mobman_pin.pipeline` takes the Pinocchio path).
 """
 
 from __future__ import annotations
@@ -56,12 +58,12 @@ from ..sim.stop import (
     stop_check,
     stop_message,
 )
-from . import capability, tree
-from . import closed_forms as fast
+from . import capability, terms, tree
 from .law import (  # fmt: skip
     C_BASE_RADIUS,
     C_BRAKE,
     C_BUFFER,
+    C_CLOSED,
     C_CORRECTED,
     C_DAMPING,
     C_DETOUR,
@@ -76,12 +78,15 @@ from .law import (  # fmt: skip
     C_MIN_PROGRESS,
     C_MU,
     C_PAPER,
+    C_POSTURE_KP,
+    C_POSTURE_KV,
     C_RHO0,
     C_SPEED_FRACTION,
     C_STALL,
     C_STEP,
     C_TASK_SPEED,
     C_TIMEOUT,
+    C_WHEEL_DAMPING,
     N_CONSTANTS,
     Goal,
     Law,
@@ -106,13 +111,13 @@ class Steps(NamedTuple):
 class Carry(NamedTuple):
     """The state a run carries from chunk to chunk (:func:`new_carry`); every array is written in place."""
 
-    q: np.ndarray  #: (6,)
-    v: np.ndarray  #: (5,)
+    q: np.ndarray  #: (nq,)
+    v: np.ndarray  #: (nv,)
     work: np.ndarray  #: (1,) the work of the torques so far [J]
     counters: np.ndarray  #: the stop rules' counters (:func:`mobman_pin.sim.stop.new_counters`)
     detour_state: np.ndarray  #: the detour's state machine (:func:`mobman_pin.control.escape.new_detour_state`)
     sense: np.ndarray  #: (no,) the detour's sense per obstacle
-    V_svd: np.ndarray  #: (5, 5) the SVD's warm start
+    V_svd: np.ndarray  #: (nv, nv) the SVD's warm start
     moved: np.ndarray  #: (nl,) the links' summed motion bounds [m]
     coherence: pairs.Coherence  #: the pairs' memory (:func:`mobman_pin.geometry.pairs.new_pair_state`)
     prev_R: np.ndarray  #: (nl, 3, 3) the links' last placements
@@ -122,17 +127,17 @@ class Carry(NamedTuple):
 class Records(NamedTuple):
     """The rows a run writes, named as :class:`~mobman_pin.sim.SimulationResult` names them."""
 
-    q: np.ndarray  #: (n, 6)
-    v: np.ndarray  #: (n, 5)
-    tau: np.ndarray  #: (n, 5) [N m]
-    X: np.ndarray  #: (n, 5) [m]
+    q: np.ndarray  #: (n, nq)
+    v: np.ndarray  #: (n, nv)
+    tau: np.ndarray  #: (n, nv) [N m]
+    X: np.ndarray  #: (n, m) [m]
     task_error: np.ndarray  #: (n,) [m]; NaN until written
     clearance: np.ndarray  #: (n, no) [m]
     lateral_slip: np.ndarray  #: (n,) [m/s]; 0 at row 0
     sigma_min: np.ndarray  #: (n,)
     energy: np.ndarray  #: (n,) [J]
     energy_balance: np.ndarray  #: (n,) [J]
-    tau_request: np.ndarray  #: (n, 5) tau* before the torque QP [N m]
+    tau_request: np.ndarray  #: (n, nv) tau* before the torque QP [N m]
 
 
 class BasePairs(NamedTuple):
@@ -153,8 +158,11 @@ class Packed(NamedTuple):
     reach: np.ndarray  #: (nl,) each link shape's reach [m] (pairs.shape_reach)
 
 
-def pack(controller: PotentialFieldController, dt: float) -> Packed:
+def pack(controller: PotentialFieldController, dt: float, *, closed_forms: bool = True) -> Packed:
     """The arrays of ``controller``'s law for the loop: the compiled engine's one capability check.
+
+    ``closed_forms``: the paper robot's terms from its generated closed forms (5x faster); False takes them from
+    the tree kernels, as for every other robot.
 
     Raises:
         InputError: what the loop cannot run (:func:`mobman_pin.engine.capability.unsupported` says why).
@@ -163,7 +171,6 @@ def pack(controller: PotentialFieldController, dt: float) -> Packed:
     if why is not None:
         raise InputError(why)
     robot = controller.robot
-    assert robot.params is not None  # unsupported() said so
     lim = controller.limits
     c = np.zeros(N_CONSTANTS)
     c[C_EPS], c[C_LMAX] = controller.inverse.epsilon, controller.inverse.lambda_max
@@ -180,13 +187,21 @@ def pack(controller: PotentialFieldController, dt: float) -> Packed:
     if d is not None:
         c[C_STEP], c[C_STALL], c[C_MIN_PROGRESS], c[C_TIMEOUT] = d.step, d.stall_time, d.min_progress, d.timeout
     c[C_BASE_RADIUS], c[C_L] = controller.base_radius, robot.look_ahead
+    c[C_CLOSED] = closed_forms and robot.params is not None  # the closed forms, 5x faster than the tree (bench_robots)
+    post = controller.posture
+    c[C_POSTURE_KP], c[C_POSTURE_KV], c[C_WHEEL_DAMPING] = post.kp, post.kv, post.wheel_damping
     if controller.goal_scaling is not None:  # C_GOAL_RHO = 0: plain FIRAS
         c[C_GOAL_RHO], c[C_GOAL_N] = controller.goal_scaling.rho_s, controller.goal_scaling.n
     shapes = controller.proximity.shape_arrays()
     reach = np.array([pairs.shape_reach(k, s) for k, s in zip(shapes.link_kind, shapes.link_size, strict=True)])
-    law = Law(np.asarray(robot.params.as_tuple(), dtype=float), c, controller.tasks.bounds, robot.effort_limit.astype(float),
-              robot.joint_lower.astype(float), robot.joint_upper.astype(float), robot.velocity_limit.astype(float))  # fmt: skip
-    goal = Goal(controller.attractive.X_d.astype(float), controller.tasks.kp.copy(), controller.tasks.kv.copy())
+    p = np.zeros(1) if robot.params is None else np.asarray(robot.params.as_tuple(), dtype=float)
+    scale = np.ones(robot.nv)
+    scale[:2] = 1.0 / robot.drive.R  # J's wheel columns as rim speed
+    frames = np.array([robot.ee_frame_id, robot.look_ahead_frame_id], dtype=np.int64)
+    law = Law(p, c, controller.tasks.bounds, robot.effort_limit.astype(float), robot.joint_lower.astype(float),
+              robot.joint_upper.astype(float), robot.velocity_limit.astype(float), scale, frames)  # fmt: skip
+    q_ref = np.asarray(controller.q_ref if len(controller.q_ref) == robot.nv - 2 else np.zeros(robot.nv - 2), dtype=float)
+    goal = Goal(controller.attractive.X_d.astype(float), controller.tasks.kp.copy(), controller.tasks.kv.copy(), q_ref.copy())
     return Packed(law, goal, tree.pack_tree(robot), shapes, reach)
 
 
@@ -264,10 +279,12 @@ def paper_repulsion(X, S, ws, scratch, c, F_extra):
 def record_row(k, q, v, tau, X, tau_star, clear, rec):
     """Row k of the records (:class:`Records`): q, v, tau, X, tau* and the clearances."""
     r_q, r_v, r_tau, r_X, r_request, r_clear = rec.q, rec.v, rec.tau, rec.X, rec.tau_request, rec.clearance
-    for i in range(6):
+    for i in range(q.shape[0]):
         r_q[k, i] = q[i]
-    for i in range(5):
-        r_v[k, i], r_tau[k, i], r_X[k, i], r_request[k, i] = v[i], tau[i], X[i], tau_star[i]
+    for i in range(v.shape[0]):
+        r_v[k, i], r_tau[k, i], r_request[k, i] = v[i], tau[i], tau_star[i]
+    for i in range(X.shape[0]):
+        r_X[k, i] = X[i]
     for i in range(clear.shape[0]):
         r_clear[k, i] = clear[i]
 
@@ -282,43 +299,43 @@ def run_chunk(steps, crit, law, goal, T, S, reach, carry, rec):
     and the last row written.
     """
     k0, k1, n_steps, dt, has_goal = steps
-    p, c, bounds, effort, lower, upper, speed = law
-    X_d, kp, kv = goal
+    c = law.c
+    X_d = goal.X_d
     q, v, work, counters = carry.q, carry.v, carry.work, carry.counters
     detour_state, sense, V_svd, co_moved = carry.detour_state, carry.sense, carry.V_svd, carry.moved
     coherence, prev_R, prev_t = carry.coherence, carry.prev_R, carry.prev_t
     r_err, r_slip, r_smin, r_energy, r_balance = rec.task_error, rec.lateral_slip, rec.sigma_min, rec.energy, rec.energy_balance
-    T_parent = T.parent
     link_kind, link_center_local, obs_kind = S.link_kind, S.link_center, S.obs_kind
-    nj, nl, no = T_parent.shape[0], link_kind.shape[0], obs_kind.shape[0]
-    oR, ot = np.empty((nj, 3, 3)), np.empty((nj, 3))
+    nq, nv, m = q.shape[0], v.shape[0], X_d.shape[0]
+    nl, no = link_kind.shape[0], obs_kind.shape[0]
+    sw = terms.step_workspace(T, nq, nv)
+    oR, ot = sw.tree.oR, sw.tree.ot  # the joints' placements at the law's state (terms.state_into)
     gR, gt = np.empty((nl, 3, 3)), np.empty((nl, 3))
     centers = np.empty((nl, 3))
     found = pairs.new_found_pairs(nl, no)
     clear = found.clearance
     ws = gjk.workspace()
     scratch = pairs.new_pair_scratch(nl)
-    gamma, F_extra, shift = np.zeros(5), np.zeros(5), np.zeros(2)
+    gamma, F_extra, shift = np.zeros(nv), np.zeros(m), np.zeros(2)
     base = BasePairs(np.empty(max(no, 1), dtype=np.int64), np.empty((max(no, 1), 2)), np.empty(max(no, 1)))
     base_obs, base_normal, base_dist = base
-    tau, tau_star, Xdot = np.empty(5), np.empty(5), np.empty(5)
+    tau, tau_star, Xdot = np.empty(nv), np.empty(nv), np.empty(m)
     rho0 = c[C_RHO0]
-    X, J, Jdv = np.empty(5), np.empty((5, 5)), np.empty(5)
-    rk4 = fast.rk4_workspace()
-    Mbar, Vbar, Gbar, a1 = np.empty((5, 5)), np.empty(5), np.empty(5), np.empty(5)
-    q_next, v_next, v_int = np.empty(6), np.empty(5), np.empty(5)
-    lw = law_workspace()
+    X, J, Jdv = np.empty(m), np.empty((m, nv)), np.empty(m)
+    Mbar, Vbar, Gbar, a1 = np.empty((nv, nv)), np.empty(nv), np.empty(nv), np.empty(nv)
+    L_chol = np.empty((nv, nv))
+    q_next, v_next, v_int = np.empty(nq), np.empty(nv), np.empty(nv)
+    lw = law_workspace(m, nv)
     for k in range(k0, k1):
         # --- the law at (q, v)
-        fast.kinematics_into(q, v, p, c[C_L], X, J, Jdv)
-        fast.reduced_into(q, v, p, Mbar, Vbar, Gbar)
+        terms.state_into(q, v, law, T, sw, X, J, Jdv, Mbar, Vbar, Gbar)
         err2 = 0.0
-        for r in range(5):
+        for r in range(m):
             err2 += (X[r] - X_d[r]) ** 2
         err = math.sqrt(err2)  # |X - X_d| of the real goal: the detour's input and the stop rules'
         n_base = 0
         if no > 0:
-            tree.placements(q, T, oR, ot, gR, gt)
+            tree.geometry_placements(T, oR, ot, gR, gt)
             pairs.track_links(gR, gt, prev_R, prev_t, co_moved, reach, link_center_local, centers, k == 0)
             n_pairs = pairs.coherent_pairs(S, pairs.LinkPoses(gR, gt, centers, co_moved), rho0, coherence, found, ws, scratch)
             n_base = repulsion(q, n_pairs, found, T, oR, ot, c, gamma, base)
@@ -326,8 +343,9 @@ def run_chunk(steps, crit, law, goal, T, S, reach, carry, rec):
                 paper_repulsion(X, S, ws, scratch[0], c, F_extra)
             if c[C_GOAL_RHO] > 0.0:  # the repulsion faded near the goal (GoalScaling)
                 s_goal = goal_scale(err, c[C_GOAL_RHO], c[C_GOAL_N])
-                for r in range(5):
+                for r in range(nv):
                     gamma[r] *= s_goal
+                for r in range(m):
                     F_extra[r] *= s_goal
         if c[C_DETOUR] != 0.0:
             escape.detour_update(detour_state, sense, err, (X[3], X[4]), (X_d[3], X_d[4]), base, n_base, c[C_DT],
@@ -338,29 +356,29 @@ def run_chunk(steps, crit, law, goal, T, S, reach, carry, rec):
         # torque QP) when tau* is beyond the limits
         done = False
         if law_front(q, v, (X, J, Jdv), F_extra, shift, goal, law, Xdot, lw) == 0:
-            done, smin, _ = law_free(J, Mbar, Vbar, Gbar, gamma, c, effort, tau, tau_star, V_svd, lw)
+            done, smin, _ = law_free(J, Mbar, Vbar, Gbar, gamma, law, tau, tau_star, V_svd, lw)
         else:
-            smin, _ = law_held(J, Mbar, Vbar, Gbar, gamma, c, tau_star, lw)
+            smin, _ = law_held(J, Mbar, Vbar, Gbar, gamma, law, tau_star, lw)
         if not done:
-            law_limited(J, Mbar, c, effort, tau, tau_star, lw)
+            law_limited(J, Mbar, law, tau, tau_star, lw)
         # --- the records of row k
         record_row(k, q, v, tau, X, tau_star, clear, rec)
         r_smin[k] = smin
-        r_energy[k] = fast.energy_from(Mbar, q, v, p)
+        r_energy[k] = terms.energy_at(q, v, Mbar, law, T, sw)
         r_balance[k] = r_energy[k] - r_energy[0] - work[0]
         # --- the stop rules
         v_max = tau_max = 0.0
         finite = True
-        for i in range(6):
+        for i in range(nq):
             if not math.isfinite(q[i]):
                 finite = False
-        for i in range(5):
+        for i in range(nv):
             if not math.isfinite(v[i]):
                 finite = False
             v_max = max(v_max, abs(v[i]))
             tau_max = max(tau_max, abs(tau[i])) if math.isfinite(tau[i]) else np.inf
         speed2 = 0.0
-        for r in range(5):
+        for r in range(m):
             speed2 += Xdot[r] ** 2
         min_clear = np.inf
         for i in range(no):
@@ -370,9 +388,9 @@ def run_chunk(steps, crit, law, goal, T, S, reach, carry, rec):
             r_err[k] = err
         if code != RUNNING or k == n_steps:
             return code, k
-        fast.accel_from(Mbar, Vbar, Gbar, tau, rk4[7], a1)
-        fast.rk4_into(q, v, tau, dt, p, a1, rk4, q_next, v_next, v_int)
-        for i in range(5):
+        terms.accel_from(Mbar, Vbar, Gbar, tau, L_chol, a1)
+        terms.rk4_into(q, v, tau, dt, a1, law, T, sw, q_next, v_next, v_int)
+        for i in range(nv):
             work[0] += tau[i] * v_int[i]
         phi_mid = 0.5 * (q[2] + q_next[2])
         r_slip[k + 1] = abs(math.sin(phi_mid) * (q_next[0] - q[0]) - math.cos(phi_mid) * (q_next[1] - q[1])) / dt
@@ -385,24 +403,24 @@ def run_chunk(steps, crit, law, goal, T, S, reach, carry, rec):
 class LawAt(NamedTuple):
     """The compiled law at one state (:func:`law_at`)."""
 
-    tau: np.ndarray  #: (5,) [N m]
-    tau_request: np.ndarray  #: (5,) tau* before the torque QP [N m]
-    X: np.ndarray  #: (5,)
+    tau: np.ndarray  #: (nv,) [N m]
+    tau_request: np.ndarray  #: (nv,) tau* before the torque QP [N m]
+    X: np.ndarray  #: (m,)
     clearance: np.ndarray  #: (no,) [m]
     sigma_min: float
 
 
-def law_at(controller: PotentialFieldController, q: np.ndarray, v: np.ndarray) -> LawAt:
+def law_at(controller: PotentialFieldController, q: np.ndarray, v: np.ndarray, *, closed_forms: bool = True) -> LawAt:
     """What the loop's first step computes at (q, v), with a fresh state (no detour under way): per-query checks."""
-    P = pack(controller, 1e-3)
+    P = pack(controller, 1e-3, closed_forms=closed_forms)
     rec = _records(0, P)
     _run(P, np.array(q, dtype=float), np.array(v, dtype=float), 0, 1e-3, StopCriteria(), rec, None, 1.0, has_goal=False)
     return LawAt(rec.tau[0], rec.tau_request[0], rec.X[0], rec.clearance[0], float(rec.sigma_min[0]))
 
 
 def warm_up(P: Packed, q0: np.ndarray, dt: float) -> None:
-    """Compile the loop (or load it from numba's disk cache): one step of ``P`` from (q0 (6,), 0), its result dropped."""
-    _run(P, np.array(q0, dtype=float), np.zeros(5), 1, dt, StopCriteria(), _records(1, P), None, dt)
+    """Compile the loop (or load it from numba's disk cache): one step of ``P`` from (q0 (nq,), 0), its result dropped."""
+    _run(P, np.array(q0, dtype=float), np.zeros(_nv(P)), 1, dt, StopCriteria(), _records(1, P), None, dt)
 
 
 def simulate_compiled(
@@ -422,12 +440,12 @@ def simulate_compiled(
     robot = controller.robot
     q0 = as_vector("q0", q0, robot.nq)
     duration, dt = as_positive("duration", duration), as_positive("dt", dt)
-    n_steps = record_steps(duration, dt, row_floats(robot.nq, robot.nv, 5, len(controller.obstacles)))
+    n_steps = record_steps(duration, dt, row_floats(robot.nq, robot.nv, controller.tasks.dim, len(controller.obstacles)))
     P = pack(controller, dt) if packed is None else packed
     rec = _records(n_steps, P)
     counters = new_counters()
     start = time.perf_counter()
-    code, k = _run(P, np.array(q0, dtype=float), np.zeros(5), n_steps, dt, stop, rec, progress, chunk, counters=counters)
+    code, k = _run(P, np.array(q0, dtype=float), np.zeros(robot.nv), n_steps, dt, stop, rec, progress, chunk, counters=counters)
     wall = time.perf_counter() - start
     rows = {name: a[: k + 1] for name, a in rec._asdict().items()}
     obstacle_names = list(obstacle_names) or [o.name for o in controller.obstacles]
@@ -451,38 +469,39 @@ def simulate_compiled(
 
 
 @jit
-def new_carry(q, nl, no, nt):
-    """The state a run starts with from configuration q (copied; v = 0): nothing computed, no detour."""
-    return Carry(q.copy(), np.zeros(5), np.zeros(1), new_counters(), escape.new_detour_state(), np.zeros(max(no, 1)), np.eye(5),
+def new_carry(q, nv, nl, no, nt):
+    """The state a run starts with from configuration q (copied; v = 0, nv of them): nothing computed, no detour."""
+    return Carry(q.copy(), np.zeros(nv), np.zeros(1), new_counters(), escape.new_detour_state(), np.zeros(max(no, 1)), np.eye(nv),
                  np.zeros(nl), pairs.new_pair_state(no, nl, nt), np.zeros((nl, 3, 3)), np.zeros((nl, 3)))  # fmt: skip
 
 
 @jit
-def new_records(n, no):
+def new_records(n, nq, nv, m, no):
     """Empty records of n rows; the task error NaN and the slip 0 until written."""
     return Records(
-        np.empty((n, 6)), np.empty((n, 5)), np.empty((n, 5)), np.empty((n, 5)), np.full(n, np.nan), np.empty((n, no)), np.zeros(n),
-        np.empty(n), np.empty(n), np.empty(n), np.empty((n, 5)),
+        np.empty((n, nq)), np.empty((n, nv)), np.empty((n, nv)), np.empty((n, m)), np.full(n, np.nan), np.empty((n, no)), np.zeros(n),
+        np.empty(n), np.empty(n), np.empty(n), np.empty((n, nv)),
     )  # fmt: skip
 
 
 @parallel
-def rollout_batch(Q0, KP, KV, XD, n_steps, dt, crit, law, T, S, reach):
-    """N runs of the loop at once over every core (numba prange), one per row of Q0 (N, 6), KP, KV, XD (N, 5).
+def rollout_batch(Q0, KP, KV, XD, QR, n_steps, dt, crit, law, T, S, reach):
+    """N runs of the loop at once over every core (numba prange), one per row of Q0 (N, nq), KP, KV, XD (N, m), QR (N, nv - 2).
 
     ``crit``: the stop criteria vector; ``law``, ``T``, ``S``, ``reach``: of :class:`Packed`. Returns per run
-    (code, last row) (N, 2), the final (q, v) (N, 6) and (N, 5), the smallest clearance per obstacle
+    (code, last row) (N, 2), the final (q, v) (N, nq) and (N, nv), the smallest clearance per obstacle
     (N, no) [m] and the final |X - X_d| (N,) [m].
     """
     N, nl, no, nt = Q0.shape[0], S.link_kind.shape[0], S.obs_kind.shape[0], S.tris.shape[0]
+    nq, nv, n_rows = Q0.shape[1], law.effort.shape[0], XD.shape[1]
     out_code = np.zeros((N, 2), dtype=np.int64)
-    q_end, v_end = np.empty((N, 6)), np.empty((N, 5))
+    q_end, v_end = np.empty((N, nq)), np.empty((N, nv))
     clear_min, err_end = np.empty((N, no)), np.empty(N)
     n = n_steps + 1
     for i in prange(N):
-        rec = new_records(n, no)
-        code, k = run_chunk(Steps(0, n, n_steps, dt, True), crit, law, Goal(XD[i], KP[i], KV[i]), T, S, reach,
-                            new_carry(Q0[i], nl, no, nt), rec)  # fmt: skip
+        rec = new_records(n, nq, nv, n_rows, no)
+        code, k = run_chunk(Steps(0, n, n_steps, dt, True), crit, law, Goal(XD[i], KP[i], KV[i], QR[i]), T, S, reach,
+                            new_carry(Q0[i], nv, nl, no, nt), rec)  # fmt: skip
         out_code[i, 0], out_code[i, 1] = code, k
         q_end[i], v_end[i] = rec.q[k], rec.v[k]
         for o in range(no):
@@ -499,8 +518,8 @@ class BatchResult(NamedTuple):
 
     status: tuple[str, ...]  #: per run: "converged", "finished", "diverged", "collision", "local minimum"
     steps: np.ndarray  #: (N,) the rows each run computed (the stop step + 1)
-    q: np.ndarray  #: (N, 6) the final configurations
-    v: np.ndarray  #: (N, 5) the final reduced velocities
+    q: np.ndarray  #: (N, nq) the final configurations
+    v: np.ndarray  #: (N, nv) the final reduced velocities
     min_clearance: np.ndarray  #: (N, n_obstacles) [m]
     task_error: np.ndarray  #: (N,) the final |X - X_d| [m] (NaN when the run stopped on a collision or divergence)
     wall_time: float  #: [s]
@@ -512,7 +531,7 @@ def simulate_batch(
 ) -> BatchResult:  # fmt: skip
     """N runs of ``controller``'s law with its obstacles in one compiled call over every core.
 
-    ``q0`` (N, 6) the starts; ``kp``, ``kv`` (N,) or (N, 5) and ``X_d`` (N, 5) vary the gains and the
+    ``q0`` (N, nq) the starts; ``kp``, ``kv`` (N,) or (N, m) and ``X_d`` (N, m) vary the gains and the
     goal per run (default: the controller's). Only the outcomes are kept, not the trajectories.
 
     Raises:
@@ -520,24 +539,26 @@ def simulate_batch(
     """
     P = pack(controller, as_positive("dt", dt))
     Q0 = np.asarray(q0, dtype=float)
-    if Q0.ndim != 2 or Q0.shape[1] != 6 or not np.all(np.isfinite(Q0)):
-        raise InputError(f"q0 must be a finite array of shape (N, 6), got shape {Q0.shape}")
+    nq, m = controller.robot.nq, controller.tasks.dim
+    if Q0.ndim != 2 or Q0.shape[1] != nq or not np.all(np.isfinite(Q0)):
+        raise InputError(f"q0 must be a finite array of shape (N, {nq}), got shape {Q0.shape}")
     N = Q0.shape[0]
 
     def rows(name: str, value: np.ndarray | None, default: np.ndarray) -> np.ndarray:
         if value is None:
             return np.tile(default, (N, 1))
         a = np.asarray(value, dtype=float)
-        a = np.repeat(a[:, None], 5, axis=1) if a.ndim == 1 else a
-        if a.shape != (N, 5) or not np.all(np.isfinite(a)):
-            raise InputError(f"{name} must be finite, of shape ({N},) or ({N}, 5), got shape {np.shape(value)}")
+        a = np.repeat(a[:, None], m, axis=1) if a.ndim == 1 else a
+        if a.shape != (N, m) or not np.all(np.isfinite(a)):
+            raise InputError(f"{name} must be finite, of shape ({N},) or ({N}, {m}), got shape {np.shape(value)}")
         return np.ascontiguousarray(a)
 
     KP, KV, XD = rows("kp", kp, P.goal.kp), rows("kv", kv, P.goal.kv), rows("X_d", X_d, P.goal.X_d)
     n_steps = record_steps(as_positive("duration", duration), dt, 0)  # only the outcomes are kept: no records to bound
     start = time.perf_counter()
-    codes, q_end, v_end, clear, err = rollout_batch(Q0, KP, KV, XD, n_steps, dt, criteria_vector(stop, dt), P.law, P.tree, P.shapes,
-                                                    P.reach)  # fmt: skip
+    QR = np.tile(P.goal.q_ref, (N, 1))
+    codes, q_end, v_end, clear, err = rollout_batch(Q0, KP, KV, XD, QR, n_steps, dt, criteria_vector(stop, dt), P.law, P.tree,
+                                                    P.shapes, P.reach)  # fmt: skip
     wall = time.perf_counter() - start
     status = tuple(STATUS[int(code)] for code in codes[:, 0])
     return BatchResult(status, codes[:, 1] + 1, q_end, v_end, clear, err, wall)
@@ -548,8 +569,13 @@ STATUS = {RUNNING: "finished", CONVERGED: "converged", NONFINITE_STATE: "diverge
           NONFINITE_TORQUE: "diverged", BLOWUP: "diverged", AT_REST: "local minimum", NO_PROGRESS: "local minimum"}  # fmt: skip
 
 
+def _nv(P: Packed) -> int:
+    return len(P.law.effort)
+
+
 def _records(n_steps: int, P: Packed) -> Records:
-    return new_records(n_steps + 1, len(P.shapes.obs_kind))
+    nv = _nv(P)
+    return new_records(n_steps + 1, nv + 1, nv, len(P.goal.X_d), len(P.shapes.obs_kind))
 
 
 def _run(
@@ -558,7 +584,7 @@ def _run(
 ) -> tuple[int, int]:  # fmt: skip
     """Run the loop in chunks of ``chunk`` [s] from (q, v) over n_steps, into ``rec``: (stop code, last row)."""
     S = P.shapes
-    carry = new_carry(q, len(S.link_kind), len(S.obs_kind), len(S.tris))
+    carry = new_carry(q, _nv(P), len(S.link_kind), len(S.obs_kind), len(S.tris))
     carry.v[:] = v
     if counters is not None:
         carry = carry._replace(counters=counters)

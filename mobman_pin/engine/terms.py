@@ -1,0 +1,152 @@
+"""The model's terms for the compiled loop, from either source: the paper robot's closed forms or any robot's tree.
+
+One switch, ``law.c[C_CLOSED]``, resolved by :func:`mobman_pin.engine.loop.pack`: the paper robot's
+generated closed forms (:mod:`.closed_forms`, 5x faster than the tree for its 5 velocities:
+``benchmarks/bench_robots.py``) or the tree kernels (:mod:`.rigid`) for every other robot. Both
+give, at the public (q, v):
+
+* :func:`state_into`: the paper's outputs (X = [A, the look-ahead point's x, y], J, Jdot v),
+  eq. 7's (Mbar, Vbar, Gbar), and the joints' world placements;
+* :func:`rk4_into`: one RK4 step of q' = S(q) v, v' = Mbar^-1 (tau - Vbar - Gbar), tau held;
+* :func:`energy_at`: T + U [J].
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from ..dynamics.kernels import cholesky_solve_into
+from ..jit import jit, leaf
+from . import closed_forms as fast
+from . import rigid
+from .law import C_CLOSED, C_L, Law
+from .tree import Tree, joint_placements
+
+
+class StepWork(NamedTuple):
+    """Scratch of the model's terms (:func:`step_workspace`)."""
+
+    tree: rigid.TreeWork  #: the tree pass (its oR, ot: the joints' placements at the law's state)
+    kq: np.ndarray  #: (4, nq) RK4's stage rates of q
+    kv: np.ndarray  #: (4, nv) and of v
+    qs: np.ndarray  #: (nq,) a stage's state
+    vs: np.ndarray  #: (nv,)
+    Mbar: np.ndarray  #: (nv, nv) a stage's terms
+    Vbar: np.ndarray  #: (nv,)
+    Gbar: np.ndarray  #: (nv,)
+    L: np.ndarray  #: (nv, nv) the Cholesky factor
+    R: np.ndarray  #: (3, 3) a frame's rotation
+    t: np.ndarray  #: (3,) its origin [m]
+    Jp: np.ndarray  #: (3, nv) a point's Jacobian
+    dp: np.ndarray  #: (3,) its drift
+
+
+@jit
+def step_workspace(T: Tree, nq: int, nv: int) -> StepWork:
+    """Scratch for a robot of nq coordinates and nv reduced velocities on tree T."""
+    return StepWork(rigid.new_work(T), np.empty((4, nq)), np.empty((4, nv)), np.empty(nq), np.empty(nv), np.empty((nv, nv)),
+                    np.empty(nv), np.empty(nv), np.empty((nv, nv)), np.empty((3, 3)), np.empty(3), np.empty((3, nv)),
+                    np.empty(3))  # fmt: skip
+
+
+@leaf
+def _tree_outputs(T: Tree, law: Law, ws: StepWork, X: np.ndarray, J: np.ndarray, Jdv: np.ndarray) -> None:
+    """X, J, Jdot v of the paper's outputs from the tree pass: the end effector's origin, the look-ahead point's x, y."""
+    W, Jp, dp, R, t = ws.tree, ws.Jp, ws.dp, ws.R, ws.t
+    nv = J.shape[1]
+    for which in range(2):
+        joint = rigid.frame_placement(T, W, law.frames[which], R, t)
+        rigid.point_terms_into(T, W, joint, (t[0], t[1], t[2]), Jp, dp)
+        off, rows = (0, 3) if which == 0 else (3, 2)
+        for r in range(rows):
+            X[off + r], Jdv[off + r] = t[r], dp[r]
+            for a in range(nv):
+                J[off + r, a] = Jp[r, a]
+
+
+@leaf
+def state_into(q, v, law: Law, T: Tree, ws: StepWork, X, J, Jdv, Mbar, Vbar, Gbar) -> None:
+    """At (q, v): X (5,), J (5, nv), Jdot v (5,); Mbar, Vbar, Gbar; and the joints' placements in ws.tree (oR, ot)."""
+    W = ws.tree
+    if law.c[C_CLOSED] != 0.0:
+        fast.kinematics_into(q, v, law.p, law.c[C_L], X, J, Jdv)
+        fast.reduced_into(q, v, law.p, Mbar, Vbar, Gbar)
+        joint_placements(q, T, W.oR, W.ot)
+        return
+    rigid.forward_into(q, v, T, W)
+    rigid.reduced_dynamics_into(T, W, v, Mbar, Vbar, Gbar)
+    _tree_outputs(T, law, ws, X, J, Jdv)
+
+
+@leaf
+def accel_from(Mbar, Vbar, Gbar, tau, L, out):
+    """v' = Mbar^-1 (tau - Vbar - Gbar) into out (nv,), L scratch (nv, nv)."""
+    for i in range(out.shape[0]):
+        out[i] = tau[i] - Vbar[i] - Gbar[i]
+    cholesky_solve_into(Mbar, out, L, out)
+
+
+@leaf
+def qdot_into(q, v, drive, out):
+    """q' = S(q) v (eq. 3, each wheel's sign) into out (nq,); drive = [R, D, sign_r, sign_l]."""
+    R, D, sr, sl = drive[0], drive[1], drive[2], drive[3]
+    wr, wl = sr * v[0], sl * v[1]
+    rim = 0.5 * R * (wr + wl)
+    out[0], out[1], out[2] = rim * math.cos(q[2]), rim * math.sin(q[2]), 0.5 * R / D * (wr - wl)
+    for i in range(2, v.shape[0]):
+        out[i + 1] = v[i]
+
+
+@leaf
+def _stage_accel(q, v, tau, law: Law, T: Tree, ws: StepWork, out) -> None:
+    """v' at a stage's (q, v), into out."""
+    Mbar, Vbar, Gbar = ws.Mbar, ws.Vbar, ws.Gbar
+    if law.c[C_CLOSED] != 0.0:
+        fast.reduced_into(q, v, law.p, Mbar, Vbar, Gbar)
+    else:
+        rigid.forward_into(q, v, T, ws.tree)
+        rigid.reduced_dynamics_into(T, ws.tree, v, Mbar, Vbar, Gbar)
+    accel_from(Mbar, Vbar, Gbar, tau, ws.L, out)
+
+
+@leaf
+def rk4_into(q, v, tau, dt, a1, law: Law, T: Tree, ws: StepWork, q_next, v_next, v_int) -> None:
+    """One RK4 step of q' = S v, v' = forward dynamics, tau held, without allocating.
+
+    ``a1`` (nv,): v' at (q, v) (the law has Mbar, Vbar, Gbar there: :func:`accel_from`). Writes q_next (nq,),
+    v_next (nv,) and the integral of v over the step (nv,). Overwrites ws.tree's placements.
+    """
+    kq, kv, qs, vs = ws.kq, ws.kv, ws.qs, ws.vs
+    nq, nv = q.shape[0], v.shape[0]
+    qdot_into(q, v, T.drive, kq[0])
+    for i in range(nv):
+        kv[0, i] = a1[i]
+    for s in range(1, 4):
+        h = dt if s == 3 else 0.5 * dt
+        for i in range(nq):
+            qs[i] = q[i] + h * kq[s - 1, i]
+        for i in range(nv):
+            vs[i] = v[i] + h * kv[s - 1, i]
+        qdot_into(qs, vs, T.drive, kq[s])
+        _stage_accel(qs, vs, tau, law, T, ws, kv[s])
+    w = dt / 6.0
+    for i in range(nq):
+        q_next[i] = q[i] + w * (kq[0, i] + 2.0 * kq[1, i] + 2.0 * kq[2, i] + kq[3, i])
+    for i in range(nv):
+        v_next[i] = v[i] + w * (kv[0, i] + 2.0 * kv[1, i] + 2.0 * kv[2, i] + kv[3, i])
+        # the stages' v are v + (dt/2) k1, v + (dt/2) k2, v + dt k3: their weighted sum, without keeping them
+        v_int[i] = w * (6.0 * v[i] + dt * (kv[0, i] + kv[1, i] + kv[2, i]))
+
+
+@leaf
+def energy_at(q, v, Mbar, law: Law, T: Tree, ws: StepWork) -> float:
+    """T + U [J] at the state of the last :func:`state_into` (Mbar its)."""
+    if law.c[C_CLOSED] != 0.0:
+        return fast.energy_from(Mbar, q, v, law.p)
+    return rigid.energy_from(T, ws.tree, Mbar, v)
+
+
+__all__ = ["StepWork", "accel_from", "energy_at", "qdot_into", "rk4_into", "state_into", "step_workspace"]
