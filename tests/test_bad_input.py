@@ -83,7 +83,7 @@ RUN_CASES = [
     (["--out", "{d}/a_file"], "error: --out {d}/a_file: is a file, not a folder; name a folder to write into"),
     (["--html", "{d}"], "error: --html {d}: is a folder; name the HTML file to write"),
     (["--out", "{d}/o"], "error: --out {d}/o: summary.json exists there as a folder; remove it or choose another --out"),
-    (["--engine", "compiled", "--repulsion", "inertial"], "error: engine 'compiled': the compiled engine has the whole-body and paper repulsions only; use engine 'pinocchio' (any robot, any law)"),
+    (["--engine", "compiled", "--escape", "circulation"], "error: engine 'compiled': the compiled engine has the detour and no escape (pass --escape detour or none); use engine 'pinocchio' (any robot, any law)"),
     (["--law", "nope"], "python -m mobman_pin.run: error: argument --law: invalid choice: 'nope' (choose from 'corrected', 'printed')"),
 ]
 

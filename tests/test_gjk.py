@@ -189,7 +189,10 @@ def test_compiled_shapes_name_what_they_lack():
 
     if not gjk.COMPILED or not robots.available()["tiago"]:
         pytest.skip("numba or TIAGo's URDF package is not installed")
-    prox = RobotProximity(robots.load("tiago"), [])
-    name = next(g.name for g in prox.geom_model.geometryObjects if "mesh" in type(g.geometry).__name__.lower() or "BVH" in type(g.geometry).__name__)
-    with pytest.raises(InputError, match=rf"^the compiled proximity cannot run here: link geometry '{name}' is not a sphere, box or cylinder$"):
+    prox = RobotProximity(robots.load("tiago"), [], meshes="exact")
+    name = next(g.name for g in prox.geom_model.geometryObjects if "BVH" in type(g.geometry).__name__)
+    with pytest.raises(InputError, match=rf"^the compiled proximity cannot run here: link geometry '{name}' is an exact mesh \(meshes='exact'\): "
+                                         r"the compiled distances take its convex hull$"):  # fmt: skip
         prox.shape_arrays()
+    with pytest.raises(InputError, match=r"^meshes='convex': expected one of \['hull', 'exact'\] \(a mesh link as its convex hull, or the mesh itself\)$"):
+        RobotProximity(robots.load("tiago"), [], meshes="convex")

@@ -149,8 +149,8 @@ def test_robot_option_runs_the_shipped_scenario(tmp_path, capsys):
 @pytest.mark.parametrize(
     "args, message",
     [
-        (["--robot", "tiago", "--engine", "compiled"],
-         "error: engine 'compiled': the compiled engine has the paper robot's closed forms only (this robot is 'tiago'); use engine 'pinocchio' (any robot, any law)"),
+        (["--robot", "tiago", "--engine", "compiled", "--escape", "circulation"],
+         "error: engine 'compiled': the compiled engine has the detour and no escape (pass --escape detour or none); use engine 'pinocchio' (any robot, any law)"),
         (["--robot", "nowhere.urdf"], "error: nowhere.urdf: field 'robot.urdf': no such file, got 'nowhere.urdf'"),
         (["--robot", "r2d2"], "error: --robot r2d2: neither a named robot ['paper', 'tiago', 'stretch', 'albert'] nor a .urdf file"),
         (["--ee-frame", "A"], "error: --wheel-joints, --ee-frame, --package-dir, --lock and --free describe a robot: pass it with --robot"),

@@ -255,31 +255,50 @@ def matvec(A: np.ndarray, x: np.ndarray) -> np.ndarray:
     return out
 
 
-def _cholesky_solve_into(A: np.ndarray, b: np.ndarray, L: np.ndarray, x: np.ndarray) -> None:
-    """x = A^-1 b for a symmetric positive-definite A (n, n), with the factor in L (n, n): no allocation.
-
-    x may be b. x is NaN if A is not positive definite.
-    """
+def _cholesky_factor_into(A: np.ndarray, L: np.ndarray) -> bool:
+    """The lower Cholesky factor of a symmetric positive-definite A (n, n) into L (its lower triangle); False if A is not."""
     n = A.shape[0]
     for j in range(n):
         s = A[j, j]
         for k in range(j):
             s -= L[j, k] * L[j, k]
         if not s > 0.0:
-            for i in range(n):
-                x[i] = np.nan
-            return
+            return False
         L[j, j] = math.sqrt(s)
         for i in range(j + 1, n):
             t = A[i, j]
             for k in range(j):
                 t -= L[i, k] * L[j, k]
             L[i, j] = t / L[j, j]
-    for i in range(n):
+    return True
+
+
+cholesky_factor_into = leaf(_cholesky_factor_into)
+
+
+def _forward_substitute(L: np.ndarray, b: np.ndarray, x: np.ndarray) -> None:
+    """x = L^-1 b for the lower-triangular L (n, n); x may be b."""
+    for i in range(L.shape[0]):
         t = b[i]
         for k in range(i):
             t -= L[i, k] * x[k]
         x[i] = t / L[i, i]
+
+
+forward_substitute = leaf(_forward_substitute)
+
+
+def _cholesky_solve_into(A: np.ndarray, b: np.ndarray, L: np.ndarray, x: np.ndarray) -> None:
+    """x = A^-1 b for a symmetric positive-definite A (n, n), with the factor in L (n, n): no allocation.
+
+    x may be b. x is NaN if A is not positive definite.
+    """
+    n = A.shape[0]
+    if not cholesky_factor_into(A, L):
+        for i in range(n):
+            x[i] = np.nan
+        return
+    forward_substitute(L, b, x)
     for i in range(n - 1, -1, -1):
         t = x[i]
         for k in range(i + 1, n):
@@ -444,6 +463,62 @@ def _dls_solve_into(
 dls_solve_into = leaf(_dls_solve_into)
 
 
+def _symmetric_pinv_apply(G: np.ndarray, a: np.ndarray, rcond: float, V: np.ndarray, D: np.ndarray, out: np.ndarray) -> None:
+    """out (n,) = G^+ a for a symmetric G (n, n): numpy's pinv(G, rcond, hermitian=True) @ a, without allocating.
+
+    Cyclic Jacobi on a copy of G in D (n, n, scratch), its eigenvectors in V (n, n); eigenvalues below rcond times
+    the largest in magnitude are dropped. For the 3 x 3 apparent-mass matrices of the inertial repulsion.
+    """
+    n = G.shape[0]
+    for i in range(n):
+        for j in range(n):
+            D[i, j] = G[i, j]
+            V[i, j] = 1.0 if i == j else 0.0
+    for _ in range(50):
+        off = scale = 0.0
+        for i in range(n):
+            scale += D[i, i] * D[i, i]
+            for j in range(i + 1, n):
+                off += D[i, j] * D[i, j]
+        if off <= 1e-32 * scale or off == 0.0:
+            break
+        for p in range(n - 1):
+            for q in range(p + 1, n):
+                if D[p, q] == 0.0:
+                    continue
+                theta = (D[q, q] - D[p, p]) / (2.0 * D[p, q])
+                t = (1.0 if theta >= 0.0 else -1.0) / (abs(theta) + math.sqrt(theta * theta + 1.0))
+                c = 1.0 / math.sqrt(t * t + 1.0)
+                s = t * c
+                for k in range(n):  # D = J^T D J, by columns then rows
+                    dkp, dkq = D[k, p], D[k, q]
+                    D[k, p], D[k, q] = c * dkp - s * dkq, s * dkp + c * dkq
+                for k in range(n):
+                    dpk, dqk = D[p, k], D[q, k]
+                    D[p, k], D[q, k] = c * dpk - s * dqk, s * dpk + c * dqk
+                for k in range(n):
+                    vkp, vkq = V[k, p], V[k, q]
+                    V[k, p], V[k, q] = c * vkp - s * vkq, s * vkp + c * vkq
+    largest = 0.0
+    for i in range(n):
+        largest = max(largest, abs(D[i, i]))
+    for i in range(n):
+        out[i] = 0.0
+    for c2 in range(n):
+        w = D[c2, c2]
+        if not abs(w) > rcond * largest:
+            continue
+        t = 0.0
+        for k in range(n):
+            t += V[k, c2] * a[k]
+        t /= w
+        for k in range(n):
+            out[k] += V[k, c2] * t
+
+
+symmetric_pinv_apply = leaf(_symmetric_pinv_apply)
+
+
 def _null_space_add(A: np.ndarray, V: np.ndarray, scale: np.ndarray, lam: float, p: np.ndarray, x: np.ndarray) -> None:
     """x (n,) += N p, N = I - J# J of :meth:`DampedInverse.solve_with_null_space`, from :func:`dls_solve_into`'s A and V.
 
@@ -497,4 +572,4 @@ def _dls_solve(J: np.ndarray, b: np.ndarray, scale: np.ndarray, epsilon: float, 
 dls_solve = jit(_dls_solve)
 
 
-__all__ = ["cholesky_solve_into", "dls_solve", "dls_solve_from", "dls_solve_into", "jacobi_rotate", "jacobi_svd", "jacobi_svd_from", "base_columns", "layout", "matvec", "model_inputs", "null_space_add", "output_terms", "project_vector", "reduced_project", "reduced_solve", "reduced_terms", "sigma_min", "task_space_terms", "spd_solve"]
+__all__ = ["cholesky_factor_into", "cholesky_solve_into", "forward_substitute", "dls_solve", "dls_solve_from", "dls_solve_into", "jacobi_rotate", "jacobi_svd", "jacobi_svd_from", "base_columns", "layout", "matvec", "model_inputs", "null_space_add", "output_terms", "project_vector", "reduced_project", "reduced_solve", "reduced_terms", "sigma_min", "task_space_terms", "spd_solve", "symmetric_pinv_apply"]

@@ -2,7 +2,7 @@
 
 The compiled engine (:mod:`.loop`) runs any robot (the paper robot on its closed
 forms, every other on the tree kernels) with the paper's tasks, whole-body or
-paper repulsion, the detour or no escape, and link and obstacle shapes that its
+paper or inertial repulsion, the detour or no escape, and link and obstacle shapes that its
 distance kernels hold (:mod:`mobman_pin.geometry.gjk`).
 Everything else runs on the reference engine (:mod:`mobman_pin.sim`).
 """
@@ -13,7 +13,7 @@ import os
 from pathlib import Path
 
 from ..control.controller import PotentialFieldController
-from ..control.modes import Escape, Repulsion
+from ..control.modes import Escape
 from ..dynamics.model import MobileManipulator
 from ..jit import COMPILED, INSTALL_HINT
 
@@ -22,8 +22,6 @@ def law_unsupported(robot: MobileManipulator, paper_tasks: bool, repulsion: str,
     """Why the compiled engine cannot run this law on ``robot`` (None: it can)."""
     if not paper_tasks:
         return "the compiled engine runs the paper's tasks only"
-    if repulsion == Repulsion.INERTIAL:
-        return "the compiled engine has the whole-body and paper repulsions only"
     if escape == Escape.CIRCULATION:
         return "the compiled engine has the detour and no escape (pass --escape detour or none)"
     return None

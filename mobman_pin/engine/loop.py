@@ -37,6 +37,7 @@ from ..control import escape
 from ..control.controller import PotentialFieldController
 from ..control.modes import Repulsion, TorqueLaw
 from ..control.potentials import firas_magnitude, goal_scale
+from ..dynamics.kernels import cholesky_factor_into, forward_substitute, symmetric_pinv_apply
 from ..exceptions import InputError
 from ..geometry import gjk, pairs
 from ..geometry.proximity import ShapeArrays
@@ -58,7 +59,7 @@ from ..sim.stop import (
     stop_check,
     stop_message,
 )
-from . import capability, terms, tree
+from . import capability, rigid, terms, tree
 from .law import (  # fmt: skip
     C_BASE_RADIUS,
     C_BRAKE,
@@ -71,6 +72,7 @@ from .law import (  # fmt: skip
     C_EPS,
     C_GOAL_N,
     C_GOAL_RHO,
+    C_INERTIAL,
     C_K0,
     C_L,
     C_LIMITED,
@@ -176,6 +178,7 @@ def pack(controller: PotentialFieldController, dt: float, *, closed_forms: bool 
     c[C_EPS], c[C_LMAX] = controller.inverse.epsilon, controller.inverse.lambda_max
     c[C_K0], c[C_RHO0] = controller.firas.k0, controller.firas.rho0
     c[C_PAPER] = controller.repulsion_mode is Repulsion.PAPER
+    c[C_INERTIAL] = controller.repulsion_mode is Repulsion.INERTIAL
     c[C_CORRECTED] = controller.law is TorqueLaw.CORRECTED
     c[C_LIMITED] = lim is not None
     if lim is not None:
@@ -238,7 +241,7 @@ def repulsion(q, n_pairs, found, T, oR, ot, c, gamma, base):
                 base_obs[m], base_normal[m, 0], base_normal[m, 1], base_dist[m] = k, ex, ey, d
                 if m == n_base:
                     n_base += 1
-        if c[C_PAPER] != 0.0:
+        if c[C_PAPER] != 0.0 or c[C_INERTIAL] != 0.0:
             continue
         norm = math.sqrt(ex * ex + ey * ey + ez * ez)
         if norm == 0.0:
@@ -247,6 +250,81 @@ def repulsion(q, n_pairs, found, T, oR, ot, c, gamma, base):
         tree.add_point_force(gamma, joint, (points[j, 0, 0], points[j, 0, 1], points[j, 0, 2]), (f * ex, f * ey, f * ez), q[2], T,
                              oR, ot)  # fmt: skip
     return n_base
+
+
+class InertialWork(NamedTuple):
+    """Scratch of :func:`inertial_repulsion` (nv reduced velocities)."""
+
+    L: np.ndarray  #: (nv, nv) Mbar's Cholesky factor
+    Jp: np.ndarray  #: (3, nv) a point's Jacobian
+    Y: np.ndarray  #: (3, nv) L^-1 Jp^T, by rows
+    G: np.ndarray  #: (3, 3) Jp Mbar^-1 Jp^T
+    V: np.ndarray  #: (3, 3) its eigenvectors
+    D: np.ndarray  #: (3, 3) its eigenvalues' sweep
+    a: np.ndarray  #: (3,) the pair's push [m/s^2]
+    f: np.ndarray  #: (3,) Lambda_p a [N]
+    dp: np.ndarray  #: (3,) scratch
+
+
+@jit
+def inertial_workspace(nv):
+    """Scratch for :func:`inertial_repulsion`."""
+    return InertialWork(np.zeros((nv, nv)), np.empty((3, nv)), np.empty((3, nv)), np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3)),
+                        np.empty(3), np.empty(3), np.empty(3))  # fmt: skip
+
+
+@leaf
+def inertial_repulsion(n_pairs, found, T, W, Mbar, c, gamma, F_extra, iw):
+    """The inertial repulsion of :meth:`PotentialFieldController.repulsion` into gamma (nv,) and F_extra (5,).
+
+    Each pair within rho0 asks its link's point for the FIRAS acceleration a [m/s^2] along the pair's offset:
+    gamma += J_p^T Lambda_p a with Lambda_p = (J_p Mbar^-1 J_p^T)^+ (rcond 1e-2: the directions the point cannot move
+    in are dropped), J_p the point's Jacobian (:func:`mobman_pin.engine.rigid.point_terms_into`, at the state of
+    ``W``); a base link's pair pushes the base point instead (F_extra[3:5] += a's x, y). Returns False when Mbar is
+    not positive definite (gamma is then NaN: the run stops as diverged).
+    """
+    index, dist, points = found.ids, found.dist, found.points
+    gamma[:] = 0.0
+    F_extra[:] = 0.0
+    k0, rho0 = c[C_K0], c[C_RHO0]
+    nv = gamma.shape[0]
+    factored = False
+    L, Jp, Y, G, a, f = iw.L, iw.Jp, iw.Y, iw.G, iw.a, iw.f
+    for j in range(n_pairs):
+        d = dist[j]
+        if not (0.0 < d < rho0):
+            continue
+        ex = points[j, 0, 0] - points[j, 1, 0]
+        ey = points[j, 0, 1] - points[j, 1, 1]
+        ez = points[j, 0, 2] - points[j, 1, 2]
+        norm = math.sqrt(ex * ex + ey * ey + ez * ez)
+        if norm == 0.0:
+            continue
+        m = firas_magnitude(d, k0, rho0) / norm
+        a[0], a[1], a[2] = m * ex, m * ey, m * ez
+        joint = T.geom_joint[index[j, 1]]
+        if joint == 1:  # the base's links push the base point L (a sideways force on a link only turns the platform)
+            F_extra[3] += a[0]
+            F_extra[4] += a[1]
+            continue
+        if not factored:
+            if not cholesky_factor_into(Mbar, L):
+                gamma[:] = np.nan
+                return False
+            factored = True
+        rigid.point_terms_into(T, W, joint, (points[j, 0, 0], points[j, 0, 1], points[j, 0, 2]), Jp, iw.dp)
+        for r in range(3):
+            forward_substitute(L, Jp[r], Y[r])
+        for r in range(3):
+            for s in range(3):
+                t = 0.0
+                for k in range(nv):
+                    t += Y[r, k] * Y[s, k]
+                G[r, s] = t
+        symmetric_pinv_apply(G, a, 1e-2, iw.V, iw.D, f)
+        for k in range(nv):
+            gamma[k] += Jp[0, k] * f[0] + Jp[1, k] * f[1] + Jp[2, k] * f[2]
+    return True
 
 
 @jit
@@ -326,6 +404,7 @@ def run_chunk(steps, crit, law, goal, T, S, reach, carry, rec):
     L_chol = np.empty((nv, nv))
     q_next, v_next, v_int = np.empty(nq), np.empty(nv), np.empty(nv)
     lw = law_workspace(m, nv)
+    iw = inertial_workspace(nv)
     for k in range(k0, k1):
         # --- the law at (q, v)
         terms.state_into(q, v, law, T, sw, X, J, Jdv, Mbar, Vbar, Gbar)
@@ -341,6 +420,8 @@ def run_chunk(steps, crit, law, goal, T, S, reach, carry, rec):
             n_base = repulsion(q, n_pairs, found, T, oR, ot, c, gamma, base)
             if c[C_PAPER] != 0.0:
                 paper_repulsion(X, S, ws, scratch[0], c, F_extra)
+            elif c[C_INERTIAL] != 0.0:
+                inertial_repulsion(n_pairs, found, T, sw.tree, Mbar, c, gamma, F_extra, iw)
             if c[C_GOAL_RHO] > 0.0:  # the repulsion faded near the goal (GoalScaling)
                 s_goal = goal_scale(err, c[C_GOAL_RHO], c[C_GOAL_N])
                 for r in range(nv):
@@ -602,7 +683,8 @@ def _run(
 
 
 __all__ = [
-    "STATUS", "BasePairs", "BatchResult", "Carry", "Goal", "Law", "LawAt", "Packed", "Records", "Steps", "law_at", "new_carry",
-    "new_records", "pack", "paper_repulsion", "record_row", "repulsion", "rollout_batch", "run_chunk", "simulate_batch",
+    "STATUS", "BasePairs", "BatchResult", "Carry", "Goal", "InertialWork", "Law", "LawAt", "Packed", "Records", "Steps",
+    "inertial_repulsion", "inertial_workspace", "law_at", "new_carry", "new_records", "pack", "paper_repulsion", "record_row",
+    "repulsion", "rollout_batch", "run_chunk", "simulate_batch",
     "simulate_compiled", "warm_up",
 ]

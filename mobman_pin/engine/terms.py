@@ -22,7 +22,7 @@ from ..dynamics.kernels import cholesky_solve_into
 from ..jit import jit, leaf
 from . import closed_forms as fast
 from . import rigid
-from .law import C_CLOSED, C_L, Law
+from .law import C_CLOSED, C_INERTIAL, C_L, Law
 from .tree import Tree, joint_placements
 
 
@@ -69,12 +69,19 @@ def _tree_outputs(T: Tree, law: Law, ws: StepWork, X: np.ndarray, J: np.ndarray,
 
 @leaf
 def state_into(q, v, law: Law, T: Tree, ws: StepWork, X, J, Jdv, Mbar, Vbar, Gbar) -> None:
-    """At (q, v): X (5,), J (5, nv), Jdot v (5,); Mbar, Vbar, Gbar; and the joints' placements in ws.tree (oR, ot)."""
+    """At (q, v): X (5,), J (5, nv), Jdot v (5,); Mbar, Vbar, Gbar; the joints' placements in ws.tree (oR, ot).
+
+    On the tree (and for the inertial repulsion on the closed forms too) ws.tree holds the whole pass of
+    :func:`mobman_pin.engine.rigid.forward_into` at (q, v).
+    """
     W = ws.tree
     if law.c[C_CLOSED] != 0.0:
         fast.kinematics_into(q, v, law.p, law.c[C_L], X, J, Jdv)
         fast.reduced_into(q, v, law.p, Mbar, Vbar, Gbar)
-        joint_placements(q, T, W.oR, W.ot)
+        if law.c[C_INERTIAL] != 0.0:  # the inertial repulsion's point Jacobians need the tree pass's columns
+            rigid.forward_into(q, v, T, W)
+        else:
+            joint_placements(q, T, W.oR, W.ot)
         return
     rigid.forward_into(q, v, T, W)
     rigid.reduced_dynamics_into(T, W, v, Mbar, Vbar, Gbar)

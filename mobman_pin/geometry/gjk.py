@@ -1,10 +1,11 @@
 """Distances between convex primitives by GJK, written once as plain numba-compatible functions.
 
-The shapes are the ones of the paper robot's URDF and of the scenes'
-obstacles: spheres, boxes, cylinders and triangles (a scan is a set of
-triangles). A shape is ``(kind, size, R, t)``: :data:`SPHERE` (size[0] the
-radius), :data:`BOX` (size the half extents), :data:`CYLINDER` (size[0] the
-radius, size[1] the half height, axis along the local z) or :data:`TRIANGLE`
+The shapes are the ones of the robots' URDFs and of the scenes' obstacles:
+spheres, boxes, cylinders, convex hulls (a mesh link) and triangles (a scan is
+a set of triangles). A shape is ``(kind, size, R, t)``: :data:`SPHERE` (size[0]
+the radius), :data:`BOX` (size the half extents), :data:`CYLINDER` (size[0] the
+radius, size[1] the half height, axis along the local z), :data:`HULL` (size
+the packed hull of :func:`mobman_pin.geometry.hulls.pack`) or :data:`TRIANGLE`
 (the three world vertices as the rows of ``R``, ``t`` unused), placed in the
 world by the rotation ``R`` and the translation ``t`` [m].
 
@@ -26,7 +27,8 @@ import numpy as np
 from ..jit import COMPILED as COMPILED  # re-exported: whether these functions are compiled
 from ..jit import jit, leaf
 
-SPHERE, BOX, CYLINDER, TRIANGLE = 0, 1, 2, 3
+SPHERE, BOX, CYLINDER, TRIANGLE, HULL = 0, 1, 2, 3, 4
+_HULL_HEADER = 8  # mobman_pin.geometry.hulls.HEADER (that module imports scipy and coal; this one only numpy)
 
 #: relative tolerance on the GJK gap |v|^2 - v.w: the distance is then within GJK_TOLERANCE |v| of the truth
 #: (|v| - gap / |v| is a lower bound), 1e-11 m at 1 m
@@ -61,10 +63,39 @@ def _support(kind: int, size: np.ndarray, R: np.ndarray, t: np.ndarray, dx: floa
         if rho > 0.0:
             px, py = size[0] * lx / rho, size[0] * ly / rho
         pz = size[1] if lz >= 0.0 else -size[1]
+    elif kind == HULL:
+        px, py, pz = hull_support(size, lx, ly, lz)
     for i in range(3):
         out[i] = R[i, 0] * px + R[i, 1] * py + R[i, 2] * pz + t[i]
 
 
+def _hull_support(h: np.ndarray, lx: float, ly: float, lz: float) -> tuple[float, float, float]:
+    """The vertex of the packed hull ``h`` farthest along the local direction l: hill-climbing on its edges.
+
+    From the best of the six axis-extreme vertices, move to a neighbour while one is strictly farther along l
+    (each move raises l.x, so it ends; on a convex polytope it ends at the farthest vertex).
+    """
+    n = int(h[0])
+    V = _HULL_HEADER
+    E = V + 3 * n
+    best, cur = -np.inf, 0
+    for k in range(6):
+        i = int(h[2 + k])
+        s = h[V + 3 * i] * lx + h[V + 3 * i + 1] * ly + h[V + 3 * i + 2] * lz
+        if s > best:
+            best, cur = s, i
+    moved = True
+    while moved:
+        moved = False
+        for e in range(int(h[E + cur]), int(h[E + cur + 1])):
+            j = int(h[E + n + 1 + e])
+            s = h[V + 3 * j] * lx + h[V + 3 * j + 1] * ly + h[V + 3 * j + 2] * lz
+            if s > best:
+                best, cur, moved = s, j, True
+    return h[V + 3 * cur], h[V + 3 * cur + 1], h[V + 3 * cur + 2]
+
+
+hull_support = leaf(_hull_support)
 support = leaf(_support)
 
 
@@ -368,10 +399,12 @@ def _core_segment(kind: int, size: np.ndarray, R: np.ndarray, t: np.ndarray, seg
     """A segment (seg[0], seg[1], world) and a radius seg[2, 0] [m] such that every point of the shape is that close to it.
 
     A sphere: its centre and radius; a cylinder: its axis and radius; a box: its longest axis and the
-    half diagonal of its cross-section.
+    half diagonal of its cross-section; a hull: its origin and its reach.
     """
     m, h, r = 2, 0.0, size[0]
-    if kind == CYLINDER:
+    if kind == HULL:
+        r = size[1]  # every vertex within its reach of the origin: a point and that radius
+    elif kind == CYLINDER:
         h = size[1]
     elif kind == BOX:
         m = 0

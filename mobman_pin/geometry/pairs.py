@@ -32,6 +32,7 @@ from .facets import face_distance
 from .gjk import (
     BOX,
     CYLINDER,
+    HULL,
     SPHERE,
     TRIANGLE,
     core_segment,
@@ -84,6 +85,8 @@ def _shape_reach(kind: int, size: np.ndarray) -> float:
         return math.sqrt(size[0] * size[0] + size[1] * size[1] + size[2] * size[2])
     if kind == CYLINDER:
         return math.sqrt(size[0] * size[0] + size[1] * size[1])
+    if kind == HULL:
+        return size[1]
     return 0.0
 
 

@@ -2,7 +2,9 @@
 
 Each collision geometry of the URDF (the platform, the wheels, links 1-3) is a
 "link" here. For every (link, obstacle) pair that matters, coal gives the
-distance and the two closest points, in the world frame.
+distance and the two closest points, in the world frame. A link given as a mesh
+is measured as its convex hull (:mod:`.hulls`; ``meshes="exact"`` keeps the
+mesh, on the Pinocchio engine only): both engines then see the same shapes.
 
 A broad phase with bounding spheres keeps the exact queries few: a pair is
 computed when its lower bound (centre distance minus both radii) is below the
@@ -15,8 +17,8 @@ The pairs come from coal (one Python call per pair; any geometry, meshes
 included). The compiled run (:mod:`mobman_pin.engine.loop`) does not use this
 class but :mod:`.pairs`, the same rule with temporal coherence, closed forms for
 vertical prisms and warm-started GJK (:mod:`.gjk`), over the same shapes from
-:meth:`RobotProximity.shape_arrays` (spheres, boxes, cylinders and scans). The
-package's GJK agrees with coal per query to 1e-9 m (``tests/test_gjk.py``).
+:meth:`RobotProximity.shape_arrays` (spheres, boxes, cylinders, hulls and scans). The
+package's GJK agrees with coal per query to 1e-9 m (``tests/test_gjk.py``, ``tests/test_hulls.py``).
 """
 
 from __future__ import annotations
@@ -30,7 +32,7 @@ import pinocchio as pin
 
 from ..dynamics.model import MobileManipulator
 from ..exceptions import InputError
-from . import gjk
+from . import gjk, hulls
 from .obstacles import DISTANCE_REQUEST, Obstacle, ScannedObstacle
 
 
@@ -61,11 +63,15 @@ def _primitive(geometry: coal.CollisionGeometry) -> tuple[int, np.ndarray] | Non
     return None
 
 
+#: how a mesh link is measured: "hull" (its convex hull, both engines) or "exact" (the mesh, coal only)
+MESH_MODES = ("hull", "exact")
+
+
 class ShapeArrays(NamedTuple):
     """The robot's links and the obstacles as :mod:`.gjk` shapes (:meth:`RobotProximity.shape_arrays`)."""
 
     link_kind: np.ndarray  #: (nl,) gjk kinds
-    link_size: np.ndarray  #: (nl, 3)
+    link_size: np.ndarray  #: (nl, width): a primitive's sizes (3 entries), a hull packed (hulls.pack), zero-padded
     link_radius: np.ndarray  #: (nl,) bounding sphere radius [m]
     link_center: np.ndarray  #: (nl, 3) bounding sphere centre, in the geometry's frame [m]
     obs_kind: np.ndarray  #: (no,)
@@ -86,13 +92,24 @@ class RobotProximity:
     Pairs come from coal; :meth:`shape_arrays` gives the same shapes to the compiled kernels.
     """
 
-    def __init__(self, robot: MobileManipulator, obstacles: Sequence[Obstacle]) -> None:
+    def __init__(self, robot: MobileManipulator, obstacles: Sequence[Obstacle], *, meshes: str = "hull") -> None:
+        if meshes not in MESH_MODES:
+            raise InputError(f"meshes={meshes!r}: expected one of {list(MESH_MODES)} (a mesh link as its convex hull, or the mesh itself)")
         self.robot = robot
         self.obstacles = list(obstacles)
+        self.meshes = meshes
         self.geom_model = robot.collision_model
         self.geom_data = self.geom_model.createData()
         self.link_names = [g.name for g in self.geom_model.geometryObjects]
         self._geoms = [g.geometry for g in self.geom_model.geometryObjects]
+        #: each link's convex hull (None: a primitive, or meshes="exact")
+        self.hulls: list[hulls.Hull | None] = [None] * len(self._geoms)
+        if meshes == "hull":
+            for i, g in enumerate(self._geoms):
+                points = hulls.mesh_points(g)
+                if points is not None:
+                    self.hulls[i] = h = hulls.convex_hull(points, f"link geometry {self.link_names[i]!r}")
+                    self._geoms[i] = hulls.coal_convex(h)
         self._joints = [int(g.parentJoint) for g in self.geom_model.geometryObjects]
         link_spheres = [_bounding_sphere(g) for g in self._geoms]
         self._link_centers = np.array([c for c, _ in link_spheres])  # local frames
@@ -107,12 +124,23 @@ class RobotProximity:
         """Pack the shapes for the compiled kernels (:meth:`shape_arrays`); returns why it cannot, or None."""
         if not gjk.COMPILED:
             return "numba is not installed"
-        links = [_primitive(g) for g in self._geoms]
-        for name, got in zip(self.link_names, links, strict=True):
-            if got is None:
-                return f"link geometry {name!r} is not a sphere, box or cylinder"
-        self._link_kind = np.array([k for k, _ in links], dtype=np.int64)  # type: ignore[misc]
-        self._link_size = np.array([s for _, s in links]).reshape(-1, 3)  # type: ignore[misc]
+        width = max([3] + [hulls.packed_size(h) for h in self.hulls if h is not None])
+        link_kinds: list[int] = []
+        rows = []
+        for name, g, h in zip(self.link_names, self._geoms, self.hulls, strict=True):
+            got = _primitive(g)
+            if h is not None:
+                link_kinds.append(gjk.HULL)
+                rows.append(hulls.pack(h, width))
+            elif got is not None:
+                link_kinds.append(got[0])
+                rows.append(np.concatenate([got[1], np.zeros(width - 3)]))
+            elif hulls.mesh_points(g) is not None:
+                return f"link geometry {name!r} is an exact mesh (meshes='exact'): the compiled distances take its convex hull"
+            else:
+                return f"link geometry {name!r} is not a sphere, box, cylinder or mesh"
+        self._link_kind = np.array(link_kinds, dtype=np.int64)
+        self._link_size = np.array(rows).reshape(len(rows), width)
         no = len(self.obstacles)
         kinds, sizes = np.zeros(no, dtype=np.int64), np.zeros((no, 3))
         Rs, ts = np.zeros((no, 3, 3)), np.zeros((no, 3))

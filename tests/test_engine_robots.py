@@ -1,0 +1,96 @@
+"""The compiled engine on the named robots (tree kernels, hulls), held to the Pinocchio engine per query.
+
+Two comparisons at random states around each shipped scenario's obstacle:
+
+* distances: the loop's pair search (:func:`mobman_pin.geometry.pairs.coherent_pairs`, over the same convex
+  hulls) against coal's, per obstacle, to 1e-9 m (the two GJKs' tolerances);
+* the law: the Python law (:class:`PotentialFieldController`: Pinocchio's dynamics and Jacobians, numpy's
+  SVD, pinv and QP) against the loop's first step (:func:`mobman_pin.engine.loop.law_at`), both given the
+  loop's pairs, to 2e-4 relative (the issue's bound; rounding only, 1e-8 is typical).
+
+The law is fed the same pairs because a pair's closest points are often not unique (a box link's face over
+the crate's top, a wheel's rim along its edge: a patch or a segment of them). coal and the package's GJK (or
+its closed form for two vertical prisms, which takes the patch's middle) then pick different points, both
+right, and the torques differ by the lever arm; the inertial repulsion's Lambda_p, near its pseudo-inverse's
+cutoff, amplifies that (97 % seen on TIAGo).
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+from mobman_pin.engine import loop, tree
+from mobman_pin.geometry import gjk, pairs
+from mobman_pin.geometry.proximity import Pair
+from mobman_pin.pipeline import build_controller
+from mobman_pin.scenario import build_robot, load_scenario, shipped_scenario
+
+NAMES = ("tiago", "stretch", "albert")
+
+
+@pytest.fixture(scope="module", params=NAMES)
+def shipped(request):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # inertia and wheel-effort warnings of the URDFs
+        sc = load_scenario(shipped_scenario(request.param))
+        robot = build_robot(sc)
+    return request.param, sc, robot
+
+
+def _states(robot, sc, controller, rng, n: int):
+    """Random states with the base within 1.2 m of the obstacle and no contact."""
+    lo = np.where(np.isfinite(robot.joint_lower), robot.joint_lower, -np.pi)
+    hi = np.where(np.isfinite(robot.joint_upper), robot.joint_upper, np.pi)
+    centre = sc.obstacles[0].center
+    out = []
+    while len(out) < n:
+        q = np.concatenate([centre[:2] + rng.uniform(-1.2, 1.2, 2), rng.uniform(-np.pi, np.pi, 1), rng.uniform(lo, hi)])
+        if np.min(controller.proximity.clearances(controller.proximity.pairs(q))) <= 0.0:
+            continue
+        out.append((q, rng.normal(0.0, 0.5, robot.nv)))
+    return out
+
+
+def _loop_pairs(controller, q, cutoff: float) -> list[Pair]:
+    """The pairs the loop finds at q (a fresh search: no coherence), as the Python law's Pair list."""
+    robot, S = controller.robot, controller.proximity.shape_arrays()
+    T = tree.pack_tree(robot)
+    nj, nl, no, nt = len(T.parent), len(S.link_kind), len(S.obs_kind), len(S.tris)
+    oR, ot, gR, gt = np.zeros((nj, 3, 3)), np.zeros((nj, 3)), np.zeros((nl, 3, 3)), np.zeros((nl, 3))
+    tree.placements(q, T, oR, ot, gR, gt)
+    found = pairs.new_found_pairs(nl, no)
+    centers = np.einsum("gab,gb->ga", gR, S.link_center) + gt
+    n = pairs.coherent_pairs(S, pairs.LinkPoses(gR, gt, centers, np.zeros(nl)), cutoff, pairs.new_pair_state(no, nl, nt), found,
+                             gjk.workspace(), pairs.new_pair_scratch(nl))  # fmt: skip
+    return [Pair(int(found.ids[j, 0]), int(found.ids[j, 1]), int(T.geom_joint[found.ids[j, 1]]), float(found.dist[j]),
+                 found.points[j, 0].copy(), found.points[j, 1].copy()) for j in range(n)]  # fmt: skip
+
+
+@pytest.mark.parametrize("repulsion", ["whole-body", "paper", "inertial"])
+def test_compiled_law_per_query_on_the_named_robots(shipped, repulsion, rng):
+    name, sc, robot = shipped
+    controller = build_controller(robot, sc, repulsion=repulsion)
+    controller.detour = None  # law_at starts with no detour under way
+    controller.set_goal_configuration(sc.q_goal)
+    prox = controller.proximity
+    coal_pairs = prox.pairs
+    pushed = 0
+    for q, v in _states(robot, sc, controller, rng, 30):
+        ours = _loop_pairs(controller, q, sc.rho0)
+        assert np.abs(prox.clearances(ours) - prox.clearances(coal_pairs(q))).max() <= 1e-9, name
+        prox.pairs = lambda q, update_kinematics=True, cutoff=np.inf, ours=ours: ours  # the law given the loop's pairs
+        try:
+            ref = controller(q, v)
+        finally:
+            prox.pairs = coal_pairs
+        got = loop.law_at(controller, q, v)
+        assert np.abs(got.X - ref.X).max() <= 1e-12, name
+        assert got.sigma_min == pytest.approx(ref.sigma_min, rel=1e-9, abs=1e-12)
+        scale = max(1.0, float(np.abs(ref.tau_request).max()))
+        assert np.abs(got.tau_request - ref.tau_request).max() <= 2e-4 * scale, (name, got.tau_request, ref.tau_request)
+        assert np.abs(got.tau - ref.tau).max() <= 2e-4 * scale, name
+        pushed += bool(np.min(ref.clearance) < sc.rho0)
+    assert pushed >= 15  # most states are within rho0 of the obstacle: the repulsion is compared, not only the attraction
