@@ -1,0 +1,106 @@
+"""The named robots' shipped runs on both engines, and their mesh links' hulls against the meshes.
+
+For each installed named robot (TIAGo, Stretch, Albert), in one process:
+
+* the shipped scenario (``mobman_pin/scenarios/NAME.toml``: obstacles, limits, the inertial repulsion, the
+  detour) on the compiled engine (median of ``--repeats`` runs, compiled before timing) and once on the
+  Pinocchio engine: wall time, real-time factor (simulated over wall time), CPU time per step, status;
+* each mesh link's convex hull against its mesh: the hull's vertices are mesh vertices, so the excess is how
+  far the hull's surface stands off the mesh, sampled at 400 points of the hull's faces per link (coal's
+  distance from each point to the mesh): the largest and the median [mm].
+
+    python benchmarks/bench_named.py [--quick] [--repeats N] [--json FILE]
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+import warnings
+from pathlib import Path
+
+import coal
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _timing import machine, table, write_json  # noqa: E402
+
+from mobman_pin.dynamics import robots  # noqa: E402
+from mobman_pin.geometry import hulls  # noqa: E402
+from mobman_pin.geometry.obstacles import DISTANCE_REQUEST  # noqa: E402
+from mobman_pin.pipeline import run_scenario  # noqa: E402
+from mobman_pin.scenario import build_robot, load_scenario, shipped_scenario  # noqa: E402
+
+
+def _timed(sc, robot, engine: str) -> dict:
+    wall, cpu = time.perf_counter(), time.process_time()
+    run = run_scenario(sc, robot=robot, engine=engine)
+    wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
+    n = len(run.result.t)
+    return {"engine": run.engine_name, "status": run.result.status, "simulated_s": float(run.result.t[-1]), "wall_s": wall,
+            "real_time_factor": float(run.result.t[-1]) / wall, "cpu_us_per_step": cpu / max(n, 1) * 1e6}  # fmt: skip
+
+
+def _hull_excess(robot, rng, n_points: int) -> list[dict]:
+    """Per mesh link: how far the hull's surface stands off the mesh [mm] (sampled)."""
+    out, res = [], coal.DistanceResult()
+    probe, identity = coal.Sphere(1e-9), coal.Transform3s()
+    for g in robot.collision_model.geometryObjects:
+        points = hulls.mesh_points(g.geometry)
+        if points is None:
+            continue
+        h = hulls.convex_hull(points, g.name)
+        V, F = h.vertices, h.triangles
+        area = 0.5 * np.linalg.norm(np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]]), axis=1)
+        faces = rng.choice(len(F), size=n_points, p=area / area.sum())
+        u, w = rng.random(n_points), rng.random(n_points)
+        flip = u + w > 1.0
+        u[flip], w[flip] = 1.0 - u[flip], 1.0 - w[flip]
+        P = V[F[faces, 0]] + u[:, None] * (V[F[faces, 1]] - V[F[faces, 0]]) + w[:, None] * (V[F[faces, 2]] - V[F[faces, 0]])
+        d = []
+        for p in P:
+            res.clear()
+            d.append(max(0.0, coal.distance(g.geometry, identity, probe, coal.Transform3s(np.eye(3), p), DISTANCE_REQUEST, res)))
+        out.append({"link": g.name, "vertices": len(points), "hull_vertices": len(V), "max_mm": 1e3 * max(d),
+                    "median_mm": 1e3 * float(np.median(d))})  # fmt: skip
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--quick", action="store_true", help="one robot's runs cut to 5 s, fewer hull samples")
+    ap.add_argument("--repeats", type=int, default=3, help="compiled runs per robot (default 3)")
+    ap.add_argument("--json", help="write the results to this file")
+    ns = ap.parse_args(argv)
+    rows, excess = [], {}
+    names = [n for n, ok in robots.available().items() if ok and n != "paper"]
+    for name in names[:1] if ns.quick else names:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            sc = load_scenario(shipped_scenario(name))
+            robot = build_robot(sc)
+        if ns.quick:
+            sc = sc.replace(duration=5.0)
+        _timed(sc.replace(duration=0.01), robot, "compiled")  # compile (or load numba's cache) before timing
+        compiled = [_timed(sc, robot, "compiled") for _ in range(1 if ns.quick else ns.repeats)]
+        ref = _timed(sc, robot, "pinocchio")
+        best = sorted(compiled, key=lambda r: r["wall_s"])[len(compiled) // 2]
+        rows.append({"robot": name, "nv": robot.nv, "links": len(robot.collision_model.geometryObjects), "compiled": best,
+                     "pinocchio": ref, "speedup": ref["wall_s"] / best["wall_s"]})  # fmt: skip
+        excess[name] = _hull_excess(robot, np.random.default_rng(0), 50 if ns.quick else 400)
+    print(table([(r["robot"], r["nv"], r["links"], r["compiled"]["status"], r["pinocchio"]["status"], f"{r['compiled']['simulated_s']:.2f}",
+                  f"{r['pinocchio']['simulated_s']:.2f}", f"{r['compiled']['real_time_factor']:.1f}", f"{r['pinocchio']['real_time_factor']:.2f}",
+                  f"{r['compiled']['cpu_us_per_step']:.1f}", f"{r['speedup']:.0f}") for r in rows],
+                ("robot", "nv", "links", "compiled", "pinocchio", "t compiled [s]", "t pinocchio [s]", "RTF compiled", "RTF pinocchio",
+                 "CPU/step compiled [us]", "speedup")))  # fmt: skip
+    for name, links in excess.items():
+        worst = max(links, key=lambda e: e["max_mm"])
+        print(f"{name}: {len(links)} mesh links; the hulls stand off their meshes by at most {worst['max_mm']:.1f} mm "
+              f"({worst['link']}), median of the links' medians {np.median([e['median_mm'] for e in links]):.2f} mm")
+    write_json(ns.json, {"machine": machine(), "runs": rows, "hull_excess": excess})
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
