@@ -5,6 +5,9 @@ For each installed named robot (TIAGo, Stretch, Albert), in one process:
 * the shipped scenario (``mobman_pin/scenarios/NAME.toml``: obstacles, limits, the inertial repulsion, the
   detour) on the compiled engine (median of ``--repeats`` runs, compiled before timing) and once on the
   Pinocchio engine: wall time, real-time factor (simulated over wall time), CPU time per step, status;
+* MuJoCo stepping the same URDF bare (RK4, no controller, no contacts): the locked joints fixed, a planar root
+  (x, y, phi) on the same root link, the wheels as hinges, static bodies fused; built from the model's own URDF
+  text (``MobileManipulator.urdf_xml``) in the same process; the compiled run's CPU per step over MuJoCo's step;
 * each mesh link's convex hull against its mesh: the hull's vertices are mesh vertices, so the excess is how
   far the hull's surface stands off the mesh, sampled at 400 points of the hull's faces per link (coal's
   distance from each point to the mesh): the largest and the median [mm].
@@ -27,6 +30,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _timing import machine, table, write_json  # noqa: E402
 
 from mobman_pin.dynamics import robots  # noqa: E402
+from mobman_pin.dynamics.model import P_LINK  # noqa: E402
 from mobman_pin.geometry import hulls  # noqa: E402
 from mobman_pin.geometry.obstacles import DISTANCE_REQUEST  # noqa: E402
 from mobman_pin.pipeline import run_scenario  # noqa: E402
@@ -40,6 +44,57 @@ def _timed(sc, robot, engine: str) -> dict:
     n = len(run.result.t)
     return {"engine": run.engine_name, "status": run.result.status, "simulated_s": float(run.result.t[-1]), "wall_s": wall,
             "real_time_factor": float(run.result.t[-1]) / wall, "cpu_us_per_step": cpu / max(n, 1) * 1e6}  # fmt: skip
+
+
+def mujoco_bare_step_us(robot, dt: float, n: int = 2000, repeats: int = 3) -> float | None:
+    """MuJoCo's RK4 step [us] on ``robot``'s URDF with its locked joints fixed and a planar root; None without mujoco."""
+    try:
+        import mujoco
+    except ImportError:
+        return None
+    import xml.etree.ElementTree as ET
+
+    root = ET.fromstring(robot.urdf_xml)
+    for link in root.findall("link"):  # contacts off and no mesh files: the bare rigid-body dynamics
+        for tag in ("visual", "collision"):
+            for e in link.findall(tag):
+                link.remove(e)
+        inertia = link.find("inertial/inertia")
+        if inertia is not None:  # MuJoCo refuses a moment that is not positive (TIAGo's antennas: -3.5e-8 kg m^2)
+            keys = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
+            v = {k: float(inertia.get(k, 0.0)) for k in keys}
+            I = np.array([[v["ixx"], v["ixy"], v["ixz"]], [v["ixy"], v["iyy"], v["iyz"]], [v["ixz"], v["iyz"], v["izz"]]])
+            if np.linalg.eigvalsh(I).min() <= 0.0:
+                for k in keys:
+                    inertia.set(k, repr(max(abs(v[k]), 1e-8)) if k in ("ixx", "iyy", "izz") else "0")
+    for j in root.findall("joint"):
+        if j.get("name") in robot.locked_joints:
+            j.set("type", "fixed")
+        for e in j.findall("dynamics"):  # the package's model has no joint damping (Stretch's wheels: unstable explicitly)
+            j.remove(e)
+    root.insert(0, ET.Element("mujoco"))
+    ET.SubElement(root[0], "compiler", fusestatic="true", discardvisual="true", inertiafromgeom="false", balanceinertia="true",
+                  boundmass="1e-3", boundinertia="1e-5")  # massless moving links (Stretch, Albert) would make M singular
+    spec = mujoco.MjSpec.from_string(ET.tostring(root, encoding="unicode"))
+    base = spec.body(P_LINK)
+    for name, kind, axis in (("x", mujoco.mjtJoint.mjJNT_SLIDE, [1, 0, 0]), ("y", mujoco.mjtJoint.mjJNT_SLIDE, [0, 1, 0]),
+                             ("phi", mujoco.mjtJoint.mjJNT_HINGE, [0, 0, 1])):  # fmt: skip
+        joint = base.add_joint()
+        joint.name, joint.type, joint.axis = name, kind, axis
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_RK4
+    spec.option.timestep = dt
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    walls = []
+    for _ in range(repeats):
+        mujoco.mj_resetData(model, data)
+        for _ in range(100):
+            mujoco.mj_step(model, data)
+        t0 = time.perf_counter()
+        for _ in range(n):
+            mujoco.mj_step(model, data)
+        walls.append((time.perf_counter() - t0) / n * 1e6)
+    return float(np.median(walls))
 
 
 def _hull_excess(robot, rng, n_points: int) -> list[dict]:
@@ -86,14 +141,18 @@ def main(argv: list[str] | None = None) -> int:
         compiled = [_timed(sc, robot, "compiled") for _ in range(1 if ns.quick else ns.repeats)]
         ref = _timed(sc, robot, "pinocchio")
         best = sorted(compiled, key=lambda r: r["wall_s"])[len(compiled) // 2]
+        mj = mujoco_bare_step_us(robot, sc.dt)
         rows.append({"robot": name, "nv": robot.nv, "links": len(robot.collision_model.geometryObjects), "compiled": best,
-                     "pinocchio": ref, "speedup": ref["wall_s"] / best["wall_s"]})  # fmt: skip
+                     "pinocchio": ref, "speedup": ref["wall_s"] / best["wall_s"], "mujoco_bare_step_us": mj,
+                     "compiled_over_mujoco": None if mj is None else best["cpu_us_per_step"] / mj})  # fmt: skip
         excess[name] = _hull_excess(robot, np.random.default_rng(0), 50 if ns.quick else 400)
     print(table([(r["robot"], r["nv"], r["links"], r["compiled"]["status"], r["pinocchio"]["status"], f"{r['compiled']['simulated_s']:.2f}",
                   f"{r['pinocchio']['simulated_s']:.2f}", f"{r['compiled']['real_time_factor']:.1f}", f"{r['pinocchio']['real_time_factor']:.2f}",
-                  f"{r['compiled']['cpu_us_per_step']:.1f}", f"{r['speedup']:.0f}") for r in rows],
+                  f"{r['compiled']['cpu_us_per_step']:.1f}", f"{r['speedup']:.0f}",
+                  "-" if r["mujoco_bare_step_us"] is None else f"{r['mujoco_bare_step_us']:.1f}",
+                  "-" if r["compiled_over_mujoco"] is None else f"{r['compiled_over_mujoco']:.2f}") for r in rows],
                 ("robot", "nv", "links", "compiled", "pinocchio", "t compiled [s]", "t pinocchio [s]", "RTF compiled", "RTF pinocchio",
-                 "CPU/step compiled [us]", "speedup")))  # fmt: skip
+                 "CPU/step compiled [us]", "speedup", "MuJoCo bare step [us]", "compiled / MuJoCo")))  # fmt: skip
     for name, links in excess.items():
         worst = max(links, key=lambda e: e["max_mm"])
         print(f"{name}: {len(links)} mesh links; the hulls stand off their meshes by at most {worst['max_mm']:.1f} mm "
