@@ -1,4 +1,4 @@
-"""The tree kernels (:mod:`mobman_pin.engine.rigid`) against Pinocchio and finite differences, on every named robot.
+"""The tree kernels (:mod:`mobman_pin.engine.rigid`) against Pinocchio and finite differences: every named robot, and tiago_dual.
 
 Pinocchio's reference: crba, rnea and computeGeneralizedGravity through the velocity map E
 (:meth:`MobileManipulator.reduced_dynamics_unchecked`), and its WORLD frame Jacobians
@@ -15,10 +15,11 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from mobman_pin import MobileManipulator
 from mobman_pin.dynamics import robots
 from mobman_pin.engine import rigid, tree
 
-NAMES = ("paper", "tiago", "stretch", "albert")
+NAMES = ("paper", "tiago", "stretch", "albert", "tiago_dual")
 N_STATES = 25
 
 
@@ -26,7 +27,11 @@ N_STATES = 25
 def packed(request):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # TIAGo's inertia warning, Stretch's wheel effort
-        robot = robots.load(request.param)
+        if request.param == "tiago_dual":  # a URDF that is no named robot: two arms, a hand actuated, nv = 55
+            path = robots.spec("tiago").urdf().parent / "tiago_dual.urdf"
+            robot = MobileManipulator.from_urdf(path, wheel_joints=("wheel_right_joint", "wheel_left_joint"), ee_frame="arm_right_tool_link")
+        else:
+            robot = robots.load(request.param)
     T = tree.pack_tree(robot)
     return robot, T, rigid.new_work(T)
 
