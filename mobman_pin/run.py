@@ -68,9 +68,9 @@ EXIT_CODES = """exit status:
   3  an internal error (a bug: please report it); an error: line names it, --debug prints the traceback"""
 
 
-#: the compile time of the first run, measured by benchmarks/bench_compile.py (results/bench_compile.json: 88 s
-#: cold against 5 s warm, on the 2-core machine)
-COMPILE_NOTICE = "about 1.5 min on 2 cores"
+#: the compile time of the first run, measured by benchmarks/bench_compile.py (results/bench_compile.json: 116.5 s
+#: cold against 5.3 s warm, on the 2-core machine, with the tree kernels and the hulls; 88 s before them)
+COMPILE_NOTICE = "about 2 min on 2 cores"
 
 #: the files a run writes into --out (:func:`write_outputs`)
 FIGURES = ("fig2_wheel_torques.png", "fig3_link_torques.png", "top_view.png", "task_error_clearance.png")
