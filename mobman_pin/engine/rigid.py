@@ -241,11 +241,8 @@ def reduced_dynamics_into(T: Tree, W: TreeWork, v: np.ndarray, Mbar: np.ndarray,
 
 
 @leaf
-def point_terms_into(T: Tree, W: TreeWork, joint: int, p: tuple[float, float, float], J: np.ndarray, Jdv: np.ndarray) -> None:
-    """The world point p [m] moving with ``joint``'s body: its velocity is J v (J (3, nv) into J) and Jdot v into Jdv (3,).
-
-    Jdot v is the point's acceleration at v' = 0: bias_lin + alpha x p + w x pdot.
-    """
+def _jacobian_into(T: Tree, W: TreeWork, joint: int, p: tuple[float, float, float], angular: bool, J: np.ndarray) -> None:
+    """J (3, nv) of ``joint``'s body: the world point p's velocity, or (``angular``) the body's angular velocity."""
     px, py, pz = p
     parent, kind, col = T.parent, T.kind, W.col
     for r in range(3):
@@ -256,11 +253,25 @@ def point_terms_into(T: Tree, W: TreeWork, joint: int, p: tuple[float, float, fl
         for d in range(n_columns(kind[k])):
             a = column_index(T, k, d)
             u = col[k, d]
-            # the column's velocity at p: u_lin + u_ang x p
-            J[0, a] += u[0] + (u[4] * pz - u[5] * py)
-            J[1, a] += u[1] + (u[5] * px - u[3] * pz)
-            J[2, a] += u[2] + (u[3] * py - u[4] * px)
+            if angular:
+                J[0, a] += u[3]
+                J[1, a] += u[4]
+                J[2, a] += u[5]
+            else:  # the column's velocity at p: u_lin + u_ang x p
+                J[0, a] += u[0] + (u[4] * pz - u[5] * py)
+                J[1, a] += u[1] + (u[5] * px - u[3] * pz)
+                J[2, a] += u[2] + (u[3] * py - u[4] * px)
         k = parent[k]
+
+
+@leaf
+def point_terms_into(T: Tree, W: TreeWork, joint: int, p: tuple[float, float, float], J: np.ndarray, Jdv: np.ndarray) -> None:
+    """The world point p [m] moving with ``joint``'s body: its velocity is J v (J (3, nv) into J) and Jdot v into Jdv (3,).
+
+    Jdot v is the point's acceleration at v' = 0: bias_lin + alpha x p + w x pdot.
+    """
+    _jacobian_into(T, W, joint, p, False, J)
+    px, py, pz = p
     t, b = W.twist[joint], W.bias[joint]
     vx, vy, vz = t[0] + (t[4] * pz - t[5] * py), t[1] + (t[5] * px - t[3] * pz), t[2] + (t[3] * py - t[4] * px)
     Jdv[0] = b[0] + (b[4] * pz - b[5] * py) + (t[4] * vz - t[5] * vy)
@@ -271,17 +282,7 @@ def point_terms_into(T: Tree, W: TreeWork, joint: int, p: tuple[float, float, fl
 @leaf
 def angular_terms_into(T: Tree, W: TreeWork, joint: int, J: np.ndarray, Jdv: np.ndarray) -> None:
     """``joint``'s body's angular velocity (world) is J v (J (3, nv) into J); its Jdot v (3,) into Jdv."""
-    parent, kind, col = T.parent, T.kind, W.col
-    for r in range(3):
-        for a in range(J.shape[1]):
-            J[r, a] = 0.0
-    k = joint
-    while k > 0:
-        for d in range(n_columns(kind[k])):
-            a = column_index(T, k, d)
-            for r in range(3):
-                J[r, a] += col[k, d, 3 + r]
-        k = parent[k]
+    _jacobian_into(T, W, joint, (0.0, 0.0, 0.0), True, J)
     for r in range(3):
         Jdv[r] = W.bias[joint, 3 + r]
 
