@@ -55,6 +55,8 @@ _NO_LIMITS = np.full(5, np.inf)  # no effort, range or speed limits (unused by t
 _NO_JOINT_LIMITS = np.full(3, np.inf)
 _FRAMES = np.zeros(2, dtype=np.int64)  # the tree's frames (unused: the closed forms)
 _NO_POSTURE = np.zeros(3)  # the posture's reference (unused: J is square)
+_NO_GOAL, _NO_PATH = np.zeros(6), np.zeros((2, 3))  # the guided planner's goal and route (unused: the field alone)
+_NO_GUIDE = np.zeros(12)  # its settings (unused)
 
 
 @jit
@@ -62,7 +64,7 @@ def paper_law(p, c):
     """The unlimited law's :class:`~mobman_pin.engine.law.Law` of the paper robot (p: its parameters)."""
     scale = np.ones(5)
     scale[0], scale[1] = 1.0 / p[0], 1.0 / p[0]  # the wheel columns as rim speed
-    return Law(p, c, _NO_BOUNDS, _NO_LIMITS, _NO_JOINT_LIMITS, _NO_JOINT_LIMITS, _NO_JOINT_LIMITS, scale, _FRAMES)
+    return Law(p, c, _NO_BOUNDS, _NO_LIMITS, _NO_JOINT_LIMITS, _NO_JOINT_LIMITS, _NO_JOINT_LIMITS, scale, _FRAMES, _NO_GUIDE)
 
 
 @jit
@@ -91,7 +93,7 @@ def torque_law(q, v, gamma, F_extra, X_d, kp, kv, epsilon, lambda_max, L, p, wit
     tau, tau_star, Xdot = np.empty(5), np.empty(5), np.empty(5)
     ws = law_workspace(5, 5)
     law = paper_law(p, law_constants(epsilon, lambda_max, with_gravity))
-    law_front(q, v, (X, J, Jdv), F_extra, np.zeros(2), Goal(X_d, kpa, kva, _NO_POSTURE), law, Xdot, ws)
+    law_front(q, v, (X, J, Jdv), F_extra, np.zeros(2), Goal(X_d, kpa, kva, _NO_POSTURE, _NO_GOAL, _NO_PATH), law, Xdot, ws)
     _, smin, lam = law_free(J, Mbar, Vbar, Gbar, gamma, law, tau, tau_star, V_svd, ws)
     return tau, X, Xdot, smin, lam
 
@@ -123,7 +125,7 @@ def rollout(q0, v0, n_steps, dt, X_d, kp, kv, epsilon, lambda_max, L, p, with_gr
     Xd_rec = np.empty((n_steps + 1, 5))
     s_rec = np.empty(n_steps + 1)
     e_rec = np.empty(n_steps + 1)
-    zero, shift = np.zeros(5), np.zeros(2)
+    zero, shift = np.zeros(5), np.zeros(4)
     kpa, kva = np.empty(5), np.empty(5)
     kpa[:] = kp
     kva[:] = kv
@@ -137,7 +139,7 @@ def rollout(q0, v0, n_steps, dt, X_d, kp, kv, epsilon, lambda_max, L, p, with_gr
     for k in range(n_steps + 1):
         kinematics_into(q, v, p, L, X, J, Jdv)
         reduced_into(q, v, p, Mbar, Vbar, Gbar)
-        law_front(q, v, (X, J, Jdv), zero, shift, Goal(X_d, kpa, kva, _NO_POSTURE), law, Xdot, ws)
+        law_front(q, v, (X, J, Jdv), zero, shift, Goal(X_d, kpa, kva, _NO_POSTURE, _NO_GOAL, _NO_PATH), law, Xdot, ws)
         _, smin, _ = law_free(J, Mbar, Vbar, Gbar, zero, law, tau, tau_star, V_svd, ws)
         s_rec[k] = smin
         e_rec[k] = energy_from(Mbar, q, v, p)

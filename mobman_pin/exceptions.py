@@ -30,6 +30,14 @@ class ScenarioError(MobmanError, ValueError):
     """A scenario (start, goal, gains, obstacles) that is invalid; names the field."""
 
 
+class UnreachableError(ScenarioError):
+    """No way to the goal exists: the guided planner's evidence (:class:`mobman_pin.control.route.Unreachable`) is ``evidence``."""
+
+    def __init__(self, message: str, evidence: Any = None) -> None:
+        super().__init__(message)
+        self.evidence = evidence
+
+
 class DependencyError(MobmanError, ImportError):
     """An optional dependency is missing; the message gives the install hint."""
 
@@ -76,6 +84,7 @@ __all__ = [
     "InputError",
     "DescriptionError",
     "ScenarioError",
+    "UnreachableError",
     "DependencyError",
     "SimulationError",
     "DivergenceError",

@@ -9,13 +9,22 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .control.controller import DampedInverse, PotentialFieldController
+from .control.guide import GuideState
 from .control.limits import Limits
+from .control.modes import Escape, Planner
 from .control.potentials import Attractive, Firas
+from .control.route import Route, Unreachable, base_extent, plan_route
 from .control.tasks import PAPER_TASKS, ResolvedTasks
 from .dynamics.model import MobileManipulator
 from .dynamics.robots import home
 from .engine import capability
-from .exceptions import DependencyError, InputError, ScenarioError, SimulationError
+from .exceptions import (
+    DependencyError,
+    InputError,
+    ScenarioError,
+    SimulationError,
+    UnreachableError,
+)
 from .scenario import Scenario, build_robot
 from .sim.reference import PinocchioEngine, simulate
 from .sim.result import record_steps, row_floats
@@ -85,13 +94,36 @@ def build_controller(
     repulsion = scenario.repulsion if repulsion is None else repulsion
     tasks = ResolvedTasks(robot, scenario.tasks, scenario.kp, scenario.kv)
     X_d = goal_output(robot, scenario, tasks)
+    route: Route | None = None
+    guide_state: GuideState | None = None
+    if scenario.planner is Planner.GUIDED:
+        route, guide_state = plan_guide(robot, scenario)
     controller = PotentialFieldController(
         robot, Attractive(X_d, scenario.kp, scenario.kv), Firas(scenario.k0, scenario.rho0), scenario.obstacles,
         repulsion=repulsion, law=law, inverse=inverse, tasks=scenario.tasks, limits=Limits() if scenario.limits else None,
-        escape=scenario.escape, dt=scenario.dt, goal_scaling=scenario.goal_scaling,
+        escape=Escape.NONE if guide_state is not None else scenario.escape, dt=scenario.dt, goal_scaling=scenario.goal_scaling,
+        guide=guide_state,
     )  # fmt: skip
     controller.set_goal_configuration(scenario.q_goal if scenario.q_goal is not None else home(robot))
+    controller.route = route
     return controller
+
+
+def plan_guide(robot: MobileManipulator, scenario: Scenario) -> tuple[Route, GuideState]:
+    """The guided planner's route for ``scenario`` and the state that follows it.
+
+    Raises:
+        ScenarioError: the scenario has no goal configuration, or tasks without a base point.
+        UnreachableError: no way to the goal exists; ``evidence`` holds the proof (:class:`~.control.route.Unreachable`).
+    """
+    if scenario.q_goal is None:
+        raise ScenarioError("planner 'guided' parks at the goal configuration: give q_goal, or use planner='field'")
+    if not any(t.kind == "base" for t in scenario.tasks):
+        raise ScenarioError("planner 'guided' steers the base point: add a base task (kind 'base'), or use planner='field'")
+    found = plan_route(scenario.q_start, scenario.q_goal, scenario.obstacles, base_extent(robot), scenario.guide.margin)
+    if isinstance(found, Unreachable):
+        raise UnreachableError(f"unreachable: {found.reason}", found)
+    return found, GuideState(found.as_path(), scenario.q_goal, scenario.guide)
 
 
 ENGINES = ("auto", "pinocchio", "compiled")

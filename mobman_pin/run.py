@@ -24,7 +24,7 @@ import numpy as np
 
 from . import plots, strict_json, viewer
 from .console import one_line_warnings
-from .control.modes import ESCAPES, LAWS, REPULSIONS
+from .control.modes import ESCAPES, LAWS, PLANNERS, REPULSIONS
 from .control.potentials import Attractive, GoalScaling
 from .dynamics.robots import ROBOTS
 from .engine import capability
@@ -127,7 +127,10 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--goal-scaling", action="store_true",
                    help="fade the repulsion near the goal, min(1, |X - X_d| / 1 m)^2 (Ge & Cui 2000) (default: the scenario's, plain FIRAS)")
     p.add_argument("--no-limits", action="store_true", help="the paper's unlimited law: no effort, range or speed limits (default: obey the URDF's)")
-    p.add_argument("--escape", choices=ESCAPES, default=None, help="local-minimum escape (default: the scenario's, detour)")
+    p.add_argument("--escape", choices=ESCAPES, default=None, help="local-minimum escape of planner 'field' (default: the scenario's, detour)")
+    p.add_argument("--planner", choices=PLANNERS, default=None,
+                   help="guided: a route for the base, a carrot along it, then parking at the goal configuration; field: the "
+                        "paper's field with --escape (default: the scenario's, guided)")  # fmt: skip
     p.add_argument(
         "--engine", choices=ENGINES, default="auto",
         help="pinocchio (reference), compiled (the whole run in one numba loop) or auto (compiled where it can be; default)",
@@ -146,6 +149,7 @@ def summary_table(run: Run) -> str:
     rows = [
         ("status", s["status"]),
         ("converged", str(s["converged"])),
+        ("tasks converged / configuration reached", f"{s['tasks_converged']} / {s['configuration_reached']}"),
         ("final task error |X - X_d|", f"{s['final_task_error']:.3e} m"),
     ]
     cfg = s["final_configuration_error"]
@@ -167,6 +171,8 @@ def summary_table(run: Run) -> str:
         ("simulated time", f"{s['sim_time_s']:.3f} s"),
         ("wall time", f"{s['wall_time_s']:.2f} s"),
         ("real-time factor", f"{s['real_time_factor']:.2f}x" if s["real_time_factor"] else "-"),
+        ("planner", str(run.scenario.planner) + ("" if run.controller.route is None else
+                                                  f" (route {run.controller.route.length:.2f} m, tier {run.controller.route.tier})")),
         ("engine", run.engine_name),
     ]
     width = max(len(r[0]) for r in rows)
@@ -198,6 +204,11 @@ def write_outputs(run: Run, out: Path) -> dict:
         tasks=run.controller.tasks.names(),
         limits_enforced=run.controller.limits is not None,
         escape=run.controller.escape,
+        planner=run.scenario.planner,
+        route=None if run.controller.route is None else {
+            "length_m": run.controller.route.length, "tier": run.controller.route.tier, "radius_m": run.controller.route.radius,
+            "waypoints": run.controller.route.points.tolist(), "replans": 0,
+        },  # fmt: skip
         law=run.controller.law,
         repulsion=run.controller.repulsion_mode,
         engine=run.engine_name,
@@ -281,6 +292,8 @@ def _main(ns: argparse.Namespace) -> int:
             changes["goal_scaling"] = GoalScaling()
         if ns.escape is not None:
             changes["escape"] = ns.escape
+        if ns.planner is not None:
+            changes["planner"] = ns.planner
         scenario = scenario.replace(**changes)
         _writable_dir(ns.out, "--out")
         for name in OUTPUTS:  # the files the run will write: none may be a folder (checked before simulating)

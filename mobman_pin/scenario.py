@@ -19,7 +19,8 @@ from typing import Any
 
 import numpy as np
 
-from .control.modes import ESCAPES, REPULSIONS, Escape, Repulsion, resolve
+from .control.guide import Guide
+from .control.modes import ESCAPES, PLANNERS, REPULSIONS, Escape, Planner, Repulsion, resolve
 from .control.potentials import DEFAULT_RHO0, GoalScaling
 from .control.tasks import PAPER_TASKS, TASK_KINDS, Task
 from .dynamics import robots
@@ -64,6 +65,10 @@ class Scenario:
             robots) or ``"paper"`` (A and the base point only).
         goal_scaling: the repulsion faded near the goal (:class:`~mobman_pin.control.potentials.GoalScaling`;
             a file's ``goal_scaling = true`` or ``{ rho_s = 1.0, n = 2.0 }``); None: plain FIRAS.
+        planner: ``"guided"`` (a route for the base, a carrot along it, then parking at the goal pose:
+            :mod:`mobman_pin.control.guide`; the escape is not used) or ``"field"`` (the paper's field
+            with ``escape``).
+        guide: the guided planner's settings.
     """
 
     name: str
@@ -85,11 +90,14 @@ class Scenario:
     escape: str = Escape.DETOUR
     repulsion: str = Repulsion.WHOLE_BODY
     goal_scaling: GoalScaling | None = None
+    planner: str = Planner.GUIDED
+    guide: Guide = field(default_factory=Guide)
 
     def __post_init__(self) -> None:
         # the modes, resolved once here (strings in, members kept: a member equals its string)
         object.__setattr__(self, "escape", resolve(Escape, self.escape, "escape", "an escape method"))
         object.__setattr__(self, "repulsion", resolve(Repulsion, self.repulsion, "repulsion", "a repulsion model"))
+        object.__setattr__(self, "planner", resolve(Planner, self.planner, "planner", "a planner"))
         first: dict[str, int] = {}
         for i, o in enumerate(self.obstacles):  # the names key the clearances, the summaries and the legends
             if o.name and o.name in first:  # (an unnamed obstacle is reported as obstacles[i])
@@ -178,7 +186,7 @@ def _build_robot(name: str, options: Mapping[str, Any], params: PaperParams) -> 
 
 
 TOP_LEVEL = ("name", "robot", "duration", "dt", "start", "goal", "gains", "params", "obstacles", "tasks", "limits", "escape", "repulsion",
-             "goal_scaling")  # fmt: skip
+             "goal_scaling", "planner")  # fmt: skip
 ROBOT_FIELDS = ("name", "urdf", "wheel_joints", "ee_frame", "look_ahead", "locked_joints", "free_joints", "package_dirs", "wheel_effort")
 
 
@@ -249,6 +257,9 @@ def scenario_from_dict(data: Mapping[str, Any], source: str = "scenario", robot:
             r.number("goal_scaling.rho_s", scaling.get("rho_s", default.rho_s), positive=True),
             r.number("goal_scaling.n", scaling.get("n", default.n), positive=True),
         )
+    planner = data.get("planner", "guided")
+    if planner not in PLANNERS:
+        r.fail("planner", f"expected one of {list(PLANNERS)}", planner)
     q_start = r.configuration("start", data.get("start"), robot)
     q_goal = r.configuration("goal", goal, robot) if goal is not None else None
     return Scenario(
@@ -271,6 +282,7 @@ def scenario_from_dict(data: Mapping[str, Any], source: str = "scenario", robot:
         escape=escape,
         repulsion=repulsion,
         goal_scaling=goal_scaling,
+        planner=planner,
     )
 
 

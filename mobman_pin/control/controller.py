@@ -64,9 +64,11 @@ from ..exceptions import ScenarioError
 from ..geometry.obstacles import Obstacle
 from ..geometry.proximity import RobotProximity
 from .escape import Circulation, Detour
+from .guide import GuideState, guided_accel_into
 from .limits import Limits, limit_torque
 from .modes import Escape, Repulsion, TorqueLaw, resolve
 from .potentials import Attractive, Firas, GoalScaling
+from .route import Route
 from .tasks import PAPER_TASKS, ResolvedTasks, Task
 
 
@@ -149,6 +151,8 @@ class PotentialFieldController:
         limits: joint-range barriers and the torque QP; None for the unlimited law.
         escape: ``"circulation"`` or ``"none"`` (:mod:`.escape`).
         goal_scaling: the repulsion scaled down near the goal (:class:`~.potentials.GoalScaling`); None: plain FIRAS.
+        guide: the guided planner's route and state (:class:`~.guide.GuideState`): the base goal as a carrot along
+            the route, then the parking phase; None: the field alone (with ``escape``). It needs a base task.
     """
 
     def __init__(
@@ -167,6 +171,7 @@ class PotentialFieldController:
         escape: str = Escape.NONE,
         dt: float = 1e-3,
         goal_scaling: GoalScaling | None = None,
+        guide: GuideState | None = None,
     ) -> None:
         law = resolve(TorqueLaw, law, "law", "a torque law")
         repulsion = resolve(Repulsion, repulsion, "repulsion", "a repulsion model")
@@ -181,7 +186,8 @@ class PotentialFieldController:
         self.robot, self.attractive, self.firas = robot, attractive, firas
         self.repulsion_mode, self.law, self.inverse = repulsion, law, inverse
         self.posture, self.limits, self.escape = posture, limits, escape
-        self.goal_scaling = goal_scaling
+        self.goal_scaling, self.guide = goal_scaling, guide
+        self.route: Route | None = None  #: the guided planner's route, set by whoever planned it
         n_joints = robot.nv - 2
         if posture.q_ref is not None and np.shape(posture.q_ref) != (n_joints,):
             raise ScenarioError(f"Posture.q_ref must have {n_joints} entries (robot.joint_names), got {np.shape(posture.q_ref)}")
@@ -199,6 +205,8 @@ class PotentialFieldController:
                 self._base_rows = sl
         if escape is not Escape.NONE and self._base_rows is None:
             raise ScenarioError(f"escape={escape.value!r} steers the base point: add a base task (kind 'base'), or use escape='none'")
+        if guide is not None and self._base_rows is None:
+            raise ScenarioError("the guided planner steers the base point: add a base task (kind 'base'), or use planner='field'")
         self._xy_rows = [sl.start for t, sl in zip(self.tasks.tasks, self.tasks.slices, strict=True) if t.kind in ("position", "base")]
         self._base_pairs: list[tuple[int, np.ndarray, float]] = []
 
@@ -226,7 +234,13 @@ class PotentialFieldController:
         if self.goal_scaling is not None:  # of the real goal's distance, as the compiled loop's
             s = self.goal_scaling.scale(math.sqrt(float(e @ e)))
             gamma, F_extra = s * gamma, s * F_extra
-        if self.detour is not None and self._base_rows is not None:
+        park = None
+        if self.guide is not None and self._base_rows is not None:
+            sl = self._base_rows
+            shift, park = self.guide.step(q, X[sl], self.attractive.X_d[sl], robot.look_ahead)
+            for row in self._xy_rows:  # every position task's goal moves with the carrot, as with the detour
+                e[row : row + 2] -= shift[:2]
+        elif self.detour is not None and self._base_rows is not None:
             sl = self._base_rows
             shift = self.detour.update(float(np.linalg.norm(e)), X[sl], self.attractive.X_d[sl], self._base_pairs if self.obstacles else [])
             if shift[0] != 0.0 or shift[1] != 0.0:
@@ -241,6 +255,8 @@ class PotentialFieldController:
             F[self._base_rows] += self._circulation(q, X, e, speed)
         limits = self.limits
         held = None
+        if park is not None:  # the guided planner (guide.guided_accel_into): the same in the compiled loop
+            return self._guided(q, v, X, Xdot, J, F - Jdv, Jdv, rd, gamma, clearance, park)
         if limits is None:
             vdot, smin, lam, N = self.inverse.solve_with_null_space(J, F - Jdv, self._scale)
             if self.redundant:
@@ -261,6 +277,36 @@ class PotentialFieldController:
                 vdot = vdot + np.linalg.solve(rd.Mbar, gamma)
                 vdot[held] = a_held[held_j]
                 gamma = np.zeros_like(gamma)
+        rhs = rd.Mbar @ vdot + rd.Vbar + gamma
+        if self.law is TorqueLaw.CORRECTED:
+            rhs = rhs + rd.Gbar
+        tau_star = np.linalg.solve(rd.Bbar, rhs)
+        tau = tau_star
+        if limits is not None:
+            tau, _ = limit_torque(tau_star, rd.Mbar, J, robot.effort_limit, limits.mu, held)
+        return ControlOutput(tau, X, Xdot, clearance, smin, lam, tau_star)
+
+    def _guided(self, q, v, X, Xdot, J, b, Jdv, rd, gamma, clearance, park) -> ControlOutput:
+        """The guided planner's torque: v' of :func:`~.guide.guided_accel_into`, the held joints' rows overridden, Gamma_rep as torque.
+
+        ``b`` = F - Jdot v of the task rows; the base rows' is the carrot's, or when parking (park[0]) the servo
+        to Astolfi's velocity park[1:3].
+        """
+        robot, limits, guide = self.robot, self.limits, self.guide
+        assert guide is not None and self._base_rows is not None
+        _, smin, lam = self.inverse.solve(J, b, self._scale)  # sigma_min and lambda for the records only
+        r = self._base_rows.start
+        bx, by = float(b[r]), float(b[r + 1])
+        if park[0] != 0.0:
+            bx = guide.guide.servo * (park[1] - Xdot[r]) - Jdv[r]
+            by = guide.guide.servo * (park[2] - Xdot[r + 1]) - Jdv[r + 1]
+        vdot = np.empty(robot.nv)
+        guided_accel_into(J, r, bx, by, v, q, guide.q_goal, float(self.tasks.kp[0]), float(self.tasks.kv[0]), vdot)
+        held = None
+        if limits is not None:
+            held_j, a_held = limits.barrier(q[3:], v[2:], robot.joint_lower, robot.joint_upper, robot.velocity_limit)
+            held = np.concatenate([[False, False], held_j])
+            vdot[held] = a_held[held_j]
         rhs = rd.Mbar @ vdot + rd.Vbar + gamma
         if self.law is TorqueLaw.CORRECTED:
             rhs = rhs + rd.Gbar

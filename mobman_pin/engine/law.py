@@ -16,6 +16,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ..control.guide import GV_SERVO, guided_accel_into
 from ..control.limits import joint_holds_into, limit_torque_kernel
 from ..control.tasks import speed_limited_attraction_into
 from ..dynamics.kernels import dls_solve_into, matvec, null_space_add, spd_solve
@@ -24,8 +25,8 @@ from ..jit import jit, leaf
 #: slots of the law's constants ``c`` (:func:`mobman_pin.engine.loop.pack` fills them)
 (C_EPS, C_LMAX, C_K0, C_RHO0, C_PAPER, C_CORRECTED, C_LIMITED, C_TASK_SPEED, C_BRAKE, C_SPEED_FRACTION, C_BUFFER,
  C_DAMPING, C_MU, C_DETOUR, C_DT, C_STEP, C_STALL, C_MIN_PROGRESS, C_TIMEOUT, C_BASE_RADIUS, C_L, C_GOAL_RHO,
- C_GOAL_N, C_CLOSED, C_POSTURE_KP, C_POSTURE_KV, C_WHEEL_DAMPING, C_INERTIAL) = range(28)  # fmt: skip
-N_CONSTANTS = 28
+ C_GOAL_N, C_CLOSED, C_POSTURE_KP, C_POSTURE_KV, C_WHEEL_DAMPING, C_INERTIAL, C_GUIDED) = range(29)  # fmt: skip
+N_CONSTANTS = 29
 
 
 class LawWork(NamedTuple):
@@ -74,6 +75,7 @@ class Law(NamedTuple):
     speed: np.ndarray  #: (nv - 2,) the joints' speed limits [rad/s or m/s]
     scale: np.ndarray  #: (nv,) J's column scales: 1 / R for the wheels (rim speed), 1 for the joints
     frames: np.ndarray  #: (2,) int: the tree's frames of the end effector and of the base's look-ahead point
+    guide: np.ndarray  #: the guided planner's settings (:meth:`mobman_pin.control.guide.Guide.vector`; read when c[C_GUIDED])
 
 
 class Goal(NamedTuple):
@@ -83,6 +85,8 @@ class Goal(NamedTuple):
     kp: np.ndarray  #: (m,) per row [1/s^2]
     kv: np.ndarray  #: (m,) per row [1/s]
     q_ref: np.ndarray  #: (nv - 2,) the null-space posture's joint reference [rad or m]
+    q_goal: np.ndarray  #: (nq,) the goal configuration (the guided planner's parking and stop rule)
+    path: np.ndarray  #: (n, 3) the guided planner's route: x, y, s [m] (:meth:`mobman_pin.control.route.Route.as_path`)
 
 
 @leaf
@@ -90,11 +94,11 @@ def law_front(q, v, kin, F_extra, shift, goal, law, Xdot, ws):
     """The law's first part: Xdot, the task error e, F, b = F - Jdot v, the column scales and the joint holds.
 
     ``kin``: (X (5,), J (5, 5), Jdot v (5,)) at (q, v); ``F_extra`` (5,): added to F (the paper's repulsion);
-    ``shift`` (2,): the detour's shift of the base goal [m]; ``goal``: :class:`Goal`; ``law``: :class:`Law`.
+    ``shift`` (4,): the detour's or the guide's shift of the base point's goal (0:2) and of the end effector's (2:4) [m]; ``goal``: :class:`Goal`; ``law``: :class:`Law`.
     Writes Xdot and ws's e, F, b, scale, held and held accelerations; returns how many joints are held.
     """
     X, J, Jdv = kin
-    X_d, kp, kv, q_ref = goal
+    X_d, kp, kv, q_ref = goal.X_d, goal.kp, goal.kv, goal.q_ref
     c, lower, upper, speed = law.c, law.lower, law.upper, law.speed
     e, F, b, post = ws.e, ws.F, ws.b, ws.posture
     m, nv = J.shape
@@ -104,8 +108,8 @@ def law_front(q, v, kin, F_extra, shift, goal, law, Xdot, ws):
             t += J[r, k] * v[k]
         Xdot[r] = t
         e[r] = X[r] - X_d[r]
-    e[0] -= shift[0]  # the paper's rows: A's x, y and the base point's move together (the arm does not stretch)
-    e[1] -= shift[1]
+    e[0] -= shift[2]  # the paper's rows: A's x, y and the base point's move together (the arm does not stretch)
+    e[1] -= shift[3]
     e[3] -= shift[0]
     e[4] -= shift[1]
     if c[C_LIMITED] == 0.0:
@@ -191,6 +195,39 @@ def law_held(J, Mbar, Vbar, Gbar, gamma, law, tau_star, ws):
     return smin, lam
 
 
+@leaf
+def law_guided(q, v, J, Jdv, Xdot, Mbar, Vbar, Gbar, gamma, park, goal, law, tau, tau_star, V_svd, ws):
+    """The law's rest under the guided planner (:func:`mobman_pin.control.guide.guided_accel_into`).
+
+    The wheels serve the base point (its rows of b = F - Jdot v on the route; when parking, park[0], the servo to
+    Astolfi's velocity park[1:3]); the joints go to the goal's; the held joints' rows are overridden;
+    tau* = Mbar v' + Vbar + Gamma_rep (+ Gbar). The DLS runs for sigma_min and lambda only (the records).
+    Writes tau* and, when the limits are off or tau* is within them, tau; returns (whether it did, sigma_min, lambda).
+    """
+    c, effort, vdot, b = law.c, law.effort, ws.vdot, ws.b
+    nv = J.shape[1]
+    smin, lam = dls_solve_into(J, b, law.scale, c[C_EPS], c[C_LMAX], V_svd, ws.A, vdot)
+    bx, by = b[3], b[4]
+    if park[0] != 0.0:
+        bx = law.guide[GV_SERVO] * (park[1] - Xdot[3]) - Jdv[3]
+        by = law.guide[GV_SERVO] * (park[2] - Xdot[4]) - Jdv[4]
+    guided_accel_into(J, 3, bx, by, v, q, goal.q_goal, goal.kp[0], goal.kv[0], vdot)
+    if c[C_LIMITED] != 0.0:
+        for i in range(nv - 2):
+            if ws.held[i]:
+                vdot[i + 2] = ws.a_held[i]
+    torque_request(Mbar, vdot, Vbar, gamma, Gbar, c[C_CORRECTED] != 0.0, tau_star)
+    within = True
+    for r in range(nv):
+        if not abs(tau_star[r]) <= effort[r]:
+            within = False
+    done = c[C_LIMITED] == 0.0 or within
+    if done:
+        for r in range(nv):
+            tau[r] = tau_star[r]
+    return done, smin, lam
+
+
 @jit
 def law_limited(J, Mbar, law, tau, tau_star, ws):
     """tau from tau* by the torque QP (:func:`mobman_pin.control.limits.limit_torque_kernel`), the held joints weighted."""
@@ -201,4 +238,4 @@ def law_limited(J, Mbar, law, tau, tau_star, ws):
     tau[:] = limit_torque_kernel(tau_star, Mbar, J, law.effort, law.c[C_MU], held, 100.0)[0]
 
 
-__all__ = ["Goal", "Law", "LawWork", "N_CONSTANTS", "law_free", "law_front", "law_held", "law_limited", "law_workspace", "torque_request"]
+__all__ = ["Goal", "Law", "LawWork", "N_CONSTANTS", "law_free", "law_front", "law_held", "law_guided", "law_limited", "law_workspace", "torque_request"]

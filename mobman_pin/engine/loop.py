@@ -33,7 +33,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .._validation import as_positive, as_vector
-from ..control import escape
+from ..control import escape, guide
 from ..control.controller import PotentialFieldController
 from ..control.modes import Repulsion, TorqueLaw
 from ..control.potentials import firas_magnitude, goal_scale
@@ -72,6 +72,7 @@ from .law import (  # fmt: skip
     C_EPS,
     C_GOAL_N,
     C_GOAL_RHO,
+    C_GUIDED,
     C_INERTIAL,
     C_K0,
     C_L,
@@ -94,6 +95,7 @@ from .law import (  # fmt: skip
     Law,
     law_free,
     law_front,
+    law_guided,
     law_held,
     law_limited,
     law_workspace,
@@ -119,6 +121,7 @@ class Carry(NamedTuple):
     counters: np.ndarray  #: the stop rules' counters (:func:`mobman_pin.sim.stop.new_counters`)
     detour_state: np.ndarray  #: the detour's state machine (:func:`mobman_pin.control.escape.new_detour_state`)
     sense: np.ndarray  #: (no,) the detour's sense per obstacle
+    guide_state: np.ndarray  #: the guided planner's carrot and phase (:data:`mobman_pin.control.guide.GUIDE_STATE` slots)
     V_svd: np.ndarray  #: (nv, nv) the SVD's warm start
     moved: np.ndarray  #: (nl,) the links' summed motion bounds [m]
     coherence: pairs.Coherence  #: the pairs' memory (:func:`mobman_pin.geometry.pairs.new_pair_state`)
@@ -201,10 +204,16 @@ def pack(controller: PotentialFieldController, dt: float, *, closed_forms: bool 
     scale = np.ones(robot.nv)
     scale[:2] = 1.0 / robot.drive.R  # J's wheel columns as rim speed
     frames = np.array([robot.ee_frame_id, robot.look_ahead_frame_id], dtype=np.int64)
+    g = controller.guide
+    c[C_GUIDED] = g is not None
     law = Law(p, c, controller.tasks.bounds, robot.effort_limit.astype(float), robot.joint_lower.astype(float),
-              robot.joint_upper.astype(float), robot.velocity_limit.astype(float), scale, frames)  # fmt: skip
+              robot.joint_upper.astype(float), robot.velocity_limit.astype(float), scale, frames,
+              guide.Guide().vector() if g is None else g.g.copy())  # fmt: skip
     q_ref = np.asarray(controller.q_ref if len(controller.q_ref) == robot.nv - 2 else np.zeros(robot.nv - 2), dtype=float)
-    goal = Goal(controller.attractive.X_d.astype(float), controller.tasks.kp.copy(), controller.tasks.kv.copy(), q_ref.copy())
+    q_goal = np.zeros(robot.nq) if g is None else g.q_goal.copy()
+    path = np.zeros((2, 3)) if g is None else g.path.copy()
+    goal = Goal(controller.attractive.X_d.astype(float), controller.tasks.kp.copy(), controller.tasks.kv.copy(), q_ref.copy(), q_goal,
+                path)  # fmt: skip
     return Packed(law, goal, tree.pack_tree(robot), shapes, reach)
 
 
@@ -381,6 +390,7 @@ def run_chunk(steps, crit, law, goal, T, S, reach, carry, rec):
     X_d = goal.X_d
     q, v, work, counters = carry.q, carry.v, carry.work, carry.counters
     detour_state, sense, V_svd, co_moved = carry.detour_state, carry.sense, carry.V_svd, carry.moved
+    guide_state = carry.guide_state
     coherence, prev_R, prev_t = carry.coherence, carry.prev_R, carry.prev_t
     r_err, r_slip, r_smin, r_energy, r_balance = rec.task_error, rec.lateral_slip, rec.sigma_min, rec.energy, rec.energy_balance
     link_kind, link_center_local, obs_kind = S.link_kind, S.link_center, S.obs_kind
@@ -394,7 +404,7 @@ def run_chunk(steps, crit, law, goal, T, S, reach, carry, rec):
     clear = found.clearance
     ws = gjk.workspace()
     scratch = pairs.new_pair_scratch(nl)
-    gamma, F_extra, shift = np.zeros(nv), np.zeros(m), np.zeros(2)
+    gamma, F_extra, shift, park = np.zeros(nv), np.zeros(m), np.zeros(4), np.zeros(3)
     base = BasePairs(np.empty(max(no, 1), dtype=np.int64), np.empty((max(no, 1), 2)), np.empty(max(no, 1)))
     base_obs, base_normal, base_dist = base
     tau, tau_star, Xdot = np.empty(nv), np.empty(nv), np.empty(m)
@@ -432,11 +442,18 @@ def run_chunk(steps, crit, law, goal, T, S, reach, carry, rec):
             escape.detour_update(detour_state, sense, err, (X[3], X[4]), (X_d[3], X_d[4]), base, n_base, c[C_DT],
                                  (c[C_STEP], c[C_STALL], c[C_MIN_PROGRESS], c[C_TIMEOUT]))  # fmt: skip
             shift[0], shift[1] = detour_state[escape.OFFSET_X], detour_state[escape.OFFSET_Y]
+            shift[2], shift[3] = shift[0], shift[1]
+        if c[C_GUIDED] != 0.0:  # the carrot along the route, then the parking phase (mobman_pin.control.guide)
+            guide.guide_step(guide_state, goal.path, q, goal.q_goal, (X[3], X[4]), (X_d[3], X_d[4]), c[C_L], law.guide, shift,
+                             park)  # fmt: skip
         # the torque law of PotentialFieldController.__call__ in parts: law_front, then law_free (no joint held: the
         # common case, whose calls are all leaves, without reference counts) or law_held, then law_limited (the
         # torque QP) when tau* is beyond the limits
         done = False
-        if law_front(q, v, (X, J, Jdv), F_extra, shift, goal, law, Xdot, lw) == 0:
+        n_held = law_front(q, v, (X, J, Jdv), F_extra, shift, goal, law, Xdot, lw)
+        if c[C_GUIDED] != 0.0:  # the guided planner: the wheels serve the base point, the joints go to the goal's
+            done, smin, _ = law_guided(q, v, J, Jdv, Xdot, Mbar, Vbar, Gbar, gamma, park, goal, law, tau, tau_star, V_svd, lw)
+        elif n_held == 0:
             done, smin, _ = law_free(J, Mbar, Vbar, Gbar, gamma, law, tau, tau_star, V_svd, lw)
         else:
             smin, _ = law_held(J, Mbar, Vbar, Gbar, gamma, law, tau_star, lw)
@@ -464,7 +481,8 @@ def run_chunk(steps, crit, law, goal, T, S, reach, carry, rec):
         min_clear = np.inf
         for i in range(no):
             min_clear = min(min_clear, clear[i])
-        code = stop_check(k, finite, v_max, tau_max, min_clear, err, math.sqrt(speed2), has_goal, counters, crit)
+        err_stop = guide.goal_error(err, crit[0], q, goal.q_goal, law.guide) if c[C_GUIDED] != 0.0 else err
+        code = stop_check(k, finite, v_max, tau_max, min_clear, err_stop, math.sqrt(speed2), has_goal, counters, crit)
         if has_goal and code != NONFINITE_STATE and code != COLLISION and code != NONFINITE_TORQUE and code != BLOWUP:
             r_err[k] = err
         if code != RUNNING or k == n_steps:
@@ -552,7 +570,8 @@ def simulate_compiled(
 @jit
 def new_carry(q, nv, nl, no, nt):
     """The state a run starts with from configuration q (copied; v = 0, nv of them): nothing computed, no detour."""
-    return Carry(q.copy(), np.zeros(nv), np.zeros(1), new_counters(), escape.new_detour_state(), np.zeros(max(no, 1)), np.eye(nv),
+    return Carry(q.copy(), np.zeros(nv), np.zeros(1), new_counters(), escape.new_detour_state(), np.zeros(max(no, 1)),
+                 np.zeros(guide.GUIDE_STATE), np.eye(nv),
                  np.zeros(nl), pairs.new_pair_state(no, nl, nt), np.zeros((nl, 3, 3)), np.zeros((nl, 3)))  # fmt: skip
 
 
@@ -566,8 +585,10 @@ def new_records(n, nq, nv, m, no):
 
 
 @parallel
-def rollout_batch(Q0, KP, KV, XD, QR, n_steps, dt, crit, law, T, S, reach):
+def rollout_batch(Q0, KP, KV, XD, QR, QG, PATH, n_steps, dt, crit, law, T, S, reach):
     """N runs of the loop at once over every core (numba prange), one per row of Q0 (N, nq), KP, KV, XD (N, m), QR (N, nv - 2).
+
+    QG (N, nq) and PATH (N, n, 3): the guided planner's goal configurations and routes (read when it is on).
 
     ``crit``: the stop criteria vector; ``law``, ``T``, ``S``, ``reach``: of :class:`Packed`. Returns per run
     (code, last row) (N, 2), the final (q, v) (N, nq) and (N, nv), the smallest clearance per obstacle
@@ -581,7 +602,7 @@ def rollout_batch(Q0, KP, KV, XD, QR, n_steps, dt, crit, law, T, S, reach):
     n = n_steps + 1
     for i in prange(N):
         rec = new_records(n, nq, nv, n_rows, no)
-        code, k = run_chunk(Steps(0, n, n_steps, dt, True), crit, law, Goal(XD[i], KP[i], KV[i], QR[i]), T, S, reach,
+        code, k = run_chunk(Steps(0, n, n_steps, dt, True), crit, law, Goal(XD[i], KP[i], KV[i], QR[i], QG[i], PATH[i]), T, S, reach,
                             new_carry(Q0[i], nv, nl, no, nt), rec)  # fmt: skip
         out_code[i, 0], out_code[i, 1] = code, k
         q_end[i], v_end[i] = rec.q[k], rec.v[k]
@@ -637,8 +658,8 @@ def simulate_batch(
     KP, KV, XD = rows("kp", kp, P.goal.kp), rows("kv", kv, P.goal.kv), rows("X_d", X_d, P.goal.X_d)
     n_steps = record_steps(as_positive("duration", duration), dt, 0)  # only the outcomes are kept: no records to bound
     start = time.perf_counter()
-    QR = np.tile(P.goal.q_ref, (N, 1))
-    codes, q_end, v_end, clear, err = rollout_batch(Q0, KP, KV, XD, QR, n_steps, dt, criteria_vector(stop, dt), P.law, P.tree,
+    QR, QG, PATH = np.tile(P.goal.q_ref, (N, 1)), np.tile(P.goal.q_goal, (N, 1)), np.tile(P.goal.path, (N, 1, 1))
+    codes, q_end, v_end, clear, err = rollout_batch(Q0, KP, KV, XD, QR, QG, PATH, n_steps, dt, criteria_vector(stop, dt), P.law, P.tree,
                                                     P.shapes, P.reach)  # fmt: skip
     wall = time.perf_counter() - start
     status = tuple(STATUS[int(code)] for code in codes[:, 0])

@@ -19,6 +19,7 @@ import numpy as np
 
 from .._validation import as_positive, as_vector
 from ..control.controller import ControlOutput
+from ..control.guide import goal_error
 from ..dynamics.model import MobileManipulator
 from ..exceptions import InputError, MobmanError
 from .result import SimulationResult, record_steps, row_floats
@@ -151,6 +152,7 @@ def simulate(
     goal = None if X_d is None else as_vector("X_d", X_d, m)
     q_goal_arr = None if q_goal is None else as_vector("q_goal", q_goal, robot.nq)
     task_error = tasks.error if tasks is not None else (lambda X_, g_: X_ - g_)
+    guide = getattr(controller, "guide", None)  # the guided planner: converged means the goal configuration
     n_obs = len(obstacle_names)
     n_steps = record_steps(duration, dt, row_floats(robot.nq, robot.nv, m, n_obs))
     rec = {
@@ -194,7 +196,9 @@ def simulate(
             e = task_error(X, goal)
             err, speed = math.sqrt(float(e @ e)), math.sqrt(float(Xdot @ Xdot))
         finite = math.isfinite(float(q.sum())) and math.isfinite(v_max)
-        code = stop_check(k, finite, v_max, tau_max, float(np.min(clear)) if n_obs else np.inf, err, speed, goal is not None, counters, crit)
+        err_stop = err if guide is None or goal is None else goal_error(err, stop.goal_tolerance, q, guide.q_goal, guide.g)
+        code = stop_check(k, finite, v_max, tau_max, float(np.min(clear)) if n_obs else np.inf, err_stop, speed, goal is not None, counters,
+                          crit)  # fmt: skip
         if goal is not None and code not in (NONFINITE_STATE, COLLISION, NONFINITE_TORQUE, BLOWUP):
             rec["task_error"][k] = err
         if code != RUNNING:

@@ -89,6 +89,23 @@ class SimulationResult:
         return {"heading_deg": dphi, "position_m": float(np.hypot(*(q[:2] - self.q_goal[:2]))), "joints": joints,
                 "max_abs_joint": float(max((abs(x) for x in joints.values()), default=0.0))}  # fmt: skip
 
+    def goal_reached(self, *, task_tolerance: float = 0.01, position_tolerance: float = 0.02, heading_tolerance_deg: float = 2.0,
+                     joint_tolerance: float = 0.05) -> dict:  # fmt: skip
+        """Whether the run ends at its goal: ``tasks`` and ``configuration``.
+
+        ``tasks``: |X - X_d| within ``task_tolerance`` [m]; ``configuration``: that, and P within ``position_tolerance`` [m], the heading within ``heading_tolerance_deg``, every joint
+        within ``joint_tolerance`` [rad or m] of q_goal; None without q_goal). The defaults are the guided planner's.
+        """
+        if not len(self.t):
+            return {"tasks": False, "configuration": None if self.q_goal is None else False}
+        tasks = bool(self.task_error[-1] <= task_tolerance)
+        cfg = self.configuration_error()
+        configuration = None if cfg is None else bool(
+            tasks and cfg["position_m"] <= position_tolerance and abs(cfg["heading_deg"]) <= heading_tolerance_deg
+            and cfg["max_abs_joint"] <= joint_tolerance
+        )  # fmt: skip
+        return {"tasks": tasks, "configuration": configuration}
+
     def limits_report(self) -> dict:
         """The largest |tau| / tau_max per joint, the fraction of steps saturated, and range or speed violations."""
         out: dict = {"max_torque_ratio": {}, "saturated_fraction": {}, "position_violations": {}, "velocity_violations": {}}
@@ -124,8 +141,10 @@ class SimulationResult:
             "status": self.status,
             "message": self.message,
             "converged": self.converged,
-            "converged_means": "the task outputs reached X_d (|X - X_d| below the goal tolerance, at rest); "
-            "final_configuration_error says how far the configuration is from q_goal",
+            "converged_means": "the stop rule held: under planner 'field' the task outputs reached X_d (|X - X_d| below the "
+            "goal tolerance, at rest); under planner 'guided' the goal configuration too (tasks_converged, configuration_reached)",
+            "tasks_converged": self.goal_reached()["tasks"],
+            "configuration_reached": self.goal_reached()["configuration"],
             "final_task_error": float(self.task_error[-1]) if len(self.t) else None,
             "min_clearance": min_clear,
             "max_lateral_slip": float(np.max(self.lateral_slip)) if len(self.t) else None,
