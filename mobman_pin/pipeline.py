@@ -96,12 +96,15 @@ def build_controller(
     X_d = goal_output(robot, scenario, tasks)
     route: Route | None = None
     guide_state: GuideState | None = None
-    if scenario.planner is Planner.GUIDED:
+    rho0, goal_scaling = scenario.rho0, scenario.goal_scaling
+    if scenario.planner is Planner.GUIDED:  # its field only guards the links: Guide.rho0 and Guide.goal_scaling
         route, guide_state = plan_guide(robot, scenario)
+        rho0 = min(rho0, scenario.guide.rho0)
+        goal_scaling = scenario.guide.goal_scaling if goal_scaling is None else goal_scaling
     controller = PotentialFieldController(
-        robot, Attractive(X_d, scenario.kp, scenario.kv), Firas(scenario.k0, scenario.rho0), scenario.obstacles,
+        robot, Attractive(X_d, scenario.kp, scenario.kv), Firas(scenario.k0, rho0), scenario.obstacles,
         repulsion=repulsion, law=law, inverse=inverse, tasks=scenario.tasks, limits=Limits() if scenario.limits else None,
-        escape=Escape.NONE if guide_state is not None else scenario.escape, dt=scenario.dt, goal_scaling=scenario.goal_scaling,
+        escape=Escape.NONE if guide_state is not None else scenario.escape, dt=scenario.dt, goal_scaling=goal_scaling,
         guide=guide_state,
     )  # fmt: skip
     controller.set_goal_configuration(scenario.q_goal if scenario.q_goal is not None else home(robot))

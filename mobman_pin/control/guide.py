@@ -45,6 +45,7 @@ import numpy as np
 
 from ..exceptions import ScenarioError
 from ..jit import leaf
+from .potentials import GoalScaling
 
 #: the slots of the carrot's state vector (:func:`carrot_update`)
 G_S, G_SEG, G_AT_END, G_OFF, G_PARK, G_REPLANS, G_TURN = range(7)
@@ -66,6 +67,9 @@ class Guide:
         servo: the gain of the base point's velocity servo in the parking phase [1/s].
         v_max, w_max: the parking phase's speed limits [m/s], [rad/s].
         position_tolerance, heading_tolerance, joint_tolerance: the goal configuration [m], [rad], [rad or m].
+        rho0: the repulsion's reach under the guided planner, at most [m]: the route keeps the base clear of the
+            known obstacles, so the field only guards the links near them (the scenario's rho0 when smaller).
+        goal_scaling: the repulsion faded near the goal when the scenario sets none (None: plain FIRAS).
     """
 
     margin: float = 0.15
@@ -82,10 +86,12 @@ class Guide:
     position_tolerance: float = 0.02
     heading_tolerance: float = math.radians(2.0)
     joint_tolerance: float = 0.05
+    rho0: float = 0.4
+    goal_scaling: GoalScaling | None = GoalScaling()
 
     def __post_init__(self) -> None:
         for name in ("margin", "lead", "tube", "park_radius", "k_rho", "k_alpha", "servo", "v_max", "w_max", "position_tolerance",
-                     "heading_tolerance", "joint_tolerance"):  # fmt: skip
+                     "heading_tolerance", "joint_tolerance", "rho0"):  # fmt: skip
             value = getattr(self, name)
             if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
                 raise ScenarioError(f"Guide.{name}={value!r}: expected a finite number > 0")
@@ -156,9 +162,9 @@ def _parking_velocity(state: np.ndarray, q: np.ndarray, q_goal: np.ndarray, look
     """L's desired velocity (2,) [m/s] under Astolfi's law for the base pose q[0:3] toward q_goal[0:3] (see the module doc).
 
     Near the goal's position (P within the position tolerance and off the goal heading's line by less than
-    30 % of it; left beyond twice, or 50 %, ``state[G_TURN]``) the goal's bearing is noise: the base turns to
+    25 % of it; left beyond twice, or 50 %, ``state[G_TURN]``) the goal's bearing is noise: the base turns to
     the goal heading, correcting only along its heading. What that leaves, the offset across the goal
-    heading, is below 30 % of the tolerance.
+    heading, is below 25 % of the tolerance.
     """
     x, y, phi = q[0], q[1], q[2]
     dx, dy = q_goal[0] - x, q_goal[1] - y
@@ -166,7 +172,7 @@ def _parking_velocity(state: np.ndarray, q: np.ndarray, q_goal: np.ndarray, look
     lateral = abs(-math.sin(q_goal[2]) * dx + math.cos(q_goal[2]) * dy)  # what a turn and a move along the heading leave
     if state[G_TURN] != 0.0 and (rho > 2.0 * g[GV_POS] or lateral > 0.5 * g[GV_POS]):
         state[G_TURN] = 0.0
-    elif state[G_TURN] == 0.0 and rho < g[GV_POS] and lateral < 0.3 * g[GV_POS]:
+    elif state[G_TURN] == 0.0 and rho < g[GV_POS] and lateral < 0.25 * g[GV_POS]:
         state[G_TURN] = 1.0
     if state[G_TURN] != 0.0:
         v, w = g[GV_KRHO] * (dx * math.cos(phi) + dy * math.sin(phi)), g[GV_KALPHA] * wrap(q_goal[2] - phi)

@@ -19,11 +19,16 @@ and a failure of theirs is no evidence.
 The route is tried in tiers (:data:`TIERS`), most cautious first:
 
 1. every obstacle, the disc about L that holds the base plus a margin for the arm;
-2. only the obstacles that reach below the base's top (the arm passes over or
+2. every obstacle, the disc alone;
+3. only the obstacles that reach below the base's top (the arm passes over or
    under the rest: its repulsion handles them), the same disc;
-3. those obstacles, and the disc inscribed in the base about P, for P itself.
+4. those obstacles, and the disc inscribed in the base about P, for P itself.
 
-When even tier 3 finds no way, the scene is **unreachable**: the footprints of
+Where the robot stands (or is asked to stand) is free even when the disc there
+would touch a footprint: a route may leave the start, and reach the goal,
+straight away from the nearest footprint within the end's own clearance.
+
+When even tier 4 finds no way, the scene is **unreachable**: the footprints of
 the obstacles at the base's height, inflated by the largest disc about P that
 lies within the base's footprint, separate the start from the goal. Every base
 configuration covers that disc, so no collision-free motion of the base
@@ -41,9 +46,9 @@ import numpy as np
 
 from ..geometry.obstacles import Obstacle, ScannedObstacle
 
-#: the tiers of :func:`plan_route`: (name, which obstacles, which disc)
-TIERS = ("all obstacles, the base's disc about L plus the margin", "obstacles at the base's height, the base's disc about L",
-         "obstacles at the base's height, the disc inscribed in the base about P")  # fmt: skip
+#: the tiers of :func:`plan_route`, most cautious first
+TIERS = ("all obstacles, the base's disc about L plus the margin", "all obstacles, the base's disc about L",
+         "obstacles at the base's height, the base's disc about L", "obstacles at the base's height, the disc inscribed in the base about P")  # fmt: skip
 
 _QUAD_SEGS = 4  # the inflation's arcs as 4 chords per quarter circle (shapely's buffer)
 _GRAZE = 1e-4  # visibility is checked against the set inflated this much less [m], so that edges may run along it
@@ -109,7 +114,9 @@ def _inflated(prints: Sequence[Footprint], radius: float):
 def shortest_path(start: np.ndarray, goal: np.ndarray, prints: Sequence[Footprint], radius: float) -> np.ndarray | None:
     """The shortest path (n, 2) from start to goal that keeps a disc of ``radius`` off ``prints``; None: there is none.
 
-    Also None when the start or the goal itself is within ``radius`` of a footprint.
+    An end within ``radius`` of a footprint may leave it (or be reached) straight away from the nearest
+    footprint, in its own clearance: that swept disc is taken out of the forbidden set. None also when an
+    end lies on a footprint.
     """
     import shapely
     from scipy.sparse import csr_matrix
@@ -119,9 +126,21 @@ def shortest_path(start: np.ndarray, goal: np.ndarray, prints: Sequence[Footprin
     blocked = _inflated(prints, radius - _GRAZE)
     if blocked.is_empty:
         return np.array([start, goal])
-    if blocked.intersects(shapely.Point(start)) or blocked.intersects(shapely.Point(goal)):
-        return None
     outer = _inflated(prints, radius)
+    raw = _inflated(prints, 0.0)
+    for end in (start, goal):
+        p = shapely.Point(end)
+        if blocked.intersects(p):
+            room = float(raw.distance(p))
+            if room <= 2.0 * _GRAZE:
+                return None
+            near = np.asarray(shapely.shortest_line(raw, p).coords)[0]
+            away = (end - near) / room  # straight away from the nearest footprint, the disc of the end's clearance swept
+            way = shapely.LineString([end, end + away * (radius - room + 10.0 * _GRAZE)])
+            blocked = blocked.difference(way.buffer(room - _GRAZE, quad_segs=_QUAD_SEGS))
+            outer = outer.difference(way.buffer(room - 2.0 * _GRAZE, quad_segs=_QUAD_SEGS))
+    if outer.is_empty:
+        return np.array([start, goal])
     rings = [outer] if outer.geom_type == "Polygon" else list(outer.geoms)
     corners = [np.asarray(r.exterior.coords)[:-1] for r in rings] + [np.asarray(h.coords)[:-1] for r in rings for h in r.interiors]
     nodes = np.vstack([start[None], goal[None], *corners])
@@ -228,12 +247,13 @@ def plan_route(start_q: np.ndarray, goal_q: np.ndarray, obstacles: Sequence[Obst
     def point(q: np.ndarray, ahead: float) -> np.ndarray:
         return np.array([q[0] + ahead * math.cos(q[2]), q[1] + ahead * math.sin(q[2])])
 
-    tiers = ((prints, base.radius_L + margin, base.look_ahead), (low, base.radius_L, base.look_ahead), (low, base.inscribed_P, 0.0))
+    tiers = ((prints, base.radius_L + margin, base.look_ahead), (prints, base.radius_L, base.look_ahead), (low, base.radius_L, base.look_ahead),
+             (low, base.inscribed_P, 0.0))  # fmt: skip
     for k, (which, radius, ahead) in enumerate(tiers, start=1):
         a, b = point(start_q, ahead), point(goal_q, ahead)
         path = shortest_path(a, b, which, radius)
         if path is not None:
-            if ahead == 0.0:  # tier 3 plans P; the carrot drives L: L's own ends, the bends kept
+            if ahead == 0.0:  # tier 4 plans P; the carrot drives L: L's own ends, the bends kept
                 path = np.vstack([point(start_q, base.look_ahead), path[1:-1], point(goal_q, base.look_ahead)])
             return Route(path, float(np.sum(np.hypot(*np.diff(path, axis=0).T))), k, radius)
     evidence = separation(point(start_q, 0.0), point(goal_q, 0.0), low, base.inscribed_P)

@@ -17,7 +17,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from ..exceptions import MobmanError
+from ..exceptions import MobmanError, UnreachableError
 from ..pipeline import run_scenario
 from ..scenario import build_robot
 from .scenes import SceneSpec, random_scene, template
@@ -40,9 +40,14 @@ ROW_COLUMNS: dict[str, str] = {
     "limits": "effort and joint limits enforced",
     "escape": "local-minimum escape used",
     "goal_scaling": "repulsion faded near the goal (GoalScaling) or plain FIRAS",
+    "planner": "guided (route, carrot, parking) or field (the paper's field with the escape)",
+    "route_length": "the guided planner's route for the base point [m] (NaN: none)",
+    "route_tier": "the route's tier (control.route.TIERS: 1 most cautious; 0: none)",
     "law": "torque law",
     "engine": "the engine that stepped it (pinocchio or compiled)",
-    "status": "converged, finished, local minimum, collision, diverged or error",
+    "status": "converged, finished, local minimum, collision, diverged, unreachable (no way: the evidence in error) or error",
+    "tasks_converged": "|X - X_d| within 1 cm at the end",
+    "configuration_reached": "the goal configuration at the end: tasks within 1 cm, P 2 cm, heading 2 deg, joints 0.05",
     "t_end": "simulated time at the end [s]",
     "t_converged": "time of convergence [s] (NaN unless converged)",
     "final_task_error": "|X - X_d| at the end [m]",
@@ -91,7 +96,8 @@ def _row(task: Task, variant: Variant, **values: Any) -> dict[str, Any]:
     row.update(scene=task.scene, seed=task.seed, density=float(task.density), variant=variant.key, law=variant.law)
     row.update(
         n_obstacles=0, dropped=0, repulsion="", limits=False, escape="", goal_scaling=False, engine="", status="error", nearest_obstacle="", steps=0,
-        peak_tau_joint="", error="", range_violation=0.0, speed_violation=0.0,
+        peak_tau_joint="", error="", range_violation=0.0, speed_violation=0.0, planner="", route_tier=0, tasks_converged=False,
+        configuration_reached=False,
     )  # fmt: skip
     row.update(values)
     return row
@@ -114,15 +120,17 @@ def run_task(task: Task) -> dict[str, Any]:
         meta = dict(
             n_obstacles=len(sc.obstacles), dropped=scene.dropped, distance=float(np.hypot(*sc.q_goal[:2])),
             repulsion=str(sc.repulsion), kp=float(sc.kp), kv=float(sc.kv), k0=float(sc.k0), rho0=float(sc.rho0),
-            limits=bool(sc.limits), escape=str(sc.escape), goal_scaling=sc.goal_scaling is not None,
+            limits=bool(sc.limits), escape=str(sc.escape), goal_scaling=sc.goal_scaling is not None, planner=str(sc.planner),
         )  # fmt: skip
     except Exception as exc:  # noqa: BLE001 - a bad scene is a row, not a lost sweep
         return _row(task, variant, error=_message(exc), wall_time=time.perf_counter() - start)
     try:
         run = run_scenario(sc, law=variant.law, robot=robot)
+    except UnreachableError as exc:  # no way exists: counted apart from the planner's failures, with the evidence
+        return _row(task, variant, **meta, status="unreachable", error=_message(exc), wall_time=time.perf_counter() - start)
     except Exception as exc:  # noqa: BLE001
         return _row(task, variant, **meta, error=_message(exc), wall_time=time.perf_counter() - start)
-    return _row(task, variant, **meta, **outcome(run), wall_time=time.perf_counter() - start)
+    return _row(task, variant, **{**meta, **outcome(run)}, wall_time=time.perf_counter() - start)  # the figures as run win
 
 
 def outcome(run) -> dict[str, Any]:
@@ -130,6 +138,12 @@ def outcome(run) -> dict[str, Any]:
     res = run.result
     n = len(res.t)
     out: dict[str, Any] = {"engine": str(run.engine_name), "status": res.status, "steps": n}
+    route = run.controller.route
+    out["rho0"], out["goal_scaling"] = float(run.controller.firas.rho0), run.controller.goal_scaling is not None  # as run
+    if route is not None:
+        out["route_length"], out["route_tier"] = float(route.length), int(route.tier)
+    reached = res.goal_reached()
+    out["tasks_converged"], out["configuration_reached"] = reached["tasks"], bool(reached["configuration"])
     if run.error is not None:  # a diverged, collided or stalled run: its message, as the command line prints it
         out["error"] = _message(run.error)
     if n == 0:

@@ -15,7 +15,7 @@ from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from ..control.modes import ESCAPES, LAWS, REPULSIONS
+from ..control.modes import ESCAPES, LAWS, PLANNERS, REPULSIONS
 from ..control.potentials import Attractive, GoalScaling
 from ..exceptions import ScenarioError
 from ..scenario import Scenario
@@ -35,6 +35,7 @@ class Variant:
         escape: ``"detour"``, ``"circulation"`` or ``"none"``.
         goal_scaling: the repulsion faded near the goal (GoalScaling()) or not; None keeps the scene's.
         law: ``"corrected"`` (gravity compensated) or ``"printed"`` (the paper's eq. 11).
+        planner: ``"guided"`` (route, carrot, parking) or ``"field"`` (the paper's field with ``escape``).
     """
 
     repulsion: str | None = None
@@ -46,9 +47,10 @@ class Variant:
     escape: str | None = None
     law: str = "corrected"
     goal_scaling: bool | None = None
+    planner: str | None = None
 
     def __post_init__(self) -> None:
-        choices = {"repulsion": REPULSIONS, "escape": ESCAPES, "law": LAWS}
+        choices = {"repulsion": REPULSIONS, "escape": ESCAPES, "law": LAWS, "planner": PLANNERS}
         for name, allowed in choices.items():
             value = getattr(self, name)
             if value is not None and value not in allowed:
@@ -68,7 +70,7 @@ class Variant:
     def apply(self, scenario: Scenario) -> Scenario:
         """``scenario`` with this variant's choices."""
         changes: dict[str, Any] = {}
-        for name in ("repulsion", "kp", "k0", "rho0", "limits", "escape"):
+        for name in ("repulsion", "kp", "k0", "rho0", "limits", "escape", "planner"):
             value = getattr(self, name)
             if value is not None:
                 changes[name] = value
@@ -111,7 +113,7 @@ def from_key(key: str) -> Variant:
 
 def _parse_value(name: str, text: str) -> Any:
     text = text.strip()
-    if name in ("repulsion", "escape", "law"):
+    if name in ("repulsion", "escape", "law", "planner"):
         return text
     if name in ("limits", "goal_scaling"):
         if text.lower() in ("true", "on", "yes", "1"):
