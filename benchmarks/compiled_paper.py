@@ -93,7 +93,7 @@ def torque_law(q, v, gamma, F_extra, X_d, kp, kv, epsilon, lambda_max, L, p, wit
     tau, tau_star, Xdot = np.empty(5), np.empty(5), np.empty(5)
     ws = law_workspace(5, 5)
     law = paper_law(p, law_constants(epsilon, lambda_max, with_gravity))
-    law_front(q, v, (X, J, Jdv), F_extra, np.zeros(2), Goal(X_d, kpa, kva, _NO_POSTURE, _NO_GOAL, _NO_PATH), law, Xdot, ws)
+    law_front(q, v, (X, J, Jdv), F_extra, np.zeros(4), Goal(X_d, kpa, kva, _NO_POSTURE, _NO_GOAL, _NO_PATH), law, Xdot, ws)
     _, smin, lam = law_free(J, Mbar, Vbar, Gbar, gamma, law, tau, tau_star, V_svd, ws)
     return tau, X, Xdot, smin, lam
 

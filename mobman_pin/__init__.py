@@ -11,6 +11,7 @@ velocities, ``qdot = S(q) v``; ``tau = [tau_r, tau_l, tau_1, tau_2, tau_3]`` [N 
 
 from .closed_form import ClosedFormModel
 from .control.controller import ControlOutput, DampedInverse, PotentialFieldController
+from .control.guide import Guide
 from .control.potentials import Attractive, Firas
 from .dynamics.model import MobileManipulator
 from .dynamics.nonholonomic import DifferentialDrive, ReducedDynamics, TaskSpaceDynamics
@@ -29,6 +30,7 @@ from .exceptions import (
     SimulationError,
     SweepError,
     SweepWarning,
+    UnreachableError,
 )
 from .geometry.obstacles import Box, Cylinder, Obstacle, ScannedObstacle, Sphere
 from .pipeline import Run, build_controller, run_scenario
@@ -78,4 +80,6 @@ __all__ = [
     "SweepError",
     "SweepWarning",
     "TaskSpaceDynamics",
+    "UnreachableError",
+    "Guide",
 ]

@@ -35,7 +35,7 @@ NAMES = ("tiago", "stretch", "albert")
 def shipped(request):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # inertia and wheel-effort warnings of the URDFs
-        sc = load_scenario(shipped_scenario(request.param))
+        sc = load_scenario(shipped_scenario(request.param)).replace(planner="field")  # the field law per query (the guided: test_guide)
         robot = build_robot(sc)
     return request.param, sc, robot
 

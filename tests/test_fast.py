@@ -13,7 +13,7 @@ from mobman_pin.engine import closed_forms as fast  # noqa: E402
 from mobman_pin.pipeline import build_controller, run_scenario  # noqa: E402
 
 #: the paper's unlimited law with the plain field: what the compiled engine runs
-PAPER_LAW = {"limits": False, "escape": "none"}
+PAPER_LAW = {"limits": False, "escape": "none", "planner": "field"}  # the paper's own law
 from mobman_pin.scenario import paper_scenario  # noqa: E402
 from mobman_pin.sim.reference import rk4_step  # noqa: E402
 from mobman_pin.verify import random_state  # noqa: E402

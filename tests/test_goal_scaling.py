@@ -37,7 +37,7 @@ POST = Cylinder(center=[5.6, 3.3, 0.5], radius=0.3, height=1.0, name="post")
 def beside_the_goal():
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        return paper_scenario().replace(obstacles=(POST,), limits=False, escape="none", duration=40.0)
+        return paper_scenario().replace(obstacles=(POST,), limits=False, escape="none", duration=40.0, planner="field")
 
 
 def test_plain_firas_stops_short_and_the_scaled_field_arrives(beside_the_goal):

@@ -25,8 +25,11 @@ from mobman_pin.scenario import build_robot, paper_scenario
 
 @pytest.fixture(scope="module")
 def reference():
-    """The Pinocchio run of the paper scenario with the default law (limits, detour, whole-body repulsion)."""
-    sc = paper_scenario()
+    """The Pinocchio run of the paper scenario under the paper's field (limits, detour, whole-body repulsion).
+
+    The guided planner's law per query is tests/test_guide.py's.
+    """
+    sc = paper_scenario().replace(planner="field")
     robot = build_robot(sc)
     return sc, robot, run_scenario(sc, robot=robot, engine="pinocchio")
 
@@ -140,10 +143,11 @@ def test_unsupported_laws_are_refused_with_the_reason(reference):
         loop.simulate_compiled(build_controller(robot, sc), sc.q_start, duration=-1.0, dt=1e-3)
 
 
-def test_batch_equals_the_runs_one_by_one(reference):
+@pytest.mark.parametrize("planner", ["field", "guided"])
+def test_batch_equals_the_runs_one_by_one(reference, planner):
     """simulate_batch (numba prange over runs) gives each run's outcome exactly as simulate_compiled does."""
     sc, robot, _ = reference
-    sc = sc.replace(duration=2.0)
+    sc = sc.replace(duration=2.0, planner=planner)
     controller = build_controller(robot, sc)
     kps = np.array([1.0, 2.0, 3.5])
     starts = np.tile(sc.q_start, (3, 1))

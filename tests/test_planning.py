@@ -25,8 +25,8 @@ ROBOT_RUNS = [name for name, ok in robots.available().items() if ok and name != 
 PAPER_RUNS = {
     "default": {},
     "critical": {"kv": Attractive.critical_damping(2.0)},
-    "unlimited plain": {"limits": False, "escape": "none"},
-    "limited plain": {"escape": "none"},
+    "unlimited plain": {"limits": False, "escape": "none", "planner": "field"},
+    "limited plain": {"escape": "none", "planner": "field"},
 }
 
 
@@ -57,7 +57,7 @@ def _within_limits(s: dict) -> None:
 @pytest.mark.parametrize("name", ["default", "critical"])
 def test_paper_run_converges_within_its_limits(runs, name):
     s = runs[("paper", name)]
-    assert s["status"] == "converged", s["message"]
+    assert s["status"] == "converged" and s["configuration_reached"] is True, s["message"]
     _within_limits(s)
     assert min(s["min_clearance"].values()) > 0.2  # past the pillar and the ball, which stay where they are
     assert s["engine_name"] == "compiled"  # the default law runs in the compiled loop (mobman_pin.engine.loop)
@@ -78,17 +78,13 @@ def test_plain_field_within_limits_stalls_at_the_pillar(runs):
     assert s["final_task_error"] > 5.0
 
 
-#: Stretch's shipped run on the compiled engine (now the default) passes a singular configuration at 10.07 s
-#: (sigma_min 0, the wrist pitch held at its limit) and its wrist yaw reaches 1.022 rad/s against 1.0. The two
-#: engines' laws agree there to 1e-15 per query; their runs part at 3.45 s (another singular passage) and the
-#: Pinocchio run stays within the limits. The law's bound near singularities is issue 20, point 4.
-_STRETCH_SPEED = pytest.mark.xfail(strict=True, reason="issue 20 point 4: Stretch's wrist yaw at 1.022x its speed limit")
-
-
-@pytest.mark.parametrize("name", [pytest.param(n, marks=_STRETCH_SPEED) if n == "stretch" else n for n in ROBOT_RUNS])
+#: Under planner 'field', Stretch's shipped run on the compiled engine passes a singular configuration at 10.07 s
+#: (sigma_min 0, the wrist pitch held at its limit) and its wrist yaw reaches 1.022 rad/s against 1.0 (issue 20,
+#: point 4). The guided planner (the default) moves the arm in joint space and stays within the limits.
+@pytest.mark.parametrize("name", ROBOT_RUNS)
 def test_shipped_robot_scenario_converges_within_its_limits(runs, name):
     s = runs[("robot", name)]
-    assert s["status"] == "converged", s["message"]
+    assert s["status"] == "converged" and s["configuration_reached"] is True, s["message"]
     _within_limits(s)
     assert s["robot"] if "robot" in s else True
     assert all(v > 0.1 for v in s["min_clearance"].values())

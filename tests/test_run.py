@@ -60,6 +60,7 @@ def test_failed_run_exits_nonzero_and_saves(tmp_path):
         "start": {"x": 0, "y": 0, "phi_deg": 0, "theta_deg": [0, 60, 120]},
         "goal": {"x": 4, "y": 0, "phi_deg": 0, "theta_deg": [0, 60, 120]},
         "gains": {"k0": 0.0},
+        "planner": "field",  # the paper's field, without repulsion, drives into the wall (the guided planner goes round it)
         "obstacles": [{"kind": "box", "name": "wall", "center": [1.6, 0, 0.4], "size": [0.2, 3, 1]}],
     }))  # fmt: skip
     code = cli.main(["--scenario", str(scenario), "--out", str(tmp_path / "o"), "--quiet"])
@@ -123,13 +124,15 @@ def test_default_run_reports_robot_joints_and_limits(default_run):
     _, out = default_run
     s = read_json((out / "summary.json").read_text())
     assert s["robot"] == "paper" and s["joint_names"] == ["theta1", "theta2", "theta3"]
-    assert s["limits_enforced"] is True and s["escape"] == "detour" and s["tasks"] == ["A.x", "A.y", "A.z", "L.x", "L.y"]
+    assert s["limits_enforced"] is True and s["tasks"] == ["A.x", "A.y", "A.z", "L.x", "L.y"]
+    assert s["planner"] == "guided" and s["escape"] == "none" and s["route"]["tier"] == 1  # the guide is the escape
+    assert s["tasks_converged"] is True and s["configuration_reached"] is True
     assert s["effort_limit"] == [60.0, 60.0, 200.0, 200.0, 200.0]  # the URDF's (urdf/mobman.urdf.xacro)
     assert max(s["limits"]["max_torque_ratio"].values()) <= 1.0
 
 
 def test_no_limits_no_escape_is_todays_run(tmp_path):
-    code = cli.main(["--out", str(tmp_path), "--quiet", "--no-limits", "--escape", "none"])
+    code = cli.main(["--out", str(tmp_path), "--quiet", "--planner", "field", "--no-limits", "--escape", "none"])
     s = read_json((tmp_path / "summary.json").read_text())
     assert code == 0 and s["message"].startswith("converged at t = 10.558 s") and s["engine"] == "compiled"
     assert s["limits_enforced"] is False and s["limits"]["max_torque_ratio"]["theta2"] > 6.0

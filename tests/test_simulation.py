@@ -96,7 +96,7 @@ def test_no_obstacle_run_records_the_corrected_law(robot):
     """--no-obstacles: tau = Bbar^-1 (M F + V + G) at every recorded state where J is well conditioned,
     and v follows forward_dynamics with the recorded tau (checked by an independent integrator).
     """
-    sc = paper_scenario().replace(obstacles=(), duration=1.5, limits=False, escape="none")
+    sc = paper_scenario().replace(obstacles=(), duration=1.5, limits=False, escape="none", planner="field")
     run = run_scenario(sc, robot=robot)
     r = run.result
     att = run.controller.attractive
@@ -122,7 +122,7 @@ def test_no_obstacle_run_records_the_corrected_law(robot):
 
 def test_collision_ends_the_run_and_keeps_the_result(robot):
     wall = Box(center=np.array([1.6, 0.0, 0.4]), size=(0.2, 3.0, 1.0), name="wall")
-    sc = paper_scenario().replace(q_goal=paper_configuration(4, 0, 0, (0, 60, 120)), obstacles=(wall,), k0=0.0, duration=5.0)
+    sc = paper_scenario().replace(q_goal=paper_configuration(4, 0, 0, (0, 60, 120)), obstacles=(wall,), k0=0.0, duration=5.0, planner="field")
     run = run_scenario(sc, robot=robot)
     assert isinstance(run.error, CollisionError)
     r = run.error.result
@@ -135,7 +135,7 @@ def test_collision_ends_the_run_and_keeps_the_result(robot):
 def test_local_minimum_detected_not_hung_on(robot):
     """A wide wall between the robot and a goal straight ahead: the field has a minimum in front of it."""
     wall = Box(center=np.array([1.8, 0.0, 0.4]), size=(0.2, 3.0, 1.2), name="wall")
-    sc = paper_scenario().replace(q_goal=paper_configuration(3.5, 0, 0, (0, 60, 120)), obstacles=(wall,), duration=30.0)
+    sc = paper_scenario().replace(q_goal=paper_configuration(3.5, 0, 0, (0, 60, 120)), obstacles=(wall,), duration=30.0, planner="field")
     run = run_scenario(sc, robot=robot, stop=StopCriteria(progress_window=2.0))
     assert isinstance(run.error, LocalMinimumError), run.result.message
     assert run.result.status == "local minimum" and run.result.t[-1] < 30.0

@@ -38,7 +38,7 @@ from mobman_pin.sweep.scenes import GOAL_JOINTS, template
 pd = pytest.importorskip("pandas")
 
 SHORT = SceneSpec(duration=2.0, dt=5e-3, density=0.3)
-PLAIN = {"limits": False, "escape": "none"}
+PLAIN = {"limits": False, "escape": "none", "planner": "field"}  # the paper's field, whose repulsion reaches 1 m
 VARIANTS = variant_grid({"repulsion": ["whole-body", "paper"]}, PLAIN)
 
 
@@ -110,7 +110,7 @@ def test_variant_changes_the_scenario():
 
 
 def test_variant_errors_name_the_field():
-    with pytest.raises(ScenarioError, match=r"^unknown variant field 'kd': expected one of \['repulsion', 'kp', 'kv', 'k0', 'rho0', 'limits', 'escape', 'law', 'goal_scaling'\]$"):
+    with pytest.raises(ScenarioError, match=r"^unknown variant field 'kd': expected one of \['repulsion', 'kp', 'kv', 'k0', 'rho0', 'limits', 'escape', 'law', 'goal_scaling', 'planner'\]$"):
         variant_grid({"kd": [1.0]})
     with pytest.raises(ScenarioError, match=r"^variant repulsion='magnetic': expected one of \['whole-body', 'inertial', 'paper'\]$"):
         Variant(repulsion="magnetic")
@@ -263,7 +263,7 @@ def test_cli_writes_rows_table_and_plots(tmp_path):
     ("args", "message"),
     [
         (("--densities", "3"), "error: scene density=3.0 is out of range: expected a number in [0, 2]"),
-        (("--vary", "kd=1,2"), "error: unknown variant field 'kd': expected one of ['repulsion', 'kp', 'kv', 'k0', 'rho0', 'limits', 'escape', 'law', 'goal_scaling']"),
+        (("--vary", "kd=1,2"), "error: unknown variant field 'kd': expected one of ['repulsion', 'kp', 'kv', 'k0', 'rho0', 'limits', 'escape', 'law', 'goal_scaling', 'planner']"),
         (("--scenes", "0"), "error: scenes=0: expected an integer in [1, 10000000]"),
         (("--vary", "kv=1,2", "--set", "kv=3"), "error: variant field 'kv' is both swept (--vary) and held (--set)"),
         (("--backend", "pool", "--scheduler", "tcp://127.0.0.1:9"), "error: a scheduler address needs backend 'dask'"),
@@ -331,7 +331,8 @@ def test_a_diverged_row_keeps_its_message():
     from mobman_pin.sweep.runner import outcome
 
     res = run_scenario(paper_scenario().replace(duration=0.01)).result
-    run = SimpleNamespace(result=res, error=DivergenceError("blow-up at t = 0.934 s", res), engine_name="compiled")
+    ctl = SimpleNamespace(route=None, firas=SimpleNamespace(rho0=1.0), goal_scaling=None)
+    run = SimpleNamespace(result=res, error=DivergenceError("blow-up at t = 0.934 s", res), engine_name="compiled", controller=ctl)
     row = outcome(run)
     assert row["error"] == "DivergenceError: blow-up at t = 0.934 s" and row["engine"] == "compiled"
-    assert "error" not in outcome(SimpleNamespace(result=res, error=None, engine_name="compiled"))
+    assert "error" not in outcome(SimpleNamespace(result=res, error=None, engine_name="compiled", controller=ctl))

@@ -196,14 +196,20 @@ def law_held(J, Mbar, Vbar, Gbar, gamma, law, tau_star, ws):
 
 
 @leaf
-def law_guided(q, v, J, Jdv, Xdot, Mbar, Vbar, Gbar, gamma, park, goal, law, tau, tau_star, V_svd, ws):
+def law_guided(state, kin, dyn, gamma, park, goal, law, out, V_svd, ws):
     """The law's rest under the guided planner (:func:`mobman_pin.control.guide.guided_accel_into`).
+
+    ``state``: (q, v); ``kin``: (J, Jdot v, Xdot); ``dyn``: (Mbar, Vbar, Gbar); ``out``: (tau, tau*), written.
 
     The wheels serve the base point (its rows of b = F - Jdot v on the route; when parking, park[0], the servo to
     Astolfi's velocity park[1:3]); the joints go to the goal's; the held joints' rows are overridden;
     tau* = Mbar v' + Vbar + Gamma_rep (+ Gbar). The DLS runs for sigma_min and lambda only (the records).
     Writes tau* and, when the limits are off or tau* is within them, tau; returns (whether it did, sigma_min, lambda).
     """
+    q, v = state
+    J, Jdv, Xdot = kin
+    Mbar, Vbar, Gbar = dyn
+    tau, tau_star = out
     c, effort, vdot, b = law.c, law.effort, ws.vdot, ws.b
     nv = J.shape[1]
     smin, lam = dls_solve_into(J, b, law.scale, c[C_EPS], c[C_LMAX], V_svd, ws.A, vdot)

@@ -33,12 +33,12 @@ from typing import NamedTuple
 import numpy as np
 
 from .._validation import as_positive, as_vector
-from ..control import escape, guide
+from ..control import escape, guide, route
 from ..control.controller import PotentialFieldController
 from ..control.modes import Repulsion, TorqueLaw
 from ..control.potentials import firas_magnitude, goal_scale
 from ..dynamics.kernels import cholesky_factor_into, forward_substitute, symmetric_pinv_apply
-from ..exceptions import InputError
+from ..exceptions import InputError, UnreachableError
 from ..geometry import gjk, pairs
 from ..geometry.proximity import ShapeArrays
 from ..jit import jit, leaf, parallel, prange
@@ -452,7 +452,7 @@ def run_chunk(steps, crit, law, goal, T, S, reach, carry, rec):
         done = False
         n_held = law_front(q, v, (X, J, Jdv), F_extra, shift, goal, law, Xdot, lw)
         if c[C_GUIDED] != 0.0:  # the guided planner: the wheels serve the base point, the joints go to the goal's
-            done, smin, _ = law_guided(q, v, J, Jdv, Xdot, Mbar, Vbar, Gbar, gamma, park, goal, law, tau, tau_star, V_svd, lw)
+            done, smin, _ = law_guided((q, v), (J, Jdv, Xdot), (Mbar, Vbar, Gbar), gamma, park, goal, law, (tau, tau_star), V_svd, lw)
         elif n_held == 0:
             done, smin, _ = law_free(J, Mbar, Vbar, Gbar, gamma, law, tau, tau_star, V_svd, lw)
         else:
@@ -585,15 +585,14 @@ def new_records(n, nq, nv, m, no):
 
 
 @parallel
-def rollout_batch(Q0, KP, KV, XD, QR, QG, PATH, n_steps, dt, crit, law, T, S, reach):
-    """N runs of the loop at once over every core (numba prange), one per row of Q0 (N, nq), KP, KV, XD (N, m), QR (N, nv - 2).
-
-    QG (N, nq) and PATH (N, n, 3): the guided planner's goal configurations and routes (read when it is on).
+def rollout_batch(runs, n_steps, dt, crit, law, T, S, reach):
+    """N runs of the loop at once over every core (numba prange), one per row of ``runs`` (:class:`Runs`).
 
     ``crit``: the stop criteria vector; ``law``, ``T``, ``S``, ``reach``: of :class:`Packed`. Returns per run
     (code, last row) (N, 2), the final (q, v) (N, nq) and (N, nv), the smallest clearance per obstacle
     (N, no) [m] and the final |X - X_d| (N,) [m].
     """
+    Q0, KP, KV, XD, QR, QG, PATH = runs
     N, nl, no, nt = Q0.shape[0], S.link_kind.shape[0], S.obs_kind.shape[0], S.tris.shape[0]
     nq, nv, n_rows = Q0.shape[1], law.effort.shape[0], XD.shape[1]
     out_code = np.zeros((N, 2), dtype=np.int64)
@@ -615,6 +614,18 @@ def rollout_batch(Q0, KP, KV, XD, QR, QG, PATH, n_steps, dt, crit, law, T, S, re
     return out_code, q_end, v_end, clear_min, err_end
 
 
+class Runs(NamedTuple):
+    """The rows of a batch: one run per row (:func:`rollout_batch`)."""
+
+    Q0: np.ndarray  #: (N, nq) the starts
+    KP: np.ndarray  #: (N, m) [1/s^2]
+    KV: np.ndarray  #: (N, m) [1/s]
+    XD: np.ndarray  #: (N, m) the goal outputs
+    QR: np.ndarray  #: (N, nv - 2) the posture references
+    QG: np.ndarray  #: (N, nq) the guided planner's goal configurations (read when it is on)
+    PATH: np.ndarray  #: (N, n, 3) its routes
+
+
 class BatchResult(NamedTuple):
     """N runs of :func:`simulate_batch`."""
 
@@ -634,10 +645,13 @@ def simulate_batch(
     """N runs of ``controller``'s law with its obstacles in one compiled call over every core.
 
     ``q0`` (N, nq) the starts; ``kp``, ``kv`` (N,) or (N, m) and ``X_d`` (N, m) vary the gains and the
-    goal per run (default: the controller's). Only the outcomes are kept, not the trajectories.
+    goal per run (default: the controller's). Only the outcomes are kept, not the trajectories. Under the
+    guided planner each start gets its own route (:func:`mobman_pin.control.route.plan_route`) to the
+    controller's goal configuration, which also stays the parking's and the stop rule's.
 
     Raises:
         InputError: a law the loop cannot run, or arrays of the wrong shape.
+        UnreachableError: under the guided planner, a start with no way to the goal (the message names its row).
     """
     P = pack(controller, as_positive("dt", dt))
     Q0 = np.asarray(q0, dtype=float)
@@ -658,8 +672,8 @@ def simulate_batch(
     KP, KV, XD = rows("kp", kp, P.goal.kp), rows("kv", kv, P.goal.kv), rows("X_d", X_d, P.goal.X_d)
     n_steps = record_steps(as_positive("duration", duration), dt, 0)  # only the outcomes are kept: no records to bound
     start = time.perf_counter()
-    QR, QG, PATH = np.tile(P.goal.q_ref, (N, 1)), np.tile(P.goal.q_goal, (N, 1)), np.tile(P.goal.path, (N, 1, 1))
-    codes, q_end, v_end, clear, err = rollout_batch(Q0, KP, KV, XD, QR, QG, PATH, n_steps, dt, criteria_vector(stop, dt), P.law, P.tree,
+    QR, QG, PATH = np.tile(P.goal.q_ref, (N, 1)), np.tile(P.goal.q_goal, (N, 1)), _routes(controller, Q0, P.goal.path)
+    codes, q_end, v_end, clear, err = rollout_batch(Runs(Q0, KP, KV, XD, QR, QG, PATH), n_steps, dt, criteria_vector(stop, dt), P.law, P.tree,
                                                     P.shapes, P.reach)  # fmt: skip
     wall = time.perf_counter() - start
     status = tuple(STATUS[int(code)] for code in codes[:, 0])
@@ -669,6 +683,22 @@ def simulate_batch(
 #: a stop code's status
 STATUS = {RUNNING: "finished", CONVERGED: "converged", NONFINITE_STATE: "diverged", COLLISION: "collision",
           NONFINITE_TORQUE: "diverged", BLOWUP: "diverged", AT_REST: "local minimum", NO_PROGRESS: "local minimum"}  # fmt: skip
+
+
+def _routes(controller: PotentialFieldController, Q0: np.ndarray, path: np.ndarray) -> np.ndarray:
+    """(N, n, 3): the guided planner's route from each start (padded with its end), or ``path`` for all."""
+    g = controller.guide
+    if g is None:
+        return np.tile(path, (Q0.shape[0], 1, 1))
+    base = route.base_extent(controller.robot)
+    paths = []
+    for i, q0 in enumerate(Q0):
+        found = route.plan_route(q0, g.q_goal, controller.obstacles, base, g.guide.margin)
+        if not isinstance(found, route.Route):
+            raise UnreachableError(f"q0[{i}]: unreachable: {found.reason}", found)
+        paths.append(found.as_path())
+    n = max(len(p) for p in paths)
+    return np.ascontiguousarray(np.stack([np.vstack([p, np.repeat(p[-1:], n - len(p), axis=0)]) for p in paths]))
 
 
 def _nv(P: Packed) -> int:
@@ -704,7 +734,7 @@ def _run(
 
 
 __all__ = [
-    "STATUS", "BasePairs", "BatchResult", "Carry", "Goal", "InertialWork", "Law", "LawAt", "Packed", "Records", "Steps",
+    "STATUS", "BasePairs", "BatchResult", "Carry", "Runs", "Goal", "InertialWork", "Law", "LawAt", "Packed", "Records", "Steps",
     "inertial_repulsion", "inertial_workspace", "law_at", "new_carry", "new_records", "pack", "paper_repulsion", "record_row",
     "repulsion", "rollout_batch", "run_chunk", "simulate_batch",
     "simulate_compiled", "warm_up",

@@ -1,0 +1,187 @@
+"""The guided planner (issue 20): the route, the carrot, Astolfi's parking, and the scenes each of them is needed for.
+
+References, none of them the code under test: the shortest path around a disc (two tangents and an arc, by
+hand), a ring of pillars that no disc passes, a kinematic unicycle integrated here under the parking law
+(Astolfi's theorem: it converges), and the Python engine per query against the compiled one.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+import numpy as np
+import pytest
+
+from mobman_pin import ScenarioError, UnreachableError
+from mobman_pin.control.guide import (
+    G_AT_END,
+    G_S,
+    GUIDE_STATE,
+    Guide,
+    carrot_update,
+    parking_velocity,
+)
+from mobman_pin.control.route import BaseExtent, Route, footprints, plan_route, shortest_path
+from mobman_pin.engine import loop
+from mobman_pin.geometry.obstacles import Box, Cylinder
+from mobman_pin.pipeline import build_controller, run_scenario
+from mobman_pin.scenario import build_robot, paper_scenario, scenario_from_dict
+
+#: a wall across the paper's straight line from start to goal: the field stalls at it
+WALL = Box(center=np.array([2.5, 2.0, 0.4]), size=(0.3, 3.0, 1.0), yaw=math.atan2(4.0, 5.0), name="wall")
+#: a post 0.3 m in radius beside the paper's goal (test_goal_scaling's): FIRAS holds the robot off the goal
+POST = Cylinder(center=[5.6, 3.3, 0.5], radius=0.3, height=1.0, name="post")
+
+
+def _around_a_disc(a: np.ndarray, b: np.ndarray, c: np.ndarray, R: float) -> float:
+    """The shortest path from a to b around the disc (c, R), by hand: tangent, arc, tangent."""
+    da, db = np.linalg.norm(a - c), np.linalg.norm(b - c)
+    ta, tb = math.sqrt(da**2 - R**2), math.sqrt(db**2 - R**2)
+    angle = math.acos(float(np.dot(a - c, b - c)) / (da * db))
+    arc = angle - math.acos(R / da) - math.acos(R / db)
+    return ta + tb + R * max(arc, 0.0)
+
+
+def test_the_route_is_the_shortest_way_around_a_pillar():
+    """Around a pillar (radius 0.3) for a disc of 0.5: the hand-made length within the polygons' 1 %, never inside the pillar."""
+    pillar = Cylinder(center=np.array([2.0, 0.0, 0.5]), radius=0.3, height=1.0, name="p")
+    a, b = np.array([0.0, 0.0]), np.array([4.0, 0.2])
+    path = shortest_path(a, b, footprints([pillar]), 0.5)
+    assert path is not None
+    length = float(np.sum(np.hypot(*np.diff(path, axis=0).T)))
+    # the footprint is the hull of surface points at 5 cm and the inflation 16 chords a circle: both inscribed,
+    # so the route may cut the true disc of 0.8 m by at most 0.8 (1 - cos(pi / 16)) = 15 mm, and be up to 1 % shorter
+    exact = _around_a_disc(a, b, np.array([2.0, 0.0]), 0.8)
+    assert exact * 0.99 < length <= exact * 1.0001
+    seg = np.linspace(0.0, 1.0, 50)[:, None]
+    pts = np.vstack([p0 + seg * (p1 - p0) for p0, p1 in zip(path[:-1], path[1:], strict=True)])
+    assert np.min(np.hypot(pts[:, 0] - 2.0, pts[:, 1])) > 0.8 * math.cos(math.pi / 16) - 1e-3
+
+
+def test_a_ring_of_pillars_is_unreachable_and_a_gap_is_a_way():
+    """Eight pillars round the goal that no base passes: UnreachableError before any simulation, with the ring named."""
+    base = BaseExtent(radius_L=0.42, inscribed_P=0.12, top=0.0, look_ahead=0.2)
+    ring = [Cylinder(center=np.array([5.0 + 0.9 * math.cos(t), 0.9 * math.sin(t), 0.4]), radius=0.3, height=1.0, name=f"pillar {k}")
+            for k, t in enumerate(np.linspace(0.0, 2 * math.pi, 8, endpoint=False))]  # fmt: skip
+    q0, qg = np.zeros(6), np.array([5.0, 0.0, 0.0, 0.0, 1.0, 0.3])
+    found = plan_route(q0, qg, ring, base, 0.15)
+    assert not isinstance(found, Route)
+    assert found.goal_area < 3.0 and math.isinf(found.start_area)  # the goal's pocket is closed, the start's open floor
+    assert len(found.blocking) == 8 and "separate the start from the goal" in found.reason
+    open_ring = [p for p in ring if p.name != "pillar 4"]  # the pillar at angle pi, on the start's side: a gap of 1.3 m
+    way = plan_route(q0, qg, open_ring, base, 0.15)
+    assert isinstance(way, Route) and way.tier == 4  # only P's inscribed disc fits the gap
+    sc = paper_scenario().replace(obstacles=tuple(ring), q_goal=np.array([5.0, 0.0, 0.0, *np.radians([0.0, 60.0, 20.0])]))
+    with pytest.raises(UnreachableError, match=r"^unreachable: the footprints of pillar 0, .* separate the start from the goal$") as info:
+        run_scenario(sc)
+    assert info.value.evidence.radius == pytest.approx(0.12)
+
+
+def test_the_carrot_leads_along_the_route_and_never_goes_back():
+    """On a straight route: lead ahead of L's projection; L stepping back leaves it; at the end it is the goal."""
+    path = Route(np.array([[0.0, 0.0], [10.0, 0.0]]), 10.0, 1, 0.5).as_path()
+    g = Guide(lead=0.6).vector()
+    st = np.zeros(GUIDE_STATE)
+    assert carrot_update(st, path, 2.0, 0.3, g) == pytest.approx((2.6, 0.0))
+    assert carrot_update(st, path, 1.0, -0.2, g) == pytest.approx((2.6, 0.0))  # back: the progress holds
+    assert st[G_S] == pytest.approx(2.0) and st[G_AT_END] == 0.0
+    assert carrot_update(st, path, 9.7, 0.0, g) == pytest.approx((10.0, 0.0)) and st[G_AT_END] == 1.0
+
+
+@pytest.mark.parametrize("heading_deg", [0.0, 90.0, 180.0, -120.0])
+def test_astolfi_parks_a_unicycle(heading_deg):
+    """A kinematic unicycle (integrated here) under the parking law, from 0.25 m off at four headings, ends at the goal pose."""
+    l, g = 0.2, Guide().vector()
+    st = np.zeros(GUIDE_STATE)
+    goal = np.array([0.0, 0.0, math.radians(30.0)])
+    q = np.array([-0.15, 0.2, math.radians(heading_deg)])
+    dt = 1e-3
+    for _ in range(30000):
+        lx, ly = parking_velocity(st, q, goal, l, g)
+        c, s = math.cos(q[2]), math.sin(q[2])
+        v, w = lx * c + ly * s, (-lx * s + ly * c) / l  # L' = v (c, s) + w l (-s, c), inverted
+        q = q + dt * np.array([v * c, v * s, w])
+    assert math.hypot(q[0], q[1]) < 0.25 * 0.02 + 1e-4  # what the turn on the spot leaves: within 25 % of the tolerance
+    assert abs(math.remainder(q[2] - goal[2], 2 * math.pi)) < 1e-3
+
+
+@pytest.fixture(scope="module")
+def paper_guided():
+    return run_scenario(paper_scenario(), engine="compiled")
+
+
+def test_the_paper_run_reaches_its_printed_goal_configuration(paper_guided):
+    """The default planner on the paper's scene: heading 30 deg +- 2, joints 60/10/20 deg +- 3, P within 2 cm, within its limits."""
+    r = paper_guided.result
+    assert r.status == "converged" and r.goal_reached() == {"tasks": True, "configuration": True}
+    q = r.q[-1]
+    assert abs(math.degrees(q[2]) - 30.0) < 2.0
+    assert np.all(np.abs(np.degrees(q[3:6]) - [60.0, 10.0, 20.0]) < 3.0)
+    assert math.hypot(q[0] - 5.0, q[1] - 4.0) < 0.02
+    lim = r.limits_report()
+    assert max(lim["max_torque_ratio"].values()) <= 1.0 + 1e-9 and not lim["position_violations"] and not lim["velocity_violations"]
+
+
+def test_without_parking_the_heading_is_left_to_the_field():
+    """The paper's field on the same scene ends with its tasks converged but 30 deg off heading: parking is what fixes it."""
+    r = run_scenario(paper_scenario().replace(planner="field"), engine="compiled").result
+    assert r.goal_reached() == {"tasks": True, "configuration": False}
+    assert abs(r.configuration_error()["heading_deg"]) > 10.0
+
+
+def test_the_field_stalls_at_a_wall_and_the_guide_goes_round():
+    """A 3 m wall across the straight line: the field stops at it, the guided planner reaches the goal configuration."""
+    sc = paper_scenario().replace(obstacles=(WALL,), duration=40.0)
+    field = run_scenario(sc.replace(planner="field"), engine="compiled").result
+    guided = run_scenario(sc, engine="compiled")
+    assert field.status == "local minimum"
+    assert guided.result.status == "converged" and guided.result.goal_reached()["configuration"]
+    assert guided.controller.route.length > 1.1 * math.hypot(5.0, 4.0)
+
+
+def test_goal_scaling_lets_the_guided_planner_park_beside_a_post():
+    """A post within the guided field's reach of the goal: with Guide.goal_scaling the goal configuration, without it not."""
+    sc = paper_scenario().replace(obstacles=(POST,), duration=40.0)
+    assert run_scenario(sc, engine="compiled").result.goal_reached()["configuration"]
+    plain = run_scenario(sc.replace(guide=Guide(goal_scaling=None)), engine="compiled").result
+    assert plain.status == "local minimum" and not plain.goal_reached()["configuration"]
+
+
+def test_the_compiled_guided_law_is_the_python_law_per_query():
+    """On the route and while parking (a start 0.3 m off the goal: the route shorter than the lead), tau agrees per query."""
+    robot = build_robot(paper_scenario())
+    rng = np.random.default_rng(3)
+    checked = 0
+    near = paper_scenario().q_goal + np.array([-0.1, -0.05, 0.3, 0.2, -0.1, 0.3])
+    for q_start, parks in ((paper_scenario().q_start, False), (near, True)):
+        sc = paper_scenario().replace(q_start=q_start, obstacles=(WALL, POST))
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            ctl = build_controller(robot, sc)
+        for _ in range(3):
+            q = q_start + rng.normal(0.0, 0.02, robot.nq)
+            v = rng.normal(0.0, 0.5, robot.nv)
+            ctl.guide.reset()
+            py = ctl(q, v)
+            assert bool(ctl.guide.park[0]) is parks
+            cc = loop.law_at(ctl, q, v)
+            np.testing.assert_allclose(cc.tau, py.tau, rtol=2e-4, atol=1e-9)
+            checked += 1
+    assert checked == 6
+
+
+def test_scenario_files_and_guides_check_their_values():
+    """planner in a file; a wrong planner and bad Guide values are refused by name."""
+    base = {"start": {"x": 0.0, "y": 0.0, "phi_deg": 0.0, "theta_deg": [0, 60, 120]}, "goal": {"x": 5.0, "y": 4.0, "phi_deg": 30.0,
+            "theta_deg": [60, 10, 20]}}  # fmt: skip
+    assert scenario_from_dict({**base, "planner": "field"}).planner == "field"
+    assert scenario_from_dict(base).planner == "guided"
+    with pytest.raises(ScenarioError, match=r"^scenario: field 'planner': expected one of \['guided', 'field'\], got 'rrt'$"):
+        scenario_from_dict({**base, "planner": "rrt"})
+    with pytest.raises(ScenarioError, match=r"^Guide.k_beta=0.5: expected a number < 0 \(Astolfi's law\)$"):
+        Guide(k_beta=0.5)
+    with pytest.raises(ScenarioError, match=r"^Guide.lead=0: expected a finite number > 0$"):
+        Guide(lead=0)
+    with pytest.raises(ScenarioError, match=r"^planner 'guided' parks at the goal configuration: give q_goal, or use planner='field'$"):
+        build_controller(build_robot(paper_scenario()), paper_scenario().replace(q_goal=None, X_goal=np.zeros(5)))
