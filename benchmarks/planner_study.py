@@ -3,12 +3,12 @@
     python benchmarks/planner_study.py --out study/planner --json benchmarks/results/planner_study.json --figures docs
 
 Random scenes (``mobman_pin.sweep.scenes``: densities 0.05 / 0.15 / 0.3 per m^2, a quarter of the obstacles
-known only from a partial scan, 30 s per run, the package's default law within the URDF's limits), on the
-compiled engine:
+known only from a partial scan, the package's default law within the URDF's limits; 30 s per run for the
+paper robot, 45 s for the named robots, whose joints are slower), on the compiled engine:
 
-* the paper robot, 1000 scenes per planner: ``guided`` (the default) and ``field`` (the paper's field with
+* the paper robot, 1002 scenes per planner (334 per density): ``guided`` (the default) and ``field`` (the paper's field with
   today's detour escape);
-* TIAGo, Stretch and Albert, 100 scenes each under ``guided``.
+* TIAGo, Stretch and Albert, 102 scenes each (34 per density) under ``guided``.
 
 **Success** is the goal configuration at the end (``configuration_reached``: tasks within 1 cm, P 2 cm,
 heading 2 deg, every joint 0.05) with no effort, range or speed limit exceeded. ``unreachable`` scenes
@@ -16,7 +16,7 @@ heading 2 deg, every joint 0.05) with no effort, range or speed limit exceeded. 
 classified by where it ended (:func:`classify`); one scene of each class is drawn from above.
 
 The time to the goal is set against a straight-line bound: the start-to-goal distance of P at the
-base's top speed (the wheels' speed limit times their radius, or the task speed limit if lower).
+base's top speed (the task speed limit of 0.5 m/s its base point is servoed within).
 """
 
 from __future__ import annotations
@@ -27,7 +27,6 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 
 from mobman_pin import strict_json
@@ -36,8 +35,9 @@ from mobman_pin.sweep.report import wilson
 from mobman_pin.sweep.variants import Variant
 
 DENSITIES = (0.05, 0.15, 0.3)
-#: (robot, planner, scenes)
-RUNS = (("paper", "guided", 1000), ("paper", "field", 1000), ("tiago", "guided", 100), ("stretch", "guided", 100), ("albert", "guided", 100))
+#: (robot, planner, scenes, seconds per run): the named robots' joints are slower (TIAGo's torso 0.07 m/s)
+RUNS = (("paper", "guided", 1002, 30.0), ("paper", "field", 1002, 30.0), ("tiago", "guided", 102, 45.0), ("stretch", "guided", 102, 45.0),
+        ("albert", "guided", 102, 45.0))  # fmt: skip
 CLASSES = ("unreachable", "collision", "diverged", "over a limit", "parking", "arm short of its goal", "stalled en route", "error")
 
 
@@ -61,27 +61,24 @@ def classify(row: pd.Series) -> str:
     return "stalled en route"
 
 
-def _bound(robot: str) -> float:
-    """The base's top speed [m/s]: the wheels' speed limit times their radius, at most the task speed limit."""
+def _bound(robot: str) -> float:  # noqa: ARG001 - the same for every robot today
+    """The base's top speed [m/s]: the task speed limit its base point is servoed within (the URDFs give the wheels none)."""
     from mobman_pin.control.limits import Limits
-    from mobman_pin.scenario import build_robot
-    from mobman_pin.sweep.scenes import template
 
-    r = build_robot(template(robot))
-    return float(min(np.min(r.velocity_limit[:2]) * r.drive.R, Limits().task_speed))
+    return float(Limits().task_speed)
 
 
 def study(out: Path, scale: float) -> pd.DataFrame:
     frames = []
-    for robot, planner, scenes in RUNS:
+    for robot, planner, scenes, duration in RUNS:
         n = max(3, int(round(scenes * scale)))
         n -= n % len(DENSITIES)
         start = time.perf_counter()
-        res = run_sweep(scenes=n, out=out / f"{robot}-{planner}", spec=SceneSpec(robot=robot, duration=30.0), densities=DENSITIES,
+        res = run_sweep(scenes=n, out=out / f"{robot}-{planner}", spec=SceneSpec(robot=robot, duration=duration), densities=DENSITIES,
                         variants=(Variant(planner=planner, limits=True),))  # fmt: skip
         rows = res.rows.copy()
         rows["robot"], rows["planner"] = robot, planner
-        rows["top_speed"] = _bound(robot)
+        rows["top_speed"], rows["duration"] = _bound(robot), duration
         frames.append(rows)
         print(f"{robot} {planner}: {len(rows)} runs in {time.perf_counter() - start:.0f} s", file=sys.stderr, flush=True)
     rows = pd.concat(frames, ignore_index=True)
@@ -116,6 +113,19 @@ def tables(rows: pd.DataFrame) -> dict:
     return out
 
 
+def readme_table(result: dict) -> str:
+    """The README's study table from the JSON: success per robot, planner and density, with Wilson intervals."""
+    head = ["| robot | planner | density [1/m^2] | scenes | reach the goal configuration (95 % Wilson) | unreachable | collide | diverge | time / straight-line bound |",
+            "|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
+    lines = []
+    for g in result["groups"]:
+        lo, hi = g["wilson_95"]
+        ratio = g["median_time_over_straight_line_bound"]
+        lines.append(f"| {g['robot']} | {g['planner']} | {g['density']:g} | {g['scenes']} | {100 * g['success']:.1f} % ({100 * lo:.1f}-{100 * hi:.1f}) "
+                     f"| {g['unreachable']} | {g['collisions']} | {g['diverged']} | {'-' if ratio is None or ratio != ratio else f'{ratio:.1f}'} |")  # fmt: skip
+    return "\n".join(head + lines)
+
+
 def draw_classes(rows: pd.DataFrame, folder: Path) -> dict:
     """One top view per failure class of the guided planner: the first scene of the class, run again."""
     from mobman_pin import plots
@@ -123,10 +133,10 @@ def draw_classes(rows: pd.DataFrame, folder: Path) -> dict:
     from mobman_pin.sweep.scenes import random_scene
 
     drawn = {}
-    failed = rows[(rows["planner"] == "guided") & (rows["class"] != "") & (rows["status"] != "unreachable")]
+    failed = rows[(rows["planner"] == "guided") & (rows["class"] != "") & ~rows["status"].isin(["unreachable", "error"])]
     for cls, g in failed.groupby("class", sort=False):
         r = g.iloc[0]
-        spec = SceneSpec(robot=r["robot"], duration=30.0, density=float(r["density"]))
+        spec = SceneSpec(robot=r["robot"], duration=float(r["duration"]), density=float(r["density"]))
         sc = random_scene(int(r["seed"]), spec).scenario
         run = run_scenario(sc)
         path = folder / f"study_failure_{str(cls).replace(' ', '_')}.png"
@@ -158,6 +168,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{o['robot']:8s} {o['planner']:7s} {o['scenes']:5d} scenes: {100 * o['success']:5.1f} % ({100 * lo:.1f}-{100 * hi:.1f}) "
               f"reach the goal configuration within the limits; unreachable {o['unreachable']}, collisions {o['collisions']}, "
               f"diverged {o['diverged']}")  # fmt: skip
+    print(readme_table(result))
     if ns.json is not None:
         ns.json.write_text(strict_json.dumps(result, indent=2))
     return 0

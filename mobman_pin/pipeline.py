@@ -121,6 +121,9 @@ def plan_guide(robot: MobileManipulator, scenario: Scenario) -> tuple[Route, Gui
     """
     if scenario.q_goal is None:
         raise ScenarioError("planner 'guided' parks at the goal configuration: give q_goal, or use planner='field'")
+    if scenario.X_goal is not None:
+        raise ScenarioError("planner 'guided' parks at the goal configuration, and a task goal (X_goal) of its own could contradict it: "
+                            "use planner='field' for a task goal")  # fmt: skip
     if not any(t.kind == "base" for t in scenario.tasks):
         raise ScenarioError("planner 'guided' steers the base point: add a base task (kind 'base'), or use planner='field'")
     found = plan_route(scenario.q_start, scenario.q_goal, scenario.obstacles, base_extent(robot), scenario.guide.margin)

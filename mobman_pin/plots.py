@@ -111,7 +111,7 @@ def top_view(
     ax.set_ylabel("y [m] (world)")
     ax.set_title(title)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=7, loc="upper left")
+    ax.legend(fontsize=7, loc="best")  # where it hides the least of the paths
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return Path(path)

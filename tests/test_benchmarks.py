@@ -42,3 +42,17 @@ def test_quick_benchmark_writes_json(tmp_path, script, keys):
         assert diffs and max(diffs) < 1e-10
     if script == "bench_scaling.py":
         assert (tmp_path / "scaling_dof.png").is_file() and (tmp_path / "scaling_obstacles.png").is_file()
+
+
+@pytest.mark.bench
+def test_the_planner_study_runs_every_robot_and_planner(tmp_path):
+    """benchmarks/planner_study.py at a hundredth of a percent of its scenes: every robot and planner, strict JSON."""
+    pytest.importorskip("numba")
+    out = tmp_path / "study.json"
+    run = subprocess.run([sys.executable, str(BENCH / "planner_study.py"), "--scale", "0.003", "--out", str(tmp_path / "s"), "--json", str(out)],
+                         capture_output=True, text=True, timeout=600)  # fmt: skip
+    assert run.returncode == 0, run.stderr[-2000:]
+    data = json.loads(out.read_text(), parse_constant=_refuse)
+    assert [(o["robot"], o["planner"]) for o in data["overall"]] == [
+        ("paper", "guided"), ("paper", "field"), ("tiago", "guided"), ("stretch", "guided"), ("albert", "guided")]
+    assert all(o["scenes"] == 3 for o in data["overall"]) and len(data["groups"]) == 15

@@ -36,7 +36,7 @@ def test_every_example_loads(index):
         assert sc.robot == "tiago" and sc.repulsion == "inertial"
         assert sc.q_goal[3] == 0.3 and sc.q_goal[4] == pytest.approx(np.radians(30.0))
     if index == 2:
-        assert sc.robot.endswith("mobman.urdf") and sc.escape == "none"
+        assert sc.robot.endswith("mobman.urdf") and sc.escape == "none" and sc.planner == "field"
         assert sc.X_goal.tolist() == [1.4, 0.0, 0.6, 1.2, 0.0] and sc.tasks[0].kp == 1.0
 
 
@@ -66,3 +66,17 @@ def test_the_sweep_page_lists_every_row_column():
     page = (DOC.parent / "sweep.md").read_text()
     listed = re.findall(r"^\| `(\w+)` \|", page, flags=re.M)
     assert listed == list(ROW_COLUMNS)
+
+
+def test_the_readme_study_table_is_the_study_json():
+    """The README's planner table is benchmarks/planner_study.py's rendering of its JSON, not hand-typed numbers."""
+    import importlib.util
+    import json
+
+    root = DOC.parent.parent
+    spec = importlib.util.spec_from_file_location("planner_study", root / "benchmarks" / "planner_study.py")
+    study = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(study)
+    result = json.loads((root / "benchmarks" / "results" / "planner_study.json").read_text())
+    table = study.readme_table(result)
+    assert table.count("\n") == len(result["groups"]) + 1 and table in (root / "README.md").read_text()

@@ -16,7 +16,7 @@ EXPECTED = {
     "batch.py": r"\d+ of 16 converged in [\d.]+ s",
     "custom_urdf.py": r"MobileManipulator\('mobman', nq=6, nv=5",
     "named_robot_dynamics.py": r"TIAGo at rest, no torque: \|v'\| = 9\.81",  # free fall of the whole robot: g
-    "paper_scenario.py": r"converged at t = 19\.030 s, .* on the compiled engine",
+    "paper_scenario.py": r"converged at t = 19\.592 s, .* on the compiled engine",
     "sweep.py": r"4 runs in [\d.]+ s into ",
 }
 

@@ -20,6 +20,7 @@ from mobman_pin.control.guide import (
     GUIDE_STATE,
     Guide,
     carrot_update,
+    guided_accel_into,
     parking_velocity,
 )
 from mobman_pin.control.route import BaseExtent, Route, footprints, plan_route, shortest_path
@@ -106,6 +107,19 @@ def test_astolfi_parks_a_unicycle(heading_deg):
     assert abs(math.remainder(q[2] - goal[2], 2 * math.pi)) < 1e-3
 
 
+def test_the_wheels_serve_the_base_point_and_the_joints_servo_within_their_speed_limits():
+    """By hand: the wheels' block of J inverted; a far joint capped at 95 % of its 0.5 rad/s, a near one the PD law, kv = 2 sqrt(kp)."""
+    J = np.zeros((5, 5))
+    J[3, :2], J[4, :2] = [0.5, 0.5], [0.1, -0.1]  # L' = (0.5 (w_r + w_l), 0.1 (w_r - w_l))
+    q, q_goal, v = np.zeros(6), np.array([0.0, 0.0, 0.0, 2.0, -0.1, 0.0]), np.array([0.0, 0.0, 0.1, 0.0, 0.0])
+    vdot = np.empty(5)
+    kv = 2.0 * math.sqrt(2.0)  # critically damped at kp = 2
+    guided_accel_into(J, 3, 0.3, -0.2, v, q, q_goal, (2.0, 0.95), np.array([0.5, 10.0, 10.0]), vdot)
+    np.testing.assert_allclose(vdot, [0.3 - 1.0, 0.3 + 1.0, kv * (0.475 - 0.1), -2.0 * 0.1, 0.0], rtol=1e-14)
+    guided_accel_into(J, 3, 0.3, -0.2, v, q, q_goal, (2.0, math.inf), np.array([0.5, 10.0, 10.0]), vdot)
+    assert vdot[2] == pytest.approx(-2.0 * -2.0 - kv * 0.1)  # no limits: the PD law
+
+
 @pytest.fixture(scope="module")
 def paper_guided():
     return run_scenario(paper_scenario(), engine="compiled")
@@ -185,3 +199,26 @@ def test_scenario_files_and_guides_check_their_values():
         Guide(lead=0)
     with pytest.raises(ScenarioError, match=r"^planner 'guided' parks at the goal configuration: give q_goal, or use planner='field'$"):
         build_controller(build_robot(paper_scenario()), paper_scenario().replace(q_goal=None, X_goal=np.zeros(5)))
+    with pytest.raises(ScenarioError, match=r"^planner 'guided' parks at the goal configuration, and a task goal \(X_goal\) of its own"):
+        build_controller(build_robot(paper_scenario()), paper_scenario().replace(X_goal=np.zeros(5)))
+    assert build_controller(build_robot(paper_scenario()), paper_scenario().replace(X_goal=np.zeros(5), planner="field")).guide is None
+
+
+@pytest.mark.parametrize("robot, seed, density", [("stretch", 57, 0.05), ("tiago", 58, 0.15)])
+def test_a_repulsion_does_not_drive_a_held_joint_past_its_limits(robot, seed, density):
+    """Two study scenes where an obstacle near the arm pushed a light joint past a limit: Stretch's wrist yaw at 2.3 rad/s
+    against 1 (the case the fold of the repulsion into v' fixes: red without it), TIAGo's joint 1.6 cm past its range
+    (before the speed-capped joint servo). Both reach the goal configuration within every limit.
+    """
+    from mobman_pin.dynamics import robots
+
+    if not robots.available()[robot]:
+        pytest.skip(f"robot {robot!r} is not installed")
+    from mobman_pin.sweep.scenes import SceneSpec, random_scene
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        sc = random_scene(seed, SceneSpec(robot=robot, density=density, duration=45.0)).scenario
+        r = run_scenario(sc, engine="compiled").result
+    lim = r.limits_report()
+    assert r.goal_reached()["configuration"] and lim["velocity_violations"] == {} and lim["position_violations"] == {}, lim

@@ -11,6 +11,7 @@ import os
 import subprocess
 import sys
 import time
+import warnings
 from concurrent.futures import ProcessPoolExecutor
 from multiprocessing import get_context
 
@@ -336,3 +337,18 @@ def test_a_diverged_row_keeps_its_message():
     row = outcome(run)
     assert row["error"] == "DivergenceError: blow-up at t = 0.934 s" and row["engine"] == "compiled"
     assert "error" not in outcome(SimpleNamespace(result=res, error=None, engine_name="compiled", controller=ctl))
+
+
+def test_a_scan_that_reads_in_collision_at_the_start_is_known_whole():
+    """TIAGo's scene 37 at 0.15 / m^2: a ball 0.3 m clear of the robot whose scan coal reads at -0.025 m; the scene keeps it whole."""
+    pytest.importorskip("example_robot_data")
+    from mobman_pin.pipeline import build_controller, check_start
+    from mobman_pin.scenario import build_robot
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # TIAGo's inertia warnings
+        sc = random_scene(37, SceneSpec(robot="tiago", density=0.15)).scenario
+        robot = build_robot(sc)
+        controller = build_controller(robot, sc)
+    check_start(robot, sc, controller)  # raised "the start is in collision with obstacle 'ball 1 (scanned)'" before
+    assert any(o.name.startswith("ball 1") for o in sc.obstacles)

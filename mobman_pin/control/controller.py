@@ -301,12 +301,16 @@ class PotentialFieldController:
             bx = guide.guide.servo * (park[1] - Xdot[r]) - Jdv[r]
             by = guide.guide.servo * (park[2] - Xdot[r + 1]) - Jdv[r + 1]
         vdot = np.empty(robot.nv)
-        guided_accel_into(J, r, bx, by, v, q, guide.q_goal, float(self.tasks.kp[0]), float(self.tasks.kv[0]), vdot)
+        fraction = math.inf if limits is None else limits.speed_fraction
+        guided_accel_into(J, r, bx, by, v, q, guide.q_goal, (float(self.tasks.kp[0]), fraction), robot.velocity_limit.astype(float), vdot)
         held = None
         if limits is not None:
             held_j, a_held = limits.barrier(q[3:], v[2:], robot.joint_lower, robot.joint_upper, robot.velocity_limit)
             held = np.concatenate([[False, False], held_j])
-            vdot[held] = a_held[held_j]
+            if np.any(held):  # the limits override the repulsion too: fold Gamma_rep into v', then hold the held rows
+                vdot = vdot + np.linalg.solve(rd.Mbar, gamma)
+                vdot[held] = a_held[held_j]
+                gamma = np.zeros_like(gamma)
         rhs = rd.Mbar @ vdot + rd.Vbar + gamma
         if self.law is TorqueLaw.CORRECTED:
             rhs = rhs + rd.Gbar

@@ -197,22 +197,34 @@ def _parking_velocity(state: np.ndarray, q: np.ndarray, q_goal: np.ndarray, look
 parking_velocity = leaf(_parking_velocity)
 
 
-def _guided_accel_into(J: np.ndarray, row: int, bx: float, by: float, v: np.ndarray, q: np.ndarray, q_goal: np.ndarray, kp: float,
-                       kv: float, vdot: np.ndarray) -> None:  # fmt: skip
+def _guided_accel_into(J: np.ndarray, row: int, bx: float, by: float, v: np.ndarray, q: np.ndarray, q_goal: np.ndarray, gains: tuple,
+                       speed: np.ndarray, vdot: np.ndarray) -> None:  # fmt: skip
     """The guided planner's v' (nv,): the wheels give the base point the acceleration asked of it, the joints go to the goal's.
 
     (bx, by) is what the base rows ask of J v' (the carrot's attraction minus Jdot v on the route; the
     servo to Astolfi's velocity when parking). L rides on the base, so its Jacobian rows J[row:row + 2] have
     no joint columns, and their wheel block is invertible for a look-ahead l != 0: the wheels' v' solves
-    J[row:row + 2, 0:2] v'_w = (bx, by). Each joint: v'_j = -kp (q_j - q_goal_j) - kv q'_j. The arm rides to its
-    goal posture in joint space, so the run ends at the goal joints, not at another arm solution for A.
+    J[row:row + 2, 0:2] v'_w = (bx, by). Each joint servos to a speed: v'_j = kv (q'_j* - q'_j) with
+    q'_j* = -(kp / kv) (q_j - q_goal_j) held within +-``fraction`` of its speed limit ``speed[j]`` (the task
+    speed servo's form, :mod:`.limits`; without limits ``fraction`` is inf and it is the PD law
+    -kp (q_j - q_goal_j) - kv q'_j), critically damped: kv = 2 sqrt(kp), so that a goal at the edge of a
+    joint's range is not overshot (TIAGo's went 1.6 cm past with the task's kv). ``gains``: (kp [1/s^2],
+    fraction [-]). The arm rides to its goal posture in joint space, so the run ends at the goal joints, not
+    at another arm solution for A.
     """
+    kp, fraction = gains
+    kv = 2.0 * math.sqrt(kp)
     a, b, c, d = J[row, 0], J[row, 1], J[row + 1, 0], J[row + 1, 1]
     det = a * d - b * c
     vdot[0] = (d * bx - b * by) / det
     vdot[1] = (-c * bx + a * by) / det
     for i in range(2, v.shape[0]):
-        vdot[i] = -kp * (q[i + 1] - q_goal[i + 1]) - kv * v[i]
+        e = q[i + 1] - q_goal[i + 1]
+        cap = fraction * speed[i - 2]
+        if kv > 0.0 and cap < math.inf:
+            vdot[i] = kv * (min(cap, max(-cap, -(kp / kv) * e)) - v[i])
+        else:
+            vdot[i] = -kp * e - kv * v[i]
 
 
 guided_accel_into = leaf(_guided_accel_into)

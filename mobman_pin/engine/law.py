@@ -195,15 +195,17 @@ def law_held(J, Mbar, Vbar, Gbar, gamma, law, tau_star, ws):
     return smin, lam
 
 
-@leaf
+@jit
 def law_guided(state, kin, dyn, gamma, park, goal, law, out, V_svd, ws):
     """The law's rest under the guided planner (:func:`mobman_pin.control.guide.guided_accel_into`).
 
     ``state``: (q, v); ``kin``: (J, Jdot v, Xdot); ``dyn``: (Mbar, Vbar, Gbar); ``out``: (tau, tau*), written.
 
     The wheels serve the base point (its rows of b = F - Jdot v on the route; when parking, park[0], the servo to
-    Astolfi's velocity park[1:3]); the joints go to the goal's; the held joints' rows are overridden;
-    tau* = Mbar v' + Vbar + Gamma_rep (+ Gbar). The DLS runs for sigma_min and lambda only (the records).
+    Astolfi's velocity park[1:3]); the joints go to the goal's; tau* = Mbar v' + Vbar + Gamma_rep (+ Gbar). When
+    the limits hold a joint, Gamma_rep is folded into v' first and the held rows are overridden after, as in
+    :func:`law_held`: a repulsion must not drive a joint past its speed limit (it flung Stretch's wrist to 2.3 rad/s
+    against 1). The DLS runs for sigma_min and lambda only (the records).
     Writes tau* and, when the limits are off or tau* is within them, tau; returns (whether it did, sigma_min, lambda).
     """
     q, v = state
@@ -217,12 +219,23 @@ def law_guided(state, kin, dyn, gamma, park, goal, law, out, V_svd, ws):
     if park[0] != 0.0:
         bx = law.guide[GV_SERVO] * (park[1] - Xdot[3]) - Jdv[3]
         by = law.guide[GV_SERVO] * (park[2] - Xdot[4]) - Jdv[4]
-    guided_accel_into(J, 3, bx, by, v, q, goal.q_goal, goal.kp[0], goal.kv[0], vdot)
+    fraction = c[C_SPEED_FRACTION] if c[C_LIMITED] != 0.0 else np.inf
+    guided_accel_into(J, 3, bx, by, v, q, goal.q_goal, (goal.kp[0], fraction), law.speed, vdot)
+    n_held = 0
     if c[C_LIMITED] != 0.0:
         for i in range(nv - 2):
             if ws.held[i]:
+                n_held += 1
+    if n_held == 0:
+        torque_request(Mbar, vdot, Vbar, gamma, Gbar, c[C_CORRECTED] != 0.0, tau_star)
+    else:
+        fold = spd_solve(Mbar, gamma)
+        for i in range(nv):
+            vdot[i] = vdot[i] + fold[i]
+        for i in range(nv - 2):
+            if ws.held[i]:
                 vdot[i + 2] = ws.a_held[i]
-    torque_request(Mbar, vdot, Vbar, gamma, Gbar, c[C_CORRECTED] != 0.0, tau_star)
+        torque_request(Mbar, vdot, Vbar, None, Gbar, c[C_CORRECTED] != 0.0, tau_star)
     within = True
     for r in range(nv):
         if not abs(tau_star[r]) <= effort[r]:

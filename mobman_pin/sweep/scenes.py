@@ -169,7 +169,12 @@ def random_scene(seed: int, spec: SceneSpec = SceneSpec(), robot=None) -> Scene:
             continue
         if scanned:
             try:
-                obstacle = _scanned(obstacle, sensor, k)
+                scan = _scanned(obstacle, sensor, k)
+                near = RobotProximity(robot, [scan])
+                # a scan's triangles lie within the obstacle, yet coal's mesh distance to a robot's convex hull can read
+                # a penetration where the whole obstacle is 0.3 m clear (TIAGo, Stretch: -0.025 m): known whole then
+                if min(float(near.clearances(near.pairs(q))[0]) for q in (q_start, q_goal)) >= spec.margin:
+                    obstacle = scan
             except ScenarioError:  # the sensor sees nothing of its upper half: known whole
                 pass
         obstacles.append(obstacle)
