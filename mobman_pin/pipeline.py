@@ -126,10 +126,16 @@ def plan_guide(robot: MobileManipulator, scenario: Scenario) -> tuple[Route, Gui
                             "use planner='field' for a task goal")  # fmt: skip
     if not any(t.kind == "base" for t in scenario.tasks):
         raise ScenarioError("planner 'guided' steers the base point: add a base task (kind 'base'), or use planner='field'")
-    found = plan_route(scenario.q_start, scenario.q_goal, scenario.obstacles, base_extent(robot), scenario.guide.margin)
+    base = base_extent(robot)
+    found = plan_route(scenario.q_start, scenario.q_goal, scenario.obstacles, base, scenario.guide.margin)
     if isinstance(found, Unreachable):
         raise UnreachableError(f"unreachable: {found.reason}", found)
-    return found, GuideState(found.as_path(), scenario.q_goal, scenario.guide)
+
+    def replan(q: np.ndarray) -> np.ndarray | None:
+        again = plan_route(q, scenario.q_goal, scenario.obstacles, base, scenario.guide.margin)
+        return again.as_path() if isinstance(again, Route) else None
+
+    return found, GuideState(found.as_path(), scenario.q_goal, scenario.guide, replan)
 
 
 ENGINES = ("auto", "pinocchio", "compiled")

@@ -207,7 +207,7 @@ def write_outputs(run: Run, out: Path) -> dict:
         planner=run.scenario.planner,
         route=None if run.controller.route is None else {
             "length_m": run.controller.route.length, "tier": run.controller.route.tier, "radius_m": run.controller.route.radius,
-            "waypoints": run.controller.route.points.tolist(), "replans": 0,
+            "waypoints": run.controller.route.points.tolist(), "replans": run.controller.guide.replans,  # type: ignore[union-attr]
         },  # fmt: skip
         law=run.controller.law,
         repulsion=run.controller.repulsion_mode,

@@ -222,3 +222,17 @@ def test_a_repulsion_does_not_drive_a_held_joint_past_its_limits(robot, seed, de
         r = run_scenario(sc, engine="compiled").result
     lim = r.limits_report()
     assert r.goal_reached()["configuration"] and lim["velocity_violations"] == {} and lim["position_violations"] == {}, lim
+
+
+def test_a_base_off_the_route_takes_a_new_route_on_both_engines(paper_guided):
+    """A 1 cm tube on the paper's scene: L leaves it at the bends, so both engines plan again from where it is, at the
+    same steps, up to Guide.max_replans; the run still ends at the goal configuration, along another path.
+    """
+    sc = paper_scenario().replace(guide=Guide(tube=0.01))
+    runs = {engine: run_scenario(sc, engine=engine) for engine in ("compiled", "pinocchio")}
+    for run in runs.values():
+        assert run.controller.guide.replans == 5 and run.result.goal_reached()["configuration"]
+    a, b = runs["compiled"].result, runs["pinocchio"].result
+    # the same steps; coal's GJK tolerance (1e-9 m per query against the package's) moves a whole run by up to 1.7e-4
+    assert len(a.t) == len(b.t) and np.abs(a.q - b.q).max() < 2e-4
+    assert np.abs(a.X[: len(paper_guided.result.t)] - paper_guided.result.X[: len(a.t)]).max() > 1e-4  # the new routes were followed

@@ -238,6 +238,8 @@ class PotentialFieldController:
         if self.guide is not None and self._base_rows is not None:
             sl = self._base_rows
             shift, park = self.guide.step(q, X[sl], self.attractive.X_d[sl], robot.look_ahead)
+            if self.guide.new_route(q) is not None:  # L left the route's tube: a new route from here, at this step
+                shift, park = self.guide.step(q, X[sl], self.attractive.X_d[sl], robot.look_ahead)
             for row in self._xy_rows:  # every position task's goal moves with the carrot, as with the detour
                 e[row : row + 2] -= shift[:2]
         elif self.detour is not None and self._base_rows is not None:

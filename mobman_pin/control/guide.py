@@ -39,6 +39,7 @@ a bend of the route flings the arm (seen on the paper run: sigma_min 1e-5).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -48,8 +49,8 @@ from ..jit import leaf
 from .potentials import GoalScaling
 
 #: the slots of the carrot's state vector (:func:`carrot_update`)
-G_S, G_SEG, G_AT_END, G_OFF, G_PARK, G_REPLANS, G_TURN = range(7)
-GUIDE_STATE = 7
+G_S, G_SEG, G_AT_END, G_OFF, G_PARK, G_REPLANS, G_TURN, G_NO_ROUTE = range(8)
+GUIDE_STATE = 8
 
 
 @dataclass(frozen=True)
@@ -103,11 +104,13 @@ class Guide:
     def vector(self) -> np.ndarray:
         """The settings as :func:`carrot_update`, :func:`parking_velocity` and :func:`goal_error` read them."""
         return np.array([self.lead, self.tube, self.park_radius, self.k_rho, self.k_alpha, self.k_beta, self.servo, self.v_max,
-                         self.w_max, self.position_tolerance, self.heading_tolerance, self.joint_tolerance], dtype=float)  # fmt: skip
+                         self.w_max, self.position_tolerance, self.heading_tolerance, self.joint_tolerance, self.max_replans],
+                        dtype=float)  # fmt: skip
 
 
 #: the slots of :meth:`Guide.vector`
-(GV_LEAD, GV_TUBE, GV_PARK, GV_KRHO, GV_KALPHA, GV_KBETA, GV_SERVO, GV_VMAX, GV_WMAX, GV_POS, GV_HEAD, GV_JOINT) = range(12)  # fmt: skip
+(GV_LEAD, GV_TUBE, GV_PARK, GV_KRHO, GV_KALPHA, GV_KBETA, GV_SERVO, GV_VMAX, GV_WMAX, GV_POS, GV_HEAD, GV_JOINT,
+ GV_MAXREP) = range(13)  # fmt: skip
 
 
 
@@ -273,6 +276,26 @@ def _guide_step(state: np.ndarray, path: np.ndarray, q: np.ndarray, q_goal: np.n
 guide_step = leaf(_guide_step)
 
 
+def _needs_route(state: np.ndarray, g: np.ndarray) -> bool:
+    """Whether L has left the route's tube (farther than ``tube`` from it, not parking) with new routes left."""
+    return state[G_OFF] > g[GV_TUBE] and state[G_PARK] == 0.0 and state[G_REPLANS] < g[GV_MAXREP] and state[G_NO_ROUTE] == 0.0
+
+
+needs_route = leaf(_needs_route)
+
+
+def _new_route_taken(state: np.ndarray, found: bool, g: np.ndarray) -> None:
+    """A new route from where the robot is: back to its start (``found``), or no more tries (none from here)."""
+    if found:
+        state[G_S], state[G_SEG], state[G_AT_END] = 0.0, 0.0, 0.0
+        state[G_REPLANS] += 1.0
+    else:
+        state[G_NO_ROUTE] = 1.0
+
+
+new_route_taken = leaf(_new_route_taken)
+
+
 class GuideState:
     """A run's guide on the Python engine: the route as the carrot kernel reads it, and its state.
 
@@ -280,10 +303,13 @@ class GuideState:
         route: the route's path (n, 3) (:meth:`mobman_pin.control.route.Route.as_path`).
         q_goal: the goal configuration (nq,).
         guide: the settings.
+        replan: a new route's path from a configuration q (None: none from there); None: never replan.
     """
 
-    def __init__(self, path: np.ndarray, q_goal: np.ndarray, guide: Guide) -> None:
-        self.path = np.ascontiguousarray(path, dtype=float)
+    def __init__(self, path: np.ndarray, q_goal: np.ndarray, guide: Guide, replan: Callable[[np.ndarray], np.ndarray | None] | None = None) -> None:
+        self.replan = replan
+        self.first_path = np.ascontiguousarray(path, dtype=float)
+        self.path = self.first_path
         self.q_goal = np.asarray(q_goal, dtype=float).copy()
         self.guide = guide
         self.g = guide.vector()
@@ -291,8 +317,24 @@ class GuideState:
         self.shift, self.park = np.zeros(4), np.zeros(3)
 
     def reset(self) -> None:
-        """A new run: back to the route's start."""
+        """A new run: back to the first route's start."""
         self.state[:] = 0.0
+        self.path = self.first_path
+
+    def new_route(self, q: np.ndarray) -> np.ndarray | None:
+        """When L has left the tube: a new route from q (taken, and returned), else None."""
+        if self.replan is None or not needs_route(self.state, self.g):
+            return None
+        path = self.replan(q)
+        new_route_taken(self.state, path is not None, self.g)
+        if path is not None:
+            self.path = np.ascontiguousarray(path, dtype=float)
+        return path
+
+    @property
+    def replans(self) -> int:
+        """The new routes taken so far."""
+        return int(self.state[G_REPLANS])
 
     def step(self, q: np.ndarray, L: np.ndarray, L_goal: np.ndarray, look_ahead: float) -> tuple[np.ndarray, np.ndarray]:
         """(shift (4,), park (3,)) at configuration q, the base point at L (2,), its goal L_goal (2,)."""
@@ -302,6 +344,6 @@ class GuideState:
 
 
 __all__ = [
-    "GUIDE_STATE", "G_AT_END", "G_OFF", "G_PARK", "G_REPLANS", "G_S", "G_SEG", "G_TURN", "Guide", "GuideState", "carrot_update",
-    "goal_error", "guide_step", "guided_accel_into", "parking_velocity", "wrap",
+    "GUIDE_STATE", "G_AT_END", "G_NO_ROUTE", "G_OFF", "G_PARK", "G_REPLANS", "G_S", "G_SEG", "G_TURN", "Guide", "GuideState", "carrot_update",
+    "goal_error", "guide_step", "guided_accel_into", "needs_route", "new_route_taken", "parking_velocity", "wrap",
 ]

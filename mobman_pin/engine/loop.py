@@ -110,6 +110,7 @@ class Steps(NamedTuple):
     n_steps: int
     dt: float  #: [s]
     has_goal: bool  #: whether the stop rules read the goal (False: the per-query checks of :func:`law_at`)
+    replan: bool  #: whether the run may stop at a step to take a new route (:data:`REPLAN`; not in a batch)
 
 
 class Carry(NamedTuple):
@@ -385,7 +386,7 @@ def run_chunk(steps, crit, law, goal, T, S, reach, carry, rec):
     ``rec``: :class:`Records`. Returns (code, k): the stop code of :func:`mobman_pin.sim.stop.stop_check`
     and the last row written.
     """
-    k0, k1, n_steps, dt, has_goal = steps
+    k0, k1, n_steps, dt, has_goal, _ = steps
     c = law.c
     X_d = goal.X_d
     q, v, work, counters = carry.q, carry.v, carry.work, carry.counters
@@ -446,6 +447,8 @@ def run_chunk(steps, crit, law, goal, T, S, reach, carry, rec):
         if c[C_GUIDED] != 0.0:  # the carrot along the route, then the parking phase (mobman_pin.control.guide)
             guide.guide_step(guide_state, goal.path, q, goal.q_goal, (X[3], X[4]), (X_d[3], X_d[4]), c[C_L], law.guide, shift,
                              park)  # fmt: skip
+            if steps.replan and guide.needs_route(guide_state, law.guide):
+                return REPLAN, k  # L left the tube: Python plans from q and this step runs again on the new route
         # the torque law of PotentialFieldController.__call__ in parts: law_front, then law_free (no joint held: the
         # common case, whose calls are all leaves, without reference counts) or law_held, then law_limited (the
         # torque QP) when tau* is beyond the limits
@@ -544,7 +547,11 @@ def simulate_compiled(
     rec = _records(n_steps, P)
     counters = new_counters()
     start = time.perf_counter()
-    code, k = _run(P, np.array(q0, dtype=float), np.zeros(robot.nv), n_steps, dt, stop, rec, progress, chunk, counters=counters)
+    g = controller.guide
+    if g is not None:
+        g.reset()
+    code, k = _run(P, np.array(q0, dtype=float), np.zeros(robot.nv), n_steps, dt, stop, rec, progress, chunk, counters=counters,
+                   replan=None if g is None else g.replan, guide_state=None if g is None else g.state)  # fmt: skip
     wall = time.perf_counter() - start
     rows = {name: a[: k + 1] for name, a in rec._asdict().items()}
     obstacle_names = list(obstacle_names) or [o.name for o in controller.obstacles]
@@ -601,7 +608,7 @@ def rollout_batch(runs, n_steps, dt, crit, law, T, S, reach):
     n = n_steps + 1
     for i in prange(N):
         rec = new_records(n, nq, nv, n_rows, no)
-        code, k = run_chunk(Steps(0, n, n_steps, dt, True), crit, law, Goal(XD[i], KP[i], KV[i], QR[i], QG[i], PATH[i]), T, S, reach,
+        code, k = run_chunk(Steps(0, n, n_steps, dt, True, False), crit, law, Goal(XD[i], KP[i], KV[i], QR[i], QG[i], PATH[i]), T, S, reach,
                             new_carry(Q0[i], nv, nl, no, nt), rec)  # fmt: skip
         out_code[i, 0], out_code[i, 1] = code, k
         q_end[i], v_end[i] = rec.q[k], rec.v[k]
@@ -680,6 +687,9 @@ def simulate_batch(
     return BatchResult(status, codes[:, 1] + 1, q_end, v_end, clear, err, wall)
 
 
+#: :func:`run_chunk`'s code for a step that needs a new route (the guided planner's tube left): not a stop
+REPLAN = 100
+
 #: a stop code's status
 STATUS = {RUNNING: "finished", CONVERGED: "converged", NONFINITE_STATE: "diverged", COLLISION: "collision",
           NONFINITE_TORQUE: "diverged", BLOWUP: "diverged", AT_REST: "local minimum", NO_PROGRESS: "local minimum"}  # fmt: skip
@@ -713,8 +723,13 @@ def _records(n_steps: int, P: Packed) -> Records:
 def _run(
     P: Packed, q: np.ndarray, v: np.ndarray, n_steps: int, dt: float, stop: StopCriteria, rec: Records,
     progress: Callable[[int], None] | None, chunk: float, *, has_goal: bool = True, counters: np.ndarray | None = None,
+    replan: Callable[[np.ndarray], np.ndarray | None] | None = None, guide_state: np.ndarray | None = None,
 ) -> tuple[int, int]:  # fmt: skip
-    """Run the loop in chunks of ``chunk`` [s] from (q, v) over n_steps, into ``rec``: (stop code, last row)."""
+    """Run the loop in chunks of ``chunk`` [s] from (q, v) over n_steps, into ``rec``: (stop code, last row).
+
+    ``replan``: the guided planner's new route from a configuration (:meth:`~mobman_pin.control.guide.GuideState.new_route`'s);
+    the guide's final state is copied into ``guide_state``.
+    """
     S = P.shapes
     carry = new_carry(q, _nv(P), len(S.link_kind), len(S.obs_kind), len(S.tris))
     carry.v[:] = v
@@ -723,12 +738,23 @@ def _run(
     crit = criteria_vector(stop, dt)
     per_chunk = max(1, int(round(chunk / dt)))
     k0, code, k = 0, RUNNING, 0
+    goal = P.goal
     while True:
         k1 = min(k0 + per_chunk, n_steps + 1)
-        code, k = run_chunk(Steps(k0, k1, n_steps, float(dt), has_goal), crit, P.law, P.goal, P.tree, S, P.reach, carry, rec)
+        code, k = run_chunk(Steps(k0, k1, n_steps, float(dt), has_goal, replan is not None), crit, P.law, goal, P.tree, S, P.reach,
+                            carry, rec)  # fmt: skip
+        if code == REPLAN and replan is not None:  # row k is not written yet: run it again on the new route
+            path = replan(carry.q.copy())
+            guide.new_route_taken(carry.guide_state, path is not None, P.law.guide)
+            if path is not None:
+                goal = goal._replace(path=np.ascontiguousarray(path, dtype=float))
+            k0 = k
+            continue
         if progress is not None:
             progress(k)
         if code != RUNNING or k >= n_steps:
+            if guide_state is not None:
+                guide_state[:] = carry.guide_state
             return code, k
         k0 = k + 1
 

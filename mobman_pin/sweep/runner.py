@@ -43,6 +43,7 @@ ROW_COLUMNS: dict[str, str] = {
     "planner": "guided (route, carrot, parking) or field (the paper's field with the escape)",
     "route_length": "the guided planner's route for the base point [m] (NaN: none)",
     "route_tier": "the route's tier (control.route.TIERS: 1 most cautious; 0: none)",
+    "replans": "new routes taken when the base point left the route's tube",
     "law": "torque law",
     "engine": "the engine that stepped it (pinocchio or compiled)",
     "status": "converged, finished, local minimum, collision, diverged, unreachable (no way: the evidence in error) or error",
@@ -96,7 +97,7 @@ def _row(task: Task, variant: Variant, **values: Any) -> dict[str, Any]:
     row.update(scene=task.scene, seed=task.seed, density=float(task.density), variant=variant.key, law=variant.law)
     row.update(
         n_obstacles=0, dropped=0, repulsion="", limits=False, escape="", goal_scaling=False, engine="", status="error", nearest_obstacle="", steps=0,
-        peak_tau_joint="", error="", range_violation=0.0, speed_violation=0.0, planner="", route_tier=0, tasks_converged=False,
+        peak_tau_joint="", error="", range_violation=0.0, speed_violation=0.0, planner="", route_tier=0, replans=0, tasks_converged=False,
         configuration_reached=False,
     )  # fmt: skip
     row.update(values)
@@ -141,7 +142,7 @@ def outcome(run) -> dict[str, Any]:
     route = run.controller.route
     out["rho0"], out["goal_scaling"] = float(run.controller.firas.rho0), run.controller.goal_scaling is not None  # as run
     if route is not None:
-        out["route_length"], out["route_tier"] = float(route.length), int(route.tier)
+        out["route_length"], out["route_tier"], out["replans"] = float(route.length), int(route.tier), run.controller.guide.replans
     reached = res.goal_reached()
     out["tasks_converged"], out["configuration_reached"] = reached["tasks"], bool(reached["configuration"])
     if run.error is not None:  # a diverged, collided or stalled run: its message, as the command line prints it
