@@ -284,7 +284,7 @@ def test_ctrl_c_keeps_the_rows_and_the_same_command_resumes(tmp_path, group):
     # 80 runs of up to 20 s simulated (about half a second each): the rest of the sweep would take 20 s or more
     args = [sys.executable, "-m", "mobman_pin.sweep", "--scenes", "40", "--densities", "0.3", "--duration", "20", "--dt", "0.005",
             "--workers", "2", "--batch", "1", "--vary", "repulsion=whole-body,paper", "--set", "limits=false", "--set", "escape=none",
-            "--out", str(out), "--quiet"]  # fmt: skip
+            "--set", "planner=field", "--out", str(out), "--quiet"]  # fmt: skip  (the field stalls: the guided planner would be done first)
     p = subprocess.Popen(args, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and len(list((out / "rows").glob("part-*.parquet"))) < 2:
