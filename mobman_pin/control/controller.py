@@ -68,7 +68,7 @@ from .guide import GuideState, guided_accel_into
 from .limits import Limits, limit_torque
 from .modes import Escape, Repulsion, TorqueLaw, resolve
 from .potentials import Attractive, Firas, GoalScaling
-from .route import Route
+from .route import Route, base_extent
 from .tasks import PAPER_TASKS, ResolvedTasks, Task
 
 
@@ -429,15 +429,5 @@ def _nearest_base_pairs(pairs: Sequence, n_obstacles: int, rho0: float) -> list[
 
 
 def _base_radius(robot: MobileManipulator) -> float:
-    """Radius of the circle about the base point that holds the base's geometry (paper mode)."""
-    pin.forwardKinematics(robot.model, robot.data, robot.model_configuration(np.zeros(robot.nq)))
-    gd = robot.collision_model.createData()
-    pin.updateGeometryPlacements(robot.model, robot.data, robot.collision_model, gd)
-    r = 0.0
-    for g, M in zip(robot.collision_model.geometryObjects, gd.oMg, strict=True):
-        if g.parentJoint != 1:
-            continue
-        g.geometry.computeLocalAABB()
-        c = M.act(g.geometry.aabb_center)
-        r = max(r, float(np.hypot(c[0] - robot.look_ahead, c[1])) + g.geometry.aabb_radius)
-    return r
+    """Radius of the circle about the base point that holds the base's geometry (paper mode): the route's own measure."""
+    return base_extent(robot).radius_L
