@@ -57,7 +57,7 @@ class TreeWork(NamedTuple):
     bias: np.ndarray  #: (nj, 6) the bodies' spatial accelerations at v' = 0 [m/s^2, rad/s^2]
     force: np.ndarray  #: (nj, 6) RNEA's forces at O, velocity terms [N, N m]
     weight: np.ndarray  #: (nj, 6) RNEA's forces at O, gravity terms [N, N m]
-    composite: np.ndarray  #: (nj, 6, 6) the composite spatial inertias at O
+    composite: np.ndarray  #: (nj, 10) the composite spatial inertias at O: m, h = m c (3), I_O (xx, xy, xz, yy, yz, zz)
 
 
 @jit
@@ -68,7 +68,7 @@ def new_work(T: Tree) -> TreeWork:
     for a in range(3):
         oR[0, a, a] = 1.0  # the universe: identity at O
     return TreeWork(oR, np.zeros((nj, 3)), np.zeros((nj, 2, 6)), np.zeros((nj, 6)), np.zeros((nj, 6)), np.zeros((nj, 6)),
-                    np.zeros((nj, 6)), np.zeros((nj, 6, 6)))  # fmt: skip
+                    np.zeros((nj, 6)), np.zeros((nj, 10)))  # fmt: skip
 
 
 @leaf
@@ -131,20 +131,48 @@ def forward_into(q: np.ndarray, v: np.ndarray, T: Tree, W: TreeWork) -> None:
 
 
 @leaf
-def _body_at_origin(T: Tree, W: TreeWork, j: int, out: np.ndarray) -> tuple[float, float, float, float]:
-    """Body j's mass [kg] and world centre of mass (cx, cy, cz) [m]; its world inertia about that centre into out[:3, :3]."""
+def _body_inertia_at_origin(T: Tree, W: TreeWork, j: int, out: np.ndarray) -> None:
+    """Body j's spatial inertia at O, world frame, into out (10,): m, h = m c (c its world centre of mass), I_O.
+
+    I_O = R Ic R^T + m (|c|^2 1 - c c^T), the body's rotational inertia about O (xx, xy, xz, yy, yz, zz). The
+    spatial inertia is [[m 1, -[h]x], [[h]x, I_O]]: I x = [m x_lin - h x x_ang; h x x_lin + I_O x_ang].
+    """
     R, com, Ic = W.oR[j], T.com[j], T.inertia[j]
+    m = T.mass[j]
     cx = W.ot[j, 0] + R[0, 0] * com[0] + R[0, 1] * com[1] + R[0, 2] * com[2]
     cy = W.ot[j, 1] + R[1, 0] * com[0] + R[1, 1] * com[1] + R[1, 2] * com[2]
     cz = W.ot[j, 2] + R[2, 0] * com[0] + R[2, 1] * com[1] + R[2, 2] * com[2]
-    for a in range(3):  # R Ic R^T into out[:3, :3]
-        for b in range(3):
-            t = 0.0
-            for k in range(3):
-                for m in range(3):
-                    t += R[a, k] * Ic[k, m] * R[b, m]
-            out[a, b] = t
-    return T.mass[j], cx, cy, cz
+    # B = R Ic (row a: R[a, :] Ic), then (B R^T)[a, b] = B[a, :] . R[b, :]
+    b00 = R[0, 0] * Ic[0, 0] + R[0, 1] * Ic[1, 0] + R[0, 2] * Ic[2, 0]
+    b01 = R[0, 0] * Ic[0, 1] + R[0, 1] * Ic[1, 1] + R[0, 2] * Ic[2, 1]
+    b02 = R[0, 0] * Ic[0, 2] + R[0, 1] * Ic[1, 2] + R[0, 2] * Ic[2, 2]
+    b10 = R[1, 0] * Ic[0, 0] + R[1, 1] * Ic[1, 0] + R[1, 2] * Ic[2, 0]
+    b11 = R[1, 0] * Ic[0, 1] + R[1, 1] * Ic[1, 1] + R[1, 2] * Ic[2, 1]
+    b12 = R[1, 0] * Ic[0, 2] + R[1, 1] * Ic[1, 2] + R[1, 2] * Ic[2, 2]
+    b20 = R[2, 0] * Ic[0, 0] + R[2, 1] * Ic[1, 0] + R[2, 2] * Ic[2, 0]
+    b21 = R[2, 0] * Ic[0, 1] + R[2, 1] * Ic[1, 1] + R[2, 2] * Ic[2, 1]
+    b22 = R[2, 0] * Ic[0, 2] + R[2, 1] * Ic[1, 2] + R[2, 2] * Ic[2, 2]
+    cc = cx * cx + cy * cy + cz * cz
+    out[0], out[1], out[2], out[3] = m, m * cx, m * cy, m * cz
+    out[4] = b00 * R[0, 0] + b01 * R[0, 1] + b02 * R[0, 2] + m * (cc - cx * cx)
+    out[5] = b00 * R[1, 0] + b01 * R[1, 1] + b02 * R[1, 2] - m * cx * cy
+    out[6] = b00 * R[2, 0] + b01 * R[2, 1] + b02 * R[2, 2] - m * cx * cz
+    out[7] = b10 * R[1, 0] + b11 * R[1, 1] + b12 * R[1, 2] + m * (cc - cy * cy)
+    out[8] = b10 * R[2, 0] + b11 * R[2, 1] + b12 * R[2, 2] - m * cy * cz
+    out[9] = b20 * R[2, 0] + b21 * R[2, 1] + b22 * R[2, 2] + m * (cc - cz * cz)
+
+
+@leaf
+def inertia_times(I: np.ndarray, x0: float, x1: float, x2: float, x3: float, x4: float, x5: float) -> tuple[float, float, float, float, float, float]:  # fmt: skip
+    """The spatial inertia I (10,) of :func:`_body_inertia_at_origin` times the spatial vector x = [lin; ang] (6 numbers)."""
+    m, hx, hy, hz = I[0], I[1], I[2], I[3]
+    f0 = m * x0 - (hy * x5 - hz * x4)
+    f1 = m * x1 - (hz * x3 - hx * x5)
+    f2 = m * x2 - (hx * x4 - hy * x3)
+    n0 = hy * x2 - hz * x1 + I[4] * x3 + I[5] * x4 + I[6] * x5
+    n1 = hz * x0 - hx * x2 + I[5] * x3 + I[7] * x4 + I[8] * x5
+    n2 = hx * x1 - hy * x0 + I[6] * x3 + I[8] * x4 + I[9] * x5
+    return f0, f1, f2, n0, n1, n2
 
 
 @leaf
@@ -160,51 +188,26 @@ def reduced_dynamics_into(T: Tree, W: TreeWork, v: np.ndarray, Mbar: np.ndarray,
     gx, gy, gz = -gravity[0], -gravity[1], -gravity[2]  # the world accelerates up at g (RNEA's gravity)
     # --- each body: its spatial inertia at O into Ic[j], its Newton-Euler forces into force[j] and weight[j]
     for j in range(nj - 1, 0, -1):
-        I3 = Ic[0]  # the universe's slot as scratch: nothing is fixed to the world
-        m, cx, cy, cz = _body_at_origin(T, W, j, I3)
-        # I(c) at O: [[m 1, -m [c]x], [m [c]x, Ic - m [c]x [c]x]]
-        out = Ic[j]
-        for a in range(6):
-            for b in range(6):
-                out[a, b] = 0.0
-        for a in range(3):
-            out[a, a] = m
-        out[0, 4], out[0, 5], out[1, 3], out[1, 5], out[2, 3], out[2, 4] = m * cz, -m * cy, -m * cz, m * cx, m * cy, -m * cx
-        for a in range(3):
-            for b in range(3):
-                out[3 + b, a] = out[a, 3 + b]  # m [c]x = (-m [c]x)^T
-        cc = cx * cx + cy * cy + cz * cz
-        c3 = (cx, cy, cz)
-        for a in range(3):
-            for b in range(3):
-                # -m [c]x [c]x = m (|c|^2 1 - c c^T)
-                out[3 + a, 3 + b] = I3[a, b] + m * ((cc if a == b else 0.0) - c3[a] * c3[b])
-        # f = I a + twist x* (I twist), with I x = [m (x_lin - c x x_ang); c x (that) + I3 x_ang]
-        for which in range(2):
-            if which == 0:
-                l0, l1, l2, r0, r1, r2 = bias[j, 0], bias[j, 1], bias[j, 2], bias[j, 3], bias[j, 4], bias[j, 5]
-            else:
-                l0, l1, l2, r0, r1, r2 = twist[j, 0], twist[j, 1], twist[j, 2], twist[j, 3], twist[j, 4], twist[j, 5]
-            f0 = m * (l0 - (cy * r2 - cz * r1))
-            f1 = m * (l1 - (cz * r0 - cx * r2))
-            f2 = m * (l2 - (cx * r1 - cy * r0))
-            n0 = cy * f2 - cz * f1 + I3[0, 0] * r0 + I3[0, 1] * r1 + I3[0, 2] * r2
-            n1 = cz * f0 - cx * f2 + I3[1, 0] * r0 + I3[1, 1] * r1 + I3[1, 2] * r2
-            n2 = cx * f1 - cy * f0 + I3[2, 0] * r0 + I3[2, 1] * r1 + I3[2, 2] * r2
-            if which == 0:
-                force[j, 0], force[j, 1], force[j, 2], force[j, 3], force[j, 4], force[j, 5] = f0, f1, f2, n0, n1, n2
-            else:  # twist x* h: [w x h_lin; w x h_ang + v x h_lin]
-                v0, v1, v2, w0, w1, w2 = l0, l1, l2, r0, r1, r2
-                force[j, 0] += w1 * f2 - w2 * f1
-                force[j, 1] += w2 * f0 - w0 * f2
-                force[j, 2] += w0 * f1 - w1 * f0
-                force[j, 3] += w1 * n2 - w2 * n1 + v1 * f2 - v2 * f1
-                force[j, 4] += w2 * n0 - w0 * n2 + v2 * f0 - v0 * f2
-                force[j, 5] += w0 * n1 - w1 * n0 + v0 * f1 - v1 * f0
+        I = Ic[j]
+        _body_inertia_at_origin(T, W, j, I)
+        # f = I a + twist x* (I twist): a the bias acceleration (v' = 0)
+        f0, f1, f2, n0, n1, n2 = inertia_times(I, bias[j, 0], bias[j, 1], bias[j, 2], bias[j, 3], bias[j, 4], bias[j, 5])
+        v0, v1, v2, w0, w1, w2 = twist[j, 0], twist[j, 1], twist[j, 2], twist[j, 3], twist[j, 4], twist[j, 5]
+        h0, h1, h2, k0, k1, k2 = inertia_times(I, v0, v1, v2, w0, w1, w2)
+        # twist x* h: [w x h_lin; w x h_ang + v x h_lin]
+        force[j, 0] = f0 + w1 * h2 - w2 * h1
+        force[j, 1] = f1 + w2 * h0 - w0 * h2
+        force[j, 2] = f2 + w0 * h1 - w1 * h0
+        force[j, 3] = n0 + w1 * k2 - w2 * k1 + v1 * h2 - v2 * h1
+        force[j, 4] = n1 + w2 * k0 - w0 * k2 + v2 * h0 - v0 * h2
+        force[j, 5] = n2 + w0 * k1 - w1 * k0 + v0 * h1 - v1 * h0
+        # the weight: I [g_up; 0] = [m g_up; h x g_up]
+        m, hx, hy, hz = I[0], I[1], I[2], I[3]
         weight[j, 0], weight[j, 1], weight[j, 2] = m * gx, m * gy, m * gz
-        weight[j, 3], weight[j, 4], weight[j, 5] = m * (cy * gz - cz * gy), m * (cz * gx - cx * gz), m * (cx * gy - cy * gx)
+        weight[j, 3], weight[j, 4], weight[j, 5] = hy * gz - hz * gy, hz * gx - hx * gz, hx * gy - hy * gx
     # --- leaves to root: accumulate, project on the columns, and the mass matrix column by column
     for j in range(nj - 1, 0, -1):
+        I = Ic[j]
         for c in range(n_columns(kind[j])):
             a = column_index(T, j, c)
             s = col[j, c]
@@ -214,13 +217,8 @@ def reduced_dynamics_into(T: Tree, W: TreeWork, v: np.ndarray, Mbar: np.ndarray,
                 tg += s[r] * weight[j, r]
             Vbar[a] += tv
             Gbar[a] += tg
-            # F = Ic_j s, then s_k . F for every column of j and of each ancestor k
-            F0 = Ic[j, 0, 0] * s[0] + Ic[j, 0, 1] * s[1] + Ic[j, 0, 2] * s[2] + Ic[j, 0, 3] * s[3] + Ic[j, 0, 4] * s[4] + Ic[j, 0, 5] * s[5]
-            F1 = Ic[j, 1, 0] * s[0] + Ic[j, 1, 1] * s[1] + Ic[j, 1, 2] * s[2] + Ic[j, 1, 3] * s[3] + Ic[j, 1, 4] * s[4] + Ic[j, 1, 5] * s[5]
-            F2 = Ic[j, 2, 0] * s[0] + Ic[j, 2, 1] * s[1] + Ic[j, 2, 2] * s[2] + Ic[j, 2, 3] * s[3] + Ic[j, 2, 4] * s[4] + Ic[j, 2, 5] * s[5]
-            F3 = Ic[j, 3, 0] * s[0] + Ic[j, 3, 1] * s[1] + Ic[j, 3, 2] * s[2] + Ic[j, 3, 3] * s[3] + Ic[j, 3, 4] * s[4] + Ic[j, 3, 5] * s[5]
-            F4 = Ic[j, 4, 0] * s[0] + Ic[j, 4, 1] * s[1] + Ic[j, 4, 2] * s[2] + Ic[j, 4, 3] * s[3] + Ic[j, 4, 4] * s[4] + Ic[j, 4, 5] * s[5]
-            F5 = Ic[j, 5, 0] * s[0] + Ic[j, 5, 1] * s[1] + Ic[j, 5, 2] * s[2] + Ic[j, 5, 3] * s[3] + Ic[j, 5, 4] * s[4] + Ic[j, 5, 5] * s[5]
+            # F = Ic_j s (the composite inertia of j's subtree), then s_k . F for every column of j and of each ancestor k
+            F0, F1, F2, F3, F4, F5 = inertia_times(I, s[0], s[1], s[2], s[3], s[4], s[5])
             k = j
             while k > 0:
                 for d in range(n_columns(kind[k])):
@@ -236,8 +234,8 @@ def reduced_dynamics_into(T: Tree, W: TreeWork, v: np.ndarray, Mbar: np.ndarray,
             for r in range(6):
                 force[p, r] += force[j, r]
                 weight[p, r] += weight[j, r]
-                for s2 in range(6):
-                    Ic[p, r, s2] += Ic[j, r, s2]
+            for r in range(10):
+                Ic[p, r] += I[r]
 
 
 @leaf
