@@ -76,12 +76,12 @@ def law_constants(epsilon, lambda_max, with_gravity):
 
 
 @jit
-def torque_law(q, v, gamma, F_extra, X_d, kp, kv, epsilon, lambda_max, L, p, with_gravity, V_svd):
+def torque_law(q, v, gamma, F_extra, X_d, kp, kv, epsilon, lambda_max, L, p, with_gravity, U_svd):
     """tau = Mbar J#(F_art - Jdot v) + Vbar + Gbar + gamma (see planning/control.py): the unlimited law.
 
     ``gamma`` (5,) is the whole-body repulsion in the reduced space [N m];
     ``F_extra`` (5,) is added to F_art (the paper's repulsion on X); kp, kv scalars or (5,);
-    ``V_svd`` (5, 5): the SVD's warm start (the last call's right singular vectors; updated).
+    ``U_svd`` (5, 5): the SVD's warm start (the last call's left singular vectors; updated).
     Returns (tau, X, Xdot, sigma_min, lambda). :func:`mobman_pin.engine.law.law_front` and
     :func:`~mobman_pin.engine.law.law_free`, as the whole-run loop calls them.
     """
@@ -94,7 +94,7 @@ def torque_law(q, v, gamma, F_extra, X_d, kp, kv, epsilon, lambda_max, L, p, wit
     ws = law_workspace(5, 5)
     law = paper_law(p, law_constants(epsilon, lambda_max, with_gravity))
     law_front(q, v, (X, J, Jdv), F_extra, np.zeros(4), Goal(X_d, kpa, kva, _NO_POSTURE, _NO_GOAL, _NO_PATH), law, Xdot, ws)
-    _, smin, lam = law_free(J, Mbar, Vbar, Gbar, gamma, law, tau, tau_star, V_svd, ws)
+    _, smin, lam = law_free(J, Mbar, Vbar, Gbar, gamma, law, tau, tau_star, U_svd, ws)
     return tau, X, Xdot, smin, lam
 
 
@@ -133,14 +133,14 @@ def rollout(q0, v0, n_steps, dt, X_d, kp, kv, epsilon, lambda_max, L, p, with_gr
     X, J, Jdv = np.empty(5), np.empty((5, 5)), np.empty(5)
     Mbar, Vbar, Gbar, a1 = np.empty((5, 5)), np.empty(5), np.empty(5), np.empty(5)
     tau, tau_star, Xdot = np.empty(5), np.empty(5), np.empty(5)
-    V_svd, ws, rk = np.eye(5), law_workspace(5, 5), rk4_workspace()
+    U_svd, ws, rk = np.eye(5), law_workspace(5, 5), rk4_workspace()
     q, v = q0.copy(), v0.copy()
     q_next, v_next, v_int = np.empty(6), np.empty(5), np.empty(5)
     for k in range(n_steps + 1):
         kinematics_into(q, v, p, L, X, J, Jdv)
         reduced_into(q, v, p, Mbar, Vbar, Gbar)
         law_front(q, v, (X, J, Jdv), zero, shift, Goal(X_d, kpa, kva, _NO_POSTURE, _NO_GOAL, _NO_PATH), law, Xdot, ws)
-        _, smin, _ = law_free(J, Mbar, Vbar, Gbar, zero, law, tau, tau_star, V_svd, ws)
+        _, smin, _ = law_free(J, Mbar, Vbar, Gbar, zero, law, tau, tau_star, U_svd, ws)
         s_rec[k] = smin
         e_rec[k] = energy_from(Mbar, q, v, p)
         if not _record(k, q, v, tau, X, Xdot, q_rec, v_rec, tau_rec, X_rec, Xd_rec):

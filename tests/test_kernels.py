@@ -71,21 +71,27 @@ def test_spd_solve_flags_an_indefinite_matrix():
 def test_damped_inverse_and_null_space_are_the_svds(m, n, rng):
     """dls_solve_into + null_space_add = DampedInverse.solve_with_null_space (numpy's SVD), redundant J included.
 
-    With more columns than rows the Jacobi sweep leaves n - m columns at rounding level: they are the null space, not
-    singular vectors (sigma_min is the smallest of the m singular values, as numpy's), undamped or damped.
+    The Jacobi runs on Js^T's m columns. A tall J (m > n) leaves m - n of them at rounding level: they are not singular
+    vectors (sigma_min is the smallest of the min(m, n) singular values, as numpy's), undamped or damped. Every
+    fifth J is rank-deficient (a row the sum of two others), and the warm start U is carried from trial to trial,
+    as the loop carries it from step to step.
     """
     checked = 0
+    U = np.eye(m)
     for trial in range(40):
         J, b, scale, p = rng.normal(size=(m, n)), rng.normal(size=m), rng.uniform(0.5, 2.0, n), rng.normal(size=n)
         if trial % 4 == 0:
             J[:, 0] *= 1e-3  # a weak column
+        if trial % 5 == 0:
+            J[m - 1] = J[0] + J[1]  # a singular J: sigma_min at rounding level, fully damped
         inverse = DampedInverse(epsilon=0.5 if trial % 2 else 0.01, lambda_max=0.3)  # damped, then mostly undamped
         x_ref, smin_ref, lam_ref, N = inverse.solve_with_null_space(J, b, scale)
-        V, A, x = np.eye(n), np.empty((m, n)), np.empty(n)
-        smin, lam = kernels.dls_solve_into(J, b, scale, inverse.epsilon, inverse.lambda_max, V, A, x)
+        A, x = np.empty((n, m)), np.empty(n)
+        smin, lam = kernels.dls_solve_into(J, b, scale, inverse.epsilon, inverse.lambda_max, U, A, x)
         assert smin == pytest.approx(smin_ref, abs=1e-13) and lam == pytest.approx(lam_ref, abs=1e-13)
+        np.testing.assert_allclose(U @ U.T, np.eye(m), atol=1e-13)
         np.testing.assert_allclose(x, x_ref, atol=1e-11 * max(1.0, np.abs(x_ref).max()))
-        kernels.null_space_add(A, V, scale, lam, p, x)
+        kernels.null_space_add(A, scale, lam, p, x)
         np.testing.assert_allclose(x, x_ref + N @ p, atol=1e-11 * max(1.0, np.abs(x_ref).max()))
         checked += 1
     assert checked == 40

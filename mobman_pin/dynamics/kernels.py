@@ -264,12 +264,14 @@ def _cholesky_factor_into(A: np.ndarray, L: np.ndarray) -> bool:
             s -= L[j, k] * L[j, k]
         if not s > 0.0:
             return False
-        L[j, j] = math.sqrt(s)
+        d = math.sqrt(s)
+        L[j, j] = d
+        inv = 1.0 / d  # one division per column, not per entry
         for i in range(j + 1, n):
             t = A[i, j]
             for k in range(j):
                 t -= L[i, k] * L[j, k]
-            L[i, j] = t / L[j, j]
+            L[i, j] = t * inv
     return True
 
 
@@ -423,38 +425,45 @@ jacobi_svd = jit(_jacobi_svd)
 
 
 def _dls_solve_into(
-    J: np.ndarray, b: np.ndarray, scale: np.ndarray, epsilon: float, lambda_max: float, V: np.ndarray, A: np.ndarray,
+    J: np.ndarray, b: np.ndarray, scale: np.ndarray, epsilon: float, lambda_max: float, U: np.ndarray, A: np.ndarray,
     x: np.ndarray,
 ) -> tuple[float, float]:  # fmt: skip
     """:func:`dls_solve` without allocating: x (n,) = J# b; returns (sigma_min, lambda).
 
-    The SVD is warm-started from V (n, n), which receives the new V; A (m, n) is scratch.
+    The SVD is taken by rows: one-sided Jacobi on A = Js^T U (n, m), Js = J diag(scale), whose m columns end
+    orthogonal, A = V Sigma, A_i = sigma_i v_i. Then J# b = S sum_i A_i (u_i . b) / (sigma_i^2 + lambda^2). For the
+    wide J of a redundant robot (5 x 12) that rotates 10 pairs of rows instead of 66 pairs of columns, and J's null
+    space never enters. ``U`` (m, m), orthogonal: the warm start (the last step's left singular vectors), which
+    receives the new U; ``A`` (n, m) is scratch, read by :func:`null_space_add`. A tall J (m > n: more rows than free
+    joints) leaves m - n columns of A at rounding level: they are not singular vectors and are left out.
     """
     m, n = J.shape
-    for r in range(m):
-        for c in range(n):
+    for c in range(n):
+        for r in range(m):
             t = 0.0
-            for k in range(n):
-                t += J[r, k] * scale[k] * V[k, c]
-            A[r, c] = t
-    jacobi_rotate(A, V)
-    smin2 = min_column_norm2(A)  # the columns below it are J's null space (a redundant robot): left out
-    smin = math.sqrt(smin2) if n > 0 else 0.0
+            for k in range(m):
+                t += J[k, c] * U[k, r]
+            A[c, r] = scale[c] * t
+    jacobi_rotate(A, U)
+    smin2 = min_column_norm2(A)  # the k-th largest, k = min(m, n): below it, a tall J's extra columns
+    smin = math.sqrt(smin2) if m > 0 else 0.0
     lam2 = 0.0
     if smin < epsilon:
         lam2 = lambda_max * lambda_max * (1.0 - (smin / epsilon) ** 2)
     for r in range(n):
         x[r] = 0.0
-    for c in range(n):
-        s2 = t = 0.0
-        for r in range(m):
-            s2 += A[r, c] * A[r, c]
-            t += A[r, c] * b[r]
-        if s2 < smin2:  # a null-space column: not a singular vector of J
+    for i in range(m):
+        s2 = 0.0
+        for r in range(n):
+            s2 += A[r, i] * A[r, i]
+        if s2 < smin2 or s2 + lam2 == 0.0:  # not a singular vector (a tall J), or sigma = lambda = 0: nothing to invert
             continue
+        t = 0.0
+        for r in range(m):
+            t += U[r, i] * b[r]
         y = t / (s2 + lam2)
         for r in range(n):
-            x[r] += V[r, c] * y
+            x[r] += A[r, i] * y
     for r in range(n):
         x[r] *= scale[r]
     return smin, math.sqrt(lam2)
@@ -519,41 +528,40 @@ def _symmetric_pinv_apply(G: np.ndarray, a: np.ndarray, rcond: float, V: np.ndar
 symmetric_pinv_apply = leaf(_symmetric_pinv_apply)
 
 
-def _null_space_add(A: np.ndarray, V: np.ndarray, scale: np.ndarray, lam: float, p: np.ndarray, x: np.ndarray) -> None:
-    """x (n,) += N p, N = I - J# J of :meth:`DampedInverse.solve_with_null_space`, from :func:`dls_solve_into`'s A and V.
+def _null_space_add(A: np.ndarray, scale: np.ndarray, lam: float, p: np.ndarray, x: np.ndarray) -> None:
+    """x (n,) += N p, N = I - J# J of :meth:`DampedInverse.solve_with_null_space`, from :func:`dls_solve_into`'s A.
 
-    In the scaled velocities N_s = I - V diag(sigma^2 / (sigma^2 + lambda^2)) V^T, and N = S N_s S^-1 with
-    S = diag(scale): x += p - S V f (V^T S^-1 p), f the column factors.
+    In the scaled velocities N_s = I - V diag(sigma^2 / (sigma^2 + lambda^2)) V^T = I - sum_i A_i A_i^T /
+    (sigma_i^2 + lambda^2) (A_i = sigma_i v_i), and N = S N_s S^-1 with S = diag(scale):
+    x += p - S sum_i A_i (A_i . S^-1 p) / (sigma_i^2 + lambda^2).
     """
-    m, n = A.shape
+    n, m = A.shape
     lam2 = lam * lam
     smin2 = min_column_norm2(A)
     for r in range(n):
         x[r] += p[r]
-    for c in range(n):
-        s2 = 0.0
-        for r in range(m):
-            s2 += A[r, c] * A[r, c]
-        if s2 < smin2:  # a null-space column: N keeps it whole
+    for i in range(m):
+        s2 = d = 0.0
+        for r in range(n):
+            s2 += A[r, i] * A[r, i]
+            d += A[r, i] * p[r] / scale[r]
+        if s2 < smin2 or s2 + lam2 == 0.0:  # not a singular vector (a tall J), or sigma = 0: N keeps it whole
             continue
-        d = 0.0
+        coeff = d / (s2 + lam2)
         for r in range(n):
-            d += V[r, c] * p[r] / scale[r]
-        coeff = s2 / (s2 + lam2) * d
-        for r in range(n):
-            x[r] -= scale[r] * V[r, c] * coeff
+            x[r] -= scale[r] * A[r, i] * coeff
 
 
 null_space_add = leaf(_null_space_add)
 
 
 def _dls_solve_from(
-    J: np.ndarray, b: np.ndarray, scale: np.ndarray, epsilon: float, lambda_max: float, V0: np.ndarray
+    J: np.ndarray, b: np.ndarray, scale: np.ndarray, epsilon: float, lambda_max: float, U0: np.ndarray
 ) -> tuple[np.ndarray, float, float]:
-    """:func:`dls_solve` with the SVD warm-started from V0 (n, n), which receives the new V."""
+    """:func:`dls_solve` with the SVD warm-started from U0 (m, m) orthogonal, which receives the new U."""
     m, n = J.shape
     x = np.empty(n)
-    smin, lam = dls_solve_into(J, b, scale, epsilon, lambda_max, V0, np.empty((m, n)), x)
+    smin, lam = dls_solve_into(J, b, scale, epsilon, lambda_max, U0, np.empty((n, m)), x)
     return x, smin, lam
 
 
@@ -563,10 +571,10 @@ dls_solve_from = jit(_dls_solve_from)
 def _dls_solve(J: np.ndarray, b: np.ndarray, scale: np.ndarray, epsilon: float, lambda_max: float) -> tuple[np.ndarray, float, float]:
     """x = J# b with J (m, n), its columns scaled by ``scale``: (x, sigma_min, lambda).
 
-    :class:`mobman_pin.control.controller.DampedInverse` (Nakamura's schedule) by the Jacobi SVD:
-    J# b = V diag(1 / (sigma^2 + lambda^2)) A^T b with Js V = A.
+    :class:`mobman_pin.control.controller.DampedInverse` (Nakamura's schedule) by the Jacobi SVD of Js^T
+    (:func:`dls_solve_into`): J# b = S A diag(1 / (sigma^2 + lambda^2)) U^T b with Js^T U = A.
     """
-    return dls_solve_from(J, b, scale, epsilon, lambda_max, np.eye(J.shape[1]))
+    return dls_solve_from(J, b, scale, epsilon, lambda_max, np.eye(J.shape[0]))
 
 
 dls_solve = jit(_dls_solve)

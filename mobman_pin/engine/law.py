@@ -19,7 +19,7 @@ import numpy as np
 from ..control.guide import GV_SERVO, guided_accel_into
 from ..control.limits import joint_holds_into, limit_torque_kernel
 from ..control.tasks import speed_limited_attraction_into
-from ..dynamics.kernels import dls_solve_into, matvec, null_space_add, spd_solve
+from ..dynamics.kernels import cholesky_solve_into, dls_solve_into, matvec, null_space_add, spd_solve
 from ..jit import jit, leaf
 
 #: slots of the law's constants ``c`` (:func:`mobman_pin.engine.loop.pack` fills them)
@@ -38,15 +38,17 @@ class LawWork(NamedTuple):
     vdot: np.ndarray  #: (nv,) v'
     held: np.ndarray  #: (nv - 2,) bool: the joints the limits hold
     a_held: np.ndarray  #: (nv - 2,) their accelerations
-    A: np.ndarray  #: (m, nv) the SVD's J V
+    A: np.ndarray  #: (nv, m) the SVD's Js^T U (:func:`mobman_pin.dynamics.kernels.dls_solve_into`)
     posture: np.ndarray  #: (nv,) v'_posture (read when m < nv)
+    fold: np.ndarray  #: (nv,) Mbar^-1 Gamma_rep, the repulsion folded into v' where the limits hold a joint
+    L: np.ndarray  #: (nv, nv) Mbar's Cholesky factor (scratch)
 
 
 @jit
 def law_workspace(m, nv):
     """Scratch of the law's parts for m task rows and nv reduced velocities."""
     return LawWork(np.empty(m), np.empty(m), np.empty(m), np.empty(nv), np.zeros(nv - 2, dtype=np.bool_), np.zeros(nv - 2),
-                   np.empty((m, nv)), np.zeros(nv))  # fmt: skip
+                   np.empty((nv, m)), np.zeros(nv), np.zeros(nv), np.zeros((nv, nv)))  # fmt: skip
 
 
 @leaf
@@ -130,16 +132,16 @@ def law_front(q, v, kin, F_extra, shift, goal, law, Xdot, ws):
 
 
 @leaf
-def law_free(J, Mbar, Vbar, Gbar, gamma, law, tau, tau_star, V_svd, ws):
+def law_free(J, Mbar, Vbar, Gbar, gamma, law, tau, tau_star, U_svd, ws):
     """The law's rest when no joint is held: v' = J# b (+ N v'_posture), tau* = Mbar v' + Vbar + Gamma_rep (+ Gbar).
 
-    The SVD is warm-started; the posture enters when J has fewer rows than columns. Writes tau* and, when the limits are off or tau* is within them, tau; returns (whether it did, sigma_min, lambda).
+    The SVD is warm-started from U_svd (m, m); the posture enters when J has fewer rows than columns. Writes tau* and, when the limits are off or tau* is within them, tau; returns (whether it did, sigma_min, lambda).
     """
     c, effort, scale, vdot = law.c, law.effort, law.scale, ws.vdot
     m, nv = J.shape
-    smin, lam = dls_solve_into(J, ws.b, scale, c[C_EPS], c[C_LMAX], V_svd, ws.A, vdot)
+    smin, lam = dls_solve_into(J, ws.b, scale, c[C_EPS], c[C_LMAX], U_svd, ws.A, vdot)
     if m < nv:
-        null_space_add(ws.A, V_svd, scale, lam, ws.posture, vdot)
+        null_space_add(ws.A, scale, lam, ws.posture, vdot)
     torque_request(Mbar, vdot, Vbar, gamma, Gbar, c[C_CORRECTED] != 0.0, tau_star)
     within = True
     for r in range(nv):
@@ -181,10 +183,10 @@ def law_held(J, Mbar, Vbar, Gbar, gamma, law, tau_star, ws):
     for a in range(nf):
         Jf[:, a] = J[:, free[a]]
         sf[a], pf[a] = law.scale[free[a]], ws.posture[free[a]]
-    Vf, Af, vf = np.eye(nf), np.empty((m, nf)), np.empty(nf)
-    smin, lam = dls_solve_into(Jf, bh, sf, c[C_EPS], c[C_LMAX], Vf, Af, vf)
+    Uf, Af, vf = np.eye(m), np.empty((nf, m)), np.empty(nf)
+    smin, lam = dls_solve_into(Jf, bh, sf, c[C_EPS], c[C_LMAX], Uf, Af, vf)
     if m < nf:
-        null_space_add(Af, Vf, sf, lam, pf, vf)
+        null_space_add(Af, sf, lam, pf, vf)
     for a in range(nf):
         vdot[free[a]] = vf[a]
     # the limits override the repulsion too: fold Gamma_rep into v' and hold the held joints' rows
@@ -195,8 +197,8 @@ def law_held(J, Mbar, Vbar, Gbar, gamma, law, tau_star, ws):
     return smin, lam
 
 
-@jit
-def law_guided(state, kin, dyn, gamma, park, goal, law, out, V_svd, ws):
+@leaf
+def law_guided(state, kin, dyn, gamma, park, goal, law, out, U_svd, ws):
     """The law's rest under the guided planner (:func:`mobman_pin.control.guide.guided_accel_into`).
 
     ``state``: (q, v); ``kin``: (J, Jdot v, Xdot); ``dyn``: (Mbar, Vbar, Gbar); ``out``: (tau, tau*), written.
@@ -214,7 +216,7 @@ def law_guided(state, kin, dyn, gamma, park, goal, law, out, V_svd, ws):
     tau, tau_star = out
     c, effort, vdot, b = law.c, law.effort, ws.vdot, ws.b
     nv = J.shape[1]
-    smin, lam = dls_solve_into(J, b, law.scale, c[C_EPS], c[C_LMAX], V_svd, ws.A, vdot)
+    smin, lam = dls_solve_into(J, b, law.scale, c[C_EPS], c[C_LMAX], U_svd, ws.A, vdot)
     bx, by = b[3], b[4]
     if park[0] != 0.0:
         bx = law.guide[GV_SERVO] * (park[1] - Xdot[3]) - Jdv[3]
@@ -229,7 +231,8 @@ def law_guided(state, kin, dyn, gamma, park, goal, law, out, V_svd, ws):
     if n_held == 0:
         torque_request(Mbar, vdot, Vbar, gamma, Gbar, c[C_CORRECTED] != 0.0, tau_star)
     else:
-        fold = spd_solve(Mbar, gamma)
+        fold = ws.fold
+        cholesky_solve_into(Mbar, gamma, ws.L, fold)  # NaN when Mbar is not positive definite: the run stops as diverged
         for i in range(nv):
             vdot[i] = vdot[i] + fold[i]
         for i in range(nv - 2):

@@ -123,7 +123,7 @@ class Carry(NamedTuple):
     detour_state: np.ndarray  #: the detour's state machine (:func:`mobman_pin.control.escape.new_detour_state`)
     sense: np.ndarray  #: (no,) the detour's sense per obstacle
     guide_state: np.ndarray  #: the guided planner's carrot and phase (:data:`mobman_pin.control.guide.GUIDE_STATE` slots)
-    V_svd: np.ndarray  #: (nv, nv) the SVD's warm start
+    U_svd: np.ndarray  #: (m, m) the SVD's warm start (the task rows' left singular vectors)
     moved: np.ndarray  #: (nl,) the links' summed motion bounds [m]
     coherence: pairs.Coherence  #: the pairs' memory (:func:`mobman_pin.geometry.pairs.new_pair_state`)
     prev_R: np.ndarray  #: (nl, 3, 3) the links' last placements
@@ -390,7 +390,7 @@ def run_chunk(steps, crit, law, goal, T, S, reach, carry, rec):
     c = law.c
     X_d = goal.X_d
     q, v, work, counters = carry.q, carry.v, carry.work, carry.counters
-    detour_state, sense, V_svd, co_moved = carry.detour_state, carry.sense, carry.V_svd, carry.moved
+    detour_state, sense, U_svd, co_moved = carry.detour_state, carry.sense, carry.U_svd, carry.moved
     guide_state = carry.guide_state
     coherence, prev_R, prev_t = carry.coherence, carry.prev_R, carry.prev_t
     r_err, r_slip, r_smin, r_energy, r_balance = rec.task_error, rec.lateral_slip, rec.sigma_min, rec.energy, rec.energy_balance
@@ -455,9 +455,9 @@ def run_chunk(steps, crit, law, goal, T, S, reach, carry, rec):
         done = False
         n_held = law_front(q, v, (X, J, Jdv), F_extra, shift, goal, law, Xdot, lw)
         if c[C_GUIDED] != 0.0:  # the guided planner: the wheels serve the base point, the joints go to the goal's
-            done, smin, _ = law_guided((q, v), (J, Jdv, Xdot), (Mbar, Vbar, Gbar), gamma, park, goal, law, (tau, tau_star), V_svd, lw)
+            done, smin, _ = law_guided((q, v), (J, Jdv, Xdot), (Mbar, Vbar, Gbar), gamma, park, goal, law, (tau, tau_star), U_svd, lw)
         elif n_held == 0:
-            done, smin, _ = law_free(J, Mbar, Vbar, Gbar, gamma, law, tau, tau_star, V_svd, lw)
+            done, smin, _ = law_free(J, Mbar, Vbar, Gbar, gamma, law, tau, tau_star, U_svd, lw)
         else:
             smin, _ = law_held(J, Mbar, Vbar, Gbar, gamma, law, tau_star, lw)
         if not done:
@@ -575,10 +575,10 @@ def simulate_compiled(
 
 
 @jit
-def new_carry(q, nv, nl, no, nt):
-    """The state a run starts with from configuration q (copied; v = 0, nv of them): nothing computed, no detour."""
+def new_carry(q, nv, m, nl, no, nt):
+    """The state a run starts with from configuration q (copied; v = 0, nv of them; m task rows): nothing computed, no detour."""
     return Carry(q.copy(), np.zeros(nv), np.zeros(1), new_counters(), escape.new_detour_state(), np.zeros(max(no, 1)),
-                 np.zeros(guide.GUIDE_STATE), np.eye(nv),
+                 np.zeros(guide.GUIDE_STATE), np.eye(m),
                  np.zeros(nl), pairs.new_pair_state(no, nl, nt), np.zeros((nl, 3, 3)), np.zeros((nl, 3)))  # fmt: skip
 
 
@@ -609,7 +609,7 @@ def rollout_batch(runs, n_steps, dt, crit, law, T, S, reach):
     for i in prange(N):
         rec = new_records(n, nq, nv, n_rows, no)
         code, k = run_chunk(Steps(0, n, n_steps, dt, True, False), crit, law, Goal(XD[i], KP[i], KV[i], QR[i], QG[i], PATH[i]), T, S, reach,
-                            new_carry(Q0[i], nv, nl, no, nt), rec)  # fmt: skip
+                            new_carry(Q0[i], nv, n_rows, nl, no, nt), rec)  # fmt: skip
         out_code[i, 0], out_code[i, 1] = code, k
         q_end[i], v_end[i] = rec.q[k], rec.v[k]
         for o in range(no):
@@ -731,7 +731,7 @@ def _run(
     the guide's final state is copied into ``guide_state``.
     """
     S = P.shapes
-    carry = new_carry(q, _nv(P), len(S.link_kind), len(S.obs_kind), len(S.tris))
+    carry = new_carry(q, _nv(P), len(P.goal.X_d), len(S.link_kind), len(S.obs_kind), len(S.tris))
     carry.v[:] = v
     if counters is not None:
         carry = carry._replace(counters=counters)
