@@ -148,8 +148,9 @@ def _joint_placements(q: np.ndarray, T: Tree, oR: np.ndarray, ot: np.ndarray) ->
         x, y, z = axis[j, 0], axis[j, 1], axis[j, 2]
         slide = q[q_index[j]] if kind[j] == PRISMATIC else 0.0
         # the joint's rotation (Rodrigues, as :func:`rotation`) about its axis by its angle (none for a prismatic joint)
-        angle = q[q_index[j]] if kind[j] == REVOLUTE else 0.0
-        c, s = math.cos(angle), math.sin(angle)
+        c, s = 1.0, 0.0  # cos 0, sin 0 exactly: a wheel (at angle 0) or a prismatic joint, without the library calls
+        if kind[j] == REVOLUTE:
+            c, s = math.cos(q[q_index[j]]), math.sin(q[q_index[j]])
         C = 1.0 - c
         k00, k01, k02 = c + x * x * C, x * y * C - z * s, x * z * C + y * s
         k10, k11, k12 = y * x * C + z * s, c + y * y * C, y * z * C - x * s
