@@ -54,19 +54,20 @@ def convex_hull(points: np.ndarray, name: str = "mesh") -> Hull:
         h = ConvexHull(P)
     except (QhullError, ValueError) as exc:
         raise DescriptionError(f"{name}: its {len(P)} vertices have no convex hull with a volume (flat or too few): {exc}".split("\n")[0]) from None
-    index = {int(v): i for i, v in enumerate(h.vertices)}
+    index = np.full(len(P), -1, dtype=np.int64)
+    index[h.vertices] = np.arange(len(h.vertices))
     V = P[h.vertices]
-    tris = np.array([[index[int(a)] for a in s] for s in h.simplices], dtype=np.int64)
+    tris = index[h.simplices].astype(np.int64)
     centre = V.mean(axis=0)
-    for f, (a, b, c) in enumerate(tris):  # qhull's facets are not oriented: make each face's normal point out
-        if np.dot(np.cross(V[b] - V[a], V[c] - V[a]), V[a] - centre) < 0.0:
-            tris[f] = (a, c, b)
-    nb: list[set[int]] = [set() for _ in range(len(V))]
-    for a, b, c in tris:
-        nb[a] |= {int(b), int(c)}
-        nb[b] |= {int(a), int(c)}
-        nb[c] |= {int(a), int(b)}
-    return Hull(V, tris, tuple(np.array(sorted(s), dtype=np.int64) for s in nb))
+    # qhull's facets are not oriented: make each face's normal point out
+    a, b, c = V[tris[:, 0]], V[tris[:, 1]], V[tris[:, 2]]
+    inward = np.einsum("ij,ij->i", np.cross(b - a, c - a), a - centre) < 0.0
+    tris[inward] = tris[inward][:, [0, 2, 1]]
+    # each vertex's neighbours along the edges, sorted: the faces' directed edges both ways, once each
+    edges = np.concatenate([tris[:, [0, 1]], tris[:, [1, 2]], tris[:, [2, 0]]])
+    edges = np.unique(np.concatenate([edges, edges[:, ::-1]]), axis=0)  # sorted by vertex, then neighbour
+    starts = np.searchsorted(edges[:, 0], np.arange(len(V) + 1))
+    return Hull(V, tris, tuple(edges[starts[i] : starts[i + 1], 1].copy() for i in range(len(V))))
 
 
 def packed_size(h: Hull) -> int:
