@@ -3,11 +3,13 @@
 For each installed named robot (TIAGo, Stretch, Albert), in one process:
 
 * the shipped scenario (``mobman_pin/scenarios/NAME.toml``: obstacles, limits, the inertial repulsion, the
-  detour) on the compiled engine (median of ``--repeats`` runs, compiled before timing) and once on the
-  Pinocchio engine: wall time, real-time factor (simulated over wall time), CPU time per step, status;
+  guided planner) on the compiled engine (median of ``--repeats`` runs, compiled before timing) and once on the
+  Pinocchio engine: the real-time factor (simulated over wall time) of the loop alone (what the CLI reports)
+  and of the whole ``run_scenario`` (its route, controller and packing too), the loop's wall time per step,
+  the run's CPU time per step, status;
 * MuJoCo stepping the same URDF bare (RK4, no controller, no contacts): the locked joints fixed, a planar root
   (x, y, phi) on the same root link, the wheels as hinges, static bodies fused; built from the model's own URDF
-  text (``MobileManipulator.urdf_xml``) in the same process; the compiled run's CPU per step over MuJoCo's step;
+  text (``MobileManipulator.urdf_xml``) in the same process; the compiled loop's wall time per step over MuJoCo's step;
 * each mesh link's convex hull against its mesh: the hull's vertices are mesh vertices, so the excess is how
   far the hull's surface stands off the mesh, sampled at 400 points of the hull's faces per link (coal's
   distance from each point to the mesh): the largest and the median [mm].
@@ -41,9 +43,10 @@ def _timed(sc, robot, engine: str) -> dict:
     wall, cpu = time.perf_counter(), time.process_time()
     run = run_scenario(sc, robot=robot, engine=engine)
     wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
-    n = len(run.result.t)
+    n, loop = len(run.result.t), run.result.wall_time
     return {"engine": run.engine_name, "status": run.result.status, "simulated_s": float(run.result.t[-1]), "wall_s": wall,
-            "real_time_factor": float(run.result.t[-1]) / wall, "cpu_us_per_step": cpu / max(n, 1) * 1e6}  # fmt: skip
+            "real_time_factor": float(run.result.t[-1]) / wall, "cpu_us_per_step": cpu / max(n, 1) * 1e6, "loop_wall_s": loop,
+            "loop_real_time_factor": float(run.result.t[-1]) / loop, "loop_us_per_step": loop / max(n, 1) * 1e6}  # fmt: skip
 
 
 def mujoco_bare_step_us(robot, dt: float, n: int = 2000, repeats: int = 3) -> float | None:
@@ -144,15 +147,16 @@ def main(argv: list[str] | None = None) -> int:
         mj = mujoco_bare_step_us(robot, sc.dt)
         rows.append({"robot": name, "nv": robot.nv, "links": len(robot.collision_model.geometryObjects), "compiled": best,
                      "pinocchio": ref, "speedup": ref["wall_s"] / best["wall_s"], "mujoco_bare_step_us": mj,
-                     "compiled_over_mujoco": None if mj is None else best["cpu_us_per_step"] / mj})  # fmt: skip
+                     "compiled_over_mujoco": None if mj is None else best["loop_us_per_step"] / mj})  # fmt: skip
         excess[name] = _hull_excess(robot, np.random.default_rng(0), 50 if ns.quick else 400)
     print(table([(r["robot"], r["nv"], r["links"], r["compiled"]["status"], r["pinocchio"]["status"], f"{r['compiled']['simulated_s']:.2f}",
-                  f"{r['pinocchio']['simulated_s']:.2f}", f"{r['compiled']['real_time_factor']:.1f}", f"{r['pinocchio']['real_time_factor']:.2f}",
+                  f"{r['pinocchio']['simulated_s']:.2f}", f"{r['compiled']['loop_real_time_factor']:.1f}",
+                  f"{r['compiled']['real_time_factor']:.1f}", f"{r['pinocchio']['real_time_factor']:.2f}", f"{r['compiled']['loop_us_per_step']:.1f}",
                   f"{r['compiled']['cpu_us_per_step']:.1f}", f"{r['speedup']:.0f}",
                   "-" if r["mujoco_bare_step_us"] is None else f"{r['mujoco_bare_step_us']:.1f}",
                   "-" if r["compiled_over_mujoco"] is None else f"{r['compiled_over_mujoco']:.2f}") for r in rows],
-                ("robot", "nv", "links", "compiled", "pinocchio", "t compiled [s]", "t pinocchio [s]", "RTF compiled", "RTF pinocchio",
-                 "CPU/step compiled [us]", "speedup", "MuJoCo bare step [us]", "compiled / MuJoCo")))  # fmt: skip
+                ("robot", "nv", "links", "compiled", "pinocchio", "t compiled [s]", "t pinocchio [s]", "RTF compiled loop",
+                 "RTF compiled run", "RTF pinocchio run", "loop/step compiled [us]", "CPU/step compiled run [us]", "speedup", "MuJoCo bare step [us]", "compiled / MuJoCo")))  # fmt: skip
     for name, links in excess.items():
         worst = max(links, key=lambda e: e["max_mm"])
         print(f"{name}: {len(links)} mesh links; the hulls stand off their meshes by at most {worst['max_mm']:.1f} mm "

@@ -5,8 +5,9 @@
      link-obstacle pairs every step, RK4 through ``forward_dynamics``;
    - the package's Pinocchio engine (broad phase, one kinematics pass);
    - the compiled loop (``mobman_pin.engine.loop``: the whole run in numba);
-   the unlimited plain law for 10 s, then the default law (limits, detour)
-   over its whole run (26.3 s simulated) on both engines; and MuJoCo
+   the unlimited plain law (the field planner) for 10 s, then the default run (the guided
+   planner, limits; 19.6 s simulated) and the field planner's (limits, detour; 26.3 s) over
+   their whole runs on both engines; and MuJoCo
    stepping the bare model (RK4, no controller, no obstacles) for comparison.
 2. Batch rollouts of a sweep over gains on every core: robot-steps per
    second, without obstacles (``compiled_paper.rollout_batch``) and with them
@@ -36,7 +37,7 @@ from mobman_pin.scenario import paper_scenario  # noqa: E402
 from mobman_pin.sim.reference import PinocchioEngine, simulate  # noqa: E402
 
 #: the paper's unlimited law with the plain field: what the compiled engine runs (the default law is limited)
-PAPER_LAW = {"limits": False, "escape": "none"}
+PAPER_LAW = {"limits": False, "escape": "none", "planner": "field"}
 
 
 class NaiveController:
@@ -114,15 +115,18 @@ def main(argv: list[str] | None = None) -> int:
                      "max_dq_vs_pinocchio_engine": float(np.abs(r.q - results["pinocchio engine"].q[: len(r.q)]).max())}  # fmt: skip
         rows.append((name, len(r.t), f"{per_step:.1f}", f"{out[name]['real_time_factor']:.2f}x", f"{out[name]['vs_naive']:.2f}x",
                      f"{out[name]['max_dq_vs_pinocchio_engine']:.1e}"))  # fmt: skip
-    # the default law (limits, detour) over its whole run, on both engines
-    full = paper_scenario() if not ns.quick else paper_scenario().replace(duration=2.0)
-    default = {"pinocchio engine": run_scenario(full, robot=robot, engine="pinocchio").result}
-    default["compiled loop"] = _best_of(3, lambda: run_scenario(full, robot=robot, engine="compiled").result)
-    for name, r in default.items():
-        per_step = r.wall_time / len(r.t) * 1e6
-        out[f"default law, {name}"] = {"steps": len(r.t), "wall_s": r.wall_time, "per_step_us": per_step, "status": r.status,
-                                       "real_time_factor": r.t[-1] / r.wall_time, "message": r.message}  # fmt: skip
-        rows.append((f"default law (limits, detour): {name}", len(r.t), f"{per_step:.1f}", f"{r.t[-1] / r.wall_time:.2f}x", "", r.status))
+    # the default run (the guided planner, limits) and the field planner's (limits, detour) over their whole runs, on both engines
+    for planner, label, key in (("guided", "default run (guided planner, limits)", "default law"),
+                                ("field", "field planner (limits, detour)", "field planner")):  # fmt: skip
+        full = paper_scenario().replace(planner=planner)
+        full = full.replace(duration=2.0) if ns.quick else full
+        default = {"pinocchio engine": run_scenario(full, robot=robot, engine="pinocchio").result}
+        default["compiled loop"] = _best_of(3, lambda full=full: run_scenario(full, robot=robot, engine="compiled").result)
+        for name, r in default.items():
+            per_step = r.wall_time / len(r.t) * 1e6
+            out[f"{key}, {name}"] = {"steps": len(r.t), "wall_s": r.wall_time, "per_step_us": per_step, "status": r.status,
+                                     "real_time_factor": r.t[-1] / r.wall_time, "message": r.message}  # fmt: skip
+            rows.append((f"{label}: {name}", len(r.t), f"{per_step:.1f}", f"{r.t[-1] / r.wall_time:.2f}x", "", r.status))
     import compiled_paper  # numba: loaded only for these rows
 
     att = build_controller(robot, sc.replace(obstacles=())).attractive
@@ -161,6 +165,7 @@ def main(argv: list[str] | None = None) -> int:
         rows.append(("MuJoCo, bare model (no controller)", n, f"{wall / n * 1e6:.1f}", f"{duration / wall:.2f}x", "", ""))
         loop_step = out["default law, compiled loop"]["per_step_us"]
         out["loop_default_law_over_mujoco_bare_step"] = loop_step / (wall / n * 1e6)
+        out["loop_field_planner_over_mujoco_bare_step"] = out["field planner, compiled loop"]["per_step_us"] / (wall / n * 1e6)
     except ImportError:
         pass
     print(f"the paper's scenario, {duration:g} s at dt = 1 ms, with obstacles")

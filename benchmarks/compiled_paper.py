@@ -190,7 +190,7 @@ class CompiledController(PotentialFieldController):
         self.p = _check_paper_robot(self.robot)
         self._zero = np.zeros(self.robot.nv)
         self._none = np.zeros(0)
-        self._V = np.eye(5)  # the SVD's warm start: calls along a run are a step apart
+        self._U = np.eye(5)  # the SVD's warm start (the task rows' U): calls along a run are a step apart
 
     def __call__(self, q: np.ndarray, v: np.ndarray) -> ControlOutput:
         """The torque law at (q, v), as :meth:`PotentialFieldController.__call__`."""
@@ -205,7 +205,7 @@ class CompiledController(PotentialFieldController):
         att, inv = self.attractive, self.inverse
         tau, X, Xdot, smin, lam = torque_law(
             q, v, gamma, F_extra, att.X_d, att.kp, att.kv, inv.epsilon, inv.lambda_max, robot.look_ahead, self.p,
-            self.law == "corrected", self._V,
+            self.law == "corrected", self._U,
         )  # fmt: skip
         return ControlOutput(tau, X, Xdot, clearance, float(smin), float(lam))
 
