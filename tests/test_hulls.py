@@ -44,6 +44,23 @@ def test_hill_climbing_finds_the_farthest_vertex(meshes, rng):
             assert got @ d == pytest.approx(np.max(h.vertices @ d), abs=1e-15), name
 
 
+def test_hull_faces_point_out_and_edges_are_neighbours(meshes):
+    """Each face is counter-clockwise seen from outside: every hull vertex lies on or behind its plane; and a vertex's
+    neighbours are exactly the vertices it shares a face edge with (from the faces, by hand)."""
+    for name, _, h in meshes:
+        V, F = h.vertices, h.triangles
+        n = np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])
+        n /= np.linalg.norm(n, axis=1, keepdims=True)
+        height = np.einsum("fk,fvk->fv", n, V[None, :, :] - V[F[:, 0]][:, None, :])
+        assert height.max() <= 1e-9 * max(1.0, np.abs(V).max()), name
+        expected = [set() for _ in range(len(V))]
+        for a, b, c in F:
+            expected[a] |= {b, c}
+            expected[b] |= {a, c}
+            expected[c] |= {a, b}
+        assert [sorted(s) for s in expected] == [list(x) for x in h.neighbours], name
+
+
 def _obstacle(rng):
     kind = rng.integers(3)
     if kind == 0:
