@@ -83,7 +83,7 @@ def obstacle_scaling(quick: bool, n: int, repeats: int) -> tuple[list[dict], lis
     q = np.array([2.0, 1.5, 0.7, 0.3, 0.8, -0.6])
     rng = np.random.default_rng(0)
     prims = []
-    counts = [1, 3, 10, 30, 100, 300, 1000]
+    counts = [1, 10, 100] if quick else [1, 3, 10, 30, 100, 300, 1000]  # quick: the script's smoke test (tests/test_benchmarks.py)
     for k in counts:
         obstacles = []
         for i in range(k):
@@ -103,7 +103,7 @@ def obstacle_scaling(quick: bool, n: int, repeats: int) -> tuple[list[dict], lis
 
         prims.append({"obstacles": k, **per_call(repel, max(10, n // k), repeats)})
     scans = []
-    sizes = [0.05, 0.016, 0.005] + ([] if quick else [0.0016])
+    sizes = [0.05, 0.016] if quick else [0.05, 0.016, 0.005, 0.0016]
     for res in sizes:
         ball = Sphere(center=np.array([3.6, 2.6, 0.6]), radius=0.8, name="ball")
         t0 = time.perf_counter()
