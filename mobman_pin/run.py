@@ -68,8 +68,8 @@ EXIT_CODES = """exit status:
   3  an internal error (a bug: please report it); an error: line names it, --debug prints the traceback"""
 
 
-#: the compile time of the first run, measured by benchmarks/bench_compile.py (results/bench_compile.json: 116.5 s
-#: cold against 5.3 s warm, on the 2-core machine, with the tree kernels and the hulls; 88 s before them)
+#: the compile time of the first run, measured by benchmarks/bench_compile.py (results/bench_compile.json: 117.3 s
+#: cold against 4.7 s warm, on the 2-core machine, 2026-12-18; 88 s before the tree kernels and the hulls)
 COMPILE_NOTICE = "about 2 min on 2 cores"
 
 #: the files a run writes into --out (:func:`write_outputs`)
