@@ -46,7 +46,8 @@ def test_hill_climbing_finds_the_farthest_vertex(meshes, rng):
 
 def test_hull_faces_point_out_and_edges_are_neighbours(meshes):
     """Each face is counter-clockwise seen from outside: every hull vertex lies on or behind its plane; and a vertex's
-    neighbours are exactly the vertices it shares a face edge with (from the faces, by hand)."""
+    neighbours are exactly the vertices it shares a face edge with (from the faces, by hand).
+    """
     for name, _, h in meshes:
         V, F = h.vertices, h.triangles
         n = np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])

@@ -19,7 +19,13 @@ import numpy as np
 from ..control.guide import GV_SERVO, guided_accel_into
 from ..control.limits import joint_holds_into, limit_torque_kernel
 from ..control.tasks import speed_limited_attraction_into
-from ..dynamics.kernels import cholesky_solve_into, dls_solve_into, matvec, null_space_add, spd_solve
+from ..dynamics.kernels import (
+    cholesky_solve_into,
+    dls_solve_into,
+    matvec,
+    null_space_add,
+    spd_solve,
+)
 from ..jit import jit, leaf
 
 #: slots of the law's constants ``c`` (:func:`mobman_pin.engine.loop.pack` fills them)
