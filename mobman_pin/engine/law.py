@@ -24,7 +24,6 @@ from ..dynamics.kernels import (
     dls_solve_into,
     matvec,
     null_space_add,
-    spd_solve,
 )
 from ..jit import jit, leaf
 
@@ -69,6 +68,40 @@ def torque_request(Mbar, vdot, Vbar, gamma, Gbar, with_gravity, tau_star):
         if gamma is not None:
             t = t + gamma[r]
         tau_star[r] = t + Gbar[r] if with_gravity else t
+
+
+@leaf
+def send_if_within(law, tau, tau_star):
+    """tau = tau* when the limits are off or every |tau*_i| is within its effort limit; returns whether it did.
+
+    Otherwise tau is left for :func:`law_limited` (the torque QP).
+    """
+    effort = law.effort
+    within = True
+    for r in range(tau_star.shape[0]):
+        if not abs(tau_star[r]) <= effort[r]:
+            within = False
+    done = law.c[C_LIMITED] == 0.0 or within
+    if done:
+        for r in range(tau_star.shape[0]):
+            tau[r] = tau_star[r]
+    return done
+
+
+@leaf
+def fold_and_hold(Mbar, gamma, held, a_held, vdot, L, fold):
+    """Where the limits hold joints: Gamma_rep folded into v' (v' += Mbar^-1 Gamma_rep), then the held joints' rows set.
+
+    A repulsion must not drive a held joint past its limit, so it enters as an acceleration and the holds override
+    it. ``held``, ``a_held`` (nv - 2,): the joints held and their accelerations; ``L`` (nv, nv), ``fold`` (nv,):
+    scratch. v' is NaN when Mbar is not positive definite (the run stops as diverged).
+    """
+    cholesky_solve_into(Mbar, gamma, L, fold)
+    for i in range(vdot.shape[0]):
+        vdot[i] = vdot[i] + fold[i]
+    for i in range(held.shape[0]):
+        if held[i]:
+            vdot[i + 2] = a_held[i]
 
 
 class Law(NamedTuple):
@@ -143,21 +176,13 @@ def law_free(J, Mbar, Vbar, Gbar, gamma, law, tau, tau_star, U_svd, ws):
 
     The SVD is warm-started from U_svd (m, m); the posture enters when J has fewer rows than columns. Writes tau* and, when the limits are off or tau* is within them, tau; returns (whether it did, sigma_min, lambda).
     """
-    c, effort, scale, vdot = law.c, law.effort, law.scale, ws.vdot
+    c, scale, vdot = law.c, law.scale, ws.vdot
     m, nv = J.shape
     smin, lam = dls_solve_into(J, ws.b, scale, c[C_EPS], c[C_LMAX], U_svd, ws.A, vdot)
     if m < nv:
         null_space_add(ws.A, scale, lam, ws.posture, vdot)
     torque_request(Mbar, vdot, Vbar, gamma, Gbar, c[C_CORRECTED] != 0.0, tau_star)
-    within = True
-    for r in range(nv):
-        if not abs(tau_star[r]) <= effort[r]:
-            within = False
-    done = c[C_LIMITED] == 0.0 or within
-    if done:
-        for r in range(nv):
-            tau[r] = tau_star[r]
-    return done, smin, lam
+    return send_if_within(law, tau, tau_star), smin, lam
 
 
 @jit
@@ -195,10 +220,7 @@ def law_held(J, Mbar, Vbar, Gbar, gamma, law, tau_star, ws):
         null_space_add(Af, sf, lam, pf, vf)
     for a in range(nf):
         vdot[free[a]] = vf[a]
-    # the limits override the repulsion too: fold Gamma_rep into v' and hold the held joints' rows
-    fold = spd_solve(Mbar, gamma)
-    for i in range(nv):
-        vdot[i] = a_held[i - 2] if held[i] else vdot[i] + fold[i]
+    fold_and_hold(Mbar, gamma, held_j, a_held, vdot, ws.L, ws.fold)  # the limits override the repulsion too
     torque_request(Mbar, vdot, Vbar, None, Gbar, c[C_CORRECTED] != 0.0, tau_star)  # Gamma_rep is in v' now
     return smin, lam
 
@@ -220,7 +242,7 @@ def law_guided(state, kin, dyn, gamma, park, goal, law, out, U_svd, ws):
     J, Jdv, Xdot = kin
     Mbar, Vbar, Gbar = dyn
     tau, tau_star = out
-    c, effort, vdot, b = law.c, law.effort, ws.vdot, ws.b
+    c, vdot, b = law.c, ws.vdot, ws.b
     nv = J.shape[1]
     smin, lam = dls_solve_into(J, b, law.scale, c[C_EPS], c[C_LMAX], U_svd, ws.A, vdot)
     bx, by = b[3], b[4]
@@ -237,23 +259,9 @@ def law_guided(state, kin, dyn, gamma, park, goal, law, out, U_svd, ws):
     if n_held == 0:
         torque_request(Mbar, vdot, Vbar, gamma, Gbar, c[C_CORRECTED] != 0.0, tau_star)
     else:
-        fold = ws.fold
-        cholesky_solve_into(Mbar, gamma, ws.L, fold)  # NaN when Mbar is not positive definite: the run stops as diverged
-        for i in range(nv):
-            vdot[i] = vdot[i] + fold[i]
-        for i in range(nv - 2):
-            if ws.held[i]:
-                vdot[i + 2] = ws.a_held[i]
+        fold_and_hold(Mbar, gamma, ws.held, ws.a_held, vdot, ws.L, ws.fold)
         torque_request(Mbar, vdot, Vbar, None, Gbar, c[C_CORRECTED] != 0.0, tau_star)
-    within = True
-    for r in range(nv):
-        if not abs(tau_star[r]) <= effort[r]:
-            within = False
-    done = c[C_LIMITED] == 0.0 or within
-    if done:
-        for r in range(nv):
-            tau[r] = tau_star[r]
-    return done, smin, lam
+    return send_if_within(law, tau, tau_star), smin, lam
 
 
 @jit
@@ -266,4 +274,5 @@ def law_limited(J, Mbar, law, tau, tau_star, ws):
     tau[:] = limit_torque_kernel(tau_star, Mbar, J, law.effort, law.c[C_MU], held, 100.0)[0]
 
 
-__all__ = ["Goal", "Law", "LawWork", "N_CONSTANTS", "law_free", "law_front", "law_held", "law_guided", "law_limited", "law_workspace", "torque_request"]
+__all__ = ["Goal", "Law", "LawWork", "N_CONSTANTS", "fold_and_hold", "law_free", "law_front", "law_held", "law_guided", "law_limited", "law_workspace",
+           "send_if_within", "torque_request"]
