@@ -226,10 +226,11 @@ def law_held(J, Mbar, Vbar, Gbar, gamma, law, tau_star, ws):
 
 
 @leaf
-def law_guided(state, kin, dyn, gamma, park, goal, law, out, U_svd, ws):
+def law_guided(state, kin, dyn, gamma, park, goal, law, out, U_svd, ws, n_held):
     """The law's rest under the guided planner (:func:`mobman_pin.control.guide.guided_accel_into`).
 
-    ``state``: (q, v); ``kin``: (J, Jdot v, Xdot); ``dyn``: (Mbar, Vbar, Gbar); ``out``: (tau, tau*), written.
+    ``state``: (q, v); ``kin``: (J, Jdot v, Xdot); ``dyn``: (Mbar, Vbar, Gbar); ``out``: (tau, tau*), written;
+    ``n_held``: how many joints the limits hold (:func:`law_front`'s count, ws.held the joints).
 
     The wheels serve the base point (its rows of b = F - Jdot v on the route; when parking, park[0], the servo to
     Astolfi's velocity park[1:3]); the joints go to the goal's; tau* = Mbar v' + Vbar + Gamma_rep (+ Gbar). When
@@ -243,7 +244,6 @@ def law_guided(state, kin, dyn, gamma, park, goal, law, out, U_svd, ws):
     Mbar, Vbar, Gbar = dyn
     tau, tau_star = out
     c, vdot, b = law.c, ws.vdot, ws.b
-    nv = J.shape[1]
     smin, lam = dls_solve_into(J, b, law.scale, c[C_EPS], c[C_LMAX], U_svd, ws.A, vdot)
     bx, by = b[3], b[4]
     if park[0] != 0.0:
@@ -251,11 +251,6 @@ def law_guided(state, kin, dyn, gamma, park, goal, law, out, U_svd, ws):
         by = law.guide[GV_SERVO] * (park[2] - Xdot[4]) - Jdv[4]
     fraction = c[C_SPEED_FRACTION] if c[C_LIMITED] != 0.0 else np.inf
     guided_accel_into(J, 3, bx, by, v, q, goal.q_goal, (goal.kp[0], fraction), law.speed, vdot)
-    n_held = 0
-    if c[C_LIMITED] != 0.0:
-        for i in range(nv - 2):
-            if ws.held[i]:
-                n_held += 1
     if n_held == 0:
         torque_request(Mbar, vdot, Vbar, gamma, Gbar, c[C_CORRECTED] != 0.0, tau_star)
     else:

@@ -455,7 +455,8 @@ def run_chunk(steps, crit, law, goal, T, S, reach, carry, rec):
         done = False
         n_held = law_front(q, v, (X, J, Jdv), F_extra, shift, goal, law, Xdot, lw)
         if c[C_GUIDED] != 0.0:  # the guided planner: the wheels serve the base point, the joints go to the goal's
-            done, smin, _ = law_guided((q, v), (J, Jdv, Xdot), (Mbar, Vbar, Gbar), gamma, park, goal, law, (tau, tau_star), U_svd, lw)
+            done, smin, _ = law_guided((q, v), (J, Jdv, Xdot), (Mbar, Vbar, Gbar), gamma, park, goal, law, (tau, tau_star), U_svd, lw,
+                                        n_held)  # fmt: skip
         elif n_held == 0:
             done, smin, _ = law_free(J, Mbar, Vbar, Gbar, gamma, law, tau, tau_star, U_svd, lw)
         else:
