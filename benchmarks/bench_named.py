@@ -10,9 +10,8 @@ For each installed named robot (TIAGo, Stretch, Albert), in one process:
 * MuJoCo stepping the same URDF bare (RK4, no controller, no contacts): the locked joints fixed, a planar root
   (x, y, phi) on the same root link, the wheels as hinges, static bodies fused; built from the model's own URDF
   text (``MobileManipulator.urdf_xml``) in the same process; the compiled loop's wall time per step over MuJoCo's step;
-* each mesh link's convex hull against its mesh: the hull's vertices are mesh vertices, so the excess is how
-  far the hull's surface stands off the mesh, sampled at 400 points of the hull's faces per link (coal's
-  distance from each point to the mesh): the largest and the median [mm].
+* each mesh link's convex hull, and the convex pieces the default proximity keeps, against its mesh: how far
+  their surface stands off the mesh (``mobman_pin.geometry.pieces.standoff``) [mm].
 
     python benchmarks/bench_named.py [--quick] [--repeats N] [--json FILE]
 """
@@ -25,7 +24,6 @@ import time
 import warnings
 from pathlib import Path
 
-import coal
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -33,8 +31,7 @@ from _timing import machine, table, write_json  # noqa: E402
 
 from mobman_pin.dynamics import robots  # noqa: E402
 from mobman_pin.dynamics.model import P_LINK  # noqa: E402
-from mobman_pin.geometry import hulls  # noqa: E402
-from mobman_pin.geometry.obstacles import DISTANCE_REQUEST  # noqa: E402
+from mobman_pin.geometry import hulls, pieces  # noqa: E402
 from mobman_pin.pipeline import run_scenario  # noqa: E402
 from mobman_pin.scenario import build_robot, load_scenario, shipped_scenario  # noqa: E402
 
@@ -100,28 +97,19 @@ def mujoco_bare_step_us(robot, dt: float, n: int = 2000, repeats: int = 3) -> fl
     return float(np.median(walls))
 
 
-def _hull_excess(robot, rng, n_points: int) -> list[dict]:
-    """Per mesh link: how far the hull's surface stands off the mesh [mm] (sampled)."""
-    out, res = [], coal.DistanceResult()
-    probe, identity = coal.Sphere(1e-9), coal.Transform3s()
+def _standoff(robot) -> list[dict]:
+    """Per mesh link: how far its one hull, and the pieces the default proximity keeps, stand off the mesh [mm].
+
+    ``pieces.standoff``: sampled on their faces, points inside the mesh left out.
+    """
+    out = []
     for g in robot.collision_model.geometryObjects:
-        points = hulls.mesh_points(g.geometry)
-        if points is None:
+        mesh = pieces.mesh_triangles(g.geometry)
+        if mesh is None:
             continue
-        h = hulls.convex_hull(points, g.name)
-        V, F = h.vertices, h.triangles
-        area = 0.5 * np.linalg.norm(np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]]), axis=1)
-        faces = rng.choice(len(F), size=n_points, p=area / area.sum())
-        u, w = rng.random(n_points), rng.random(n_points)
-        flip = u + w > 1.0
-        u[flip], w[flip] = 1.0 - u[flip], 1.0 - w[flip]
-        P = V[F[faces, 0]] + u[:, None] * (V[F[faces, 1]] - V[F[faces, 0]]) + w[:, None] * (V[F[faces, 2]] - V[F[faces, 0]])
-        d = []
-        for p in P:
-            res.clear()
-            d.append(max(0.0, coal.distance(g.geometry, identity, probe, coal.Transform3s(np.eye(3), p), DISTANCE_REQUEST, res)))
-        out.append({"link": g.name, "vertices": len(points), "hull_vertices": len(V), "max_mm": 1e3 * max(d),
-                    "median_mm": 1e3 * float(np.median(d))})  # fmt: skip
+        p = pieces.decompose(*mesh)
+        out.append({"link": g.name, "vertices": len(mesh[0]), "hull_vertices": len(hulls.convex_hull(mesh[0]).vertices),
+                    "hull_mm": 1e3 * p.hull_standoff, "pieces": len(p.hulls), "pieces_mm": 1e3 * p.standoff})  # fmt: skip
     return out
 
 
@@ -148,7 +136,7 @@ def main(argv: list[str] | None = None) -> int:
         rows.append({"robot": name, "nv": robot.nv, "links": len(robot.collision_model.geometryObjects), "compiled": best,
                      "pinocchio": ref, "speedup": ref["wall_s"] / best["wall_s"], "mujoco_bare_step_us": mj,
                      "compiled_over_mujoco": None if mj is None else best["loop_us_per_step"] / mj})  # fmt: skip
-        excess[name] = _hull_excess(robot, np.random.default_rng(0), 50 if ns.quick else 400)
+        excess[name] = _standoff(robot)
     print(table([(r["robot"], r["nv"], r["links"], r["compiled"]["status"], r["pinocchio"]["status"], f"{r['compiled']['simulated_s']:.2f}",
                   f"{r['pinocchio']['simulated_s']:.2f}", f"{r['compiled']['loop_real_time_factor']:.1f}",
                   f"{r['compiled']['real_time_factor']:.1f}", f"{r['pinocchio']['real_time_factor']:.2f}", f"{r['compiled']['loop_us_per_step']:.1f}",
@@ -158,10 +146,12 @@ def main(argv: list[str] | None = None) -> int:
                 ("robot", "nv", "links", "compiled", "pinocchio", "t compiled [s]", "t pinocchio [s]", "RTF compiled loop",
                  "RTF compiled run", "RTF pinocchio run", "loop/step compiled [us]", "CPU/step compiled run [us]", "speedup", "MuJoCo bare step [us]", "compiled / MuJoCo")))  # fmt: skip
     for name, links in excess.items():
-        worst = max(links, key=lambda e: e["max_mm"])
-        print(f"{name}: {len(links)} mesh links; the hulls stand off their meshes by at most {worst['max_mm']:.1f} mm "
-              f"({worst['link']}), median of the links' medians {np.median([e['median_mm'] for e in links]):.2f} mm")
-    write_json(ns.json, {"machine": machine(), "runs": rows, "hull_excess": excess})
+        worst = max(links, key=lambda e: e["hull_mm"])
+        cut = [e for e in links if e["pieces"] > 1]
+        print(f"{name}: {len(links)} mesh links; the hulls stand off their meshes by at most {worst['hull_mm']:.1f} mm "
+              f"({worst['link']}); cut into pieces: " + (", ".join(f"{e['link']} {e['hull_mm']:.1f} -> {e['pieces_mm']:.1f} mm "
+              f"({e['pieces']} pieces)" for e in cut) or "none"))  # fmt: skip
+    write_json(ns.json, {"machine": machine(), "runs": rows, "standoff": excess})
     return 0
 
 

@@ -26,7 +26,7 @@ def _refuse(name: str):
     ("bench_scaling.py", {"machine", "dof", "primitives", "scans"}),
     ("bench_robots.py", {"machine", "robots"}),
     ("bench_sweep.py", {"machine", "cases", "dask_over_pool"}),
-    ("bench_named.py", {"machine", "runs", "hull_excess"}),
+    ("bench_named.py", {"machine", "runs", "standoff"}),
 ])  # fmt: skip
 def test_quick_benchmark_writes_json(tmp_path, script, keys):
     pytest.importorskip("numba")

@@ -57,7 +57,7 @@ def _states(robot, sc, controller, rng, n: int):
 def _loop_pairs(controller, q, cutoff: float) -> list[Pair]:
     """The pairs the loop finds at q (a fresh search: no coherence), as the Python law's Pair list."""
     robot, S = controller.robot, controller.proximity.shape_arrays()
-    T = tree.pack_tree(robot)
+    T = tree.pack_tree(robot, controller.proximity.geom_model)
     nj, nl, no, nt = len(T.parent), len(S.link_kind), len(S.obs_kind), len(S.tris)
     oR, ot, gR, gt = np.zeros((nj, 3, 3)), np.zeros((nj, 3)), np.zeros((nl, 3, 3)), np.zeros((nl, 3))
     tree.placements(q, T, oR, ot, gR, gt)

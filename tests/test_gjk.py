@@ -194,5 +194,6 @@ def test_compiled_shapes_name_what_they_lack():
     with pytest.raises(InputError, match=rf"^the compiled proximity cannot run here: link geometry '{name}' is an exact mesh \(meshes='exact'\): "
                                          r"the compiled distances take its convex hull$"):  # fmt: skip
         prox.shape_arrays()
-    with pytest.raises(InputError, match=r"^meshes='convex': expected one of \['hull', 'exact'\] \(a mesh link as its convex hull, or the mesh itself\)$"):
+    with pytest.raises(InputError, match=r"^meshes='convex': expected one of \['pieces', 'hull', 'exact'\] \(a mesh link as convex pieces "
+                                         r"where its hull stands far off, as its convex hull, or the mesh itself\)$"):  # fmt: skip
         RobotProximity(robots.load("tiago"), [], meshes="convex")

@@ -33,7 +33,7 @@ def _walk(robot, rng, centre, n):
 
 
 def _coherent_clearances(robot, prox, qs, cutoff):
-    T, S = tree.pack_tree(robot), prox.shape_arrays()
+    T, S = tree.pack_tree(robot, prox.geom_model), prox.shape_arrays()
     nj, nl, no, nt = len(T.parent), len(S.link_kind), len(S.obs_kind), len(S.tris)
     oR, ot, gR, gt = np.zeros((nj, 3, 3)), np.zeros((nj, 3)), np.zeros((nl, 3, 3)), np.zeros((nl, 3))
     reach = np.array([pairs.shape_reach(k, s) for k, s in zip(S.link_kind, S.link_size, strict=True)])

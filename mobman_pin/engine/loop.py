@@ -215,7 +215,7 @@ def pack(controller: PotentialFieldController, dt: float, *, closed_forms: bool 
     path = np.zeros((2, 3)) if g is None else g.path.copy()
     goal = Goal(controller.attractive.X_d.astype(float), controller.tasks.kp.copy(), controller.tasks.kv.copy(), q_ref.copy(), q_goal,
                 path)  # fmt: skip
-    return Packed(law, goal, tree.pack_tree(robot), shapes, reach)
+    return Packed(law, goal, tree.pack_tree(robot, controller.proximity.geom_model), shapes, reach)
 
 
 @leaf

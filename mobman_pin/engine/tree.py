@@ -58,8 +58,12 @@ class Tree(NamedTuple):
     frame_t: np.ndarray  #: (nf, 3) [m]
 
 
-def pack_tree(robot) -> Tree:
+def pack_tree(robot, geometry: pin.GeometryModel | None = None) -> Tree:
     """The tree of ``robot`` (a :class:`mobman_pin.MobileManipulator`) as arrays.
+
+    ``geometry``: the collision geometries whose placements the tree carries (``geom_*``), by default the robot's;
+    the compiled loop passes its proximity's (``RobotProximity.geom_model``: a mesh's convex pieces are geometries of
+    their own).
 
     Raises:
         InputError: a joint that is neither the planar root, a revolute or prismatic joint nor a wheel.
@@ -99,7 +103,7 @@ def pack_tree(robot) -> Tree:
         else:
             kind[j] = REVOLUTE if turns else PRISMATIC
             q_index[j] = v_index[j] + 1  # public q = (x, y, phi, joints), v = (wheels, joints)
-    geoms = robot.collision_model.geometryObjects
+    geoms = (robot.collision_model if geometry is None else geometry).geometryObjects
     geom_joint = np.array([int(g.parentJoint) for g in geoms], dtype=np.int64)
     geom_R = np.array([g.placement.rotation for g in geoms]).reshape(-1, 3, 3)
     geom_t = np.array([g.placement.translation for g in geoms]).reshape(-1, 3)

@@ -3,8 +3,11 @@
 Each collision geometry of the URDF (the platform, the wheels, links 1-3) is a
 "link" here. For every (link, obstacle) pair that matters, coal gives the
 distance and the two closest points, in the world frame. A link given as a mesh
-is measured as its convex hull (:mod:`.hulls`; ``meshes="exact"`` keeps the
-mesh, on the Pinocchio engine only): both engines then see the same shapes.
+is measured as its convex hull (:mod:`.hulls`). ``meshes="pieces"`` cuts a
+mesh whose hull stands off it by more than 2 cm into convex pieces
+(:mod:`.pieces`; each piece a geometry of its own, on the same joint);
+``meshes="exact"`` keeps the mesh itself (the Pinocchio engine only). Both
+engines see the same shapes.
 
 A broad phase with bounding spheres keeps the exact queries few: a pair is
 computed when its lower bound (centre distance minus both radii) is below the
@@ -32,7 +35,7 @@ import pinocchio as pin
 
 from ..dynamics.model import MobileManipulator
 from ..exceptions import InputError
-from . import gjk, hulls
+from . import gjk, hulls, pieces
 from .obstacles import DISTANCE_REQUEST, Obstacle, ScannedObstacle
 
 
@@ -63,8 +66,9 @@ def _primitive(geometry: coal.CollisionGeometry) -> tuple[int, np.ndarray] | Non
     return None
 
 
-#: how a mesh link is measured: "hull" (its convex hull, both engines) or "exact" (the mesh, coal only)
-MESH_MODES = ("hull", "exact")
+#: how a mesh link is measured: "pieces" (its hull, or convex pieces where the hull stands far off; both engines),
+#: "hull" (its convex hull, both engines; the default) or "exact" (the mesh, coal only)
+MESH_MODES = ("pieces", "hull", "exact")
 
 
 class ShapeArrays(NamedTuple):
@@ -86,6 +90,31 @@ class ShapeArrays(NamedTuple):
     tri_radius: np.ndarray  #: (nt,) [m]
 
 
+def _convex_model(collision: pin.GeometryModel, meshes: str) -> tuple[pin.GeometryModel, list[hulls.Hull | None]]:
+    """``collision`` with each mesh as convex shapes (``meshes``): the model, and each geometry's hull (None: not a hull).
+
+    A mesh cut into k pieces becomes k geometries ``"<name>#<i>"`` on its joint and at its placement.
+    """
+    if meshes == "exact":
+        return collision, [None] * collision.ngeoms
+    out, shapes = pin.GeometryModel(), list[hulls.Hull | None]()
+    for g in collision.geometryObjects:
+        mesh = pieces.mesh_triangles(g.geometry)
+        if mesh is None:
+            out.addGeometryObject(pin.GeometryObject(g))
+            shapes.append(None)
+            continue
+        if meshes == "hull":
+            parts: tuple[hulls.Hull, ...] = (hulls.convex_hull(mesh[0], f"link geometry {g.name!r}"),)
+        else:
+            parts = pieces.decompose(*mesh, name=f"link geometry {g.name!r}").hulls
+        for i, h in enumerate(parts):
+            name = g.name if len(parts) == 1 else f"{g.name}#{i}"
+            out.addGeometryObject(pin.GeometryObject(name, g.parentJoint, g.parentFrame, g.placement, hulls.coal_convex(h)))
+            shapes.append(h)
+    return out, shapes
+
+
 class RobotProximity:
     """Link-to-obstacle distances for one robot and a fixed set of obstacles.
 
@@ -94,22 +123,16 @@ class RobotProximity:
 
     def __init__(self, robot: MobileManipulator, obstacles: Sequence[Obstacle], *, meshes: str = "hull") -> None:
         if meshes not in MESH_MODES:
-            raise InputError(f"meshes={meshes!r}: expected one of {list(MESH_MODES)} (a mesh link as its convex hull, or the mesh itself)")
+            raise InputError(f"meshes={meshes!r}: expected one of {list(MESH_MODES)} "
+                             "(a mesh link as convex pieces where its hull stands far off, as its convex hull, or the mesh itself)")  # fmt: skip
         self.robot = robot
         self.obstacles = list(obstacles)
         self.meshes = meshes
-        self.geom_model = robot.collision_model
+        #: the shapes measured, one per "link": the robot's collision geometries, a mesh replaced by its hull or pieces
+        self.geom_model, self.hulls = _convex_model(robot.collision_model, meshes)
         self.geom_data = self.geom_model.createData()
         self.link_names = [g.name for g in self.geom_model.geometryObjects]
         self._geoms = [g.geometry for g in self.geom_model.geometryObjects]
-        #: each link's convex hull (None: a primitive, or meshes="exact")
-        self.hulls: list[hulls.Hull | None] = [None] * len(self._geoms)
-        if meshes == "hull":
-            for i, g in enumerate(self._geoms):
-                points = hulls.mesh_points(g)
-                if points is not None:
-                    self.hulls[i] = h = hulls.convex_hull(points, f"link geometry {self.link_names[i]!r}")
-                    self._geoms[i] = hulls.coal_convex(h)
         self._joints = [int(g.parentJoint) for g in self.geom_model.geometryObjects]
         link_spheres = [_bounding_sphere(g) for g in self._geoms]
         self._link_centers = np.array([c for c, _ in link_spheres])  # local frames
