@@ -94,7 +94,7 @@ def torque_law(q, v, gamma, F_extra, X_d, kp, kv, epsilon, lambda_max, L, p, wit
     ws = law_workspace(5, 5)
     law = paper_law(p, law_constants(epsilon, lambda_max, with_gravity))
     law_front(q, v, (X, J, Jdv), F_extra, np.zeros(4), Goal(X_d, kpa, kva, _NO_POSTURE, _NO_GOAL, _NO_PATH), law, Xdot, ws)
-    _, smin, lam = law_free(J, Mbar, Vbar, Gbar, gamma, law, tau, tau_star, U_svd, ws)
+    _, smin, lam = law_free(J, Mbar, Vbar, Gbar, gamma, v, law, tau, tau_star, U_svd, ws)
     return tau, X, Xdot, smin, lam
 
 
@@ -140,7 +140,7 @@ def rollout(q0, v0, n_steps, dt, X_d, kp, kv, epsilon, lambda_max, L, p, with_gr
         kinematics_into(q, v, p, L, X, J, Jdv)
         reduced_into(q, v, p, Mbar, Vbar, Gbar)
         law_front(q, v, (X, J, Jdv), zero, shift, Goal(X_d, kpa, kva, _NO_POSTURE, _NO_GOAL, _NO_PATH), law, Xdot, ws)
-        _, smin, _ = law_free(J, Mbar, Vbar, Gbar, zero, law, tau, tau_star, U_svd, ws)
+        _, smin, _ = law_free(J, Mbar, Vbar, Gbar, zero, v, law, tau, tau_star, U_svd, ws)
         s_rec[k] = smin
         e_rec[k] = energy_from(Mbar, q, v, p)
         if not _record(k, q, v, tau, X, Xdot, q_rec, v_rec, tau_rec, X_rec, Xd_rec):

@@ -94,3 +94,35 @@ def test_compiled_law_per_query_on_the_named_robots(shipped, repulsion, rng):
         assert np.abs(got.tau - ref.tau).max() <= 2e-4 * scale, name
         pushed += bool(np.min(ref.clearance) < sc.rho0)
     assert pushed >= 15  # most states are within rho0 of the obstacle: the repulsion is compared, not only the attraction
+
+
+def test_speed_caps_engage_alike_on_both_engines(monkeypatch):
+    """Stretch's wrist yaw near its speed cap under a repulsion (study scene 57, where it went 1.7 % past its limit
+    before limits.speed_caps_into): at states of the run where the caps hold it, tau agrees per query (the loop's
+    pairs given to the Python law), and the caps do change tau there (the law without them differs).
+    """
+    from mobman_pin.control import controller as controller_module
+    from mobman_pin.pipeline import run_scenario
+    from mobman_pin.sweep.scenes import SceneSpec, random_scene
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        sc = random_scene(57, SceneSpec(robot="stretch", density=0.05, duration=0.76)).scenario
+        run = run_scenario(sc, engine="compiled")
+    c, r = run.controller, run.result
+    prox, coal_pairs = c.proximity, c.proximity.pairs
+    engaged = 0
+    for k in np.flatnonzero((r.t > 0.72) & (r.t < 0.76))[::4]:
+        q, v = r.q[k], r.v[k]
+        ours = _loop_pairs(c, q, sc.rho0)
+        monkeypatch.setattr(prox, "pairs", lambda q, update_kinematics=True, cutoff=np.inf, ours=ours: ours)
+        ref = c(q, v)
+        with monkeypatch.context() as m:
+            m.setattr(controller_module, "speed_caps_into", lambda *args: 0)
+            uncapped = c(q, v)
+        monkeypatch.setattr(prox, "pairs", coal_pairs)
+        got = loop.law_at(c, q, v)
+        scale = max(1.0, float(np.abs(ref.tau).max()))
+        assert np.abs(got.tau - ref.tau).max() <= 2e-4 * scale, (r.t[k], got.tau, ref.tau)
+        engaged += np.abs(uncapped.tau - ref.tau).max() > 0.1
+    assert engaged == 5

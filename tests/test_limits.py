@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from mobman_pin import ScenarioError
-from mobman_pin.control.limits import Limits, box_qp, limit_torque
+from mobman_pin.control.limits import Limits, box_qp, limit_torque, speed_caps_into
 
 
 def _random_qp(rng, n):
@@ -88,6 +88,22 @@ def test_holds_cap_the_speed():
     lim = Limits(speed_fraction=0.9)
     held, a = lim.barrier(np.zeros(2), np.array([1.0, -0.5]), np.full(2, -np.inf), np.full(2, np.inf), np.array([1.0, 1.0]))
     assert held.tolist() == [True, False] and a[0] == pytest.approx(-lim.damping * 0.1)
+
+
+def test_speed_caps_bound_the_acceleration_the_repulsion_asks():
+    """Cap 0.95 rad/s, damping 20/s: a joint at -0.94 may accelerate outward at 20 * 0.01 = 0.2 rad/s^2 at most; a
+    fold of -30 rad/s^2 (a repulsion on a light joint) is held at -0.2. Inward, up to 20 * 1.89 = 37.8 rad/s^2. The
+    wheels (the first two) and the joints held already are left alone; an unlimited joint is never capped.
+    """
+    qdot = np.array([5.0, -5.0, -0.94, -0.94, 0.5, 0.0])
+    vdot = np.array([100.0, -100.0, 0.0, 0.0, 0.0, 0.0])
+    fold = np.array([0.0, 0.0, -30.0, 37.0, 0.0, 1e6])
+    speed = np.array([1.0, 1.0, 1.0, np.inf])
+    held, out = np.array([False, False, True, False]), np.array([0.0, 0.0, 7.0, 0.0])
+    assert speed_caps_into(qdot, speed, 0.95, 20.0, vdot, fold, held, out) == 1
+    assert held.tolist() == [True, False, True, False] and out[0] == pytest.approx(-20.0 * (-0.94 + 0.95)) and out[2] == 7.0
+    fold[3] = 38.0  # past 37.8 inward
+    assert speed_caps_into(qdot, speed, 0.95, 20.0, vdot, fold, held, out) == 1 and out[1] == pytest.approx(-20.0 * (-0.94 - 0.95))
 
 
 def test_bad_limit_settings():

@@ -41,7 +41,7 @@ def _own_cache(tmp_path, monkeypatch):
 
 @pytest.fixture(scope="module")
 def cut_meshes():
-    """The named robots' meshes that meshes='pieces' cuts: (name, vertices, triangles, pieces, the coal mesh)."""
+    """The named robots' meshes the default proximity cuts: (name, vertices, triangles, pieces, the coal mesh)."""
     out = []
     for name in ("tiago", "stretch", "albert"):
         with warnings.catch_warnings():
@@ -127,11 +127,11 @@ def test_cutting_brings_the_standoff_down(cut_meshes):
 
 
 def test_the_proximity_measures_the_pieces():
-    """With meshes='pieces', TIAGo's torso lift link becomes '<name>#i' geometries on its joint; the default keeps one hull."""
+    """By default TIAGo's torso lift link becomes '<name>#i' geometries on its joint; meshes='hull' keeps one hull."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         robot = robots.load("tiago")
-    pieced, single = RobotProximity(robot, [], meshes="pieces"), RobotProximity(robot, [])
+    pieced, single = RobotProximity(robot, []), RobotProximity(robot, [], meshes="hull")
     cut = [g for g in pieced.geom_model.geometryObjects if g.name.startswith("torso_lift_link_0#")]
     assert len(cut) >= 2 and "torso_lift_link_0" in single.link_names and "torso_lift_link_0" not in pieced.link_names
     joint = next(g.parentJoint for g in robot.collision_model.geometryObjects if g.name == "torso_lift_link_0")
@@ -197,8 +197,8 @@ def test_both_engines_measure_the_pieces_alike(rng):
         robot = robots.load("tiago")
     obstacles = [Box(center=np.array([0.9, 0.1, 0.8]), size=(0.4, 0.6, 0.8), name="box"),
                  Cylinder(center=np.array([-0.3, 0.8, 0.6]), radius=0.15, height=1.2, name="pillar")]  # fmt: skip
-    prox = RobotProximity(robot, obstacles, meshes="pieces")
-    hull, mesh = RobotProximity(robot, obstacles), RobotProximity(robot, obstacles, meshes="exact")
+    prox = RobotProximity(robot, obstacles)
+    hull, mesh = RobotProximity(robot, obstacles, meshes="hull"), RobotProximity(robot, obstacles, meshes="exact")
     assert any("#" in n for n in prox.link_names)
     lo = np.where(np.isfinite(robot.joint_lower), robot.joint_lower, -np.pi)
     hi = np.where(np.isfinite(robot.joint_upper), robot.joint_upper, np.pi)
@@ -228,7 +228,7 @@ def test_the_compiled_tree_places_the_pieces_as_pinocchio_does(rng):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         robot = robots.load("tiago")
-    prox = RobotProximity(robot, [], meshes="pieces")
+    prox = RobotProximity(robot, [])
     T = tree.pack_tree(robot, prox.geom_model)
     nj, ng = len(T.parent), prox.geom_model.ngeoms
     assert len(T.geom_joint) == ng > robot.collision_model.ngeoms

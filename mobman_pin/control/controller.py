@@ -65,7 +65,7 @@ from ..geometry.obstacles import Obstacle
 from ..geometry.proximity import RobotProximity
 from .escape import Circulation, Detour
 from .guide import GuideState, guided_accel_into
-from .limits import Limits, limit_torque
+from .limits import Limits, limit_torque, speed_caps_into
 from .modes import Escape, Repulsion, TorqueLaw, resolve
 from .potentials import Attractive, Firas, GoalScaling
 from .route import Route, base_extent
@@ -274,9 +274,12 @@ class PotentialFieldController:
             if Jf.shape[0] < Jf.shape[1]:
                 vf += Nf @ self.posture_acceleration(q, v)[free]
             vdot[free] = vf
+            fold = np.linalg.solve(rd.Mbar, gamma) if np.any(gamma) else np.zeros(robot.nv)
+            speed_caps_into(v, robot.velocity_limit.astype(float), limits.speed_fraction, limits.damping, vdot, fold, held_j, a_held)
+            held = np.concatenate([[False, False], held_j])
             if np.any(held):
                 # the limits override the repulsion too: fold Gamma_rep into v' and hold the held joints' rows
-                vdot = vdot + np.linalg.solve(rd.Mbar, gamma)
+                vdot = vdot + fold
                 vdot[held] = a_held[held_j]
                 gamma = np.zeros_like(gamma)
         rhs = rd.Mbar @ vdot + rd.Vbar + gamma
@@ -308,9 +311,11 @@ class PotentialFieldController:
         held = None
         if limits is not None:
             held_j, a_held = limits.barrier(q[3:], v[2:], robot.joint_lower, robot.joint_upper, robot.velocity_limit)
+            fold = np.linalg.solve(rd.Mbar, gamma) if np.any(gamma) else np.zeros(robot.nv)
+            speed_caps_into(v, robot.velocity_limit.astype(float), limits.speed_fraction, limits.damping, vdot, fold, held_j, a_held)
             held = np.concatenate([[False, False], held_j])
             if np.any(held):  # the limits override the repulsion too: fold Gamma_rep into v', then hold the held rows
-                vdot = vdot + np.linalg.solve(rd.Mbar, gamma)
+                vdot = vdot + fold
                 vdot[held] = a_held[held_j]
                 gamma = np.zeros_like(gamma)
         rhs = rd.Mbar @ vdot + rd.Vbar + gamma

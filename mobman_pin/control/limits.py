@@ -27,7 +27,10 @@ left), or faster than its speed limit allows, is *held*: its acceleration is
 set to bring it back to the allowed speed, and the tasks are solved with the
 other joints (the saturation-in-the-null-space idea of Flacco, De Luca &
 Khatib 2012, at acceleration level). The torque QP weights the held joints'
-accelerations above the tasks, so that the limits keep priority.
+accelerations above the tasks, so that the limits keep priority. Once v' is
+known, a joint that v' with the repulsion folded in would drive out of its
+speed band is held too (:func:`speed_caps_into`): the band's margin alone
+let a light joint cross the limit between two steps.
 """
 
 from __future__ import annotations
@@ -167,6 +170,39 @@ def _joint_holds_into(
 
 
 joint_holds_into = leaf(_joint_holds_into)
+
+
+def _speed_caps_into(
+    qdot: np.ndarray, speed: np.ndarray, speed_fraction: float, damping: float, vdot: np.ndarray, fold: np.ndarray,
+    held: np.ndarray, out: np.ndarray,
+) -> int:  # fmt: skip
+    """Hold the joints that v' + fold would drive out of their speed band; returns how many it holds.
+
+    :func:`joint_holds_into` holds a joint once it is past ``speed_fraction`` of its speed limit, so a light joint
+    that the repulsion accelerates (fold = Mbar^-1 Gamma_rep) could cross the band's margin between two steps and
+    the limit itself before the hold caught it (Stretch's wrist yaw, 1.7 % past its limit). This bounds the joint's
+    acceleration instead, at the rate that reaches the band's edge exponentially:
+    -damping (q'_i + cap) <= v'_i <= -damping (q'_i - cap), cap = speed_fraction * speed_i. A joint whose v'_i + fold_i
+    is beyond a bound is held at it. ``qdot``, ``vdot``, ``fold``: (nv,) reduced (the first two the wheels, never
+    capped); ``speed``, ``held``, ``out``: (nv - 2,) the joints; the joints held already are left as they are.
+    """
+    count = 0
+    for i in range(held.shape[0]):
+        cap = speed_fraction * speed[i]
+        if held[i] or not math.isfinite(cap):
+            continue
+        a = vdot[i + 2] + fold[i + 2]
+        a_hi, a_lo = -damping * (qdot[i + 2] - cap), -damping * (qdot[i + 2] + cap)
+        if a > a_hi:
+            held[i], out[i] = True, a_hi
+            count += 1
+        elif a < a_lo:
+            held[i], out[i] = True, a_lo
+            count += 1
+    return count
+
+
+speed_caps_into = leaf(_speed_caps_into)
 joint_holds = jit(_joint_holds)
 
 

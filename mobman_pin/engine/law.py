@@ -17,7 +17,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ..control.guide import GV_SERVO, guided_accel_into
-from ..control.limits import joint_holds_into, limit_torque_kernel
+from ..control.limits import joint_holds_into, limit_torque_kernel, speed_caps_into
 from ..control.tasks import speed_limited_attraction_into
 from ..dynamics.kernels import (
     cholesky_solve_into,
@@ -104,6 +104,28 @@ def fold_and_hold(Mbar, gamma, held, a_held, vdot, L, fold):
             vdot[i + 2] = a_held[i]
 
 
+@leaf
+def cap_folded_speeds(Mbar, gamma, v, law, ws):
+    """Hold the joints that v' with Gamma_rep folded in would drive out of their speed band (limits on); returns how many.
+
+    :func:`mobman_pin.control.limits.speed_caps_into` on ws.vdot + Mbar^-1 Gamma_rep (into ws.fold; zero without a
+    repulsion), writing ws.held and ws.a_held.
+    """
+    c = law.c
+    if c[C_LIMITED] == 0.0:
+        return 0
+    pushed = False
+    for i in range(gamma.shape[0]):
+        if gamma[i] != 0.0:
+            pushed = True
+    if pushed:
+        cholesky_solve_into(Mbar, gamma, ws.L, ws.fold)
+    else:
+        for i in range(ws.fold.shape[0]):
+            ws.fold[i] = 0.0
+    return speed_caps_into(v, law.speed, c[C_SPEED_FRACTION], c[C_DAMPING], ws.vdot, ws.fold, ws.held, ws.a_held)
+
+
 class Law(NamedTuple):
     """The law's constant arrays (nv reduced velocities, nv - 2 joints, m task rows)."""
 
@@ -171,22 +193,29 @@ def law_front(q, v, kin, F_extra, shift, goal, law, Xdot, ws):
 
 
 @leaf
-def law_free(J, Mbar, Vbar, Gbar, gamma, law, tau, tau_star, U_svd, ws):
+def law_free(J, Mbar, Vbar, Gbar, gamma, v, law, tau, tau_star, U_svd, ws):
     """The law's rest when no joint is held: v' = J# b (+ N v'_posture), tau* = Mbar v' + Vbar + Gamma_rep (+ Gbar).
 
-    The SVD is warm-started from U_svd (m, m); the posture enters when J has fewer rows than columns. Writes tau* and, when the limits are off or tau* is within them, tau; returns (whether it did, sigma_min, lambda).
+    The SVD is warm-started from U_svd (m, m); the posture enters when J has fewer rows than columns. When the
+    repulsion would drive a joint out of its speed band (:func:`cap_folded_speeds`), Gamma_rep is folded into v' and
+    that joint held, as in :func:`law_held`. Writes tau* and, when the limits are off or tau* is within them, tau;
+    returns (whether it did, sigma_min, lambda).
     """
     c, scale, vdot = law.c, law.scale, ws.vdot
     m, nv = J.shape
     smin, lam = dls_solve_into(J, ws.b, scale, c[C_EPS], c[C_LMAX], U_svd, ws.A, vdot)
     if m < nv:
         null_space_add(ws.A, scale, lam, ws.posture, vdot)
-    torque_request(Mbar, vdot, Vbar, gamma, Gbar, c[C_CORRECTED] != 0.0, tau_star)
+    if cap_folded_speeds(Mbar, gamma, v, law, ws) == 0:
+        torque_request(Mbar, vdot, Vbar, gamma, Gbar, c[C_CORRECTED] != 0.0, tau_star)
+    else:
+        fold_and_hold(Mbar, gamma, ws.held, ws.a_held, vdot, ws.L, ws.fold)
+        torque_request(Mbar, vdot, Vbar, None, Gbar, c[C_CORRECTED] != 0.0, tau_star)
     return send_if_within(law, tau, tau_star), smin, lam
 
 
 @jit
-def law_held(J, Mbar, Vbar, Gbar, gamma, law, tau_star, ws):
+def law_held(J, Mbar, Vbar, Gbar, gamma, v, law, tau_star, ws):
     """The law's rest when joints are held: their accelerations fixed, the others by J# b, Gamma_rep folded into v'.
 
     The posture enters in the free columns' null space. Writes tau*; returns (sigma_min, lambda).
@@ -220,6 +249,7 @@ def law_held(J, Mbar, Vbar, Gbar, gamma, law, tau_star, ws):
         null_space_add(Af, sf, lam, pf, vf)
     for a in range(nf):
         vdot[free[a]] = vf[a]
+    cap_folded_speeds(Mbar, gamma, v, law, ws)  # the free joints the repulsion would drive out of their speed band
     fold_and_hold(Mbar, gamma, held_j, a_held, vdot, ws.L, ws.fold)  # the limits override the repulsion too
     torque_request(Mbar, vdot, Vbar, None, Gbar, c[C_CORRECTED] != 0.0, tau_star)  # Gamma_rep is in v' now
     return smin, lam
@@ -234,9 +264,9 @@ def law_guided(state, kin, dyn, gamma, park, goal, law, out, U_svd, ws, n_held):
 
     The wheels serve the base point (its rows of b = F - Jdot v on the route; when parking, park[0], the servo to
     Astolfi's velocity park[1:3]); the joints go to the goal's; tau* = Mbar v' + Vbar + Gamma_rep (+ Gbar). When
-    the limits hold a joint, Gamma_rep is folded into v' first and the held rows are overridden after, as in
-    :func:`law_held`: a repulsion must not drive a joint past its speed limit (it flung Stretch's wrist to 2.3 rad/s
-    against 1). The DLS runs for sigma_min and lambda only (the records).
+    the limits hold a joint, or the repulsion would drive one out of its speed band (:func:`cap_folded_speeds`),
+    Gamma_rep is folded into v' first and the held rows are overridden after, as in :func:`law_held`: a repulsion
+    must not drive a joint past its speed limit (it flung Stretch's wrist to 2.3 rad/s against 1). The DLS runs for sigma_min and lambda only (the records).
     Writes tau* and, when the limits are off or tau* is within them, tau; returns (whether it did, sigma_min, lambda).
     """
     q, v = state
@@ -251,6 +281,7 @@ def law_guided(state, kin, dyn, gamma, park, goal, law, out, U_svd, ws, n_held):
         by = law.guide[GV_SERVO] * (park[2] - Xdot[4]) - Jdv[4]
     fraction = c[C_SPEED_FRACTION] if c[C_LIMITED] != 0.0 else np.inf
     guided_accel_into(J, 3, bx, by, v, q, goal.q_goal, (goal.kp[0], fraction), law.speed, vdot)
+    n_held += cap_folded_speeds(Mbar, gamma, v, law, ws)
     if n_held == 0:
         torque_request(Mbar, vdot, Vbar, gamma, Gbar, c[C_CORRECTED] != 0.0, tau_star)
     else:

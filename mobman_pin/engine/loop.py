@@ -458,9 +458,9 @@ def run_chunk(steps, crit, law, goal, T, S, reach, carry, rec):
             done, smin, _ = law_guided((q, v), (J, Jdv, Xdot), (Mbar, Vbar, Gbar), gamma, park, goal, law, (tau, tau_star), U_svd, lw,
                                         n_held)  # fmt: skip
         elif n_held == 0:
-            done, smin, _ = law_free(J, Mbar, Vbar, Gbar, gamma, law, tau, tau_star, U_svd, lw)
+            done, smin, _ = law_free(J, Mbar, Vbar, Gbar, gamma, v, law, tau, tau_star, U_svd, lw)
         else:
-            smin, _ = law_held(J, Mbar, Vbar, Gbar, gamma, law, tau_star, lw)
+            smin, _ = law_held(J, Mbar, Vbar, Gbar, gamma, v, law, tau_star, lw)
         if not done:
             law_limited(J, Mbar, law, tau, tau_star, lw)
         # --- the records of row k

@@ -3,11 +3,11 @@
 Each collision geometry of the URDF (the platform, the wheels, links 1-3) is a
 "link" here. For every (link, obstacle) pair that matters, coal gives the
 distance and the two closest points, in the world frame. A link given as a mesh
-is measured as its convex hull (:mod:`.hulls`). ``meshes="pieces"`` cuts a
-mesh whose hull stands off it by more than 2 cm into convex pieces
-(:mod:`.pieces`; each piece a geometry of its own, on the same joint);
-``meshes="exact"`` keeps the mesh itself (the Pinocchio engine only). Both
-engines see the same shapes.
+is measured as convex shapes: its convex hull, or where that hull stands off
+the mesh by more than 2 cm, its convex pieces (:mod:`.pieces`; each piece is
+a geometry of its own, on the same joint). ``meshes="hull"`` keeps one hull
+per mesh, ``meshes="exact"`` the mesh itself (the Pinocchio engine only).
+Both engines see the same shapes.
 
 A broad phase with bounding spheres keeps the exact queries few: a pair is
 computed when its lower bound (centre distance minus both radii) is below the
@@ -67,7 +67,7 @@ def _primitive(geometry: coal.CollisionGeometry) -> tuple[int, np.ndarray] | Non
 
 
 #: how a mesh link is measured: "pieces" (its hull, or convex pieces where the hull stands far off; both engines),
-#: "hull" (its convex hull, both engines; the default) or "exact" (the mesh, coal only)
+#: "hull" (its convex hull, both engines) or "exact" (the mesh, coal only); "pieces" is the default
 MESH_MODES = ("pieces", "hull", "exact")
 
 
@@ -121,7 +121,7 @@ class RobotProximity:
     Pairs come from coal; :meth:`shape_arrays` gives the same shapes to the compiled kernels.
     """
 
-    def __init__(self, robot: MobileManipulator, obstacles: Sequence[Obstacle], *, meshes: str = "hull") -> None:
+    def __init__(self, robot: MobileManipulator, obstacles: Sequence[Obstacle], *, meshes: str = "pieces") -> None:
         if meshes not in MESH_MODES:
             raise InputError(f"meshes={meshes!r}: expected one of {list(MESH_MODES)} "
                              "(a mesh link as convex pieces where its hull stands far off, as its convex hull, or the mesh itself)")  # fmt: skip
