@@ -149,8 +149,11 @@ def _cuts(robot):
 
 
 def test_the_cache_is_reused_and_survives_a_corrupt_file(monkeypatch):
+    monkeypatch.setattr(pieces, "_MEMO", {})  # this test is about the files: what the process remembers is cleared
     V, F = _ell()
     first = pieces.decompose(V, F)
+    assert not first.hulls[0].vertices.flags.writeable  # shared: read-only
+    pieces._MEMO.clear()
     files = list(pieces.cache_dir().glob("*.npz"))
     assert len(files) == 1 and not list(pieces.cache_dir().glob("*.tmp"))
     with monkeypatch.context() as m:
@@ -158,9 +161,16 @@ def test_the_cache_is_reused_and_survives_a_corrupt_file(monkeypatch):
         again = pieces.decompose(V, F)
     assert [h.vertices.tolist() for h in again.hulls] == [h.vertices.tolist() for h in first.hulls]
     files[0].write_bytes(b"half a file")  # a killed writer cannot leave this (rename), but another tool can
+    pieces._MEMO.clear()
     mended = pieces.decompose(V, F)
     assert [h.vertices.tolist() for h in mended.hulls] == [h.vertices.tolist() for h in first.hulls]
     assert files[0].read_bytes()[:2] == b"PK"  # written again, whole
+    edited = pieces.cache_dir().parent / "pieces_edited.py"  # the code changed: its files are not read
+    edited.write_bytes(pieces._SOURCES[0].read_bytes() + b"# an edit\n")
+    monkeypatch.setattr(pieces, "_SOURCES", (edited, pieces._SOURCES[1]))
+    pieces._MEMO.clear()
+    monkeypatch.setattr(pieces, "_decompose", lambda *args: pieces.Pieces((hulls.convex_hull(V),), 0.4, 0.4))
+    assert len(pieces.decompose(V, F).hulls) == 1 and len(list(pieces.cache_dir().glob("*.npz"))) == 2
 
 
 def test_a_cache_that_cannot_be_written_only_costs_time(tmp_path, monkeypatch):

@@ -32,8 +32,9 @@ tray (Albert's lift) need cuts along their rim that these planes do not
 find. ``benchmarks/bench_named.py`` measures every named robot's standoff,
 hull against pieces.
 
-A decomposition takes 0.01-2 s per mesh, so the pieces are kept on disk,
-keyed by the mesh's bytes and the parameters (:func:`cache_dir`), written to
+A decomposition takes 0.01-0.6 s per mesh, so the pieces are kept on disk,
+keyed by the mesh's bytes, the parameters and the bytes of this module and
+of :mod:`.hulls` (:func:`cache_dir`), written to
 a temporary file and renamed into place, so that a killed process or two
 processes at once never leave half a file; a file that cannot be read is
 computed again.
@@ -41,6 +42,7 @@ computed again.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import os
 import tempfile
@@ -63,8 +65,9 @@ MAX_PIECES = 8
 SAMPLES = 200
 #: the triangles are split until no edge is longer than the mesh's diagonal over this
 _SUBDIVISION = 12
-#: bump when the pieces a given mesh gets change, so cached pieces are not reused
-_VERSION = 1
+#: the code that makes the pieces (this module and the hull's): its bytes are part of the cache key, so a change
+#: to either is never answered from a file the old code wrote
+_SOURCES = (Path(__file__), Path(__file__).with_name("hulls.py"))
 
 
 class Pieces(NamedTuple):
@@ -245,9 +248,15 @@ def cache_dir() -> Path:
 def _key(V: np.ndarray, F: np.ndarray, tolerance: float, max_pieces: int) -> str:
     digest = hashlib.sha256()
     for part in (np.ascontiguousarray(V, dtype=np.float64), np.ascontiguousarray(F, dtype=np.int64),
-                 np.array([tolerance, max_pieces, SAMPLES, _SUBDIVISION, _VERSION], dtype=np.float64)):  # fmt: skip
+                 np.array([tolerance, max_pieces, SAMPLES, _SUBDIVISION], dtype=np.float64)):  # fmt: skip
         digest.update(part.tobytes())
+    digest.update(_source_digest(_SOURCES))
     return digest.hexdigest()
+
+
+@functools.lru_cache(maxsize=8)
+def _source_digest(sources: tuple[Path, ...]) -> bytes:
+    return hashlib.sha256(b"".join(source.read_bytes() for source in sources)).digest()
 
 
 def _load(path: Path) -> Pieces | None:
@@ -294,15 +303,31 @@ def decompose(V: np.ndarray, F: np.ndarray, *, tolerance: float = TOLERANCE, max
         raise InputError(f"max_pieces={max_pieces!r}: expected an integer >= 1")
     V = np.asarray(V, dtype=float).reshape(-1, 3)
     F = np.asarray(F, dtype=np.int64).reshape(-1, 3)
-    path = cache_dir() / f"{_key(V, F, float(tolerance), int(max_pieces))}.npz"
+    key = _key(V, F, float(tolerance), int(max_pieces))
+    path = cache_dir() / f"{key}.npz"
     if cache:
-        got = _load(path)
+        got = _MEMO.get((path, key)) or _load(path)
         if got is not None:
+            _remember((path, key), got)
             return got
     p = _decompose(V, F, float(tolerance), int(max_pieces), name)
     if cache:
         _save(path, p)
+        _remember((path, key), p)
     return p
+
+
+#: the pieces this process has read or made, by (file, key): a robot built again loads nothing (their arrays read-only)
+_MEMO: dict[tuple[Path, str], Pieces] = {}
+
+
+def _remember(entry: tuple[Path, str], p: Pieces) -> None:
+    if len(_MEMO) >= 4096:
+        _MEMO.clear()
+    for h in p.hulls:  # shared from now on: read-only
+        for a in (h.vertices, h.triangles, *h.neighbours):
+            a.flags.writeable = False
+    _MEMO[entry] = p
 
 
 __all__ = ["MAX_PIECES", "SAMPLES", "TOLERANCE", "Pieces", "cache_dir", "decompose", "mesh_triangles", "standoff"]
