@@ -105,7 +105,7 @@ def build_controller(
         robot, Attractive(X_d, scenario.kp, scenario.kv), Firas(scenario.k0, rho0), scenario.obstacles,
         repulsion=repulsion, law=law, inverse=inverse, tasks=scenario.tasks, limits=Limits() if scenario.limits else None,
         escape=Escape.NONE if guide_state is not None else scenario.escape, dt=scenario.dt, goal_scaling=goal_scaling,
-        guide=guide_state,
+        guide=guide_state, meshes=scenario.meshes,
     )  # fmt: skip
     controller.set_goal_configuration(scenario.q_goal if scenario.q_goal is not None else home(robot))
     controller.route = route

@@ -29,6 +29,7 @@ from .control.potentials import Attractive, GoalScaling
 from .dynamics.robots import ROBOTS
 from .engine import capability
 from .exceptions import MobmanError, ScenarioError
+from .geometry.proximity import MESH_MODES
 from .pipeline import ENGINES, Run, choose_engine, run_scenario
 from .scenario import (
     build_robot,
@@ -131,6 +132,9 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--planner", choices=PLANNERS, default=None,
                    help="guided: a route for the base, a carrot along it, then parking at the goal configuration; field: the "
                         "paper's field with --escape (default: the scenario's, guided)")  # fmt: skip
+    p.add_argument("--meshes", choices=MESH_MODES, default=None,
+                   help="a mesh link as: pieces (its convex hull, or convex pieces where the hull stands off the mesh by more "
+                        "than 2 cm), hull (its convex hull), exact (the mesh: the Pinocchio engine only) (default: the scenario's, pieces)")  # fmt: skip
     p.add_argument(
         "--engine", choices=ENGINES, default="auto",
         help="pinocchio (reference), compiled (the whole run in one numba loop) or auto (compiled where it can be; default)",
@@ -205,6 +209,7 @@ def write_outputs(run: Run, out: Path) -> dict:
         limits_enforced=run.controller.limits is not None,
         escape=run.controller.escape,
         planner=run.scenario.planner,
+        meshes=run.scenario.meshes,
         route=None if run.controller.route is None else {
             "length_m": run.controller.route.length, "tier": run.controller.route.tier, "radius_m": run.controller.route.radius,
             "waypoints": run.controller.route.points.tolist(), "replans": run.controller.guide.replans,  # type: ignore[union-attr]
@@ -294,6 +299,8 @@ def _main(ns: argparse.Namespace) -> int:
             changes["escape"] = ns.escape
         if ns.planner is not None:
             changes["planner"] = ns.planner
+        if ns.meshes is not None:
+            changes["meshes"] = ns.meshes
         scenario = scenario.replace(**changes)
         _writable_dir(ns.out, "--out")
         for name in OUTPUTS:  # the files the run will write: none may be a folder (checked before simulating)

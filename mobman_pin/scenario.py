@@ -29,6 +29,7 @@ from .dynamics.params import PaperParams
 from .dynamics.robots import home
 from .exceptions import MobmanError, ScenarioError
 from .geometry.obstacles import Box, Cylinder, Obstacle, ScannedObstacle, Sphere
+from .geometry.proximity import MESH_MODES
 
 #: defaults of a scenario (the paper's section 5), defined once
 DEFAULTS: dict[str, float] = {"kp": 2.0, "k0": 1.0, "rho0": DEFAULT_RHO0, "duration": 20.0, "dt": 1e-3}
@@ -69,6 +70,9 @@ class Scenario:
             :mod:`mobman_pin.control.guide`; the escape is not used) or ``"field"`` (the paper's field
             with ``escape``).
         guide: the guided planner's settings.
+        meshes: how a mesh link is measured: ``"pieces"`` (its convex hull, or convex pieces where the hull stands
+            off the mesh by more than 2 cm), ``"hull"`` (its convex hull) or ``"exact"`` (the mesh itself: the
+            Pinocchio engine only).
     """
 
     name: str
@@ -92,8 +96,11 @@ class Scenario:
     goal_scaling: GoalScaling | None = None
     planner: str = Planner.GUIDED
     guide: Guide = field(default_factory=Guide)
+    meshes: str = "pieces"
 
     def __post_init__(self) -> None:
+        if self.meshes not in MESH_MODES:
+            raise ScenarioError(f"scenario: field 'meshes': expected one of {list(MESH_MODES)}, got {self.meshes!r}")
         # the modes, resolved once here (strings in, members kept: a member equals its string)
         object.__setattr__(self, "escape", resolve(Escape, self.escape, "escape", "an escape method"))
         object.__setattr__(self, "repulsion", resolve(Repulsion, self.repulsion, "repulsion", "a repulsion model"))
@@ -186,7 +193,7 @@ def _build_robot(name: str, options: Mapping[str, Any], params: PaperParams) -> 
 
 
 TOP_LEVEL = ("name", "robot", "duration", "dt", "start", "goal", "gains", "params", "obstacles", "tasks", "limits", "escape", "repulsion",
-             "goal_scaling", "planner")  # fmt: skip
+             "goal_scaling", "planner", "meshes")  # fmt: skip
 ROBOT_FIELDS = ("name", "urdf", "wheel_joints", "ee_frame", "look_ahead", "locked_joints", "free_joints", "package_dirs", "wheel_effort")
 
 
@@ -260,6 +267,9 @@ def scenario_from_dict(data: Mapping[str, Any], source: str = "scenario", robot:
     planner = data.get("planner", "guided")
     if planner not in PLANNERS:
         r.fail("planner", f"expected one of {list(PLANNERS)}", planner)
+    meshes = data.get("meshes", "pieces")
+    if meshes not in MESH_MODES:
+        r.fail("meshes", f"expected one of {list(MESH_MODES)}", meshes)
     q_start = r.configuration("start", data.get("start"), robot)
     q_goal = r.configuration("goal", goal, robot) if goal is not None else None
     return Scenario(
@@ -283,6 +293,7 @@ def scenario_from_dict(data: Mapping[str, Any], source: str = "scenario", robot:
         repulsion=repulsion,
         goal_scaling=goal_scaling,
         planner=planner,
+        meshes=meshes,
     )
 
 

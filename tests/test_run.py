@@ -126,15 +126,16 @@ def test_default_run_reports_robot_joints_and_limits(default_run):
     assert s["robot"] == "paper" and s["joint_names"] == ["theta1", "theta2", "theta3"]
     assert s["limits_enforced"] is True and s["tasks"] == ["A.x", "A.y", "A.z", "L.x", "L.y"]
     assert s["planner"] == "guided" and s["escape"] == "none" and s["route"]["tier"] == 1  # the guide is the escape
+    assert s["meshes"] == "pieces"
     assert s["tasks_converged"] is True and s["configuration_reached"] is True
     assert s["effort_limit"] == [60.0, 60.0, 200.0, 200.0, 200.0]  # the URDF's (urdf/mobman.urdf.xacro)
     assert max(s["limits"]["max_torque_ratio"].values()) <= 1.0
 
 
 def test_no_limits_no_escape_is_todays_run(tmp_path):
-    code = cli.main(["--out", str(tmp_path), "--quiet", "--planner", "field", "--no-limits", "--escape", "none"])
+    code = cli.main(["--out", str(tmp_path), "--quiet", "--planner", "field", "--no-limits", "--escape", "none", "--meshes", "hull"])
     s = read_json((tmp_path / "summary.json").read_text())
-    assert code == 0 and s["message"].startswith("converged at t = 10.558 s") and s["engine"] == "compiled"
+    assert code == 0 and s["message"].startswith("converged at t = 10.558 s") and s["engine"] == "compiled" and s["meshes"] == "hull"
     assert s["limits_enforced"] is False and s["limits"]["max_torque_ratio"]["theta2"] > 6.0
 
 

@@ -10,7 +10,7 @@ import pytest
 from mobman_pin import CollisionError, ScenarioError
 from mobman_pin.geometry.obstacles import Cylinder, ScannedObstacle
 from mobman_pin.pipeline import run_scenario
-from mobman_pin.scenario import load_scenario, paper_scenario, scenario_from_dict
+from mobman_pin.scenario import build_robot, load_scenario, paper_scenario, scenario_from_dict
 
 
 def test_start_and_goal_exactly_as_printed():
@@ -104,6 +104,7 @@ def test_toml_and_json_files(tmp_path):
          "field 'goal.theta2': outside the joint's range [-6.28319, 6.28319], got 6.981317007977318"),
         ({"robot": {"name": "r2d2"}}, "field 'robot.name': expected one of ['paper', 'tiago', 'stretch', 'albert'], got 'r2d2'"),
         ({"escape": "teleport"}, "field 'escape': expected one of ['circulation', 'detour', 'none'], got 'teleport'"),
+        ({"meshes": "voxels"}, "field 'meshes': expected one of ['pieces', 'hull', 'exact'], got 'voxels'"),
         ({"tasks": [{"kind": "pose"}]}, "field 'tasks[0].kind': expected one of ['position', 'orientation', 'base'], got 'pose'"),
         ({"start": {"x": 0, "y": 0, "phi_deg": 0, "theta_deg": [1, 2]}}, "field 'start.theta_deg': expected a list of 3 numbers, got [1, 2]"),
         ({"start": {"x": "a", "y": 0, "phi_deg": 0, "theta_deg": [1, 2, 3]}}, "field 'start.x': expected a finite number, got 'a'"),
@@ -155,6 +156,20 @@ def test_from_dict_defaults():
     sc = scenario_from_dict({"start": {"x": 0, "y": 0, "phi_deg": 0, "theta_deg": [0, 60, 120]},
                              "goal": {"x": 1, "y": 0, "phi_deg": 0, "theta_deg": [0, 60, 120]}})  # fmt: skip
     assert sc.obstacles == () and sc.kp == 2.0 and sc.kv == 2.0
+
+
+def test_meshes_reach_the_proximity():
+    """A file's meshes = "hull" reaches the controller's proximity; the default cuts pieces; a bad value is named."""
+    from mobman_pin.pipeline import build_controller
+
+    start = {"x": 0, "y": 0, "phi_deg": 0, "theta_deg": [0, 60, 120]}
+    sc = scenario_from_dict({"start": start, "goal": start, "meshes": "hull"})
+    assert sc.meshes == "hull" and scenario_from_dict({"start": start, "goal": start}).meshes == "pieces"
+    robot = build_robot(sc)
+    assert build_controller(robot, sc).proximity.meshes == "hull"
+    assert build_controller(robot, sc.replace(meshes="exact")).proximity.meshes == "exact"
+    with pytest.raises(ScenarioError, match=r"^scenario: field 'meshes': expected one of \['pieces', 'hull', 'exact'\], got 'voxels'$"):
+        sc.replace(meshes="voxels")
 
 
 def test_obstacle_names_are_unique_in_any_scenario():

@@ -172,6 +172,7 @@ class PotentialFieldController:
         dt: float = 1e-3,
         goal_scaling: GoalScaling | None = None,
         guide: GuideState | None = None,
+        meshes: str = "pieces",
     ) -> None:
         law = resolve(TorqueLaw, law, "law", "a torque law")
         repulsion = resolve(Repulsion, repulsion, "repulsion", "a repulsion model")
@@ -192,7 +193,7 @@ class PotentialFieldController:
         if posture.q_ref is not None and np.shape(posture.q_ref) != (n_joints,):
             raise ScenarioError(f"Posture.q_ref must have {n_joints} entries (robot.joint_names), got {np.shape(posture.q_ref)}")
         self.redundant = self.tasks.dim < robot.nv
-        self.proximity = RobotProximity(robot, obstacles)
+        self.proximity = RobotProximity(robot, obstacles, meshes=meshes)  # meshes: RobotProximity's
         self.obstacles = self.proximity.obstacles
         self._scale = np.ones(robot.nv)
         self._scale[:2] = 1.0 / robot.drive.R  # v_scaled = [R w_r, R w_l, ...]
