@@ -2,13 +2,11 @@
 
 from __future__ import annotations
 
-import warnings
-
 import coal
 import numpy as np
 import pytest
+from named_meshes import mesh_links, named_robots  # tests/
 
-from mobman_pin.dynamics import robots
 from mobman_pin.exceptions import DescriptionError
 from mobman_pin.geometry import gjk, hulls
 from mobman_pin.geometry.obstacles import DISTANCE_REQUEST
@@ -17,15 +15,7 @@ from mobman_pin.geometry.obstacles import DISTANCE_REQUEST
 @pytest.fixture(scope="module")
 def meshes():
     """Every mesh link of TIAGo, Stretch and Albert: (name, coal mesh, its hull)."""
-    out = []
-    for name in ("tiago", "stretch", "albert"):
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            robot = robots.load(name)
-        for g in robot.collision_model.geometryObjects:
-            points = hulls.mesh_points(g.geometry)
-            if points is not None:
-                out.append((f"{name}/{g.name}", g.geometry, hulls.convex_hull(points, g.name)))
+    out = [(f"{name}/{g.name}", g.geometry, hulls.convex_hull(V, g.name)) for name, robot in named_robots() for g, (V, _) in mesh_links(robot)]
     assert len(out) >= 60  # 12 + 34 + 20 mesh links
     return out
 

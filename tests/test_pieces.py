@@ -11,6 +11,7 @@ import warnings
 import coal
 import numpy as np
 import pytest
+from named_meshes import mesh_links, named_robots  # tests/
 
 from mobman_pin.dynamics import robots
 from mobman_pin.exceptions import InputError
@@ -43,16 +44,11 @@ def _own_cache(tmp_path, monkeypatch):
 def cut_meshes():
     """The named robots' meshes the default proximity cuts: (name, vertices, triangles, pieces, the coal mesh)."""
     out = []
-    for name in ("tiago", "stretch", "albert"):
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            robot = robots.load(name)
-        for g in robot.collision_model.geometryObjects:
-            mesh = pieces.mesh_triangles(g.geometry)
-            if mesh is not None:
-                p = pieces.decompose(*mesh, cache=False)
-                if len(p.hulls) > 1:
-                    out.append((f"{name}/{g.name}", *mesh, p, g.geometry))
+    for name, robot in named_robots():
+        for g, mesh in mesh_links(robot):
+            p = pieces.decompose(*mesh, cache=False)
+            if len(p.hulls) > 1:
+                out.append((f"{name}/{g.name}", *mesh, p, g.geometry))
     assert len(out) >= 3  # TIAGo's torso and shoulder, Stretch's gripper body
     return out
 
@@ -136,16 +132,7 @@ def test_the_proximity_measures_the_pieces():
     assert len(cut) >= 2 and "torso_lift_link_0" in single.link_names and "torso_lift_link_0" not in pieced.link_names
     joint = next(g.parentJoint for g in robot.collision_model.geometryObjects if g.name == "torso_lift_link_0")
     assert {g.parentJoint for g in cut} == {joint}
-    assert pieced.geom_model.ngeoms == single.geom_model.ngeoms + sum(len(c[3].hulls) - 1 for c in _cuts(robot))
-
-
-def _cuts(robot):
-    out = []
-    for g in robot.collision_model.geometryObjects:
-        mesh = pieces.mesh_triangles(g.geometry)
-        if mesh is not None:
-            out.append((g.name, *mesh, pieces.decompose(*mesh)))
-    return out
+    assert pieced.geom_model.ngeoms == single.geom_model.ngeoms + sum(len(pieces.decompose(*mesh).hulls) - 1 for _, mesh in mesh_links(robot))
 
 
 def test_the_cache_is_reused_and_survives_a_corrupt_file(monkeypatch):

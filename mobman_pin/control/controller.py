@@ -275,14 +275,7 @@ class PotentialFieldController:
             if Jf.shape[0] < Jf.shape[1]:
                 vf += Nf @ self.posture_acceleration(q, v)[free]
             vdot[free] = vf
-            fold = np.linalg.solve(rd.Mbar, gamma) if np.any(gamma) else np.zeros(robot.nv)
-            speed_caps_into(v, robot.velocity_limit.astype(float), limits.speed_fraction, limits.damping, vdot, fold, held_j, a_held)
-            held = np.concatenate([[False, False], held_j])
-            if np.any(held):
-                # the limits override the repulsion too: fold Gamma_rep into v' and hold the held joints' rows
-                vdot = vdot + fold
-                vdot[held] = a_held[held_j]
-                gamma = np.zeros_like(gamma)
+            vdot, gamma, held = self._fold_and_hold(v, vdot, gamma, rd.Mbar, held_j, a_held)
         rhs = rd.Mbar @ vdot + rd.Vbar + gamma
         if self.law is TorqueLaw.CORRECTED:
             rhs = rhs + rd.Gbar
@@ -312,13 +305,7 @@ class PotentialFieldController:
         held = None
         if limits is not None:
             held_j, a_held = limits.barrier(q[3:], v[2:], robot.joint_lower, robot.joint_upper, robot.velocity_limit)
-            fold = np.linalg.solve(rd.Mbar, gamma) if np.any(gamma) else np.zeros(robot.nv)
-            speed_caps_into(v, robot.velocity_limit.astype(float), limits.speed_fraction, limits.damping, vdot, fold, held_j, a_held)
-            held = np.concatenate([[False, False], held_j])
-            if np.any(held):  # the limits override the repulsion too: fold Gamma_rep into v', then hold the held rows
-                vdot = vdot + fold
-                vdot[held] = a_held[held_j]
-                gamma = np.zeros_like(gamma)
+            vdot, gamma, held = self._fold_and_hold(v, vdot, gamma, rd.Mbar, held_j, a_held)
         rhs = rd.Mbar @ vdot + rd.Vbar + gamma
         if self.law is TorqueLaw.CORRECTED:
             rhs = rhs + rd.Gbar
@@ -327,6 +314,25 @@ class PotentialFieldController:
         if limits is not None:
             tau, _ = limit_torque(tau_star, rd.Mbar, J, robot.effort_limit, limits.mu, held)
         return ControlOutput(tau, X, Xdot, clearance, smin, lam, tau_star)
+
+    def _fold_and_hold(self, v, vdot, gamma, Mbar, held_j, a_held) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Both planners' holds (limits on): (v', Gamma_rep, held (nv,) bool) once the joints are held.
+
+        The joints that v' with Gamma_rep folded in would drive out of their speed band are held too
+        (:func:`~.limits.speed_caps_into`, which writes ``held_j``, ``a_held``). Where any joint is held, the limits
+        override the repulsion too: Gamma_rep is folded into v' (and returned as zero), then the held rows set.
+        The compiled law's :func:`mobman_pin.engine.law.cap_folded_speeds` and ``fold_and_hold``.
+        """
+        limits = self.limits
+        assert limits is not None
+        fold = np.linalg.solve(Mbar, gamma) if np.any(gamma) else np.zeros(len(vdot))
+        speed_caps_into(v, self.robot.velocity_limit.astype(float), limits.speed_fraction, limits.damping, vdot, fold, held_j, a_held)
+        held = np.concatenate([[False, False], held_j])
+        if np.any(held):
+            vdot = vdot + fold
+            vdot[held] = a_held[held_j]
+            gamma = np.zeros_like(gamma)
+        return vdot, gamma, held
 
     def _circulation(self, q: np.ndarray, X: np.ndarray, e: np.ndarray, speed: float) -> np.ndarray:
         """The circulation's share of the base point's acceleration (2,) [m/s^2] (:mod:`.escape`)."""

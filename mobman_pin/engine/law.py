@@ -89,14 +89,14 @@ def send_if_within(law, tau, tau_star):
 
 
 @leaf
-def fold_and_hold(Mbar, gamma, held, a_held, vdot, L, fold):
-    """Where the limits hold joints: Gamma_rep folded into v' (v' += Mbar^-1 Gamma_rep), then the held joints' rows set.
+def fold_and_hold(held, a_held, vdot, fold):
+    """Where the limits hold joints: Gamma_rep folded into v' (v' += fold), then the held joints' rows set.
 
     A repulsion must not drive a held joint past its limit, so it enters as an acceleration and the holds override
-    it. ``held``, ``a_held`` (nv - 2,): the joints held and their accelerations; ``L`` (nv, nv), ``fold`` (nv,):
-    scratch. v' is NaN when Mbar is not positive definite (the run stops as diverged).
+    it. ``held``, ``a_held`` (nv - 2,): the joints held and their accelerations; ``fold`` (nv,): Mbar^-1 Gamma_rep,
+    which :func:`cap_folded_speeds` computed on this step (NaN when Mbar is not positive definite; the run then
+    stops as diverged, by this v' or by the next dynamics solve).
     """
-    cholesky_solve_into(Mbar, gamma, L, fold)
     for i in range(vdot.shape[0]):
         vdot[i] = vdot[i] + fold[i]
     for i in range(held.shape[0]):
@@ -108,8 +108,9 @@ def fold_and_hold(Mbar, gamma, held, a_held, vdot, L, fold):
 def cap_folded_speeds(Mbar, gamma, v, law, ws):
     """Hold the joints that v' with Gamma_rep folded in would drive out of their speed band (limits on); returns how many.
 
-    :func:`mobman_pin.control.limits.speed_caps_into` on ws.vdot + Mbar^-1 Gamma_rep (into ws.fold; zero without a
-    repulsion), writing ws.held and ws.a_held.
+    :func:`mobman_pin.control.limits.speed_caps_into` on ws.vdot + Mbar^-1 Gamma_rep (into ws.fold, which
+    :func:`fold_and_hold` then adds; zero without a repulsion), writing ws.held and ws.a_held. A joint is held only
+    with the limits on, so every step that folds has computed ws.fold here first.
     """
     c = law.c
     if c[C_LIMITED] == 0.0:
@@ -118,6 +119,7 @@ def cap_folded_speeds(Mbar, gamma, v, law, ws):
     for i in range(gamma.shape[0]):
         if gamma[i] != 0.0:
             pushed = True
+            break
     if pushed:
         cholesky_solve_into(Mbar, gamma, ws.L, ws.fold)
     else:
@@ -209,7 +211,7 @@ def law_free(J, Mbar, Vbar, Gbar, gamma, v, law, tau, tau_star, U_svd, ws):
     if cap_folded_speeds(Mbar, gamma, v, law, ws) == 0:
         torque_request(Mbar, vdot, Vbar, gamma, Gbar, c[C_CORRECTED] != 0.0, tau_star)
     else:
-        fold_and_hold(Mbar, gamma, ws.held, ws.a_held, vdot, ws.L, ws.fold)
+        fold_and_hold(ws.held, ws.a_held, vdot, ws.fold)
         torque_request(Mbar, vdot, Vbar, None, Gbar, c[C_CORRECTED] != 0.0, tau_star)
     return send_if_within(law, tau, tau_star), smin, lam
 
@@ -249,8 +251,8 @@ def law_held(J, Mbar, Vbar, Gbar, gamma, v, law, tau_star, ws):
         null_space_add(Af, sf, lam, pf, vf)
     for a in range(nf):
         vdot[free[a]] = vf[a]
-    cap_folded_speeds(Mbar, gamma, v, law, ws)  # the free joints the repulsion would drive out of their speed band
-    fold_and_hold(Mbar, gamma, held_j, a_held, vdot, ws.L, ws.fold)  # the limits override the repulsion too
+    cap_folded_speeds(Mbar, gamma, v, law, ws)  # ws.fold; and the free joints the repulsion would drive out of their speed band
+    fold_and_hold(held_j, a_held, vdot, ws.fold)  # the limits override the repulsion too
     torque_request(Mbar, vdot, Vbar, None, Gbar, c[C_CORRECTED] != 0.0, tau_star)  # Gamma_rep is in v' now
     return smin, lam
 
@@ -285,7 +287,7 @@ def law_guided(state, kin, dyn, gamma, park, goal, law, out, U_svd, ws, n_held):
     if n_held == 0:
         torque_request(Mbar, vdot, Vbar, gamma, Gbar, c[C_CORRECTED] != 0.0, tau_star)
     else:
-        fold_and_hold(Mbar, gamma, ws.held, ws.a_held, vdot, ws.L, ws.fold)
+        fold_and_hold(ws.held, ws.a_held, vdot, ws.fold)
         torque_request(Mbar, vdot, Vbar, None, Gbar, c[C_CORRECTED] != 0.0, tau_star)
     return send_if_within(law, tau, tau_star), smin, lam
 

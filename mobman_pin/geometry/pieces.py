@@ -55,7 +55,7 @@ import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
 from ..exceptions import DescriptionError, InputError
-from .hulls import Hull, convex_hull
+from .hulls import Hull, convex_hull, mesh_points
 
 #: the largest standoff left alone [m]
 TOLERANCE = 0.02
@@ -80,9 +80,9 @@ class Pieces(NamedTuple):
 
 def mesh_triangles(geometry: coal.CollisionGeometry) -> tuple[np.ndarray, np.ndarray] | None:
     """A coal mesh's vertices (k, 3) [m] and triangles (t, 3) int, in its frame; None for another shape."""
-    if not isinstance(geometry, coal.BVHModelBase):
+    V = mesh_points(geometry)
+    if V is None:
         return None
-    V = np.array(geometry.vertices(), dtype=float).reshape(-1, 3)
     F = np.empty((geometry.num_tris, 3), dtype=np.int64)
     for i in range(geometry.num_tris):
         t = geometry.tri_indices(i)
@@ -214,19 +214,20 @@ def _decompose(V: np.ndarray, F: np.ndarray, tolerance: float, max_pieces: int, 
     if e0 <= tolerance or max_pieces == 1:
         return Pieces((one,), e0, e0)
     T = _subdivide(V[F], float(np.linalg.norm(V.max(axis=0) - V.min(axis=0))) / _SUBDIVISION)
-    cells = [np.arange(len(T))]
+    cells, shapes = [np.arange(len(T))], [one]  # each cell's triangles (indices into T) and its hull
     own = [e0]  # each cell's standoff, measured alone
     history: list[tuple[tuple[Hull, ...], float]] = [((one,), e0)]
     while len(cells) < max_pieces:
         i = int(np.argmax(own))
         halves = _cut(T, cells[i])
-        got = None if halves is None else [_hull_or_none(T[c].reshape(-1, 3)) for c in halves]
-        if halves is None or got is None or any(h is None for h in got):
+        if halves is None:
             break
-        cells[i : i + 1] = list(halves)
-        own[i : i + 1] = [standoff([h], V, F) for h in got if h is not None]
-        hs = tuple(h for h in (_hull_or_none(T[c].reshape(-1, 3)) for c in cells) if h is not None)
-        history.append((hs, standoff(hs, V, F)))
+        a, b = (_hull_or_none(T[c].reshape(-1, 3)) for c in halves)
+        if a is None or b is None:
+            break
+        cells[i : i + 1], shapes[i : i + 1] = list(halves), [a, b]
+        own[i : i + 1] = [standoff([a], V, F), standoff([b], V, F)]
+        history.append((tuple(shapes), standoff(shapes, V, F)))
         if history[-1][1] <= tolerance:
             break
     best = min(e for _, e in history)
