@@ -22,7 +22,7 @@ def test_generated_file_records_current_generator():
 
 @pytest.mark.slow
 def test_generated_file_is_reproducible():
-    """Re-derive everything with sympy (about 40 s) and compare the text."""
+    """Re-derive everything with sympy (about 30 s: trigsimp of M's upper triangle, per variant) and compare the text."""
     sympy = pytest.importorskip("sympy")
     if sympy.__version__ != _generated.SYMPY_VERSION:
         pytest.skip(f"generated with sympy {_generated.SYMPY_VERSION}, this is {sympy.__version__}")

@@ -20,9 +20,12 @@ Regenerate (the tests fail when the checked-in file is stale)::
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import sys
+from collections.abc import Mapping
 from pathlib import Path
+from types import MappingProxyType
 
 import sympy as sp
 from sympy.printing.pycode import PythonCodePrinter
@@ -39,7 +42,8 @@ P = dict(zip(PARAMS, sp.symbols(PARAMS, real=True), strict=True))
 L = sp.Symbol("L", real=True)
 
 
-def _model(variant: str) -> dict[str, sp.Matrix]:
+@functools.cache
+def _model(variant: str) -> Mapping[str, sp.Matrix]:  # cached (read-only): generate() reads "corrected" three times
     x, y, phi, t1, t2, t3 = q
     d, l1, l2, l3, r1, r2, r3 = (P[k] for k in ("d", "l1", "l2", "l3", "r1", "r2", "r3"))
     m0, m1, m2, m3, J0, J1, J2, J3, g = (P[k] for k in ("m0", "m1", "m2", "m3", "J0", "J1", "J2", "J3", "g"))
@@ -78,8 +82,9 @@ def _model(variant: str) -> dict[str, sp.Matrix]:
     w_w = WHEEL_WIDTH_RATIO * R
     T += m_w * (qd[0] ** 2 + qd[1] ** 2) + (m_w * D**2 + m_w * (3 * R**2 + w_w**2) / 12) * qd[2] ** 2
     U = m1 * g * r1 + m2 * g * (l1 + r2 * sp.sin(t2)) + m3 * g * (l1 + l2 * sp.sin(t2) + r3 * sp.sin(t2 + t3))  # eq. 20
-    M = sp.Matrix(6, 6, lambda i, j: sp.expand(sp.diff(T, qd[i], qd[j])))
-    M = M.applyfunc(sp.trigsimp)
+    # the Hessian is symmetric: trigsimp (nearly all of the generator's time) runs on the upper triangle
+    upper = {(i, j): sp.trigsimp(sp.expand(sp.diff(T, qd[i], qd[j]))) for i in range(6) for j in range(i, 6)}
+    M = sp.Matrix(6, 6, lambda i, j: upper[min(i, j), max(i, j)])
     # Christoffel symbols of the first kind: V_i = sum_jk G_ijk qd_j qd_k
     V = []
     for i in range(6):
@@ -108,7 +113,7 @@ def _model(variant: str) -> dict[str, sp.Matrix]:
     dJq = sp.zeros(5, 6)
     for k in range(6):
         dJq += sp.diff(Jq, q[k]) * qd[k]
-    return {
+    return MappingProxyType({
         "M": M,
         "V": sp.Matrix(V),
         "G": sp.Matrix(G),
@@ -118,7 +123,7 @@ def _model(variant: str) -> dict[str, sp.Matrix]:
         "Jq": Jq,
         "dJq": dJq,
         "com": sp.Matrix([list(p1), list(p2), list(p3)]),
-    }
+    })
 
 
 def _emit(name: str, args: str, exprs: sp.Matrix, doc: str, uses: set[str]) -> str:

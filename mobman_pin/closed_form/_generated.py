@@ -9,7 +9,7 @@ import math as _m
 
 import numpy as np
 
-GENERATOR_SHA256 = "0b9e9fe51c723adf90cbf4a346e76aa0def8aaf40f87b3804c11d0179e0e59c6"
+GENERATOR_SHA256 = "561d4a0f09f1ae0dd0ffa250416aa89e36a846e12c8af19ef3d9bd32dac3cd26"
 PARAMS = ('R', 'D', 'd', 'l1', 'l2', 'l3', 'r1', 'r2', 'r3', 'm0', 'm1', 'm2', 'm3', 'J0', 'J1', 'J2', 'J3', 'm_w', 'g')
 SYMPY_VERSION = "1.14.0"
 
