@@ -21,7 +21,7 @@ import pinocchio as pin
 
 from mobman_pin import InputError, MobileManipulator, Scenario
 from mobman_pin.control import Attractive, ControlOutput, Firas, PotentialFieldController
-from mobman_pin.control.tasks import ResolvedTasks
+from mobman_pin.control.tasks import KIND_BASE, KIND_POSITION, ResolvedTasks
 from mobman_pin.dynamics.robots import home
 from mobman_pin.engine.closed_forms import (
     accel_from,
@@ -50,7 +50,8 @@ from mobman_pin.engine.law import (
 from mobman_pin.jit import jit, leaf, parallel, prange
 from mobman_pin.pipeline import goal_output
 
-_NO_BOUNDS = np.array([0, 5], dtype=np.int64)  # the law's task rows as one task (unused by the unlimited law)
+_BOUNDS = np.array([0, 3, 5], dtype=np.int64)  # the paper's tasks' rows: A, then the base point
+_KINDS = np.array([KIND_POSITION, KIND_BASE], dtype=np.int64)
 _NO_LIMITS = np.full(5, np.inf)  # no effort, range or speed limits (unused by the unlimited law)
 _NO_JOINT_LIMITS = np.full(3, np.inf)
 _FRAMES = np.zeros(2, dtype=np.int64)  # the tree's frames (unused: the closed forms)
@@ -64,7 +65,7 @@ def paper_law(p, c):
     """The unlimited law's :class:`~mobman_pin.engine.law.Law` of the paper robot (p: its parameters)."""
     scale = np.ones(5)
     scale[0], scale[1] = 1.0 / p[0], 1.0 / p[0]  # the wheel columns as rim speed
-    return Law(p, c, _NO_BOUNDS, _NO_LIMITS, _NO_JOINT_LIMITS, _NO_JOINT_LIMITS, _NO_JOINT_LIMITS, scale, _FRAMES, _NO_GUIDE)
+    return Law(p, c, _BOUNDS, _NO_LIMITS, _NO_JOINT_LIMITS, _NO_JOINT_LIMITS, _NO_JOINT_LIMITS, scale, _FRAMES, _NO_GUIDE, _KINDS, 3)
 
 
 @jit

@@ -14,7 +14,7 @@ from .control.limits import Limits
 from .control.modes import Escape, Planner
 from .control.potentials import Attractive, Firas
 from .control.route import Route, Unreachable, base_extent, plan_route
-from .control.tasks import PAPER_TASKS, ResolvedTasks
+from .control.tasks import ResolvedTasks
 from .dynamics.model import MobileManipulator
 from .dynamics.robots import home
 from .engine import capability
@@ -143,8 +143,7 @@ ENGINES = ("auto", "pinocchio", "compiled")
 
 def compiled_unsupported(robot: MobileManipulator, scenario: Scenario) -> str | None:
     """Why the compiled engine cannot run ``scenario`` on ``robot`` (None: it can)."""
-    paper_tasks = tuple(scenario.tasks) == tuple(PAPER_TASKS) and scenario.X_goal is None
-    return capability.law_unsupported(robot, paper_tasks, scenario.repulsion, scenario.escape)
+    return capability.law_unsupported(robot, scenario.repulsion, scenario.escape, output_goal=scenario.X_goal is not None)
 
 
 def _refused(why: str) -> ScenarioError:

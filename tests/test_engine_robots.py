@@ -22,10 +22,12 @@ import warnings
 import numpy as np
 import pytest
 
+from mobman_pin.control.tasks import KIND_ORIENTATION, BasePoint, FrameOrientation, FramePosition
 from mobman_pin.engine import loop, tree
+from mobman_pin.engine.law import C_CLOSED
 from mobman_pin.geometry import gjk, pairs
 from mobman_pin.geometry.proximity import Pair
-from mobman_pin.pipeline import build_controller
+from mobman_pin.pipeline import build_controller, choose_engine, run_scenario
 from mobman_pin.scenario import build_robot, load_scenario, shipped_scenario
 
 NAMES = ("tiago", "stretch", "albert")
@@ -69,15 +71,17 @@ def _loop_pairs(controller, q, cutoff: float) -> list[Pair]:
                  found.points[j, 0].copy(), found.points[j, 1].copy()) for j in range(n)]  # fmt: skip
 
 
-@pytest.mark.parametrize("repulsion", ["whole-body", "paper", "inertial"])
-def test_compiled_law_per_query_on_the_named_robots(shipped, repulsion, rng):
-    name, sc, robot = shipped
-    controller = build_controller(robot, sc, repulsion=repulsion)
+def _law_per_query(name, sc, robot, controller, rng) -> tuple[int, float]:
+    """The compiled law against the Python law at 30 states near the obstacle (same pairs).
+
+    Returns how many states were pushed (within rho0), and the largest orientation task error seen [rad] (0: none).
+    """
     controller.detour = None  # law_at starts with no detour under way
     controller.set_goal_configuration(sc.q_goal)
     prox = controller.proximity
     coal_pairs = prox.pairs
-    pushed = 0
+    pushed, turned = 0, 0.0
+    rows = controller.tasks.kinds.repeat(np.diff(controller.tasks.bounds)) == KIND_ORIENTATION
     for q, v in _states(robot, sc, controller, rng, 30):
         ours = _loop_pairs(controller, q, sc.rho0)
         assert np.abs(prox.clearances(ours) - prox.clearances(coal_pairs(q))).max() <= 1e-9, name
@@ -87,13 +91,56 @@ def test_compiled_law_per_query_on_the_named_robots(shipped, repulsion, rng):
         finally:
             prox.pairs = coal_pairs
         got = loop.law_at(controller, q, v)
-        assert np.abs(got.X - ref.X).max() <= 1e-12, name
+        # rotation vectors: Pinocchio's log3 is off the truth by up to 3e-11 rad near pi (test_so3), the loop's by 4e-14
+        assert np.all(np.abs(got.X - ref.X) <= np.where(rows, 1e-10, 1e-12)), (name, got.X - ref.X)
         assert got.sigma_min == pytest.approx(ref.sigma_min, rel=1e-9, abs=1e-12)
         scale = max(1.0, float(np.abs(ref.tau_request).max()))
         assert np.abs(got.tau_request - ref.tau_request).max() <= 2e-4 * scale, (name, got.tau_request, ref.tau_request)
         assert np.abs(got.tau - ref.tau).max() <= 2e-4 * scale, name
         pushed += bool(np.min(ref.clearance) < sc.rho0)
+        turned = max(turned, float(np.linalg.norm(controller.tasks.error(ref.X, controller.attractive.X_d)[rows])))
+    return pushed, turned
+
+
+@pytest.mark.parametrize("repulsion", ["whole-body", "paper", "inertial"])
+def test_compiled_law_per_query_on_the_named_robots(shipped, repulsion, rng):
+    name, sc, robot = shipped
+    pushed, _ = _law_per_query(name, sc, robot, build_controller(robot, sc, repulsion=repulsion), rng)
     assert pushed >= 15  # most states are within rho0 of the obstacle: the repulsion is compared, not only the attraction
+
+
+#: the end effector's position and orientation and the base point: 8 rows
+POSE_TASKS = (FramePosition(), FrameOrientation(), BasePoint())
+
+
+@pytest.mark.parametrize("repulsion", ["whole-body", "inertial"])
+def test_orientation_tasks_per_query_on_the_named_robots(shipped, repulsion, rng):
+    """The end effector's orientation as a task runs compiled (the tree's angular rows, log(R), log(R R_d^T)).
+
+    The goal's orientation is the goal configuration's; the states' errors reach past pi/2 rad, so the rotation
+    vectors and their errors are compared far from the identity.
+    """
+    name, sc, robot = shipped
+    sc = sc.replace(tasks=POSE_TASKS)
+    assert choose_engine("auto", robot, sc) == "compiled"
+    controller = build_controller(robot, sc, repulsion=repulsion)
+    assert controller.tasks.dim == 8 and controller.tasks.kinds.tolist() == [0, 1, 2]
+    pushed, turned = _law_per_query(name, sc, robot, controller, rng)
+    assert pushed >= 15 and turned > np.pi / 2
+
+
+def test_orientation_tasks_run_alike_on_both_engines():
+    """TIAGo's shipped scene with the pose tasks, 1 s under its guided planner (the carrot on the base task's rows 6, 7):
+    the same steps on both engines, and the same states to coal's GJK tolerance (1.7e-4 over a run, test_guide).
+    """
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        sc = load_scenario(shipped_scenario("tiago")).replace(tasks=POSE_TASKS, duration=1.0)
+        runs = {engine: run_scenario(sc, engine=engine) for engine in ("compiled", "pinocchio")}
+    a, b = runs["compiled"].result, runs["pinocchio"].result
+    assert runs["compiled"].engine_name == "compiled" and a.status == b.status and len(a.t) == len(b.t) == 1001
+    assert np.abs(a.q - b.q).max() < 2e-4 and np.abs(a.q[-1, :2] - a.q[0, :2]).max() > 0.01  # and the base moved
+    np.testing.assert_allclose(a.task_error, b.task_error, atol=2e-4)
 
 
 def test_speed_caps_engage_alike_on_both_engines(monkeypatch):
@@ -126,3 +173,17 @@ def test_speed_caps_engage_alike_on_both_engines(monkeypatch):
         assert np.abs(got.tau - ref.tau).max() <= 2e-4 * scale, (r.t[k], got.tau, ref.tau)
         engaged += np.abs(uncapped.tau - ref.tau).max() > 0.1
     assert engaged == 5
+
+
+def test_the_paper_robot_with_other_tasks_leaves_its_closed_forms():
+    """The closed forms hold the paper's X only: with the pose tasks the paper robot runs on the tree kernels,
+    held to the Python law per query (its 8 rows against 5 velocities: the DLS's least squares).
+    """
+    from mobman_pin.scenario import paper_scenario
+
+    sc = paper_scenario().replace(tasks=POSE_TASKS, planner="field")
+    robot = build_robot(sc)
+    controller = build_controller(robot, sc)
+    assert loop.pack(controller, 1e-3).law.c[C_CLOSED] == 0.0
+    _, turned = _law_per_query("paper", sc, robot, controller, np.random.default_rng(5))
+    assert turned > 0.5

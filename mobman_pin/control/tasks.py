@@ -26,9 +26,13 @@ from typing import NamedTuple
 import numpy as np
 import pinocchio as pin
 
+from ..dynamics import so3
 from ..dynamics.model import MobileManipulator
 from ..exceptions import ScenarioError
 from ..jit import jit, leaf
+
+#: the task kinds' codes in the compiled engine (:attr:`ResolvedTasks.kinds`)
+KIND_POSITION, KIND_ORIENTATION, KIND_BASE = 0, 1, 2
 
 
 @dataclass(frozen=True)
@@ -69,6 +73,7 @@ Task = FramePosition | FrameOrientation | BasePoint
 PAPER_TASKS: tuple[Task, ...] = (FramePosition(), BasePoint())
 
 TASK_KINDS = {"position": FramePosition, "orientation": FrameOrientation, "base": BasePoint}
+_KIND_CODES = {"position": KIND_POSITION, "orientation": KIND_ORIENTATION, "base": KIND_BASE}
 
 
 class TaskKinematics(NamedTuple):
@@ -120,6 +125,9 @@ class ResolvedTasks:
         self.dim = row
         #: the rows where each task starts, and the end: (n_tasks + 1,)
         self.bounds = np.array([sl.start for sl in self.slices] + [row], dtype=np.int64)
+        #: each task's kind as its KIND_* code: (n_tasks,)
+        self.kinds = np.array([_KIND_CODES[t.kind] for t in self.tasks], dtype=np.int64)
+        self._rot = np.empty((3, 3, 3))
         self.position_rows = np.concatenate([np.arange(sl.start, sl.stop) for t, sl in zip(self.tasks, self.slices, strict=True) if not isinstance(t, FrameOrientation)] or [np.zeros(0, int)])
         self.is_paper = tuple(type(t) for t in self.tasks) == (FramePosition, BasePoint) and self.frame_ids[0] == robot.ee_frame_id
 
@@ -166,11 +174,9 @@ class ResolvedTasks:
         return self.kinematics(np.asarray(q_goal, dtype=float), np.zeros(self.robot.nv)).X
 
     def error(self, X: np.ndarray, X_d: np.ndarray) -> np.ndarray:
-        """X - X_d, with log(R R_d^T) (world) on the orientation rows."""
-        e = X - X_d
-        for t, sl in zip(self.tasks, self.slices, strict=True):
-            if isinstance(t, FrameOrientation):
-                e[sl] = pin.log3(pin.exp3(X[sl]) @ pin.exp3(X_d[sl]).T)
+        """X - X_d, with log(R R_d^T) (world) on the orientation rows (:func:`task_error_into`)."""
+        e = np.empty(self.dim)
+        task_error_into(np.asarray(X, dtype=float), np.asarray(X_d, dtype=float), self.kinds, self.bounds, self._rot, e)
         return e
 
     def speed_limited_attraction(self, e: np.ndarray, Xdot: np.ndarray, speed: float) -> np.ndarray:
@@ -185,6 +191,23 @@ class ResolvedTasks:
             axes = {"position": ("x", "y", "z"), "orientation": ("rx", "ry", "rz"), "base": ("x", "y")}[t.kind]
             out += [f"{'L' if t.kind == 'base' else frame}.{a}" for a in axes]
         return out
+
+
+def _task_error_into(X: np.ndarray, X_d: np.ndarray, kinds: np.ndarray, bounds: np.ndarray, rot: np.ndarray, e: np.ndarray) -> None:
+    """The task error into e (m,): X - X_d, and on an orientation task's rows log(R R_d^T) (world) [rad].
+
+    ``kinds`` (n_tasks,), ``bounds`` (n_tasks + 1,): :attr:`ResolvedTasks.kinds` and ``bounds``; ``rot`` (3, 3, 3):
+    scratch. The one definition, for both engines (:func:`mobman_pin.dynamics.so3.error_into`).
+    """
+    for r in range(e.shape[0]):
+        e[r] = X[r] - X_d[r]
+    for t in range(kinds.shape[0]):
+        if kinds[t] == KIND_ORIENTATION:
+            a = bounds[t]
+            so3.error_into(X[a : a + 3], X_d[a : a + 3], rot[0], rot[1], rot[2], e[a : a + 3])
+
+
+task_error_into = leaf(_task_error_into)
 
 
 def _speed_limited_attraction_into(

@@ -1,7 +1,8 @@
 """What the compiled engine can run: the one list of its reasons, asked once per run.
 
 The compiled engine (:mod:`.loop`) runs any robot (the paper robot on its closed
-forms, every other on the tree kernels) with the paper's tasks, whole-body or
+forms, every other robot and every other task list on the tree kernels) with any
+task list (frame positions and orientations, the base point), whole-body or
 paper or inertial repulsion, the detour or no escape, and link and obstacle shapes that its
 distance kernels hold (:mod:`mobman_pin.geometry.gjk`).
 Everything else runs on the reference engine (:mod:`mobman_pin.sim`).
@@ -18,10 +19,14 @@ from ..dynamics.model import MobileManipulator
 from ..jit import COMPILED, INSTALL_HINT
 
 
-def law_unsupported(robot: MobileManipulator, paper_tasks: bool, repulsion: str, escape: str) -> str | None:
-    """Why the compiled engine cannot run this law on ``robot`` (None: it can)."""
-    if not paper_tasks:
-        return "the compiled engine runs the paper's tasks only"
+def law_unsupported(robot: MobileManipulator, repulsion: str, escape: str, *, output_goal: bool = False) -> str | None:
+    """Why the compiled engine cannot run this law on ``robot`` (None: it can).
+
+    Any task list runs (positions, orientations, the base point); ``output_goal``: the goal is given as the
+    outputs X_d rather than as a configuration.
+    """
+    if output_goal:
+        return "the compiled engine takes a goal configuration, not a goal output (X_goal)"
     if escape == Escape.CIRCULATION:
         return "the compiled engine has the detour and no escape (pass --escape detour or none)"
     return None
@@ -31,7 +36,7 @@ def unsupported(controller: PotentialFieldController) -> str | None:
     """Why the compiled engine cannot run ``controller`` (None: it can): numba, the law, then the shapes."""
     if not COMPILED:
         return INSTALL_HINT
-    why = law_unsupported(controller.robot, controller.tasks.is_paper, controller.repulsion_mode, controller.escape)
+    why = law_unsupported(controller.robot, controller.repulsion_mode, controller.escape)
     if why is None and controller.obstacles:
         why = controller.proximity.compiled_unsupported()
     return why

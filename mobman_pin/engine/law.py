@@ -18,7 +18,7 @@ import numpy as np
 
 from ..control.guide import GV_SERVO, guided_accel_into
 from ..control.limits import joint_holds_into, limit_torque_kernel, speed_caps_into
-from ..control.tasks import speed_limited_attraction_into
+from ..control.tasks import KIND_BASE, KIND_POSITION, speed_limited_attraction_into, task_error_into
 from ..dynamics.kernels import (
     cholesky_solve_into,
     dls_solve_into,
@@ -47,13 +47,14 @@ class LawWork(NamedTuple):
     posture: np.ndarray  #: (nv,) v'_posture (read when m < nv)
     fold: np.ndarray  #: (nv,) Mbar^-1 Gamma_rep, the repulsion folded into v' where the limits hold a joint
     L: np.ndarray  #: (nv, nv) Mbar's Cholesky factor (scratch)
+    rot: np.ndarray  #: (3, 3, 3) an orientation task's rotations (scratch of the task error)
 
 
 @jit
 def law_workspace(m, nv):
     """Scratch of the law's parts for m task rows and nv reduced velocities."""
     return LawWork(np.empty(m), np.empty(m), np.empty(m), np.empty(nv), np.zeros(nv - 2, dtype=np.bool_), np.zeros(nv - 2),
-                   np.empty((nv, m)), np.zeros(nv), np.zeros(nv), np.zeros((nv, nv)))  # fmt: skip
+                   np.empty((nv, m)), np.zeros(nv), np.zeros(nv), np.zeros((nv, nv)), np.zeros((3, 3, 3)))  # fmt: skip
 
 
 @leaf
@@ -139,14 +140,16 @@ class Law(NamedTuple):
     upper: np.ndarray  #: (nv - 2,) [rad or m]
     speed: np.ndarray  #: (nv - 2,) the joints' speed limits [rad/s or m/s]
     scale: np.ndarray  #: (nv,) J's column scales: 1 / R for the wheels (rim speed), 1 for the joints
-    frames: np.ndarray  #: (2,) int: the tree's frames of the end effector and of the base's look-ahead point
+    frames: np.ndarray  #: (n_tasks,) int: each task's frame in the tree (the base task's: the look-ahead point's)
     guide: np.ndarray  #: the guided planner's settings (:meth:`mobman_pin.control.guide.Guide.vector`; read when c[C_GUIDED])
+    kinds: np.ndarray  #: (n_tasks,) int: each task's kind (:data:`mobman_pin.control.tasks.KIND_POSITION` ...)
+    base_row: int  #: the base task's first row (the detour, the guide and the inertial repulsion steer it); -1: none
 
 
 class Goal(NamedTuple):
     """What a run is asked for: the goal output, the gains and the posture (one row per run in a batch)."""
 
-    X_d: np.ndarray  #: (m,) the goal output [m]
+    X_d: np.ndarray  #: (m,) the goal output [m; rad on orientation rows]
     kp: np.ndarray  #: (m,) per row [1/s^2]
     kv: np.ndarray  #: (m,) per row [1/s]
     q_ref: np.ndarray  #: (nv - 2,) the null-space posture's joint reference [rad or m]
@@ -158,8 +161,9 @@ class Goal(NamedTuple):
 def law_front(q, v, kin, F_extra, shift, goal, law, Xdot, ws):
     """The law's first part: Xdot, the task error e, F, b = F - Jdot v, the column scales and the joint holds.
 
-    ``kin``: (X (5,), J (5, 5), Jdot v (5,)) at (q, v); ``F_extra`` (5,): added to F (the paper's repulsion);
-    ``shift`` (4,): the detour's or the guide's shift of the base point's goal (0:2) and of the end effector's (2:4) [m]; ``goal``: :class:`Goal`; ``law``: :class:`Law`.
+    ``kin``: (X (m,), J (m, nv), Jdot v (m,)) at (q, v); ``F_extra`` (m,): added to F (the paper's or the inertial
+    repulsion's task rows); ``shift`` (4,): the detour's or the guide's shift of the base point's goal (0:2) and of
+    every position task's (2:4) [m]; ``goal``: :class:`Goal`; ``law``: :class:`Law`.
     Writes Xdot and ws's e, F, b, scale, held and held accelerations; returns how many joints are held.
     """
     X, J, Jdv = kin
@@ -172,11 +176,15 @@ def law_front(q, v, kin, F_extra, shift, goal, law, Xdot, ws):
         for k in range(nv):
             t += J[r, k] * v[k]
         Xdot[r] = t
-        e[r] = X[r] - X_d[r]
-    e[0] -= shift[2]  # the paper's rows: A's x, y and the base point's move together (the arm does not stretch)
-    e[1] -= shift[3]
-    e[3] -= shift[0]
-    e[4] -= shift[1]
+    task_error_into(X, X_d, law.kinds, law.bounds, ws.rot, e)
+    for task in range(law.kinds.shape[0]):  # every position's goal moves with the base point's (the arm does not stretch)
+        a = law.bounds[task]
+        if law.kinds[task] == KIND_BASE:
+            e[a] -= shift[0]
+            e[a + 1] -= shift[1]
+        elif law.kinds[task] == KIND_POSITION:
+            e[a] -= shift[2]
+            e[a + 1] -= shift[3]
     if c[C_LIMITED] == 0.0:
         for r in range(m):
             F[r] = -kp[r] * e[r] - kv[r] * Xdot[r]
@@ -277,12 +285,13 @@ def law_guided(state, kin, dyn, gamma, park, goal, law, out, U_svd, ws, n_held):
     tau, tau_star = out
     c, vdot, b = law.c, ws.vdot, ws.b
     smin, lam = dls_solve_into(J, b, law.scale, c[C_EPS], c[C_LMAX], U_svd, ws.A, vdot)
-    bx, by = b[3], b[4]
+    r = law.base_row
+    bx, by = b[r], b[r + 1]
     if park[0] != 0.0:
-        bx = law.guide[GV_SERVO] * (park[1] - Xdot[3]) - Jdv[3]
-        by = law.guide[GV_SERVO] * (park[2] - Xdot[4]) - Jdv[4]
+        bx = law.guide[GV_SERVO] * (park[1] - Xdot[r]) - Jdv[r]
+        by = law.guide[GV_SERVO] * (park[2] - Xdot[r + 1]) - Jdv[r + 1]
     fraction = c[C_SPEED_FRACTION] if c[C_LIMITED] != 0.0 else np.inf
-    guided_accel_into(J, 3, bx, by, v, q, goal.q_goal, (goal.kp[0], fraction), law.speed, vdot)
+    guided_accel_into(J, r, bx, by, v, q, goal.q_goal, (goal.kp[0], fraction), law.speed, vdot)
     n_held += cap_folded_speeds(Mbar, gamma, v, law, ws)
     if n_held == 0:
         torque_request(Mbar, vdot, Vbar, gamma, Gbar, c[C_CORRECTED] != 0.0, tau_star)

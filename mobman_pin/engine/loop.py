@@ -17,10 +17,11 @@ Python builds the arrays once (:func:`pack`) and reads the records back. The
 loop runs in chunks of simulated time so that the progress bar moves and
 Ctrl-C is heard; a run that ends early keeps every row computed.
 
-It runs any robot with the paper's tasks, the corrected or printed law,
-whole-body or paper repulsion, limits on or off, and escape ``"detour"`` or
-``"none"``; :func:`mobman_pin.engine.capability.unsupported` says why not
-otherwise (then :mod:`mobman_pin.pipeline` takes the Pinocchio path).
+It runs any robot with any task list (frame positions and orientations, the
+base point), the corrected or printed law, whole-body, inertial or paper
+repulsion, limits on or off, and escape ``"detour"`` or ``"none"``;
+:func:`mobman_pin.engine.capability.unsupported` says why not otherwise (then
+:mod:`mobman_pin.pipeline` takes the Pinocchio path).
 """
 
 from __future__ import annotations
@@ -37,6 +38,7 @@ from ..control import escape, guide, route
 from ..control.controller import PotentialFieldController
 from ..control.modes import Repulsion, TorqueLaw
 from ..control.potentials import firas_magnitude, goal_scale
+from ..control.tasks import KIND_BASE, task_error_into
 from ..dynamics.kernels import cholesky_factor_into, forward_substitute, symmetric_pinv_apply
 from ..exceptions import InputError, UnreachableError
 from ..geometry import gjk, pairs
@@ -194,7 +196,8 @@ def pack(controller: PotentialFieldController, dt: float, *, closed_forms: bool 
     if d is not None:
         c[C_STEP], c[C_STALL], c[C_MIN_PROGRESS], c[C_TIMEOUT] = d.step, d.stall_time, d.min_progress, d.timeout
     c[C_BASE_RADIUS], c[C_L] = controller.base_radius, robot.look_ahead
-    c[C_CLOSED] = closed_forms and robot.params is not None  # the closed forms, 5x faster than the tree (bench_robots)
+    # the closed forms (5x faster than the tree: bench_robots) have the paper's tasks; any other list runs on the tree
+    c[C_CLOSED] = closed_forms and robot.params is not None and controller.tasks.is_paper
     post = controller.posture
     c[C_POSTURE_KP], c[C_POSTURE_KV], c[C_WHEEL_DAMPING] = post.kp, post.kv, post.wheel_damping
     if controller.goal_scaling is not None:  # C_GOAL_RHO = 0: plain FIRAS
@@ -204,12 +207,14 @@ def pack(controller: PotentialFieldController, dt: float, *, closed_forms: bool 
     p = np.zeros(1) if robot.params is None else np.asarray(robot.params.as_tuple(), dtype=float)
     scale = np.ones(robot.nv)
     scale[:2] = 1.0 / robot.drive.R  # J's wheel columns as rim speed
-    frames = np.array([robot.ee_frame_id, robot.look_ahead_frame_id], dtype=np.int64)
+    tasks = controller.tasks
+    frames = np.array(tasks.frame_ids, dtype=np.int64)
+    base_row = next((int(tasks.bounds[i]) for i, k in enumerate(tasks.kinds) if k == KIND_BASE), -1)
     g = controller.guide
     c[C_GUIDED] = g is not None
     law = Law(p, c, controller.tasks.bounds, robot.effort_limit.astype(float), robot.joint_lower.astype(float),
               robot.joint_upper.astype(float), robot.velocity_limit.astype(float), scale, frames,
-              guide.Guide().vector() if g is None else g.g.copy())  # fmt: skip
+              guide.Guide().vector() if g is None else g.g.copy(), tasks.kinds.copy(), base_row)  # fmt: skip
     q_ref = np.asarray(controller.q_ref if len(controller.q_ref) == robot.nv - 2 else np.zeros(robot.nv - 2), dtype=float)
     q_goal = np.zeros(robot.nq) if g is None else g.q_goal.copy()
     path = np.zeros((2, 3)) if g is None else g.path.copy()
@@ -284,13 +289,14 @@ def inertial_workspace(nv):
 
 
 @leaf
-def inertial_repulsion(n_pairs, found, T, W, Mbar, c, gamma, F_extra, iw):
-    """The inertial repulsion of :meth:`PotentialFieldController.repulsion` into gamma (nv,) and F_extra (5,).
+def inertial_repulsion(n_pairs, found, T, W, Mbar, c, base_row, gamma, F_extra, iw):
+    """The inertial repulsion of :meth:`PotentialFieldController.repulsion` into gamma (nv,) and F_extra (m,).
 
     Each pair within rho0 asks its link's point for the FIRAS acceleration a [m/s^2] along the pair's offset:
     gamma += J_p^T Lambda_p a with Lambda_p = (J_p Mbar^-1 J_p^T)^+ (rcond 1e-2: the directions the point cannot move
     in are dropped), J_p the point's Jacobian (:func:`mobman_pin.engine.rigid.point_terms_into`, at the state of
-    ``W``); a base link's pair pushes the base point instead (F_extra[3:5] += a's x, y). Returns False when Mbar is
+    ``W``); with a base task (its first row ``base_row`` >= 0), a base link's pair pushes the base point instead
+    (F_extra[base_row : base_row + 2] += a's x, y). Returns False when Mbar is
     not positive definite (gamma is then NaN: the run stops as diverged).
     """
     index, dist, points = found.ids, found.dist, found.points
@@ -313,9 +319,9 @@ def inertial_repulsion(n_pairs, found, T, W, Mbar, c, gamma, F_extra, iw):
         m = firas_magnitude(d, k0, rho0) / norm
         a[0], a[1], a[2] = m * ex, m * ey, m * ez
         joint = T.geom_joint[index[j, 1]]
-        if joint == 1:  # the base's links push the base point L (a sideways force on a link only turns the platform)
-            F_extra[3] += a[0]
-            F_extra[4] += a[1]
+        if joint == 1 and base_row >= 0:  # the base's links push the base point L (a sideways force on a link only turns the platform)
+            F_extra[base_row] += a[0]
+            F_extra[base_row + 1] += a[1]
             continue
         if not factored:
             if not cholesky_factor_into(Mbar, L):
@@ -419,10 +425,12 @@ def run_chunk(steps, crit, law, goal, T, S, reach, carry, rec):
     for k in range(k0, k1):
         # --- the law at (q, v)
         terms.state_into(q, v, law, T, sw, X, J, Jdv, Mbar, Vbar, Gbar)
+        task_error_into(X, X_d, law.kinds, law.bounds, lw.rot, lw.e)
         err2 = 0.0
         for r in range(m):
-            err2 += (X[r] - X_d[r]) ** 2
-        err = math.sqrt(err2)  # |X - X_d| of the real goal: the detour's input and the stop rules'
+            err2 += lw.e[r] ** 2
+        err = math.sqrt(err2)  # |X - X_d| of the real goal (log(R R_d^T) on orientation rows): the detour's input and the stop rules'
+        nb = law.base_row
         n_base = 0
         if no > 0:
             tree.geometry_placements(T, oR, ot, gR, gt)
@@ -432,7 +440,7 @@ def run_chunk(steps, crit, law, goal, T, S, reach, carry, rec):
             if c[C_PAPER] != 0.0:
                 paper_repulsion(X, S, ws, scratch[0], c, F_extra)
             elif c[C_INERTIAL] != 0.0:
-                inertial_repulsion(n_pairs, found, T, sw.tree, Mbar, c, gamma, F_extra, iw)
+                inertial_repulsion(n_pairs, found, T, sw.tree, Mbar, c, law.base_row, gamma, F_extra, iw)
             if c[C_GOAL_RHO] > 0.0:  # the repulsion faded near the goal (GoalScaling)
                 s_goal = goal_scale(err, c[C_GOAL_RHO], c[C_GOAL_N])
                 for r in range(nv):
@@ -440,12 +448,12 @@ def run_chunk(steps, crit, law, goal, T, S, reach, carry, rec):
                 for r in range(m):
                     F_extra[r] *= s_goal
         if c[C_DETOUR] != 0.0:
-            escape.detour_update(detour_state, sense, err, (X[3], X[4]), (X_d[3], X_d[4]), base, n_base, c[C_DT],
+            escape.detour_update(detour_state, sense, err, (X[nb], X[nb + 1]), (X_d[nb], X_d[nb + 1]), base, n_base, c[C_DT],
                                  (c[C_STEP], c[C_STALL], c[C_MIN_PROGRESS], c[C_TIMEOUT]))  # fmt: skip
             shift[0], shift[1] = detour_state[escape.OFFSET_X], detour_state[escape.OFFSET_Y]
             shift[2], shift[3] = shift[0], shift[1]
         if c[C_GUIDED] != 0.0:  # the carrot along the route, then the parking phase (mobman_pin.control.guide)
-            guide.guide_step(guide_state, goal.path, q, goal.q_goal, (X[3], X[4]), (X_d[3], X_d[4]), c[C_L], law.guide, shift,
+            guide.guide_step(guide_state, goal.path, q, goal.q_goal, (X[nb], X[nb + 1]), (X_d[nb], X_d[nb + 1]), c[C_L], law.guide, shift,
                              park)  # fmt: skip
             if steps.replan and guide.needs_route(guide_state, law.guide):
                 return REPLAN, k  # L left the tube: Python plans from q and this step runs again on the new route

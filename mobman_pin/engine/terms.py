@@ -5,8 +5,9 @@ generated closed forms (:mod:`.closed_forms`, 5x faster than the tree for its 5 
 ``benchmarks/bench_robots.py``) or the tree kernels (:mod:`.rigid`) for every other robot. Both
 give, at the public (q, v):
 
-* :func:`state_into`: the paper's outputs (X = [A, the look-ahead point's x, y], J, Jdot v),
-  eq. 7's (Mbar, Vbar, Gbar), and the joints' world placements;
+* :func:`state_into`: the task outputs (X, J, Jdot v: on the closed forms the paper's, X = [A, the
+  look-ahead point's x, y]; on the tree any task list), eq. 7's (Mbar, Vbar, Gbar), and the joints'
+  world placements;
 * :func:`rk4_into`: one RK4 step of q' = S(q) v, v' = Mbar^-1 (tau - Vbar - Gbar), tau held;
 * :func:`energy_at`: T + U [J].
 """
@@ -18,6 +19,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ..control.tasks import KIND_BASE, KIND_ORIENTATION
+from ..dynamics import so3
 from ..dynamics.kernels import cholesky_solve_into
 from ..jit import jit, leaf
 from . import closed_forms as fast
@@ -42,6 +45,7 @@ class StepWork(NamedTuple):
     t: np.ndarray  #: (3,) its origin [m]
     Jp: np.ndarray  #: (3, nv) a point's Jacobian
     dp: np.ndarray  #: (3,) its drift
+    w: np.ndarray  #: (3,) a task's output: a point [m] or a rotation vector [rad]
 
 
 @jit
@@ -49,27 +53,39 @@ def step_workspace(T: Tree, nq: int, nv: int) -> StepWork:
     """Scratch for a robot of nq coordinates and nv reduced velocities on tree T."""
     return StepWork(rigid.new_work(T), np.empty((4, nq)), np.empty((4, nv)), np.empty(nq), np.empty(nv), np.empty((nv, nv)),
                     np.empty(nv), np.empty(nv), np.empty((nv, nv)), np.empty((3, 3)), np.empty(3), np.empty((3, nv)),
-                    np.empty(3))  # fmt: skip
+                    np.empty(3), np.empty(3))  # fmt: skip
 
 
 @leaf
 def _tree_outputs(T: Tree, law: Law, ws: StepWork, X: np.ndarray, J: np.ndarray, Jdv: np.ndarray) -> None:
-    """X, J, Jdot v of the paper's outputs from the tree pass: the end effector's origin, the look-ahead point's x, y."""
-    W, Jp, dp, R, t = ws.tree, ws.Jp, ws.dp, ws.R, ws.t
+    """X, J, Jdot v of the task list from the tree pass (:mod:`mobman_pin.control.tasks`).
+
+    Per task, at its rows ``law.bounds[t]`` on: a frame's origin (3 rows) or the look-ahead point's x, y (2 rows)
+    [m], or a frame's rotation vector log(R) [rad] with the world angular velocity as its rate (3 rows).
+    """
+    W, Jp, dp, R, t, w = ws.tree, ws.Jp, ws.dp, ws.R, ws.t, ws.w
     nv = J.shape[1]
-    for which in range(2):
-        joint = rigid.frame_placement(T, W, law.frames[which], R, t)
-        rigid.point_terms_into(T, W, joint, (t[0], t[1], t[2]), Jp, dp)
-        off, rows = (0, 3) if which == 0 else (3, 2)
+    for task in range(law.kinds.shape[0]):
+        joint = rigid.frame_placement(T, W, law.frames[task], R, t)
+        off, kind = law.bounds[task], law.kinds[task]
+        if kind == KIND_ORIENTATION:
+            rigid.angular_terms_into(T, W, joint, Jp, dp)
+            so3.log_into(R, w)
+            rows = 3
+        else:
+            rigid.point_terms_into(T, W, joint, (t[0], t[1], t[2]), Jp, dp)
+            for r in range(3):
+                w[r] = t[r]
+            rows = 2 if kind == KIND_BASE else 3
         for r in range(rows):
-            X[off + r], Jdv[off + r] = t[r], dp[r]
+            X[off + r], Jdv[off + r] = w[r], dp[r]
             for a in range(nv):
                 J[off + r, a] = Jp[r, a]
 
 
 @leaf
 def state_into(q, v, law: Law, T: Tree, ws: StepWork, X, J, Jdv, Mbar, Vbar, Gbar) -> None:
-    """At (q, v): X (5,), J (5, nv), Jdot v (5,); Mbar, Vbar, Gbar; the joints' placements in ws.tree (oR, ot).
+    """At (q, v): X (m,), J (m, nv), Jdot v (m,); Mbar, Vbar, Gbar; the joints' placements in ws.tree (oR, ot).
 
     On the tree (and for the inertial repulsion on the closed forms too) ws.tree holds the whole pass of
     :func:`mobman_pin.engine.rigid.forward_into` at (q, v).
