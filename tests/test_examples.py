@@ -17,6 +17,7 @@ EXPECTED = {
     "custom_urdf.py": r"MobileManipulator\('mobman', nq=6, nv=5",
     "named_robot_dynamics.py": r"TIAGo at rest, no torque: \|v'\| = 9\.81",  # free fall of the whole robot: g
     "paper_scenario.py": r"converged at t = 19\.592 s, .* on the compiled engine",
+    "pose_task.py": r"converged at t = [\d.]+ s, .* on the compiled engine\ngripper orientation error: \d\.\de-0[3-9] rad",
     "sweep.py": r"4 runs in [\d.]+ s into ",
 }
 
@@ -27,7 +28,7 @@ def test_every_example_is_checked():
 
 @pytest.mark.parametrize("path", EXAMPLES, ids=[p.stem for p in EXAMPLES])
 def test_example_runs(path, tmp_path):
-    if path.name == "named_robot_dynamics.py":
+    if path.name in ("named_robot_dynamics.py", "pose_task.py"):
         pytest.importorskip("example_robot_data")
     done = subprocess.run([sys.executable, str(path)], cwd=tmp_path, capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stderr[-2000:]
