@@ -237,9 +237,9 @@ def run_scenario(
     """Simulate ``scenario``; a run that diverges, collides or stalls keeps its partial result.
 
     ``engine``: ``"pinocchio"`` (the reference: Pinocchio calls from Python; any robot and law),
-    ``"compiled"`` (the whole run in one numba loop, :mod:`mobman_pin.engine.loop`: the paper robot with
-    the paper's tasks, limits on or off, the detour or no escape) or ``"auto"`` (compiled where it
-    can be).
+    ``"compiled"`` (the whole run in one numba loop, :mod:`mobman_pin.engine.loop`: any robot, any task
+    list, limits on or off, the detour or no escape; :mod:`mobman_pin.engine.capability` lists what it
+    refuses) or ``"auto"`` (compiled where it can be).
 
     Raises:
         ScenarioError: bad input (a start in collision or outside the joint ranges, an engine that

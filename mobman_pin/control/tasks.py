@@ -176,7 +176,7 @@ class ResolvedTasks:
     def error(self, X: np.ndarray, X_d: np.ndarray) -> np.ndarray:
         """X - X_d, with log(R R_d^T) (world) on the orientation rows (:func:`task_error_into`)."""
         e = np.empty(self.dim)
-        task_error_into(np.asarray(X, dtype=float), np.asarray(X_d, dtype=float), self.kinds, self.bounds, self._rot, e)
+        task_error_into(np.ascontiguousarray(X, dtype=float), np.ascontiguousarray(X_d, dtype=float), self.kinds, self.bounds, self._rot, e)
         return e
 
     def speed_limited_attraction(self, e: np.ndarray, Xdot: np.ndarray, speed: float) -> np.ndarray:
