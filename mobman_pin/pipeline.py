@@ -143,7 +143,7 @@ ENGINES = ("auto", "pinocchio", "compiled")
 
 def compiled_unsupported(robot: MobileManipulator, scenario: Scenario) -> str | None:
     """Why the compiled engine cannot run ``scenario`` on ``robot`` (None: it can)."""
-    return capability.law_unsupported(robot, scenario.repulsion, scenario.escape, output_goal=scenario.X_goal is not None)
+    return capability.law_unsupported(robot, scenario.repulsion, scenario.escape)
 
 
 def _refused(why: str) -> ScenarioError:

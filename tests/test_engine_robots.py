@@ -187,3 +187,19 @@ def test_the_paper_robot_with_other_tasks_leaves_its_closed_forms():
     assert loop.pack(controller, 1e-3).law.c[C_CLOSED] == 0.0
     _, turned = _law_per_query("paper", sc, robot, controller, np.random.default_rng(5))
     assert turned > 0.5
+
+
+def test_a_goal_output_runs_alike_on_both_engines():
+    """A goal output of its own (X_goal, here 5 cm above the goal configuration's A) runs compiled, as on Pinocchio's
+    engine: the same states over 4 s to coal's GJK tolerance, and the same goal.
+    """
+    from mobman_pin.scenario import paper_scenario
+
+    sc = paper_scenario().replace(planner="field", duration=4.0)
+    X_goal = build_robot(sc).output(sc.q_goal) + np.array([0.0, 0.0, 0.05, 0.0, 0.0])
+    sc = sc.replace(X_goal=X_goal)
+    assert choose_engine("auto", build_robot(sc), sc) == "compiled"
+    runs = {engine: run_scenario(sc, engine=engine) for engine in ("compiled", "pinocchio")}
+    a, b = runs["compiled"].result, runs["pinocchio"].result
+    assert len(a.t) == len(b.t) == 4001 and np.abs(a.q - b.q).max() < 2e-4
+    np.testing.assert_array_equal(runs["compiled"].X_d, X_goal)

@@ -19,14 +19,12 @@ from ..dynamics.model import MobileManipulator
 from ..jit import COMPILED, INSTALL_HINT
 
 
-def law_unsupported(robot: MobileManipulator, repulsion: str, escape: str, *, output_goal: bool = False) -> str | None:
+def law_unsupported(robot: MobileManipulator, repulsion: str, escape: str) -> str | None:
     """Why the compiled engine cannot run this law on ``robot`` (None: it can).
 
-    Any task list runs (positions, orientations, the base point); ``output_goal``: the goal is given as the
-    outputs X_d rather than as a configuration.
+    Any task list runs (positions, orientations, the base point), toward a goal configuration's outputs or a
+    goal output of its own (``X_goal``).
     """
-    if output_goal:
-        return "the compiled engine takes a goal configuration, not a goal output (X_goal)"
     if escape == Escape.CIRCULATION:
         return "the compiled engine has the detour and no escape (pass --escape detour or none)"
     return None
