@@ -163,14 +163,18 @@ def test_speed_caps_engage_alike_on_both_engines(monkeypatch):
         q, v = r.q[k], r.v[k]
         ours = _loop_pairs(c, q, sc.rho0)
         monkeypatch.setattr(prox, "pairs", lambda q, update_kinematics=True, cutoff=np.inf, ours=ours: ours)
+        # law_at starts the guide afresh: so must the Python law, whose carrot a previous query has moved on
+        # (left as it was, it moved tau by 1.2e-4 relative; reset, the engines agree to 1e-15)
+        c.guide.reset()
         ref = c(q, v)
         with monkeypatch.context() as m:
             m.setattr(controller_module, "speed_caps_into", lambda *args: 0)
+            c.guide.reset()
             uncapped = c(q, v)
         monkeypatch.setattr(prox, "pairs", coal_pairs)
         got = loop.law_at(c, q, v)
         scale = max(1.0, float(np.abs(ref.tau).max()))
-        assert np.abs(got.tau - ref.tau).max() <= 2e-4 * scale, (r.t[k], got.tau, ref.tau)
+        assert np.abs(got.tau - ref.tau).max() <= 1e-9 * scale, (r.t[k], got.tau, ref.tau)
         engaged += np.abs(uncapped.tau - ref.tau).max() > 0.1
     assert engaged == 5
 
