@@ -21,7 +21,7 @@ import pinocchio as pin
 
 from mobman_pin import InputError, MobileManipulator, Scenario
 from mobman_pin.control import Attractive, ControlOutput, Firas, PotentialFieldController
-from mobman_pin.control.tasks import KIND_BASE, KIND_POSITION, ResolvedTasks
+from mobman_pin.control.tasks import KIND_BASE, KIND_POSITION, ResolvedTasks, task_error_into
 from mobman_pin.dynamics.robots import home
 from mobman_pin.engine.closed_forms import (
     accel_from,
@@ -94,6 +94,7 @@ def torque_law(q, v, gamma, F_extra, X_d, kp, kv, epsilon, lambda_max, L, p, wit
     tau, tau_star, Xdot = np.empty(5), np.empty(5), np.empty(5)
     ws = law_workspace(5, 5)
     law = paper_law(p, law_constants(epsilon, lambda_max, with_gravity))
+    task_error_into(X, X_d, law.kinds, law.bounds, ws.rot, ws.e)
     law_front(q, v, (X, J, Jdv), F_extra, np.zeros(4), Goal(X_d, kpa, kva, _NO_POSTURE, _NO_GOAL, _NO_PATH), law, Xdot, ws)
     _, smin, lam = law_free(J, Mbar, Vbar, Gbar, gamma, v, law, tau, tau_star, U_svd, ws)
     return tau, X, Xdot, smin, lam
@@ -140,6 +141,7 @@ def rollout(q0, v0, n_steps, dt, X_d, kp, kv, epsilon, lambda_max, L, p, with_gr
     for k in range(n_steps + 1):
         kinematics_into(q, v, p, L, X, J, Jdv)
         reduced_into(q, v, p, Mbar, Vbar, Gbar)
+        task_error_into(X, X_d, law.kinds, law.bounds, ws.rot, ws.e)
         law_front(q, v, (X, J, Jdv), zero, shift, Goal(X_d, kpa, kva, _NO_POSTURE, _NO_GOAL, _NO_PATH), law, Xdot, ws)
         _, smin, _ = law_free(J, Mbar, Vbar, Gbar, zero, v, law, tau, tau_star, U_svd, ws)
         s_rec[k] = smin

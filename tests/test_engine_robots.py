@@ -129,6 +129,13 @@ def test_orientation_tasks_per_query_on_the_named_robots(shipped, repulsion, rng
     assert pushed >= 15 and turned > np.pi / 2
 
 
+def _on_both_engines(sc) -> dict:
+    """``sc`` run on each engine, by engine name; the compiled one is checked to have run compiled."""
+    runs = {engine: run_scenario(sc, engine=engine) for engine in ("compiled", "pinocchio")}
+    assert runs["compiled"].engine_name == "compiled" and runs["pinocchio"].engine_name == "pinocchio"
+    return runs
+
+
 def test_orientation_tasks_run_alike_on_both_engines():
     """TIAGo's shipped scene with the pose tasks, 1 s under its guided planner (the carrot on the base task's rows 6, 7):
     the same steps on both engines, and the same states to coal's GJK tolerance (1.7e-4 over a run, test_guide).
@@ -136,9 +143,9 @@ def test_orientation_tasks_run_alike_on_both_engines():
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         sc = load_scenario(shipped_scenario("tiago")).replace(tasks=POSE_TASKS, duration=1.0)
-        runs = {engine: run_scenario(sc, engine=engine) for engine in ("compiled", "pinocchio")}
+        runs = _on_both_engines(sc)
     a, b = runs["compiled"].result, runs["pinocchio"].result
-    assert runs["compiled"].engine_name == "compiled" and a.status == b.status and len(a.t) == len(b.t) == 1001
+    assert a.status == b.status and len(a.t) == len(b.t) == 1001
     assert np.abs(a.q - b.q).max() < 2e-4 and np.abs(a.q[-1, :2] - a.q[0, :2]).max() > 0.01  # and the base moved
     np.testing.assert_allclose(a.task_error, b.task_error, atol=2e-4)
 
@@ -203,7 +210,7 @@ def test_a_goal_output_runs_alike_on_both_engines():
     X_goal = build_robot(sc).output(sc.q_goal) + np.array([0.0, 0.0, 0.05, 0.0, 0.0])
     sc = sc.replace(X_goal=X_goal)
     assert choose_engine("auto", build_robot(sc), sc) == "compiled"
-    runs = {engine: run_scenario(sc, engine=engine) for engine in ("compiled", "pinocchio")}
+    runs = _on_both_engines(sc)
     a, b = runs["compiled"].result, runs["pinocchio"].result
     assert len(a.t) == len(b.t) == 4001 and np.abs(a.q - b.q).max() < 2e-4
     np.testing.assert_array_equal(runs["compiled"].X_d, X_goal)

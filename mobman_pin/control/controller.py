@@ -200,10 +200,7 @@ class PotentialFieldController:
         self.base_radius = _base_radius(robot)
         self.circulation = Circulation(len(self.obstacles)) if escape is Escape.CIRCULATION else None
         self.detour = Detour(len(self.obstacles), dt) if escape is Escape.DETOUR else None
-        self._base_rows: slice | None = None
-        for t, sl in zip(self.tasks.tasks, self.tasks.slices, strict=True):
-            if t.kind == "base":
-                self._base_rows = sl
+        self._base_rows = self.tasks.base_rows
         if escape is not Escape.NONE and self._base_rows is None:
             raise ScenarioError(f"escape={escape.value!r} steers the base point: add a base task (kind 'base'), or use escape='none'")
         if guide is not None and self._base_rows is None:

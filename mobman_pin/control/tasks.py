@@ -127,6 +127,8 @@ class ResolvedTasks:
         self.bounds = np.array([sl.start for sl in self.slices] + [row], dtype=np.int64)
         #: each task's kind as its KIND_* code: (n_tasks,)
         self.kinds = np.array([_KIND_CODES[t.kind] for t in self.tasks], dtype=np.int64)
+        #: the base task's rows (the last base task's, when there are several), or None without one
+        self.base_rows: slice | None = next((sl for t, sl in zip(self.tasks[::-1], self.slices[::-1], strict=True) if t.kind == "base"), None)
         self._rot = np.empty((3, 3, 3))
         self.position_rows = np.concatenate([np.arange(sl.start, sl.stop) for t, sl in zip(self.tasks, self.slices, strict=True) if not isinstance(t, FrameOrientation)] or [np.zeros(0, int)])
         self.is_paper = tuple(type(t) for t in self.tasks) == (FramePosition, BasePoint) and self.frame_ids[0] == robot.ee_frame_id

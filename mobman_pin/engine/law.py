@@ -18,7 +18,7 @@ import numpy as np
 
 from ..control.guide import GV_SERVO, guided_accel_into
 from ..control.limits import joint_holds_into, limit_torque_kernel, speed_caps_into
-from ..control.tasks import KIND_BASE, KIND_POSITION, speed_limited_attraction_into, task_error_into
+from ..control.tasks import KIND_BASE, KIND_POSITION, speed_limited_attraction_into
 from ..dynamics.kernels import (
     cholesky_solve_into,
     dls_solve_into,
@@ -159,15 +159,17 @@ class Goal(NamedTuple):
 
 @leaf
 def law_front(q, v, kin, F_extra, shift, goal, law, Xdot, ws):
-    """The law's first part: Xdot, the task error e, F, b = F - Jdot v, the column scales and the joint holds.
+    """The law's first part: Xdot, the shifted task error e, F, b = F - Jdot v, the column scales and the joint holds.
 
+    ``ws.e`` holds the task error at X on entry (:func:`mobman_pin.control.tasks.task_error_into`: the caller needs
+    its norm first, for the stop rules, the detour and the goal scaling), and is shifted here.
     ``kin``: (X (m,), J (m, nv), Jdot v (m,)) at (q, v); ``F_extra`` (m,): added to F (the paper's or the inertial
     repulsion's task rows); ``shift`` (4,): the detour's or the guide's shift of the base point's goal (0:2) and of
     every position task's (2:4) [m]; ``goal``: :class:`Goal`; ``law``: :class:`Law`.
     Writes Xdot and ws's e, F, b, scale, held and held accelerations; returns how many joints are held.
     """
-    X, J, Jdv = kin
-    X_d, kp, kv, q_ref = goal.X_d, goal.kp, goal.kv, goal.q_ref
+    _, J, Jdv = kin
+    kp, kv, q_ref = goal.kp, goal.kv, goal.q_ref
     c, lower, upper, speed = law.c, law.lower, law.upper, law.speed
     e, F, b, post = ws.e, ws.F, ws.b, ws.posture
     m, nv = J.shape
@@ -176,7 +178,6 @@ def law_front(q, v, kin, F_extra, shift, goal, law, Xdot, ws):
         for k in range(nv):
             t += J[r, k] * v[k]
         Xdot[r] = t
-    task_error_into(X, X_d, law.kinds, law.bounds, ws.rot, e)
     for task in range(law.kinds.shape[0]):  # every position's goal moves with the base point's (the arm does not stretch)
         a = law.bounds[task]
         if law.kinds[task] == KIND_BASE:

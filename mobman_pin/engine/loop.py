@@ -38,7 +38,7 @@ from ..control import escape, guide, route
 from ..control.controller import PotentialFieldController
 from ..control.modes import Repulsion, TorqueLaw
 from ..control.potentials import firas_magnitude, goal_scale
-from ..control.tasks import KIND_BASE, task_error_into
+from ..control.tasks import task_error_into
 from ..dynamics.kernels import cholesky_factor_into, forward_substitute, symmetric_pinv_apply
 from ..exceptions import InputError, UnreachableError
 from ..geometry import gjk, pairs
@@ -209,7 +209,7 @@ def pack(controller: PotentialFieldController, dt: float, *, closed_forms: bool 
     scale[:2] = 1.0 / robot.drive.R  # J's wheel columns as rim speed
     tasks = controller.tasks
     frames = np.array(tasks.frame_ids, dtype=np.int64)
-    base_row = next((int(tasks.bounds[i]) for i, k in enumerate(tasks.kinds) if k == KIND_BASE), -1)
+    base_row = -1 if tasks.base_rows is None else tasks.base_rows.start
     g = controller.guide
     c[C_GUIDED] = g is not None
     law = Law(p, c, controller.tasks.bounds, robot.effort_limit.astype(float), robot.joint_lower.astype(float),
@@ -425,7 +425,7 @@ def run_chunk(steps, crit, law, goal, T, S, reach, carry, rec):
     for k in range(k0, k1):
         # --- the law at (q, v)
         terms.state_into(q, v, law, T, sw, X, J, Jdv, Mbar, Vbar, Gbar)
-        task_error_into(X, X_d, law.kinds, law.bounds, lw.rot, lw.e)
+        task_error_into(X, X_d, law.kinds, law.bounds, lw.rot, lw.e)  # law_front shifts it in place
         err2 = 0.0
         for r in range(m):
             err2 += lw.e[r] ** 2
