@@ -21,6 +21,17 @@ import pinocchio as pin
 
 from mobman_pin import InputError, MobileManipulator, Scenario
 from mobman_pin.control import Attractive, ControlOutput, Firas, PotentialFieldController
+from mobman_pin.control.law import (
+    C_CORRECTED,
+    C_EPS,
+    C_LMAX,
+    N_CONSTANTS,
+    Goal,
+    Law,
+    law_free,
+    law_front,
+    law_workspace,
+)
 from mobman_pin.control.tasks import KIND_BASE, KIND_POSITION, ResolvedTasks, task_error_into
 from mobman_pin.dynamics.robots import home
 from mobman_pin.engine.closed_forms import (
@@ -35,17 +46,6 @@ from mobman_pin.engine.closed_forms import (
     rk4_into,
     rk4_step,
     rk4_workspace,
-)
-from mobman_pin.engine.law import (
-    C_CORRECTED,
-    C_EPS,
-    C_LMAX,
-    N_CONSTANTS,
-    Goal,
-    Law,
-    law_free,
-    law_front,
-    law_workspace,
 )
 from mobman_pin.jit import jit, leaf, parallel, prange
 from mobman_pin.pipeline import goal_output
@@ -62,7 +62,7 @@ _NO_GUIDE = np.zeros(12)  # its settings (unused)
 
 @jit
 def paper_law(p, c):
-    """The unlimited law's :class:`~mobman_pin.engine.law.Law` of the paper robot (p: its parameters)."""
+    """The unlimited law's :class:`~mobman_pin.control.law.Law` of the paper robot (p: its parameters)."""
     scale = np.ones(5)
     scale[0], scale[1] = 1.0 / p[0], 1.0 / p[0]  # the wheel columns as rim speed
     return Law(p, c, _BOUNDS, _NO_LIMITS, _NO_JOINT_LIMITS, _NO_JOINT_LIMITS, _NO_JOINT_LIMITS, scale, _FRAMES, _NO_GUIDE, _KINDS, 3)
@@ -70,7 +70,7 @@ def paper_law(p, c):
 
 @jit
 def law_constants(epsilon, lambda_max, with_gravity):
-    """The law's constants ``c`` (:mod:`mobman_pin.engine.law`'s slots) of the unlimited law without obstacles."""
+    """The law's constants ``c`` (:mod:`mobman_pin.control.law`'s slots) of the unlimited law without obstacles."""
     c = np.zeros(N_CONSTANTS)
     c[C_EPS], c[C_LMAX], c[C_CORRECTED] = epsilon, lambda_max, 1.0 if with_gravity else 0.0
     return c
@@ -83,8 +83,8 @@ def torque_law(q, v, gamma, F_extra, X_d, kp, kv, epsilon, lambda_max, L, p, wit
     ``gamma`` (5,) is the whole-body repulsion in the reduced space [N m];
     ``F_extra`` (5,) is added to F_art (the paper's repulsion on X); kp, kv scalars or (5,);
     ``U_svd`` (5, 5): the SVD's warm start (the last call's left singular vectors; updated).
-    Returns (tau, X, Xdot, sigma_min, lambda). :func:`mobman_pin.engine.law.law_front` and
-    :func:`~mobman_pin.engine.law.law_free`, as the whole-run loop calls them.
+    Returns (tau, X, Xdot, sigma_min, lambda). :func:`mobman_pin.control.law.law_front` and
+    :func:`~mobman_pin.control.law.law_free`, as the whole-run loop calls them.
     """
     X, J, Jdv = kinematics(q, v, p, L)
     Mbar, Vbar, Gbar = reduced(q, v, p)

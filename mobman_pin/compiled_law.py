@@ -1,4 +1,4 @@
-"""Deprecated alias of :mod:`mobman_pin.engine.law` (kept for one release)."""
+"""Deprecated alias of :mod:`mobman_pin.control.law` (kept for one release)."""
 
 from ._deprecated import alias
 

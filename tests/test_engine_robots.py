@@ -5,8 +5,10 @@ Two comparisons at random states around each shipped scenario's obstacle:
 * distances: the loop's pair search (:func:`mobman_pin.geometry.pairs.coherent_pairs`, over the same convex
   hulls) against coal's, per obstacle, to 1e-9 m (the two GJKs' tolerances);
 * the law: the Python law (:class:`PotentialFieldController`: Pinocchio's dynamics and Jacobians, numpy's
-  SVD, pinv and QP) against the loop's first step (:func:`mobman_pin.engine.loop.law_at`), both given the
-  loop's pairs, to 2e-4 relative (the issue's bound; rounding only, 1e-8 is typical).
+  pinv in the inertial repulsion) against the loop's first step (:func:`mobman_pin.engine.loop.law_at`: the
+  tree kernels), both given the loop's pairs, to 2e-4 relative (the issue's bound; rounding only, 1e-8 is
+  typical). Both call the same law leaves (:mod:`mobman_pin.control.law`), which ``test_law_reference.py``
+  holds to a numpy law.
 
 The law is fed the same pairs because a pair's closest points are often not unique (a box link's face over
 the crate's top, a wheel's rim along its edge: a patch or a segment of them). coal and the package's GJK (or
@@ -22,9 +24,9 @@ import warnings
 import numpy as np
 import pytest
 
+from mobman_pin.control.law import C_CLOSED
 from mobman_pin.control.tasks import KIND_ORIENTATION, BasePoint, FrameOrientation, FramePosition
 from mobman_pin.engine import loop, tree
-from mobman_pin.engine.law import C_CLOSED
 from mobman_pin.geometry import gjk, pairs
 from mobman_pin.geometry.proximity import Pair
 from mobman_pin.pipeline import build_controller, choose_engine, run_scenario
@@ -155,7 +157,8 @@ def test_speed_caps_engage_alike_on_both_engines(monkeypatch):
     before limits.speed_caps_into): at states of the run where the caps hold it, tau agrees per query (the loop's
     pairs given to the Python law), and the caps do change tau there (the law without them differs).
     """
-    from mobman_pin.control import controller as controller_module
+    import numpy_law
+
     from mobman_pin.pipeline import run_scenario
     from mobman_pin.sweep.scenes import SceneSpec, random_scene
 
@@ -174,15 +177,14 @@ def test_speed_caps_engage_alike_on_both_engines(monkeypatch):
         # (left as it was, it moved tau by 1.2e-4 relative; reset, the engines agree to 1e-15)
         c.guide.reset()
         ref = c(q, v)
-        with monkeypatch.context() as m:
-            m.setattr(controller_module, "speed_caps_into", lambda *args: 0)
-            c.guide.reset()
-            uncapped = c(q, v)
+        with monkeypatch.context() as m:  # the law without the caps: the numpy reference's, the caps patched out
+            m.setattr(numpy_law, "speed_caps_into", lambda *args: 0)
+            uncapped_tau = numpy_law.reference_law(c, q, v)[0]  # it resets the guide itself
         monkeypatch.setattr(prox, "pairs", coal_pairs)
         got = loop.law_at(c, q, v)
         scale = max(1.0, float(np.abs(ref.tau).max()))
         assert np.abs(got.tau - ref.tau).max() <= 1e-9 * scale, (r.t[k], got.tau, ref.tau)
-        engaged += np.abs(uncapped.tau - ref.tau).max() > 0.1
+        engaged += np.abs(uncapped_tau - ref.tau).max() > 0.1
     assert engaged == 5
 
 

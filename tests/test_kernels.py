@@ -6,6 +6,7 @@ import warnings
 
 import numpy as np
 import pytest
+from numpy_law import dls_with_null_space
 
 from mobman_pin.control.controller import DampedInverse
 from mobman_pin.dynamics import kernels, robots
@@ -69,7 +70,7 @@ def test_spd_solve_flags_an_indefinite_matrix():
 
 @pytest.mark.parametrize("m, n", [(5, 5), (5, 12), (5, 9), (3, 7), (6, 4)])
 def test_damped_inverse_and_null_space_are_the_svds(m, n, rng):
-    """dls_solve_into + null_space_add = DampedInverse.solve_with_null_space (numpy's SVD), redundant J included.
+    """dls_solve_into + null_space_add = numpy's SVD (``tests/numpy_law.py``), redundant J included.
 
     The Jacobi runs on Js^T's m columns. A tall J (m > n) leaves m - n of them at rounding level: they are not singular
     vectors (sigma_min is the smallest of the min(m, n) singular values, as numpy's), undamped or damped. Every
@@ -85,7 +86,7 @@ def test_damped_inverse_and_null_space_are_the_svds(m, n, rng):
         if trial % 5 == 0:
             J[m - 1] = J[0] + J[1]  # a singular J: sigma_min at rounding level, fully damped
         inverse = DampedInverse(epsilon=0.5 if trial % 2 else 0.01, lambda_max=0.3)  # damped, then mostly undamped
-        x_ref, smin_ref, lam_ref, N = inverse.solve_with_null_space(J, b, scale)
+        x_ref, smin_ref, lam_ref, N = dls_with_null_space(J, b, scale, inverse.epsilon, inverse.lambda_max)
         A, x = np.empty((n, m)), np.empty(n)
         smin, lam = kernels.dls_solve_into(J, b, scale, inverse.epsilon, inverse.lambda_max, U, A, x)
         assert smin == pytest.approx(smin_ref, abs=1e-13) and lam == pytest.approx(lam_ref, abs=1e-13)

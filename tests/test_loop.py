@@ -2,8 +2,8 @@
 
 Per query the two paths differ only by the distances (coal's GJK at 1e-10
 against ours at 1e-11, both within 1e-9 m of each other, ``test_gjk.py``)
-and by rounding (closed forms against Pinocchio, Jacobi against LAPACK's
-SVD). The distances agree to 1e-9 m, but the closest points on two curved
+and by rounding (closed forms against Pinocchio; the law's leaves are the same
+on both, and ``test_law_reference.py`` holds them to a numpy law). The distances agree to 1e-9 m, but the closest points on two curved
 surfaces (a link's cylinder against the pillar) are pinned down only to
 about sqrt(tolerance x radius), 1e-6 m: the repulsion's direction and lever
 arm, and so the torque, agree to 1e-5 relative (measured), inside the issue's

@@ -10,6 +10,11 @@ of J near singularities:
     tau*    = Bbar^-1 (Mbar v'* + Vbar + Gbar + Gamma_rep)
     tau     = the torque QP of :mod:`.limits` (tau* itself when within the effort limits)
 
+Bbar = S^T B is the identity (each reduced velocity, wheels first, has its own actuator), so tau* is the
+right-hand side itself. The controller orchestrates: Pinocchio gives X, J, J' v and the reduced dynamics,
+coal the link-obstacle pairs, and the law's arithmetic is the compiled leaves of :mod:`.law` that the
+compiled loop calls too (``tests/numpy_law.py`` is the numpy law they are held to).
+
 X is the stacked list of tasks (:mod:`.tasks`; the paper's X by default).
 J# = J^T (J J^T + lambda^2 I)^-1 is computed on J with its wheel columns
 scaled to rim speed (R w), and lambda follows Nakamura's schedule: lambda^2 =
@@ -59,17 +64,57 @@ from typing import NamedTuple
 import numpy as np
 import pinocchio as pin
 
+from ..dynamics.kernels import dls_solve
 from ..dynamics.model import MobileManipulator
 from ..exceptions import ScenarioError
 from ..geometry.obstacles import Obstacle
 from ..geometry.proximity import RobotProximity
 from .escape import Circulation, Detour
-from .guide import GuideState, guided_accel_into
-from .limits import Limits, limit_torque, speed_caps_into
+from .guide import Guide, GuideState
+from .law import (  # fmt: skip
+    C_BASE_RADIUS,
+    C_BRAKE,
+    C_BUFFER,
+    C_CORRECTED,
+    C_DAMPING,
+    C_DETOUR,
+    C_DT,
+    C_EPS,
+    C_GOAL_N,
+    C_GOAL_RHO,
+    C_GUIDED,
+    C_INERTIAL,
+    C_K0,
+    C_L,
+    C_LIMITED,
+    C_LMAX,
+    C_MIN_PROGRESS,
+    C_MU,
+    C_PAPER,
+    C_POSTURE_KP,
+    C_POSTURE_KV,
+    C_RHO0,
+    C_SPEED_FRACTION,
+    C_STALL,
+    C_STEP,
+    C_TASK_SPEED,
+    C_TIMEOUT,
+    C_WHEEL_DAMPING,
+    N_CONSTANTS,
+    Goal,
+    Law,
+    law_free,
+    law_front,
+    law_guided,
+    law_held,
+    law_limited,
+    law_workspace,
+)
+from .limits import Limits
 from .modes import Escape, Repulsion, TorqueLaw, resolve
 from .potentials import Attractive, Firas, GoalScaling
 from .route import Route, base_extent
-from .tasks import PAPER_TASKS, ResolvedTasks, Task
+from .tasks import PAPER_TASKS, ResolvedTasks, Task, task_error_into
 
 
 @dataclass(frozen=True)
@@ -85,25 +130,13 @@ class DampedInverse:
     lambda_max: float = 0.03
 
     def solve(self, J: np.ndarray, b: np.ndarray, col_scale: np.ndarray) -> tuple[np.ndarray, float, float]:
-        """x = J# b for J (m, n), m <= n, with columns scaled by ``col_scale``; returns (x, sigma_min, lambda)."""
-        x, smin, lam, _ = self.solve_with_null_space(J, b, col_scale)
-        return x, smin, lam
+        """x = J# b for J (m, n), m <= n, with columns scaled by ``col_scale``; returns (x, sigma_min, lambda).
 
-    def solve_with_null_space(
-        self, J: np.ndarray, b: np.ndarray, col_scale: np.ndarray
-    ) -> tuple[np.ndarray, float, float, np.ndarray]:
-        """As :meth:`solve`, plus N = I - J# J (n, n), the projector onto what J# leaves free.
-
-        N is orthogonal in the scaled velocities; it is zero for a square J away from singularities.
+        :func:`mobman_pin.dynamics.kernels.dls_solve` (a Jacobi SVD), the solve the law's leaves make.
         """
-        Js = J * col_scale
-        U, s, Vt = np.linalg.svd(Js, full_matrices=False)
-        smin = float(s[-1])
-        lam2 = 0.0 if smin >= self.epsilon else self.lambda_max**2 * (1.0 - (smin / self.epsilon) ** 2)
-        y = Vt.T @ ((s / (s * s + lam2)) * (U.T @ b))
-        Ns = np.eye(J.shape[1]) - (Vt.T * (s * s / (s * s + lam2))) @ Vt
-        N = (col_scale[:, None] * Ns) / col_scale[None, :]
-        return col_scale * y, smin, float(np.sqrt(lam2)), N
+        x, smin, lam = dls_solve(np.ascontiguousarray(J, dtype=float), np.ascontiguousarray(b, dtype=float),
+                                 np.ascontiguousarray(col_scale, dtype=float), float(self.epsilon), float(self.lambda_max))  # fmt: skip
+        return x, float(smin), float(lam)
 
 
 class ControlOutput(NamedTuple):
@@ -187,7 +220,7 @@ class PotentialFieldController:
         self.robot, self.attractive, self.firas = robot, attractive, firas
         self.repulsion_mode, self.law, self.inverse = repulsion, law, inverse
         self.posture, self.limits, self.escape = posture, limits, escape
-        self.goal_scaling, self.guide = goal_scaling, guide
+        self.goal_scaling, self.guide, self.dt = goal_scaling, guide, dt
         self.route: Route | None = None  #: the guided planner's route, set by whoever planned it
         n_joints = robot.nv - 2
         if posture.q_ref is not None and np.shape(posture.q_ref) != (n_joints,):
@@ -205,7 +238,6 @@ class PotentialFieldController:
             raise ScenarioError(f"escape={escape.value!r} steers the base point: add a base task (kind 'base'), or use escape='none'")
         if guide is not None and self._base_rows is None:
             raise ScenarioError("the guided planner steers the base point: add a base task (kind 'base'), or use planner='field'")
-        self._xy_rows = [sl.start for t, sl in zip(self.tasks.tasks, self.tasks.slices, strict=True) if t.kind in ("position", "base")]
         self._base_pairs: list[tuple[int, np.ndarray, float]] = []
 
     @property
@@ -221,122 +253,106 @@ class PotentialFieldController:
     _q_ref = np.zeros(0)
     _goal_xy: np.ndarray | None = None
 
+    def law_arrays(self, dt: float | None = None) -> tuple[Law, Goal]:
+        """The law's numbers as the compiled leaves read them: (:class:`~.law.Law`, :class:`~.law.Goal`).
+
+        ``dt``: the control step the detour's timers count [s] (default: the controller's). Built afresh on each
+        call, from the controller's settings as they are then (a test may set ``detour`` to None, a planner the
+        route). The paper robot's closed forms are off (c[C_CLOSED] = 0): :func:`mobman_pin.engine.loop.pack`
+        turns them on for its own tree.
+        """
+        robot, lim, d, g = self.robot, self.limits, self.detour, self.guide
+        c = np.zeros(N_CONSTANTS)
+        c[C_EPS], c[C_LMAX] = self.inverse.epsilon, self.inverse.lambda_max
+        c[C_K0], c[C_RHO0] = self.firas.k0, self.firas.rho0
+        c[C_PAPER] = self.repulsion_mode is Repulsion.PAPER
+        c[C_INERTIAL] = self.repulsion_mode is Repulsion.INERTIAL
+        c[C_CORRECTED] = self.law is TorqueLaw.CORRECTED
+        c[C_LIMITED] = lim is not None
+        if lim is not None:
+            c[C_TASK_SPEED], c[C_BRAKE], c[C_SPEED_FRACTION] = lim.task_speed, lim.brake, lim.speed_fraction
+            c[C_BUFFER], c[C_DAMPING], c[C_MU] = lim.buffer, lim.damping, lim.mu
+        c[C_DETOUR] = d is not None
+        c[C_DT] = self.dt if dt is None else dt
+        if d is not None:
+            c[C_STEP], c[C_STALL], c[C_MIN_PROGRESS], c[C_TIMEOUT] = d.step, d.stall_time, d.min_progress, d.timeout
+        c[C_BASE_RADIUS], c[C_L] = self.base_radius, robot.look_ahead
+        c[C_POSTURE_KP], c[C_POSTURE_KV], c[C_WHEEL_DAMPING] = self.posture.kp, self.posture.kv, self.posture.wheel_damping
+        if self.goal_scaling is not None:  # C_GOAL_RHO = 0: plain FIRAS
+            c[C_GOAL_RHO], c[C_GOAL_N] = self.goal_scaling.rho_s, self.goal_scaling.n
+        c[C_GUIDED] = g is not None
+        p = np.zeros(1) if robot.params is None else np.asarray(robot.params.as_tuple(), dtype=float)
+        tasks = self.tasks
+        base_row = -1 if tasks.base_rows is None else tasks.base_rows.start
+        law = Law(p, c, tasks.bounds.copy(), robot.effort_limit.astype(float), robot.joint_lower.astype(float),
+                  robot.joint_upper.astype(float), robot.velocity_limit.astype(float), self._scale.copy(),
+                  np.array(tasks.frame_ids, dtype=np.int64), Guide().vector() if g is None else g.g.copy(), tasks.kinds.copy(),
+                  base_row)  # fmt: skip
+        n_joints = robot.nv - 2
+        q_ref = np.asarray(self.q_ref if len(self.q_ref) == n_joints else np.zeros(n_joints), dtype=float).copy()
+        q_goal = np.zeros(robot.nq) if g is None else g.q_goal.copy()
+        path = np.zeros((2, 3)) if g is None else g.path.copy()
+        goal = Goal(self.attractive.X_d.astype(float), tasks.kp.copy(), tasks.kv.copy(), q_ref, q_goal, path)
+        return law, goal
+
     def __call__(self, q: np.ndarray, v: np.ndarray) -> ControlOutput:
-        """The torque at state (q, v) (unchecked: the simulation's hot path)."""
+        """The torque at state (q, v) (unchecked: the simulation's hot path).
+
+        Pinocchio gives the task kinematics and the reduced dynamics, coal the pairs (:meth:`repulsion`); the
+        guide and the detour take their step; the law itself is :mod:`.law`'s leaves, as in the compiled loop:
+        :func:`~.law.law_front`, then :func:`~.law.law_guided`, :func:`~.law.law_free` or :func:`~.law.law_held`,
+        then :func:`~.law.law_limited` when tau* is beyond the limits. The SVD starts cold on each call.
+        """
         robot = self.robot
+        nv = robot.nv
         X, J, Jdv, _ = self.tasks.kinematics(q, v)  # also sets the joint placements and Jacobians
-        Xdot = J @ v
+        X, J, Jdv = np.ascontiguousarray(X), np.ascontiguousarray(J), np.ascontiguousarray(Jdv)
+        q, v = np.ascontiguousarray(q, dtype=float), np.ascontiguousarray(v, dtype=float)
         rd = robot.reduced_dynamics_unchecked(q, v)
-        gamma, F_extra, clearance = self.repulsion(q, X, rd.Mbar)
-        e = self.tasks.error(X, self.attractive.X_d)
-        if self.goal_scaling is not None:  # of the real goal's distance, as the compiled loop's
-            s = self.goal_scaling.scale(math.sqrt(float(e @ e)))
+        Mbar, Vbar, Gbar = np.ascontiguousarray(rd.Mbar), np.ascontiguousarray(rd.Vbar), np.ascontiguousarray(rd.Gbar)
+        gamma, F_extra, clearance = self.repulsion(q, X, Mbar)
+        law, goal = self.law_arrays()
+        m = X.shape[0]
+        ws = law_workspace(m, nv)
+        task_error_into(X, goal.X_d, law.kinds, law.bounds, ws.rot, ws.e)  # law_front shifts it in place
+        err = math.sqrt(float(ws.e @ ws.e))  # |X - X_d| of the real goal: the goal scaling's and the detour's input
+        if self.goal_scaling is not None:
+            s = self.goal_scaling.scale(err)
             gamma, F_extra = s * gamma, s * F_extra
-        park = None
-        if self.guide is not None and self._base_rows is not None:
-            sl = self._base_rows
-            shift, park = self.guide.step(q, X[sl], self.attractive.X_d[sl], robot.look_ahead)
+        shift, park = np.zeros(4), None
+        sl = self._base_rows
+        if self.guide is not None and sl is not None:
+            shift, park = self.guide.step(q, X[sl], goal.X_d[sl], robot.look_ahead)
             if self.guide.new_route(q) is not None:  # L left the route's tube: a new route from here, at this step
-                shift, park = self.guide.step(q, X[sl], self.attractive.X_d[sl], robot.look_ahead)
-            for row in self._xy_rows:  # every position task's goal moves with the carrot, as with the detour
-                e[row : row + 2] -= shift[:2]
-        elif self.detour is not None and self._base_rows is not None:
-            sl = self._base_rows
-            shift = self.detour.update(float(np.linalg.norm(e)), X[sl], self.attractive.X_d[sl], self._base_pairs if self.obstacles else [])
-            if shift[0] != 0.0 or shift[1] != 0.0:
-                for row in self._xy_rows:  # every position task's goal moves with the base's: the arm does not stretch
-                    e[row : row + 2] -= shift
-        speed = np.inf if self.limits is None else self.limits.task_speed
-        if self.limits is None:
-            F = -self.tasks.kp * e - self.tasks.kv * Xdot + F_extra
+                shift, park = self.guide.step(q, X[sl], goal.X_d[sl], robot.look_ahead)
+        elif self.detour is not None and sl is not None:
+            offset = self.detour.update(err, X[sl], goal.X_d[sl], self._base_pairs if self.obstacles else [])
+            shift[0:2] = shift[2:4] = offset  # every position task's goal moves with the base's: the arm does not stretch
+        if self.circulation is not None and sl is not None and self.obstacles and self.repulsion_mode is not Repulsion.WHOLE_BODY:
+            F_extra = F_extra.copy()
+            F_extra[sl] += self._circulation(ws.e[sl] - shift[:2])
+        Xdot, tau, tau_star = np.empty(m), np.empty(nv), np.empty(nv)
+        U_svd = np.eye(m)
+        n_held = law_front(q, v, (X, J, Jdv), np.ascontiguousarray(F_extra, dtype=float), shift, goal, law, Xdot, ws)
+        gamma = np.ascontiguousarray(gamma, dtype=float)
+        done = False
+        if park is not None:  # the guided planner: the wheels serve the base point, the joints go to the goal's
+            done, smin, lam = law_guided((q, v), (J, Jdv, Xdot), (Mbar, Vbar, Gbar), gamma, park, goal, law, (tau, tau_star), U_svd, ws,
+                                         n_held)  # fmt: skip
+        elif n_held == 0:
+            done, smin, lam = law_free(J, Mbar, Vbar, Gbar, gamma, v, law, tau, tau_star, U_svd, ws)
         else:
-            F = self.tasks.speed_limited_attraction(e, Xdot, speed) + F_extra
-        if self.circulation is not None and self._base_rows is not None and self.obstacles and self.repulsion_mode is not Repulsion.WHOLE_BODY:
-            F[self._base_rows] += self._circulation(q, X, e, speed)
-        limits = self.limits
-        held = None
-        if park is not None:  # the guided planner (guide.guided_accel_into): the same in the compiled loop
-            return self._guided(q, v, X, Xdot, J, F - Jdv, Jdv, rd, gamma, clearance, park)
-        if limits is None:
-            vdot, smin, lam, N = self.inverse.solve_with_null_space(J, F - Jdv, self._scale)
-            if self.redundant:
-                vdot += N @ self.posture_acceleration(q, v)
-        else:
-            held_j, a_held = limits.barrier(q[3:], v[2:], robot.joint_lower, robot.joint_upper, robot.velocity_limit)
-            held = np.concatenate([[False, False], held_j])
-            vdot = np.zeros(robot.nv)
-            vdot[held] = a_held[held_j]
-            free = ~held
-            Jf = J[:, free]
-            vf, smin, lam, Nf = self.inverse.solve_with_null_space(Jf, F - Jdv - J[:, held] @ vdot[held], self._scale[free])
-            if Jf.shape[0] < Jf.shape[1]:
-                vf += Nf @ self.posture_acceleration(q, v)[free]
-            vdot[free] = vf
-            vdot, gamma, held = self._fold_and_hold(v, vdot, gamma, rd.Mbar, held_j, a_held)
-        rhs = rd.Mbar @ vdot + rd.Vbar + gamma
-        if self.law is TorqueLaw.CORRECTED:
-            rhs = rhs + rd.Gbar
-        tau_star = np.linalg.solve(rd.Bbar, rhs)
-        tau = tau_star
-        if limits is not None:
-            tau, _ = limit_torque(tau_star, rd.Mbar, J, robot.effort_limit, limits.mu, held)
-        return ControlOutput(tau, X, Xdot, clearance, smin, lam, tau_star)
+            smin, lam = law_held(J, Mbar, Vbar, Gbar, gamma, v, law, tau_star, ws)
+        if not done:
+            law_limited(J, Mbar, law, tau, tau_star, ws)
+        return ControlOutput(tau, X, Xdot, clearance, float(smin), float(lam), tau_star)
 
-    def _guided(self, q, v, X, Xdot, J, b, Jdv, rd, gamma, clearance, park) -> ControlOutput:
-        """The guided planner's torque: v' of :func:`~.guide.guided_accel_into`, the held joints' rows overridden, Gamma_rep as torque.
-
-        ``b`` = F - Jdot v of the task rows; the base rows' is the carrot's, or when parking (park[0]) the servo
-        to Astolfi's velocity park[1:3].
-        """
-        robot, limits, guide = self.robot, self.limits, self.guide
-        assert guide is not None and self._base_rows is not None
-        _, smin, lam = self.inverse.solve(J, b, self._scale)  # sigma_min and lambda for the records only
-        r = self._base_rows.start
-        bx, by = float(b[r]), float(b[r + 1])
-        if park[0] != 0.0:
-            bx = guide.guide.servo * (park[1] - Xdot[r]) - Jdv[r]
-            by = guide.guide.servo * (park[2] - Xdot[r + 1]) - Jdv[r + 1]
-        vdot = np.empty(robot.nv)
-        fraction = math.inf if limits is None else limits.speed_fraction
-        guided_accel_into(J, r, bx, by, v, q, guide.q_goal, (float(self.tasks.kp[0]), fraction), robot.velocity_limit.astype(float), vdot)
-        held = None
-        if limits is not None:
-            held_j, a_held = limits.barrier(q[3:], v[2:], robot.joint_lower, robot.joint_upper, robot.velocity_limit)
-            vdot, gamma, held = self._fold_and_hold(v, vdot, gamma, rd.Mbar, held_j, a_held)
-        rhs = rd.Mbar @ vdot + rd.Vbar + gamma
-        if self.law is TorqueLaw.CORRECTED:
-            rhs = rhs + rd.Gbar
-        tau_star = np.linalg.solve(rd.Bbar, rhs)
-        tau = tau_star
-        if limits is not None:
-            tau, _ = limit_torque(tau_star, rd.Mbar, J, robot.effort_limit, limits.mu, held)
-        return ControlOutput(tau, X, Xdot, clearance, smin, lam, tau_star)
-
-    def _fold_and_hold(self, v, vdot, gamma, Mbar, held_j, a_held) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Both planners' holds (limits on): (v', Gamma_rep, held (nv,) bool) once the joints are held.
-
-        The joints that v' with Gamma_rep folded in would drive out of their speed band are held too
-        (:func:`~.limits.speed_caps_into`, which writes ``held_j``, ``a_held``). Where any joint is held, the limits
-        override the repulsion too: Gamma_rep is folded into v' (and returned as zero), then the held rows set.
-        The compiled law's :func:`mobman_pin.engine.law.cap_folded_speeds` and ``fold_and_hold``.
-        """
-        limits = self.limits
-        assert limits is not None
-        fold = np.linalg.solve(Mbar, gamma) if np.any(gamma) else np.zeros(len(vdot))
-        speed_caps_into(v, self.robot.velocity_limit.astype(float), limits.speed_fraction, limits.damping, vdot, fold, held_j, a_held)
-        held = np.concatenate([[False, False], held_j])
-        if np.any(held):
-            vdot = vdot + fold
-            vdot[held] = a_held[held_j]
-            gamma = np.zeros_like(gamma)
-        return vdot, gamma, held
-
-    def _circulation(self, q: np.ndarray, X: np.ndarray, e: np.ndarray, speed: float) -> np.ndarray:
-        """The circulation's share of the base point's acceleration (2,) [m/s^2] (:mod:`.escape`)."""
+    def _circulation(self, e_b: np.ndarray) -> np.ndarray:
+        """The circulation's share of the base point's acceleration (2,) [m/s^2] (:mod:`.escape`); ``e_b``: its shifted error."""
         sl = self._base_rows
         assert sl is not None and self.circulation is not None
         kp, kv = float(self.tasks.kp[sl.start]), float(self.tasks.kv[sl.start])
-        e_b = e[sl]
+        speed = np.inf if self.limits is None else self.limits.task_speed
         gain = kv if kv > 0.0 else kp
         v_goal = min(float(np.linalg.norm(e_b)) * (kp / kv if kv > 0.0 else 1.0), speed)
         to_goal = -e_b
@@ -344,14 +360,6 @@ class PotentialFieldController:
         for obstacle, normal, distance in self._base_pairs:
             out += gain * self.circulation.velocity(obstacle, normal, distance, self.firas.rho0, to_goal, v_goal)
         return out
-
-    def posture_acceleration(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
-        """v'_posture (nv,): the joints toward q_ref, the wheels and joints damped."""
-        p = self.posture
-        a = np.empty(self.robot.nv)
-        a[:2] = -p.wheel_damping * v[:2]
-        a[2:] = -p.kp * (q[3:] - self.q_ref) - p.kv * v[2:]
-        return a
 
     def repulsion(self, q: np.ndarray, X: np.ndarray, Mbar: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The obstacles' share at q: (Gamma_rep (nv,) [N m], F on X (m,) [m/s^2], clearances [m]).

@@ -529,7 +529,7 @@ symmetric_pinv_apply = leaf(_symmetric_pinv_apply)
 
 
 def _null_space_add(A: np.ndarray, scale: np.ndarray, lam: float, p: np.ndarray, x: np.ndarray) -> None:
-    """x (n,) += N p, N = I - J# J of :meth:`DampedInverse.solve_with_null_space`, from :func:`dls_solve_into`'s A.
+    """x (n,) += N p, N = I - J# J of the damped inverse (:class:`mobman_pin.control.controller.DampedInverse`), from :func:`dls_solve_into`'s A.
 
     In the scaled velocities N_s = I - V diag(sigma^2 / (sigma^2 + lambda^2)) V^T = I - sum_i A_i A_i^T /
     (sigma_i^2 + lambda^2) (A_i = sigma_i v_i), and N = S N_s S^-1 with S = diag(scale):

@@ -36,7 +36,32 @@ import numpy as np
 from .._validation import as_positive, as_vector
 from ..control import escape, guide, route
 from ..control.controller import PotentialFieldController
-from ..control.modes import Repulsion, TorqueLaw
+from ..control.law import (  # fmt: skip
+    C_BASE_RADIUS,
+    C_CLOSED,
+    C_DETOUR,
+    C_DT,
+    C_GOAL_N,
+    C_GOAL_RHO,
+    C_GUIDED,
+    C_INERTIAL,
+    C_K0,
+    C_L,
+    C_MIN_PROGRESS,
+    C_PAPER,
+    C_RHO0,
+    C_STALL,
+    C_STEP,
+    C_TIMEOUT,
+    Goal,
+    Law,
+    law_free,
+    law_front,
+    law_guided,
+    law_held,
+    law_limited,
+    law_workspace,
+)
 from ..control.potentials import firas_magnitude, goal_scale
 from ..control.tasks import task_error_into
 from ..dynamics.kernels import cholesky_factor_into, forward_substitute, symmetric_pinv_apply
@@ -62,46 +87,6 @@ from ..sim.stop import (
     stop_message,
 )
 from . import capability, rigid, terms, tree
-from .law import (  # fmt: skip
-    C_BASE_RADIUS,
-    C_BRAKE,
-    C_BUFFER,
-    C_CLOSED,
-    C_CORRECTED,
-    C_DAMPING,
-    C_DETOUR,
-    C_DT,
-    C_EPS,
-    C_GOAL_N,
-    C_GOAL_RHO,
-    C_GUIDED,
-    C_INERTIAL,
-    C_K0,
-    C_L,
-    C_LIMITED,
-    C_LMAX,
-    C_MIN_PROGRESS,
-    C_MU,
-    C_PAPER,
-    C_POSTURE_KP,
-    C_POSTURE_KV,
-    C_RHO0,
-    C_SPEED_FRACTION,
-    C_STALL,
-    C_STEP,
-    C_TASK_SPEED,
-    C_TIMEOUT,
-    C_WHEEL_DAMPING,
-    N_CONSTANTS,
-    Goal,
-    Law,
-    law_free,
-    law_front,
-    law_guided,
-    law_held,
-    law_limited,
-    law_workspace,
-)
 
 
 class Steps(NamedTuple):
@@ -179,47 +164,11 @@ def pack(controller: PotentialFieldController, dt: float, *, closed_forms: bool 
     if why is not None:
         raise InputError(why)
     robot = controller.robot
-    lim = controller.limits
-    c = np.zeros(N_CONSTANTS)
-    c[C_EPS], c[C_LMAX] = controller.inverse.epsilon, controller.inverse.lambda_max
-    c[C_K0], c[C_RHO0] = controller.firas.k0, controller.firas.rho0
-    c[C_PAPER] = controller.repulsion_mode is Repulsion.PAPER
-    c[C_INERTIAL] = controller.repulsion_mode is Repulsion.INERTIAL
-    c[C_CORRECTED] = controller.law is TorqueLaw.CORRECTED
-    c[C_LIMITED] = lim is not None
-    if lim is not None:
-        c[C_TASK_SPEED], c[C_BRAKE], c[C_SPEED_FRACTION] = lim.task_speed, lim.brake, lim.speed_fraction
-        c[C_BUFFER], c[C_DAMPING], c[C_MU] = lim.buffer, lim.damping, lim.mu
-    d = controller.detour
-    c[C_DETOUR] = d is not None
-    c[C_DT] = dt
-    if d is not None:
-        c[C_STEP], c[C_STALL], c[C_MIN_PROGRESS], c[C_TIMEOUT] = d.step, d.stall_time, d.min_progress, d.timeout
-    c[C_BASE_RADIUS], c[C_L] = controller.base_radius, robot.look_ahead
+    law, goal = controller.law_arrays(dt)
     # the closed forms (5x faster than the tree: bench_robots) have the paper's tasks; any other list runs on the tree
-    c[C_CLOSED] = closed_forms and robot.params is not None and controller.tasks.is_paper
-    post = controller.posture
-    c[C_POSTURE_KP], c[C_POSTURE_KV], c[C_WHEEL_DAMPING] = post.kp, post.kv, post.wheel_damping
-    if controller.goal_scaling is not None:  # C_GOAL_RHO = 0: plain FIRAS
-        c[C_GOAL_RHO], c[C_GOAL_N] = controller.goal_scaling.rho_s, controller.goal_scaling.n
+    law.c[C_CLOSED] = closed_forms and robot.params is not None and controller.tasks.is_paper
     shapes = controller.proximity.shape_arrays()
     reach = np.array([pairs.shape_reach(k, s) for k, s in zip(shapes.link_kind, shapes.link_size, strict=True)])
-    p = np.zeros(1) if robot.params is None else np.asarray(robot.params.as_tuple(), dtype=float)
-    scale = np.ones(robot.nv)
-    scale[:2] = 1.0 / robot.drive.R  # J's wheel columns as rim speed
-    tasks = controller.tasks
-    frames = np.array(tasks.frame_ids, dtype=np.int64)
-    base_row = -1 if tasks.base_rows is None else tasks.base_rows.start
-    g = controller.guide
-    c[C_GUIDED] = g is not None
-    law = Law(p, c, controller.tasks.bounds, robot.effort_limit.astype(float), robot.joint_lower.astype(float),
-              robot.joint_upper.astype(float), robot.velocity_limit.astype(float), scale, frames,
-              guide.Guide().vector() if g is None else g.g.copy(), tasks.kinds.copy(), base_row)  # fmt: skip
-    q_ref = np.asarray(controller.q_ref if len(controller.q_ref) == robot.nv - 2 else np.zeros(robot.nv - 2), dtype=float)
-    q_goal = np.zeros(robot.nq) if g is None else g.q_goal.copy()
-    path = np.zeros((2, 3)) if g is None else g.path.copy()
-    goal = Goal(controller.attractive.X_d.astype(float), controller.tasks.kp.copy(), controller.tasks.kv.copy(), q_ref.copy(), q_goal,
-                path)  # fmt: skip
     return Packed(law, goal, tree.pack_tree(robot, controller.proximity.geom_model), shapes, reach)
 
 

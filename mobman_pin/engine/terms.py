@@ -19,13 +19,13 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ..control.law import C_CLOSED, C_INERTIAL, C_L, Law
 from ..control.tasks import KIND_BASE, KIND_ORIENTATION
 from ..dynamics import so3
 from ..dynamics.kernels import cholesky_solve_into
 from ..jit import jit, leaf
 from . import closed_forms as fast
 from . import rigid
-from .law import C_CLOSED, C_INERTIAL, C_L, Law
 from .tree import Tree, joint_placements
 
 
