@@ -96,3 +96,26 @@ def test_damped_inverse_and_null_space_are_the_svds(m, n, rng):
         np.testing.assert_allclose(x, x_ref + N @ p, atol=1e-11 * max(1.0, np.abs(x_ref).max()))
         checked += 1
     assert checked == 40
+
+
+def test_the_jacobi_sweeps_stop_at_rounding_along_a_smooth_path(rng):
+    """Warm-started from the last step's rotation, as the loop runs it, the Jacobi ends within 8 sweeps at every step (6 seen).
+
+    J(s) moves smoothly (a 5 x 5 and a TIAGo-sized 12 x 5 Js^T, 3000 steps of ds = 1e-3 each). The old rule (rotate
+    while |a_i . a_j| > 1e-16 |a_i| |a_j|, below a dot product's rounding) never stopped at some steps: the paper
+    run spent the 60-sweep cap at 158 of its 19593 steps. The columns still end orthogonal to rounding.
+    """
+    worst, cap = 0, 0
+    for n in (5, 12):
+        base, drift = rng.normal(size=(n, 5)), rng.normal(size=(n, 5))
+        U = np.eye(5)
+        for k in range(3000):
+            s = 1e-3 * k
+            A = (base + np.sin(s) * drift) @ U
+            sweeps = kernels.jacobi_rotate(A, U)
+            worst, cap = max(worst, sweeps), cap + (sweeps >= 60)
+            G = A.T @ A
+            d = np.sqrt(np.diag(G))
+            off = np.abs(G - np.diag(np.diag(G))) / np.outer(d, d)
+            assert off.max() <= 1e-14
+    assert cap == 0 and worst <= 8, (worst, cap)  # 6 seen; the old rule: the cap at 212 steps

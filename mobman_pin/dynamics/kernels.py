@@ -320,14 +320,15 @@ def spd_solve(A: np.ndarray, b: np.ndarray) -> np.ndarray:
     return x
 
 
-def _jacobi_rotate(A: np.ndarray, V: np.ndarray) -> None:
+def _jacobi_rotate(A: np.ndarray, V: np.ndarray) -> int:
     """One-sided Jacobi (Hestenes) on A (m, n) in place, V (n, n) rotated alongside, until A's columns are orthogonal.
 
     With A = J V on entry, A = J V on exit too, and A_i = sigma_i u_i: an SVD of J, accurate to
     rounding also for small singular values. From the last step's V (a warm start) A is nearly
     orthogonal already and one or two sweeps finish it. With more columns than rows (a redundant
     robot) n - m columns go to zero; a pair with a column below 1e-15 of J's norm is left alone, since
-    rounding keeps such a column from ever being orthogonal to the others.
+    rounding keeps such a column from ever being orthogonal to the others. Returns the sweeps taken (the last
+    one rotates nothing; 60 at most).
     """
     m, n = A.shape
     total = 0.0
@@ -335,7 +336,13 @@ def _jacobi_rotate(A: np.ndarray, V: np.ndarray) -> None:
         for c in range(n):
             total += A[k, c] * A[k, c]
     negligible = 1e-30 * total
+    # LAPACK's dgesvj rule: rotate while |a_i . a_j| > sqrt(m) eps |a_i| |a_j| (eps = 2^-53), the rounding of an
+    # m-term dot product; below it a rotation only moves rounding about (at 1e-16 the paper run spent 60 sweeps,
+    # the cap, at 158 of its 19593 steps; at this rule 5 at most)
+    tol = math.sqrt(m) * 1.1102230246251565e-16
+    sweeps = 0
     for _ in range(60):
+        sweeps += 1
         rotated = False
         for i in range(n - 1):
             for j in range(i + 1, n):
@@ -344,7 +351,7 @@ def _jacobi_rotate(A: np.ndarray, V: np.ndarray) -> None:
                     alpha += A[k, i] * A[k, i]
                     beta += A[k, j] * A[k, j]
                     gamma += A[k, i] * A[k, j]
-                if gamma == 0.0 or abs(gamma) <= 1e-16 * math.sqrt(alpha * beta) or min(alpha, beta) <= negligible:
+                if gamma == 0.0 or abs(gamma) <= tol * math.sqrt(alpha * beta) or min(alpha, beta) <= negligible:
                     continue
                 rotated = True
                 zeta = (beta - alpha) / (2.0 * gamma)
@@ -359,6 +366,7 @@ def _jacobi_rotate(A: np.ndarray, V: np.ndarray) -> None:
                     V[k, i], V[k, j] = cs * vi - sn * vj, sn * vi + cs * vj
         if not rotated:
             break
+    return sweeps
 
 
 jacobi_rotate = leaf(_jacobi_rotate)
