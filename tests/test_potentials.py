@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from mobman_pin import ScenarioError
-from mobman_pin.control.potentials import Attractive, Firas
+from mobman_pin.control.potentials import Attractive, Firas, pair_push
 from mobman_pin.geometry.obstacles import Sphere
 
 
@@ -67,3 +67,14 @@ def test_bad_gains(build, message):
     with pytest.raises(ScenarioError) as err:
         build()
     assert str(err.value) == message
+
+
+def test_a_pairs_push_is_firas_along_its_offset_and_nothing_at_contact():
+    """By hand: k0 = 2, rho0 = 0.5, d = 0.1: |F| = 2 (10 - 2) / 0.01 = 1600 along an offset of length 0.5, so f = 3200.
+
+    At and beyond rho0, at contact or penetration (d <= 0: no normal) and for a zero offset, no push.
+    """
+    assert pair_push(0.1, 0.3, 0.4, 0.0, 2.0, 0.5) == pytest.approx(3200.0, rel=1e-15)
+    assert pair_push(0.1, 0.0, 0.0, -0.2, 2.0, 0.5) == pytest.approx(8000.0, rel=1e-15)
+    for d, e in ((0.5, (0.3, 0.4, 0.0)), (0.7, (0.3, 0.4, 0.0)), (0.0, (0.3, 0.4, 0.0)), (-0.01, (0.3, 0.4, 0.0)), (0.1, (0.0, 0.0, 0.0))):
+        assert pair_push(d, *e, 2.0, 0.5) == 0.0, (d, e)

@@ -112,7 +112,7 @@ from .law import (  # fmt: skip
 )
 from .limits import Limits
 from .modes import Escape, Repulsion, TorqueLaw, resolve
-from .potentials import Attractive, Firas, GoalScaling
+from .potentials import Attractive, Firas, GoalScaling, pair_push
 from .route import Route, base_extent
 from .tasks import PAPER_TASKS, ResolvedTasks, Task, task_error_into
 
@@ -381,15 +381,13 @@ class PotentialFieldController:
             # one Jacobian per joint carries the summed force and moment of its pairs
             wrench = np.zeros((robot.model.njoints, 6))
             goal_xy = self._goal_xy if self._goal_xy is not None else q[:2]
+            k0 = self.firas.k0
             for p in pairs:
-                # contact or penetration (distance <= 0) has no defined normal: the run stops there as a collision
-                if 0.0 < p.distance < rho0:
-                    r = p.robot_point
-                    d = r - p.obstacle_point
-                    norm = math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
-                    if norm == 0.0:
-                        continue
-                    f = (self.firas.magnitude(p.distance) / norm) * d
+                r = p.robot_point
+                d = r - p.obstacle_point
+                push = pair_push(float(p.distance), float(d[0]), float(d[1]), float(d[2]), k0, rho0)
+                if push != 0.0:
+                    f = push * d
                     if self.circulation is not None and p.joint == 1:
                         # the base's links: the repulsion bent along the tangent, toward the base's goal
                         f = f + self.circulation.bend(p.obstacle, f, goal_xy - q[:2])
@@ -411,12 +409,10 @@ class PotentialFieldController:
             E = robot.velocity_map(q)
             Minv = np.linalg.inv(Mbar)
             for p in pairs:
-                if 0.0 < p.distance < rho0:
-                    d = p.robot_point - p.obstacle_point
-                    norm = float(np.linalg.norm(d))
-                    if norm == 0.0:
-                        continue
-                    a = (self.firas.magnitude(p.distance) / norm) * d  # [m/s^2]
+                d = p.robot_point - p.obstacle_point
+                push = pair_push(float(p.distance), float(d[0]), float(d[1]), float(d[2]), self.firas.k0, rho0)
+                if push != 0.0:
+                    a = push * d  # [m/s^2]
                     if p.joint == 1 and self._base_rows is not None:
                         # the base's links push the base point L, the one point of the platform that can move
                         # sideways (a sideways force on a link only turns a differential drive on the spot)

@@ -18,6 +18,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -36,6 +37,25 @@ def _firas_magnitude(rho: float, k0: float, rho0: float) -> float:
 
 
 firas_magnitude = jit(_firas_magnitude)
+
+
+def _pair_push(d: float, ex: float, ey: float, ez: float, k0: float, rho0: float) -> float:
+    """The factor f that makes f (ex, ey, ez) a link-obstacle pair's FIRAS push (eq. 14) along its offset.
+
+    ``d`` [m]: the pair's distance; (ex, ey, ez) [m]: the robot's closest point less the obstacle's. f = |F_o(d)| / |e|
+    for 0 < d < rho0, so that the push has FIRAS's magnitude, away from the obstacle; 0 otherwise, and for a zero
+    offset (contact or penetration has no defined normal: the run stops there as a collision). The one pair rule of
+    the whole-body and the inertial repulsion, in the controller and in the compiled loop.
+    """
+    if not (0.0 < d < rho0):
+        return 0.0
+    norm = math.sqrt(ex * ex + ey * ey + ez * ez)
+    if norm == 0.0:
+        return 0.0
+    return firas_magnitude(d, k0, rho0) / norm
+
+
+pair_push = jit(_pair_push)
 
 
 def _goal_scale(rho_g: float, rho_s: float, n: float) -> float:

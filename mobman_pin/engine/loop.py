@@ -62,7 +62,7 @@ from ..control.law import (  # fmt: skip
     law_limited,
     law_workspace,
 )
-from ..control.potentials import firas_magnitude, goal_scale
+from ..control.potentials import firas_magnitude, goal_scale, pair_push
 from ..control.tasks import task_error_into
 from ..dynamics.kernels import cholesky_factor_into, forward_substitute, symmetric_pinv_apply
 from ..exceptions import InputError, UnreachableError
@@ -207,10 +207,9 @@ def repulsion(q, n_pairs, found, T, oR, ot, c, gamma, base):
                     n_base += 1
         if c[C_PAPER] != 0.0 or c[C_INERTIAL] != 0.0:
             continue
-        norm = math.sqrt(ex * ex + ey * ey + ez * ez)
-        if norm == 0.0:
+        f = pair_push(d, ex, ey, ez, k0, rho0)
+        if f == 0.0:
             continue
-        f = firas_magnitude(d, k0, rho0) / norm
         tree.add_point_force(gamma, joint, (points[j, 0, 0], points[j, 0, 1], points[j, 0, 2]), (f * ex, f * ey, f * ez), q[2], T,
                              oR, ot)  # fmt: skip
     return n_base
@@ -262,10 +261,9 @@ def inertial_repulsion(n_pairs, found, T, W, Mbar, c, base_row, gamma, F_extra, 
         ex = points[j, 0, 0] - points[j, 1, 0]
         ey = points[j, 0, 1] - points[j, 1, 1]
         ez = points[j, 0, 2] - points[j, 1, 2]
-        norm = math.sqrt(ex * ex + ey * ey + ez * ez)
-        if norm == 0.0:
+        m = pair_push(d, ex, ey, ez, k0, rho0)
+        if m == 0.0:
             continue
-        m = firas_magnitude(d, k0, rho0) / norm
         a[0], a[1], a[2] = m * ex, m * ey, m * ez
         joint = T.geom_joint[index[j, 1]]
         if joint == 1 and base_row >= 0:  # the base's links push the base point L (a sideways force on a link only turns the platform)
