@@ -132,6 +132,25 @@ def cap_folded_speeds(Mbar, gamma, v, law, ws):
     return speed_caps_into(v, law.speed, c[C_SPEED_FRACTION], c[C_DAMPING], ws.vdot, ws.fold, ws.held, ws.a_held)
 
 
+@leaf
+def torque_with_holds(dyn, gamma, n_held, law, ws, out):
+    """tau* from v' (ws.vdot) and, when the limits and tau* allow, tau: the free and the guided law's last part.
+
+    ``dyn``: (Mbar, Vbar, Gbar); ``out``: (tau, tau*), written. With no joint held (``n_held`` = 0) Gamma_rep enters
+    as torque; otherwise it is folded into v' and the held rows set first (:func:`fold_and_hold`, ws.fold from
+    :func:`cap_folded_speeds`). Returns whether tau was sent (:func:`send_if_within`).
+    """
+    Mbar, Vbar, Gbar = dyn
+    tau, tau_star = out
+    with_gravity = law.c[C_CORRECTED] != 0.0
+    if n_held == 0:
+        torque_request(Mbar, ws.vdot, Vbar, gamma, Gbar, with_gravity, tau_star)
+    else:
+        fold_and_hold(ws.held, ws.a_held, ws.vdot, ws.fold)
+        torque_request(Mbar, ws.vdot, Vbar, None, Gbar, with_gravity, tau_star)
+    return send_if_within(law, tau, tau_star)
+
+
 class Law(NamedTuple):
     """The law's constant arrays (nv reduced velocities, nv - 2 joints, m task rows)."""
 
@@ -220,12 +239,8 @@ def law_free(J, Mbar, Vbar, Gbar, gamma, v, law, tau, tau_star, U_svd, ws):
     smin, lam = dls_solve_into(J, ws.b, scale, c[C_EPS], c[C_LMAX], U_svd, ws.A, vdot)
     if m < nv:
         null_space_add(ws.A, scale, lam, ws.posture, vdot)
-    if cap_folded_speeds(Mbar, gamma, v, law, ws) == 0:
-        torque_request(Mbar, vdot, Vbar, gamma, Gbar, c[C_CORRECTED] != 0.0, tau_star)
-    else:
-        fold_and_hold(ws.held, ws.a_held, vdot, ws.fold)
-        torque_request(Mbar, vdot, Vbar, None, Gbar, c[C_CORRECTED] != 0.0, tau_star)
-    return send_if_within(law, tau, tau_star), smin, lam
+    n_held = cap_folded_speeds(Mbar, gamma, v, law, ws)
+    return torque_with_holds((Mbar, Vbar, Gbar), gamma, n_held, law, ws, (tau, tau_star)), smin, lam
 
 
 @jit
@@ -297,12 +312,7 @@ def law_guided(state, kin, dyn, gamma, park, goal, law, out, U_svd, ws, n_held):
     fraction = c[C_SPEED_FRACTION] if c[C_LIMITED] != 0.0 else np.inf
     guided_accel_into(J, r, bx, by, v, q, goal.q_goal, (goal.kp[0], fraction), law.speed, vdot)
     n_held += cap_folded_speeds(Mbar, gamma, v, law, ws)
-    if n_held == 0:
-        torque_request(Mbar, vdot, Vbar, gamma, Gbar, c[C_CORRECTED] != 0.0, tau_star)
-    else:
-        fold_and_hold(ws.held, ws.a_held, vdot, ws.fold)
-        torque_request(Mbar, vdot, Vbar, None, Gbar, c[C_CORRECTED] != 0.0, tau_star)
-    return send_if_within(law, tau, tau_star), smin, lam
+    return torque_with_holds((Mbar, Vbar, Gbar), gamma, n_held, law, ws, (tau, tau_star)), smin, lam
 
 
 @jit
@@ -316,4 +326,4 @@ def law_limited(J, Mbar, law, tau, tau_star, ws):
 
 
 __all__ = ["Goal", "Law", "LawWork", "N_CONSTANTS", "fold_and_hold", "law_free", "law_front", "law_held", "law_guided", "law_limited", "law_workspace",
-           "send_if_within", "torque_request"]
+           "send_if_within", "torque_request", "torque_with_holds"]
