@@ -329,7 +329,6 @@ class PotentialFieldController:
             offset = self.detour.update(err, X[sl], goal.X_d[sl], self._base_pairs if self.obstacles else [])
             shift[0:2] = shift[2:4] = offset  # every position task's goal moves with the base's: the arm does not stretch
         if self.circulation is not None and sl is not None and self.obstacles and self.repulsion_mode is not Repulsion.WHOLE_BODY:
-            F_extra = F_extra.copy()
             F_extra[sl] += self._circulation(ws.e[sl] - shift[:2])
         Xdot, tau, tau_star = np.empty(m), np.empty(nv), np.empty(nv)
         U_svd = np.eye(m)
