@@ -98,6 +98,33 @@ def test_damped_inverse_and_null_space_are_the_svds(m, n, rng):
     assert checked == 40
 
 
+def _rutishauser(alpha, beta, gamma):
+    """The Jacobi rotation's (cos, sin) by the full formula (the reference of the small-angle shortcut)."""
+    zeta = (beta - alpha) / (2.0 * gamma)
+    t = np.copysign(1.0, zeta) / (abs(zeta) + np.sqrt(1.0 + zeta * zeta))
+    cs = 1.0 / np.sqrt(1.0 + t * t)
+    return cs, cs * t
+
+
+def test_the_jacobi_angle_shortcut_is_the_full_formula_to_the_bit(rng):
+    """Past |zeta| = SMALL_ANGLE_ZETA the shortcut (1, 1 / (2 zeta)) equals Rutishauser's formula exactly.
+
+    400 random (alpha, beta, gamma) with |zeta| from just past the threshold to 1e150, each sign, compared with ==;
+    below it (|zeta| from 1e-3 to the threshold) the kernel takes the full formula, compared with == too. (Past
+    1e154 zeta^2 overflows and the full formula's sine is 0; the shortcut's is still right, and the rotation rule
+    bounds |zeta| by about |beta - alpha| / (2.5e-16 sqrt(alpha beta)) anyway.)
+    """
+    past = below = 0
+    for _ in range(400):
+        alpha, beta = rng.uniform(0.1, 10.0, size=2)
+        for zeta in (kernels.SMALL_ANGLE_ZETA * 10.0 ** rng.uniform(1e-9, 141.0), 10.0 ** rng.uniform(-3.0, 8.1)):
+            gamma = (beta - alpha) / (2.0 * zeta) * rng.choice((-1.0, 1.0))
+            z = (beta - alpha) / (2.0 * gamma)
+            assert kernels.jacobi_angle(alpha, beta, gamma) == _rutishauser(alpha, beta, gamma), (alpha, beta, gamma)
+            past, below = past + (abs(z) > kernels.SMALL_ANGLE_ZETA), below + (abs(z) <= kernels.SMALL_ANGLE_ZETA)
+    assert past == 400 and below == 400
+
+
 def test_the_jacobi_sweeps_stop_at_rounding_along_a_smooth_path(rng):
     """Warm-started from the last step's rotation, as the loop runs it, the Jacobi ends within 8 sweeps at every step (6 seen).
 

@@ -320,6 +320,30 @@ def spd_solve(A: np.ndarray, b: np.ndarray) -> np.ndarray:
     return x
 
 
+#: past this |zeta| the rotation's (cos, sin) are (1, 1 / (2 zeta)) to the last bit (:func:`jacobi_angle`)
+SMALL_ANGLE_ZETA = 1.4e8
+
+
+def _jacobi_angle(alpha: float, beta: float, gamma: float) -> tuple[float, float]:
+    """(cos, sin) of the Jacobi rotation that makes two columns orthogonal: |a_i|^2 = alpha, |a_j|^2 = beta, a_i . a_j = gamma.
+
+    Rutishauser's form: zeta = (beta - alpha) / (2 gamma), t = sign(zeta) / (|zeta| + sqrt(1 + zeta^2)),
+    cos = 1 / sqrt(1 + t^2), sin = t cos. For |zeta| > 1.4e8 (> 2^27: zeta^2 > 2^54, so 1 + zeta^2 rounds to
+    zeta^2, and t^2 < 2^-56, so 1 + t^2 rounds to 1) that is (1, 1 / (2 zeta)) exactly, without its two square
+    roots and two divisions: the warm-started SVD's late rotations, at rounding level, are all such (a third of
+    the paper run's). ``gamma`` must be nonzero.
+    """
+    zeta = (beta - alpha) / (2.0 * gamma)
+    if abs(zeta) > SMALL_ANGLE_ZETA:
+        return 1.0, 0.5 / zeta
+    t = (1.0 if zeta >= 0.0 else -1.0) / (abs(zeta) + math.sqrt(1.0 + zeta * zeta))
+    cs = 1.0 / math.sqrt(1.0 + t * t)
+    return cs, cs * t
+
+
+jacobi_angle = leaf(_jacobi_angle)
+
+
 def _jacobi_rotate(A: np.ndarray, V: np.ndarray) -> int:
     """One-sided Jacobi (Hestenes) on A (m, n) in place, V (n, n) rotated alongside, until A's columns are orthogonal.
 
@@ -354,10 +378,7 @@ def _jacobi_rotate(A: np.ndarray, V: np.ndarray) -> int:
                 if gamma == 0.0 or abs(gamma) <= tol * math.sqrt(alpha * beta) or min(alpha, beta) <= negligible:
                     continue
                 rotated = True
-                zeta = (beta - alpha) / (2.0 * gamma)
-                t = (1.0 if zeta >= 0.0 else -1.0) / (abs(zeta) + math.sqrt(1.0 + zeta * zeta))
-                cs = 1.0 / math.sqrt(1.0 + t * t)
-                sn = cs * t
+                cs, sn = jacobi_angle(alpha, beta, gamma)
                 for k in range(m):
                     ai, aj = A[k, i], A[k, j]
                     A[k, i], A[k, j] = cs * ai - sn * aj, sn * ai + cs * aj
@@ -588,4 +609,4 @@ def _dls_solve(J: np.ndarray, b: np.ndarray, scale: np.ndarray, epsilon: float, 
 dls_solve = jit(_dls_solve)
 
 
-__all__ = ["cholesky_factor_into", "cholesky_solve_into", "forward_substitute", "dls_solve", "dls_solve_from", "dls_solve_into", "jacobi_rotate", "jacobi_svd", "jacobi_svd_from", "base_columns", "layout", "matvec", "model_inputs", "null_space_add", "output_terms", "project_vector", "reduced_project", "reduced_solve", "reduced_terms", "sigma_min", "task_space_terms", "spd_solve", "symmetric_pinv_apply"]
+__all__ = ["SMALL_ANGLE_ZETA", "cholesky_factor_into", "cholesky_solve_into", "forward_substitute", "dls_solve", "dls_solve_from", "dls_solve_into", "jacobi_angle", "jacobi_rotate", "jacobi_svd", "jacobi_svd_from", "base_columns", "layout", "matvec", "model_inputs", "null_space_add", "output_terms", "project_vector", "reduced_project", "reduced_solve", "reduced_terms", "sigma_min", "task_space_terms", "spd_solve", "symmetric_pinv_apply"]
