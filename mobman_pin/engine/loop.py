@@ -87,6 +87,7 @@ from ..sim.stop import (
     stop_message,
 )
 from . import capability, rigid, terms, tree
+from . import closed_forms as fast
 
 
 class Steps(NamedTuple):
@@ -369,9 +370,17 @@ def run_chunk(steps, crit, law, goal, T, S, reach, carry, rec):
     q_next, v_next, v_int = np.empty(nq), np.empty(nv), np.empty(nv)
     lw = law_workspace(m, nv)
     iw = inertial_workspace(nv)
+    # the paper robot's closed forms called directly (terms.uses_closed_forms): through the calls that carry the tree,
+    # the law and the workspace, the same state, energy and RK4 took 0.34 us more a step
+    closed = terms.uses_closed_forms(law)
+    p_closed, look_ahead = law.p, c[C_L]
+    rk = (sw.kq, sw.kv, sw.qs, sw.vs, sw.Mbar, sw.Vbar, sw.Gbar, sw.L)  # closed_forms.rk4_into's scratch
     for k in range(k0, k1):
         # --- the law at (q, v)
-        terms.state_into(q, v, law, T, sw, X, J, Jdv, Mbar, Vbar, Gbar)
+        if closed:
+            terms.closed_state_into(q, v, p_closed, look_ahead, T, oR, ot, X, J, Jdv, Mbar, Vbar, Gbar)
+        else:
+            terms.state_into(q, v, law, T, sw, X, J, Jdv, Mbar, Vbar, Gbar)
         task_error_into(X, X_d, law.kinds, law.bounds, lw.rot, lw.e)  # law_front shifts it in place
         err2 = 0.0
         for r in range(m):
@@ -421,7 +430,7 @@ def run_chunk(steps, crit, law, goal, T, S, reach, carry, rec):
         # --- the records of row k
         record_row(k, q, v, tau, X, tau_star, clear, rec)
         r_smin[k] = smin
-        r_energy[k] = terms.energy_at(q, v, Mbar, law, T, sw)
+        r_energy[k] = fast.energy_from(Mbar, q, v, p_closed) if closed else terms.energy_at(q, v, Mbar, law, T, sw)
         r_balance[k] = r_energy[k] - r_energy[0] - work[0]
         # --- the stop rules
         v_max = tau_max = 0.0
@@ -447,7 +456,10 @@ def run_chunk(steps, crit, law, goal, T, S, reach, carry, rec):
         if code != RUNNING or k == n_steps:
             return code, k
         terms.accel_from(Mbar, Vbar, Gbar, tau, L_chol, a1)
-        terms.rk4_into(q, v, tau, dt, a1, law, T, sw, q_next, v_next, v_int)
+        if closed:  # terms.rk4_into's own closed branch, called directly
+            fast.rk4_into(q, v, tau, dt, p_closed, a1, rk, q_next, v_next, v_int)
+        else:
+            terms.rk4_into(q, v, tau, dt, a1, law, T, sw, q_next, v_next, v_int)
         for i in range(nv):
             work[0] += tau[i] * v_int[i]
         phi_mid = 0.5 * (q[2] + q_next[2])

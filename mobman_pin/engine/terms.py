@@ -84,6 +84,27 @@ def _tree_outputs(T: Tree, law: Law, ws: StepWork, X: np.ndarray, J: np.ndarray,
 
 
 @leaf
+def closed_state_into(q, v, p, look_ahead, T: Tree, oR, ot, X, J, Jdv, Mbar, Vbar, Gbar) -> None:
+    """:func:`state_into` on the paper robot's closed forms (parameters ``p``, the look-ahead [m]), the placements into oR, ot.
+
+    The compiled loop calls it directly (:func:`uses_closed_forms`): through :func:`state_into`, whose arguments
+    carry the whole tree, the law and the workspace, the same work took 0.17 us more a step.
+    """
+    fast.kinematics_into(q, v, p, look_ahead, X, J, Jdv)
+    fast.reduced_into(q, v, p, Mbar, Vbar, Gbar)
+    joint_placements(q, T, oR, ot)
+
+
+@leaf
+def uses_closed_forms(law: Law) -> bool:
+    """Whether a step's terms come from the closed forms alone (:func:`closed_state_into`, ``closed_forms.rk4_into``).
+
+    The inertial repulsion needs the tree pass's columns as well, so it takes :func:`state_into`.
+    """
+    return law.c[C_CLOSED] != 0.0 and law.c[C_INERTIAL] == 0.0
+
+
+@leaf
 def state_into(q, v, law: Law, T: Tree, ws: StepWork, X, J, Jdv, Mbar, Vbar, Gbar) -> None:
     """At (q, v): X (m,), J (m, nv), Jdot v (m,); Mbar, Vbar, Gbar; the joints' placements in ws.tree (oR, ot).
 
@@ -92,12 +113,12 @@ def state_into(q, v, law: Law, T: Tree, ws: StepWork, X, J, Jdv, Mbar, Vbar, Gba
     """
     W = ws.tree
     if law.c[C_CLOSED] != 0.0:
-        fast.kinematics_into(q, v, law.p, law.c[C_L], X, J, Jdv)
-        fast.reduced_into(q, v, law.p, Mbar, Vbar, Gbar)
         if law.c[C_INERTIAL] != 0.0:  # the inertial repulsion's point Jacobians need the tree pass's columns
+            fast.kinematics_into(q, v, law.p, law.c[C_L], X, J, Jdv)
+            fast.reduced_into(q, v, law.p, Mbar, Vbar, Gbar)
             rigid.forward_into(q, v, T, W)
         else:
-            joint_placements(q, T, W.oR, W.ot)
+            closed_state_into(q, v, law.p, law.c[C_L], T, W.oR, W.ot, X, J, Jdv, Mbar, Vbar, Gbar)
         return
     rigid.forward_into(q, v, T, W)
     rigid.reduced_dynamics_into(T, W, v, Mbar, Vbar, Gbar)
@@ -124,25 +145,19 @@ def qdot_into(q, v, drive, out):
 
 
 @leaf
-def _stage_accel(q, v, tau, law: Law, T: Tree, ws: StepWork, out) -> None:
-    """v' at a stage's (q, v), into out."""
-    Mbar, Vbar, Gbar = ws.Mbar, ws.Vbar, ws.Gbar
-    if law.c[C_CLOSED] != 0.0:
-        fast.reduced_into(q, v, law.p, Mbar, Vbar, Gbar)
-    else:
-        rigid.forward_into(q, v, T, ws.tree)
-        rigid.reduced_dynamics_into(T, ws.tree, v, Mbar, Vbar, Gbar)
-    accel_from(Mbar, Vbar, Gbar, tau, ws.L, out)
-
-
-@leaf
 def rk4_into(q, v, tau, dt, a1, law: Law, T: Tree, ws: StepWork, q_next, v_next, v_int) -> None:
     """One RK4 step of q' = S v, v' = forward dynamics, tau held, without allocating.
 
     ``a1`` (nv,): v' at (q, v) (the law has Mbar, Vbar, Gbar there: :func:`accel_from`). Writes q_next (nq,),
     v_next (nv,) and the integral of v over the step (nv,). Overwrites ws.tree's placements.
+
+    On the closed forms it is :func:`mobman_pin.engine.closed_forms.rk4_into`, the same steps (the paper robot's
+    wheel signs are +1).
     """
-    kq, kv, qs, vs = ws.kq, ws.kv, ws.qs, ws.vs
+    if law.c[C_CLOSED] != 0.0:
+        fast.rk4_into(q, v, tau, dt, law.p, a1, (ws.kq, ws.kv, ws.qs, ws.vs, ws.Mbar, ws.Vbar, ws.Gbar, ws.L), q_next, v_next, v_int)
+        return
+    kq, kv, qs, vs, W = ws.kq, ws.kv, ws.qs, ws.vs, ws.tree
     nq, nv = q.shape[0], v.shape[0]
     qdot_into(q, v, T.drive, kq[0])
     for i in range(nv):
@@ -154,7 +169,10 @@ def rk4_into(q, v, tau, dt, a1, law: Law, T: Tree, ws: StepWork, q_next, v_next,
         for i in range(nv):
             vs[i] = v[i] + h * kv[s - 1, i]
         qdot_into(qs, vs, T.drive, kq[s])
-        _stage_accel(qs, vs, tau, law, T, ws, kv[s])
+        # the stage inline: a stage function taking (law, T, ws) cost 0.14 us more a stage (paper robot, measured)
+        rigid.forward_into(qs, vs, T, W)
+        rigid.reduced_dynamics_into(T, W, vs, ws.Mbar, ws.Vbar, ws.Gbar)
+        accel_from(ws.Mbar, ws.Vbar, ws.Gbar, tau, ws.L, kv[s])
     w = dt / 6.0
     for i in range(nq):
         q_next[i] = q[i] + w * (kq[0, i] + 2.0 * kq[1, i] + 2.0 * kq[2, i] + kq[3, i])
@@ -172,4 +190,4 @@ def energy_at(q, v, Mbar, law: Law, T: Tree, ws: StepWork) -> float:
     return rigid.energy_from(T, ws.tree, Mbar, v)
 
 
-__all__ = ["StepWork", "accel_from", "energy_at", "qdot_into", "rk4_into", "state_into", "step_workspace"]
+__all__ = ["StepWork", "accel_from", "closed_state_into", "energy_at", "qdot_into", "rk4_into", "state_into", "step_workspace", "uses_closed_forms"]
