@@ -80,3 +80,49 @@ def test_face_distance_refuses_what_is_not_a_face_case():
     assert facets.face_distance(*box, np.array([2.0, 2.0, 0.5]), tri, pa, pb) == -1.0  # beyond the edge: GJK's
     flat = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [2.0, 0.0, 0.0]])
     assert facets.face_distance(*box, np.array([0.2, 0.2, 0.5]), flat, pa, pb) == -1.0  # a degenerate triangle
+
+
+@pytest.mark.parametrize("kind", [gjk.SPHERE, gjk.BOX, gjk.CYLINDER])
+def test_vertex_distance_is_certified(rng, kind):
+    """Accepted pairs: pa in the shape, pb a vertex, and the support planes normal to pb - pa are |pb - pa| apart.
+
+    Small triangles scattered around the shapes, so that a vertex, an edge or the face is nearest; GJK agrees to its
+    tolerance (1e-9 m). Where the vertex is not the nearest point (an edge's or the face's case, or a vertex inside
+    the shape) the form refuses: counted too.
+    """
+    counted = refused = 0
+    for _ in range(3000):
+        a = _shape(rng, kind)
+        centre = a[3] + rng.normal(size=3) * 0.4
+        tri = centre + rng.normal(size=(3, 3)) * rng.uniform(0.02, 0.3)
+        pa, pb = np.zeros(3), np.zeros(3)
+        d = facets.vertex_distance(*a, tri, pa, pb)
+        ref, _, _ = gjk.distance(*a, gjk.TRIANGLE, np.zeros(3), tri, np.zeros(3))
+        if d < 0.0:
+            refused += 1
+            continue
+        counted += 1
+        assert _inside(*a, pa) and any(np.array_equal(pb, v) for v in tri)
+        assert abs(np.linalg.norm(pb - pa) - d) <= 1e-12
+        u = (pb - pa) / d
+        sa, sb = np.zeros(3), np.zeros(3)
+        gjk.support(*a, *u, sa)
+        gjk.support(gjk.TRIANGLE, np.zeros(3), tri, np.zeros(3), *(-u), sb)
+        radius = a[1][0] if kind == gjk.SPHERE else 0.0  # gjk's sphere support is its centre
+        assert (sb - sa) @ u - radius >= d - 1e-12  # the support planes are d apart
+        assert abs(d - ref) <= 1e-9
+    assert counted >= 500 and refused >= 500, (counted, refused)  # both branches taken, many times
+
+
+def test_vertex_distance_refuses_what_is_not_a_vertex_case():
+    box = (gjk.BOX, np.array([0.1, 0.1, 0.1]), np.eye(3), np.zeros(3))
+    pa, pb = np.zeros(3), np.zeros(3)
+    corner = np.array([[0.3, 0.0, 0.0], [1.0, 0.5, 0.0], [1.0, -0.5, 0.0]])  # a vertex toward the box's face
+    assert abs(facets.vertex_distance(*box, corner, pa, pb) - 0.2) <= 1e-15
+    np.testing.assert_allclose(pa, [0.1, 0.0, 0.0], rtol=0, atol=1e-15)
+    np.testing.assert_array_equal(pb, corner[0])
+    edge = np.array([[0.3, -1.0, 0.0], [0.3, 1.0, 0.0], [1.0, 0.0, 0.0]])  # the edge x = 0.3 is nearest
+    assert facets.vertex_distance(*box, edge, pa, pb) == -1.0
+    inside = np.array([[0.05, 0.0, 0.0], [1.0, 0.5, 0.0], [1.0, -0.5, 0.0]])  # a vertex within the box: contact, GJK's
+    assert facets.vertex_distance(*box, inside, pa, pb) == -1.0
+    assert facets.vertex_distance(gjk.HULL, np.zeros(3), np.eye(3), np.zeros(3), corner, pa, pb) == -1.0  # not a kind it knows

@@ -14,6 +14,15 @@ its foot are the closest points. Otherwise (the foot outside, A across the
 plane, or a degenerate triangle) the caller runs GJK. Where A's lowest points
 are not unique (a face or a cylinder's side parallel to the plane) the support
 point is one of them; if its foot is outside the triangle, GJK decides.
+
+Near a scan's corners the closest point of the triangle is mostly a vertex
+(two thirds of the paper run's scan pairs; the rest are on an edge), where
+the face's form fails. :func:`vertex_distance` takes a vertex v, the point a
+of a box, cylinder or sphere nearest to v (a closed form), and accepts the
+pair when v is also the triangle's point nearest to a (a in v's Voronoi
+region: (a - v).(w - v) <= 0 for both other vertices w). Then a - v is normal
+to each set at its point, the optimality condition of the convex problem,
+and |a - v| is the distance.
 """
 
 from __future__ import annotations
@@ -23,7 +32,7 @@ import math
 import numpy as np
 
 from ..jit import leaf
-from .gjk import SPHERE, support
+from .gjk import BOX, CYLINDER, SPHERE, support
 
 
 def _face_distance(kind: int, size: np.ndarray, R: np.ndarray, t: np.ndarray, tri: np.ndarray, pa: np.ndarray, pb: np.ndarray) -> float:
@@ -61,4 +70,63 @@ def _face_distance(kind: int, size: np.ndarray, R: np.ndarray, t: np.ndarray, tr
 
 face_distance = leaf(_face_distance)
 
-__all__ = ["face_distance"]
+def _nearest_point(kind: int, size: np.ndarray, R: np.ndarray, t: np.ndarray, x: np.ndarray, out: np.ndarray) -> float:
+    """The point of a box, cylinder or sphere (:mod:`.gjk`'s shapes) nearest to x (3,), into out; its distance [m], or -1.
+
+    -1: x within the shape (contact: the caller's GJK decides) or another kind.
+    """
+    wx, wy, wz = x[0] - t[0], x[1] - t[1], x[2] - t[2]
+    if kind == SPHERE:
+        n = math.sqrt(wx * wx + wy * wy + wz * wz)
+        if not n > size[0]:
+            return -1.0
+        k = size[0] / n
+        out[0], out[1], out[2] = t[0] + k * wx, t[1] + k * wy, t[2] + k * wz
+        return n - size[0]
+    if kind != BOX and kind != CYLINDER:
+        return -1.0
+    # x in the shape's frame: R^T (x - t)
+    lx = R[0, 0] * wx + R[1, 0] * wy + R[2, 0] * wz
+    ly = R[0, 1] * wx + R[1, 1] * wy + R[2, 1] * wz
+    lz = R[0, 2] * wx + R[1, 2] * wy + R[2, 2] * wz
+    if kind == BOX:
+        cx, cy, cz = min(max(lx, -size[0]), size[0]), min(max(ly, -size[1]), size[1]), min(max(lz, -size[2]), size[2])
+    else:
+        rho = math.sqrt(lx * lx + ly * ly)
+        k = size[0] / rho if rho > size[0] else 1.0
+        cx, cy, cz = k * lx, k * ly, min(max(lz, -size[1]), size[1])
+    if cx == lx and cy == ly and cz == lz:
+        return -1.0  # x is within the shape
+    for i in range(3):
+        out[i] = R[i, 0] * cx + R[i, 1] * cy + R[i, 2] * cz + t[i]
+    ex, ey, ez = x[0] - out[0], x[1] - out[1], x[2] - out[2]
+    return math.sqrt(ex * ex + ey * ey + ez * ez)
+
+
+nearest_point = leaf(_nearest_point)
+
+
+def _vertex_distance(kind: int, size: np.ndarray, R: np.ndarray, t: np.ndarray, tri: np.ndarray, pa: np.ndarray, pb: np.ndarray) -> float:
+    """The distance [m] from a box, cylinder or sphere to the triangle ``tri`` (3, 3) when its closest point is a vertex, or -1.
+
+    The closest points into pa (the shape's) and pb (the vertex); -1 when no vertex passes the test of the module
+    doc (the closest point is on an edge or the face, or the shape reaches a vertex) or for another kind.
+    """
+    for i in range(3):
+        d = nearest_point(kind, size, R, t, tri[i], pa)
+        if d < 0.0:
+            continue
+        inside = True
+        for j in range(3):
+            if j != i and (pa[0] - tri[i, 0]) * (tri[j, 0] - tri[i, 0]) + (pa[1] - tri[i, 1]) * (tri[j, 1] - tri[i, 1]) \
+                    + (pa[2] - tri[i, 2]) * (tri[j, 2] - tri[i, 2]) > 0.0:  # fmt: skip
+                inside = False
+        if inside:
+            pb[0], pb[1], pb[2] = tri[i, 0], tri[i, 1], tri[i, 2]
+            return d
+    return -1.0
+
+
+vertex_distance = leaf(_vertex_distance)
+
+__all__ = ["face_distance", "nearest_point", "vertex_distance"]

@@ -17,7 +17,9 @@ Scans (TRIANGLE obstacles) are a pair per triangle under the same rule: each
 triangle is computed first (with GJK warm-started along the last closest
 points' offset), and a triangle is computed again only when its coherent
 bound and its geometric one (its centre's distance to the link's core
-segment, less both radii) are both below the nearest distance found.
+segment, less both radii) are both below the nearest distance found. Each
+(link, triangle) tries the closed forms of :mod:`.facets` (the face, then a
+vertex) before GJK.
 """
 
 from __future__ import annotations
@@ -28,7 +30,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ..jit import jit, leaf
-from .facets import face_distance
+from .facets import face_distance, vertex_distance
 from .gjk import (
     BOX,
     CYLINDER,
@@ -151,6 +153,8 @@ def _scan_distance(
     if first >= 0:
         d = face_distance(kind, size, R, t, tris[first], pa, pb)
         if d < 0.0:
+            d = vertex_distance(kind, size, R, t, tris[first], pa, pb)
+        if d < 0.0:
             # (a triangle's size and t are unused: seg[0] stands in for them)
             d = distance_from(link, (TRIANGLE, seg[0], tris[first], seg[0]), ws, pa, pb, (guess[0], guess[1], guess[2]), pa, pb, False)
         tri_last_d[first], tri_last_moved[first] = d, moved
@@ -164,6 +168,8 @@ def _scan_distance(
         if point_segment_distance(tri_center[j], seg) - seg[2, 0] - tri_radius[j] >= d:
             continue  # its geometric bound: it cannot be nearer
         dj = face_distance(kind, size, R, t, tris[j], pj, qj)
+        if dj < 0.0:
+            dj = vertex_distance(kind, size, R, t, tris[j], pj, qj)
         if dj < 0.0:
             dj = distance_from(link, (TRIANGLE, seg[0], tris[j], seg[0]), ws, pj, qj, (guess[0], guess[1], guess[2]), pj, qj, False)
         tri_last_d[j], tri_last_moved[j] = dj, moved
