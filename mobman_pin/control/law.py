@@ -15,12 +15,14 @@ numpy law they are held to.
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
 
 from ..dynamics.kernels import (
     cholesky_solve_into,
+    dls_sigma_into,
     dls_solve_into,
     matvec,
     null_space_add,
@@ -295,7 +297,8 @@ def law_guided(state, kin, dyn, gamma, park, goal, law, out, U_svd, ws, n_held):
     Astolfi's velocity park[1:3]); the joints go to the goal's; tau* = Mbar v' + Vbar + Gamma_rep (+ Gbar). When
     the limits hold a joint, or the repulsion would drive one out of its speed band (:func:`cap_folded_speeds`),
     Gamma_rep is folded into v' first and the held rows are overridden after, as in :func:`law_held`: a repulsion
-    must not drive a joint past its speed limit (it flung Stretch's wrist to 2.3 rad/s against 1). The DLS runs for sigma_min and lambda only (the records).
+    must not drive a joint past its speed limit (it flung Stretch's wrist to 2.3 rad/s against 1). Only the DLS's SVD
+    half runs, for sigma_min and lambda (the records).
     Writes tau* and, when the limits are off or tau* is within them, tau; returns (whether it did, sigma_min, lambda).
     """
     q, v = state
@@ -303,7 +306,8 @@ def law_guided(state, kin, dyn, gamma, park, goal, law, out, U_svd, ws, n_held):
     Mbar, Vbar, Gbar = dyn
     tau, tau_star = out
     c, vdot, b = law.c, ws.vdot, ws.b
-    smin, lam = dls_solve_into(J, b, law.scale, c[C_EPS], c[C_LMAX], U_svd, ws.A, vdot)
+    smin, _, lam2 = dls_sigma_into(J, law.scale, c[C_EPS], c[C_LMAX], U_svd, ws.A)  # the records' (J# b is not used)
+    lam = math.sqrt(lam2)
     r = law.base_row
     bx, by = b[r], b[r + 1]
     if park[0] != 0.0:

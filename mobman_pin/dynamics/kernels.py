@@ -453,18 +453,13 @@ def _jacobi_svd(J: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 jacobi_svd = jit(_jacobi_svd)
 
 
-def _dls_solve_into(
-    J: np.ndarray, b: np.ndarray, scale: np.ndarray, epsilon: float, lambda_max: float, U: np.ndarray, A: np.ndarray,
-    x: np.ndarray,
-) -> tuple[float, float]:  # fmt: skip
-    """:func:`dls_solve` without allocating: x (n,) = J# b; returns (sigma_min, lambda).
+def _dls_sigma_into(
+    J: np.ndarray, scale: np.ndarray, epsilon: float, lambda_max: float, U: np.ndarray, A: np.ndarray
+) -> tuple[float, float, float]:  # fmt: skip
+    """The SVD half of :func:`dls_solve_into`: A = Js^T U made orthogonal by columns, U updated.
 
-    The SVD is taken by rows: one-sided Jacobi on A = Js^T U (n, m), Js = J diag(scale), whose m columns end
-    orthogonal, A = V Sigma, A_i = sigma_i v_i. Then J# b = S sum_i A_i (u_i . b) / (sigma_i^2 + lambda^2). For the
-    wide J of a redundant robot (5 x 12) that rotates 10 pairs of rows instead of 66 pairs of columns, and J's null
-    space never enters. ``U`` (m, m), orthogonal: the warm start (the last step's left singular vectors), which
-    receives the new U; ``A`` (n, m) is scratch, read by :func:`null_space_add`. A tall J (m > n: more rows than free
-    joints) leaves m - n columns of A at rounding level: they are not singular vectors and are left out.
+    Returns (sigma_min, sigma_min^2, lambda^2), the squares as :func:`dls_solve_into` goes on with them to J# b.
+    The guided law needs only sigma_min and lambda (its records).
     """
     m, n = J.shape
     for c in range(n):
@@ -479,6 +474,27 @@ def _dls_solve_into(
     lam2 = 0.0
     if smin < epsilon:
         lam2 = lambda_max * lambda_max * (1.0 - (smin / epsilon) ** 2)
+    return smin, smin2, lam2
+
+
+dls_sigma_into = leaf(_dls_sigma_into)
+
+
+def _dls_solve_into(
+    J: np.ndarray, b: np.ndarray, scale: np.ndarray, epsilon: float, lambda_max: float, U: np.ndarray, A: np.ndarray,
+    x: np.ndarray,
+) -> tuple[float, float]:  # fmt: skip
+    """:func:`dls_solve` without allocating: x (n,) = J# b; returns (sigma_min, lambda).
+
+    The SVD is taken by rows: one-sided Jacobi on A = Js^T U (n, m), Js = J diag(scale), whose m columns end
+    orthogonal, A = V Sigma, A_i = sigma_i v_i. Then J# b = S sum_i A_i (u_i . b) / (sigma_i^2 + lambda^2). For the
+    wide J of a redundant robot (5 x 12) that rotates 10 pairs of rows instead of 66 pairs of columns, and J's null
+    space never enters. ``U`` (m, m), orthogonal: the warm start (the last step's left singular vectors), which
+    receives the new U; ``A`` (n, m) is scratch, read by :func:`null_space_add`. A tall J (m > n: more rows than free
+    joints) leaves m - n columns of A at rounding level: they are not singular vectors and are left out.
+    """
+    m, n = J.shape
+    smin, smin2, lam2 = dls_sigma_into(J, scale, epsilon, lambda_max, U, A)
     for r in range(n):
         x[r] = 0.0
     for i in range(m):
@@ -609,4 +625,4 @@ def _dls_solve(J: np.ndarray, b: np.ndarray, scale: np.ndarray, epsilon: float, 
 dls_solve = jit(_dls_solve)
 
 
-__all__ = ["SMALL_ANGLE_ZETA", "cholesky_factor_into", "cholesky_solve_into", "forward_substitute", "dls_solve", "dls_solve_from", "dls_solve_into", "jacobi_angle", "jacobi_rotate", "jacobi_svd", "jacobi_svd_from", "base_columns", "layout", "matvec", "model_inputs", "null_space_add", "output_terms", "project_vector", "reduced_project", "reduced_solve", "reduced_terms", "sigma_min", "task_space_terms", "spd_solve", "symmetric_pinv_apply"]
+__all__ = ["SMALL_ANGLE_ZETA", "cholesky_factor_into", "cholesky_solve_into", "forward_substitute", "dls_solve", "dls_solve_from", "dls_sigma_into", "dls_solve_into", "jacobi_angle", "jacobi_rotate", "jacobi_svd", "jacobi_svd_from", "base_columns", "layout", "matvec", "model_inputs", "null_space_add", "output_terms", "project_vector", "reduced_project", "reduced_solve", "reduced_terms", "sigma_min", "task_space_terms", "spd_solve", "symmetric_pinv_apply"]

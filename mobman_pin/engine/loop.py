@@ -378,7 +378,7 @@ def run_chunk(steps, crit, law, goal, T, S, reach, carry, rec):
     for k in range(k0, k1):
         # --- the law at (q, v)
         if closed:
-            terms.closed_state_into(q, v, p_closed, look_ahead, T, oR, ot, X, J, Jdv, Mbar, Vbar, Gbar)
+            terms.closed_state_into(q, v, p_closed, look_ahead, T, oR, ot, (X, J, Jdv), (Mbar, Vbar, Gbar))
         else:
             terms.state_into(q, v, law, T, sw, X, J, Jdv, Mbar, Vbar, Gbar)
         task_error_into(X, X_d, law.kinds, law.bounds, lw.rot, lw.e)  # law_front shifts it in place

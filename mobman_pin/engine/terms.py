@@ -84,12 +84,16 @@ def _tree_outputs(T: Tree, law: Law, ws: StepWork, X: np.ndarray, J: np.ndarray,
 
 
 @leaf
-def closed_state_into(q, v, p, look_ahead, T: Tree, oR, ot, X, J, Jdv, Mbar, Vbar, Gbar) -> None:
+def closed_state_into(q, v, p, look_ahead, T: Tree, oR, ot, kin, dyn) -> None:
     """:func:`state_into` on the paper robot's closed forms (parameters ``p``, the look-ahead [m]), the placements into oR, ot.
+
+    ``kin``: (X, J, Jdot v) and ``dyn``: (Mbar, Vbar, Gbar), written.
 
     The compiled loop calls it directly (:func:`uses_closed_forms`): through :func:`state_into`, whose arguments
     carry the whole tree, the law and the workspace, the same work took 0.17 us more a step.
     """
+    X, J, Jdv = kin
+    Mbar, Vbar, Gbar = dyn
     fast.kinematics_into(q, v, p, look_ahead, X, J, Jdv)
     fast.reduced_into(q, v, p, Mbar, Vbar, Gbar)
     joint_placements(q, T, oR, ot)
@@ -118,7 +122,7 @@ def state_into(q, v, law: Law, T: Tree, ws: StepWork, X, J, Jdv, Mbar, Vbar, Gba
             fast.reduced_into(q, v, law.p, Mbar, Vbar, Gbar)
             rigid.forward_into(q, v, T, W)
         else:
-            closed_state_into(q, v, law.p, law.c[C_L], T, W.oR, W.ot, X, J, Jdv, Mbar, Vbar, Gbar)
+            closed_state_into(q, v, law.p, law.c[C_L], T, W.oR, W.ot, (X, J, Jdv), (Mbar, Vbar, Gbar))
         return
     rigid.forward_into(q, v, T, W)
     rigid.reduced_dynamics_into(T, W, v, Mbar, Vbar, Gbar)
