@@ -210,7 +210,8 @@ def _emit_into(name: str, args: str, outs: dict[str, sp.Matrix], doc: str) -> st
             for j in range(cols):
                 if symmetric and j < i:
                     continue
-                flat.append(m[i, j])
+                # sin and cos of sums expanded into the angles' own: the compiled forms then take three sincos, not six
+                flat.append(sp.expand_trig(m[i, j]))
                 keys = [f"{i}"] if cols == 1 else [f"{i}, {j}"] + ([f"{j}, {i}"] if symmetric and i != j else [])
                 where.append([f"{out}[{key}]" for key in keys])
     reps, reduced = sp.cse(flat, symbols=sp.numbered_symbols("t"), optimizations="basic")
