@@ -8,6 +8,7 @@ engine and the Python path run the same source:
   that does), compiled without reference counting. The caller owns every array. Why this
   matters is in ``docs/design.md`` (reference counts on the hot paths).
 * :data:`parallel`: as :data:`jit`, with numba's ``parallel=True`` for batches over :data:`prange`.
+* :data:`literally`: numba's, to compile a kernel for a constant size (its loops unrolled); the identity without numba.
 * :func:`require_numba`: raise :class:`~mobman_pin.DependencyError` with the install hint
   where a code path needs the compiler, not just the Python fallback.
 """
@@ -23,6 +24,7 @@ try:  # numba is optional: without it the same functions run as Python
     leaf = _nb.njit(cache=True, _nrt=False)  # type: ignore[call-overload]  # numba's private option, not in its stubs
     parallel = _nb.njit(cache=True, parallel=True)
     prange = _nb.prange
+    literally = _nb.literally
     COMPILED = True
 except ImportError:  # pragma: no cover
 
@@ -31,6 +33,9 @@ except ImportError:  # pragma: no cover
 
     leaf = parallel = jit
     prange = range  # type: ignore[misc]
+
+    def literally(x):  # noqa: D103
+        return x
     COMPILED = False
 
 INSTALL_HINT = "the compiled engine needs numba: pip install 'mobman-pin[fast]' (or pip install numba)"
@@ -42,4 +47,4 @@ def require_numba() -> None:
         raise DependencyError(INSTALL_HINT)
 
 
-__all__ = ["COMPILED", "INSTALL_HINT", "jit", "leaf", "parallel", "prange", "require_numba"]
+__all__ = ["COMPILED", "INSTALL_HINT", "jit", "leaf", "literally", "parallel", "prange", "require_numba"]

@@ -64,6 +64,29 @@ def test_compiled_kernels_equal_their_python(rng):
     np.testing.assert_array_equal(kernels.base_columns(0.3, 0.1, 0.25, 1.0, -1.0), kernels._base_columns(0.3, 0.1, 0.25, 1.0, -1.0))
 
 
+def test_the_sized_cholesky_solve_is_the_run_time_one_to_the_bit(rng):
+    """cholesky_solve_sized (compiled for its literal size, loops unrolled) gives the run-time solve's numbers exactly.
+
+    50 random SPD systems at each size the engine uses (2 wheels only, the paper robot's 5, TIAGo's 12), both
+    equal by ==, and numpy's solve to 1e-11; an indefinite matrix gives NaN on both.
+    """
+    checked = 0
+    for n in (2, 5, 12):
+        for _ in range(50):
+            B = rng.normal(size=(n, n))
+            A, b = B @ B.T + 0.1 * np.eye(n), rng.normal(size=n)
+            x_run, x_sized, L = np.empty(n), np.empty(n), np.empty((n, n))
+            kernels.cholesky_solve_into(A, b, L, x_run)
+            kernels.cholesky_solve_sized(A, b, L, x_sized, n)
+            np.testing.assert_array_equal(x_sized, x_run)
+            np.testing.assert_allclose(x_sized, np.linalg.solve(A, b), rtol=1e-11, atol=1e-11 * np.abs(x_run).max())
+            checked += 1
+    assert checked == 150
+    x = np.empty(2)
+    kernels.cholesky_solve_sized(np.array([[1.0, 2.0], [2.0, 1.0]]), np.ones(2), np.empty((2, 2)), x, 2)
+    assert np.isnan(x).all()
+
+
 def test_spd_solve_flags_an_indefinite_matrix():
     assert np.isnan(kernels.spd_solve(np.array([[1.0, 2.0], [2.0, 1.0]]), np.ones(2))).all()
 

@@ -18,7 +18,7 @@ import math
 import numpy as np
 
 from ..closed_form import _generated as gen
-from ..dynamics.kernels import cholesky_solve_into, task_space_terms
+from ..dynamics.kernels import cholesky_solve_sized, task_space_terms
 from ..dynamics.params import PARAM_INDEX
 from ..jit import jit, leaf, parallel, prange, require_numba
 
@@ -65,7 +65,7 @@ def accel_from(Mbar, Vbar, Gbar, tau, L, out):
     """v' = Mbar^-1 (tau - Vbar - Gbar) into out (5,), L scratch (5, 5)."""
     for i in range(5):
         out[i] = tau[i] - Vbar[i] - Gbar[i]
-    cholesky_solve_into(Mbar, out, L, out)
+    cholesky_solve_sized(Mbar, out, L, out, 5)
 
 
 @jit

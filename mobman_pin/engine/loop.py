@@ -455,10 +455,11 @@ def run_chunk(steps, crit, law, goal, T, S, reach, carry, rec):
             r_err[k] = err
         if code != RUNNING or k == n_steps:
             return code, k
-        terms.accel_from(Mbar, Vbar, Gbar, tau, L_chol, a1)
-        if closed:  # terms.rk4_into's own closed branch, called directly
+        if closed:  # the closed forms' (their 5 x 5 solve compiled for its size), terms.rk4_into's closed branch
+            fast.accel_from(Mbar, Vbar, Gbar, tau, L_chol, a1)
             fast.rk4_into(q, v, tau, dt, p_closed, a1, rk, q_next, v_next, v_int)
         else:
+            terms.accel_from(Mbar, Vbar, Gbar, tau, L_chol, a1)
             terms.rk4_into(q, v, tau, dt, a1, law, T, sw, q_next, v_next, v_int)
         for i in range(nv):
             work[0] += tau[i] * v_int[i]
