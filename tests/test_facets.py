@@ -41,6 +41,20 @@ def _inside(kind, size, R, t, p, tol=1e-12):
     return bool(np.hypot(local[0], local[1]) <= size[0] + tol and abs(local[2]) <= size[1] + tol)
 
 
+def _assert_certified(a, tri, pa, pb, d):
+    """pa in shape a, |pb - pa| = d, the support planes normal to pb - pa d apart (so d is the distance), GJK agreeing."""
+    assert _inside(*a, pa)
+    assert abs(np.linalg.norm(pb - pa) - d) <= 1e-12
+    u = (pb - pa) / d
+    sa, sb = np.zeros(3), np.zeros(3)
+    gjk.support(*a, *u, sa)
+    gjk.support(gjk.TRIANGLE, np.zeros(3), tri, np.zeros(3), *(-u), sb)
+    radius = a[1][0] if a[0] == gjk.SPHERE else 0.0  # gjk's sphere support is its centre
+    assert (sb - sa) @ u - radius >= d - 1e-12  # the support planes are d apart
+    ref, _, _ = gjk.distance(*a, gjk.TRIANGLE, np.zeros(3), tri, np.zeros(3))
+    assert abs(d - ref) <= 1e-9
+
+
 @pytest.mark.parametrize("kind", [gjk.SPHERE, gjk.BOX, gjk.CYLINDER])
 def test_face_distance_is_certified(rng, kind):
     counted = refused = 0
@@ -51,20 +65,12 @@ def test_face_distance_is_certified(rng, kind):
         tri = np.column_stack([np.cos(angles), np.sin(angles), rng.uniform(-0.3, 0.3, 3)]) * rng.uniform(0.4, 1.2)
         pa, pb = np.zeros(3), np.zeros(3)
         d = facets.face_distance(*a, tri, pa, pb)
-        ref, _, _ = gjk.distance(*a, gjk.TRIANGLE, np.zeros(3), tri, np.zeros(3))
         if d < 0.0:
             refused += 1
             continue
         counted += 1
-        assert _inside(*a, pa) and _in_triangle(tri, pb)
-        assert abs(np.linalg.norm(pb - pa) - d) <= 1e-12
-        u = (pb - pa) / d
-        sa, sb = np.zeros(3), np.zeros(3)
-        gjk.support(*a, *u, sa)
-        gjk.support(gjk.TRIANGLE, np.zeros(3), tri, np.zeros(3), *(-u), sb)
-        radius = a[1][0] if kind == gjk.SPHERE else 0.0  # gjk's sphere support is its centre
-        assert (sb - sa) @ u - radius >= d - 1e-12  # the support planes are d apart
-        assert abs(d - ref) <= 1e-9
+        assert _in_triangle(tri, pb)
+        _assert_certified(a, tri, pa, pb, d)
     assert counted >= 500 and refused >= 500, (counted, refused)  # both branches taken, many times
 
 
@@ -97,20 +103,12 @@ def test_vertex_distance_is_certified(rng, kind):
         tri = centre + rng.normal(size=(3, 3)) * rng.uniform(0.02, 0.3)
         pa, pb = np.zeros(3), np.zeros(3)
         d = facets.vertex_distance(*a, tri, pa, pb)
-        ref, _, _ = gjk.distance(*a, gjk.TRIANGLE, np.zeros(3), tri, np.zeros(3))
         if d < 0.0:
             refused += 1
             continue
         counted += 1
-        assert _inside(*a, pa) and any(np.array_equal(pb, v) for v in tri)
-        assert abs(np.linalg.norm(pb - pa) - d) <= 1e-12
-        u = (pb - pa) / d
-        sa, sb = np.zeros(3), np.zeros(3)
-        gjk.support(*a, *u, sa)
-        gjk.support(gjk.TRIANGLE, np.zeros(3), tri, np.zeros(3), *(-u), sb)
-        radius = a[1][0] if kind == gjk.SPHERE else 0.0  # gjk's sphere support is its centre
-        assert (sb - sa) @ u - radius >= d - 1e-12  # the support planes are d apart
-        assert abs(d - ref) <= 1e-9
+        assert any(np.array_equal(pb, v) for v in tri)
+        _assert_certified(a, tri, pa, pb, d)
     assert counted >= 500 and refused >= 500, (counted, refused)  # both branches taken, many times
 
 
