@@ -7,6 +7,8 @@ engine and the Python path run the same source:
 * :data:`leaf`: as :data:`jit`, for kernels that allocate nothing (numba refuses to compile one
   that does), compiled without reference counting. The caller owns every array. Why this
   matters is in ``docs/design.md`` (reference counts on the hot paths).
+* :data:`inline_leaf`: as :data:`leaf`, inlined into each caller by numba (its IR, before LLVM): for the small
+  kernels inside other kernels' loops, where a call's cost shows (the Cholesky factor inside a solve).
 * :data:`parallel`: as :data:`jit`, with numba's ``parallel=True`` for batches over :data:`prange`.
 * :data:`literally`: numba's, to compile a kernel for a constant size (its loops unrolled); the identity without numba.
 * :func:`require_numba`: raise :class:`~mobman_pin.DependencyError` with the install hint
@@ -22,6 +24,7 @@ try:  # numba is optional: without it the same functions run as Python
 
     jit = _nb.njit(cache=True)
     leaf = _nb.njit(cache=True, _nrt=False)  # type: ignore[call-overload]  # numba's private option, not in its stubs
+    inline_leaf = _nb.njit(cache=True, _nrt=False, inline="always")  # type: ignore[call-overload]
     parallel = _nb.njit(cache=True, parallel=True)
     prange = _nb.prange
     literally = _nb.literally
@@ -31,7 +34,7 @@ except ImportError:  # pragma: no cover
     def jit(f):  # noqa: D103
         return f
 
-    leaf = parallel = jit
+    leaf = inline_leaf = parallel = jit
     prange = range  # type: ignore[misc]
 
     def literally(x):  # noqa: D103
@@ -47,4 +50,4 @@ def require_numba() -> None:
         raise DependencyError(INSTALL_HINT)
 
 
-__all__ = ["COMPILED", "INSTALL_HINT", "jit", "leaf", "literally", "parallel", "prange", "require_numba"]
+__all__ = ["COMPILED", "INSTALL_HINT", "inline_leaf", "jit", "leaf", "literally", "parallel", "prange", "require_numba"]
