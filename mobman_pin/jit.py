@@ -13,6 +13,10 @@ engine and the Python path run the same source:
 * :data:`literally`: numba's, to compile a kernel for a constant size (its loops unrolled); the identity without numba.
 * :func:`require_numba`: raise :class:`~mobman_pin.DependencyError` with the install hint
   where a code path needs the compiler, not just the Python fallback.
+
+Every kernel is compiled with numba's ``error_model="numpy"``: a float division by zero gives IEEE's inf or NaN,
+which the stop rules catch (:mod:`mobman_pin.sim.stop`), instead of a test of the divisor before every division
+to raise Python's ZeroDivisionError. That test cost the paper run 0.15 us a step, and the run is the same to the bit.
 """
 
 from __future__ import annotations
@@ -22,10 +26,10 @@ from .exceptions import DependencyError
 try:  # numba is optional: without it the same functions run as Python
     import numba as _nb
 
-    jit = _nb.njit(cache=True)
-    leaf = _nb.njit(cache=True, _nrt=False)  # type: ignore[call-overload]  # numba's private option, not in its stubs
-    inline_leaf = _nb.njit(cache=True, _nrt=False, inline="always")  # type: ignore[call-overload]
-    parallel = _nb.njit(cache=True, parallel=True)
+    jit = _nb.njit(cache=True, error_model="numpy")
+    leaf = _nb.njit(cache=True, error_model="numpy", _nrt=False)  # type: ignore[call-overload]  # numba's private option, not in its stubs
+    inline_leaf = _nb.njit(cache=True, error_model="numpy", _nrt=False, inline="always")  # type: ignore[call-overload]
+    parallel = _nb.njit(cache=True, error_model="numpy", parallel=True)
     prange = _nb.prange
     literally = _nb.literally
     COMPILED = True
