@@ -137,6 +137,23 @@ def test_the_paper_run_reaches_its_printed_goal_configuration(paper_guided):
     assert max(lim["max_torque_ratio"].values()) <= 1.0 + 1e-9 and not lim["position_violations"] and not lim["velocity_violations"]
 
 
+def test_the_records_sigma_min_is_j_s_to_rounding_over_the_whole_run(paper_guided):
+    """sigma_min at every 10th row of the default run equals numpy's SVD of J(q) diag(R, R, 1, 1, 1)^-1 to 8 eps sigma_max.
+
+    numpy's own error is about eps sigma_max (LAPACK's bidiagonalization). The loop carries the SVD's warm start U from
+    step to step: unmended (loop.ORTHONORMALIZE_EVERY) its rounding drift put sigma_min 3e-13 off at the run's end,
+    1000 times this bound.
+    """
+    r, robot = paper_guided.result, paper_guided.controller.robot
+    scale = np.ones(robot.nv)
+    scale[:2] = 1.0 / robot.drive.R  # the wheel columns as rim speed
+    rows = range(0, len(r.t), 10)
+    for k in rows:
+        s = np.linalg.svd(robot.output_jacobian(r.q[k]) * scale, compute_uv=False)
+        assert abs(r.sigma_min[k] - s[-1]) <= 8 * 2.2e-16 * s[0], k
+    assert len(rows) > 1900
+
+
 def test_without_parking_the_heading_is_left_to_the_field():
     """The paper's field on the same scene ends with its tasks converged but 30 deg off heading: parking is what fixes it."""
     r = run_scenario(paper_scenario().replace(planner="field"), engine="compiled").result

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import math
 import warnings
 
+import mpmath
 import numpy as np
 import pytest
 from numpy_law import dls_with_null_space
@@ -121,31 +123,54 @@ def test_damped_inverse_and_null_space_are_the_svds(m, n, rng):
     assert checked == 40
 
 
+def _angle_40_digits(alpha, beta, gamma):
+    """The Jacobi rotation's (cos, sin) from Rutishauser's formula in 40-digit arithmetic (the reference)."""
+    with mpmath.workdps(40):
+        zeta = (mpmath.mpf(beta) - mpmath.mpf(alpha)) / (2 * mpmath.mpf(gamma))
+        t = mpmath.sign(zeta) / (abs(zeta) + mpmath.sqrt(1 + zeta * zeta))
+        cs = 1 / mpmath.sqrt(1 + t * t)
+        return cs, cs * t
+
+
 def _rutishauser(alpha, beta, gamma):
-    """The Jacobi rotation's (cos, sin) by the full formula (the reference of the small-angle shortcut)."""
+    """The same formula in double precision: the rounding the series must not exceed."""
     zeta = (beta - alpha) / (2.0 * gamma)
     t = np.copysign(1.0, zeta) / (abs(zeta) + np.sqrt(1.0 + zeta * zeta))
     cs = 1.0 / np.sqrt(1.0 + t * t)
     return cs, cs * t
 
 
-def test_the_jacobi_angle_shortcut_is_the_full_formula_to_the_bit(rng):
-    """Past |zeta| = SMALL_ANGLE_ZETA the shortcut (1, 1 / (2 zeta)) equals Rutishauser's formula exactly.
+def test_the_jacobi_angle_s_series_are_as_exact_as_the_formula(rng):
+    """From |zeta| = SERIES_ZETA on, the series' (cos, sin) are as close to the 40-digit values as the formula's are.
 
-    400 random (alpha, beta, gamma) with |zeta| from just past the threshold to 1e150, each sign, compared with ==;
-    below it (|zeta| from 1e-3 to the threshold) the kernel takes the full formula, compared with == too. (Past
-    1e154 zeta^2 overflows and the full formula's sine is 0; the shortcut's is still right, and the rotation rule
-    bounds |zeta| by about |beta - alpha| / (2.5e-16 sqrt(alpha beta)) anyway.)
+    800 random (alpha, beta, gamma), each sign of zeta, |zeta| log-uniform from 1e-3 to 1e12 (the paper run's rotations
+    are at 2^9 to 2^31). Every angle is within 3.5 ulp (the double-precision formula's own rounding reaches 3.1:
+    zeta's division, then t's and cos's), and on the series' range their worst is no worse than the formula's on
+    the same cases (2.1 against 3.1 ulp seen). Past 2^27 the series give (1, 1 / (2 zeta)) to the bit.
     """
-    past = below = 0
-    for _ in range(400):
+    series = full = 0
+    worst = {"series": 0.0, "formula": 0.0}
+    for _ in range(800):
         alpha, beta = rng.uniform(0.1, 10.0, size=2)
-        for zeta in (kernels.SMALL_ANGLE_ZETA * 10.0 ** rng.uniform(1e-9, 141.0), 10.0 ** rng.uniform(-3.0, 8.1)):
-            gamma = (beta - alpha) / (2.0 * zeta) * rng.choice((-1.0, 1.0))
-            z = (beta - alpha) / (2.0 * gamma)
-            assert kernels.jacobi_angle(alpha, beta, gamma) == _rutishauser(alpha, beta, gamma), (alpha, beta, gamma)
-            past, below = past + (abs(z) > kernels.SMALL_ANGLE_ZETA), below + (abs(z) <= kernels.SMALL_ANGLE_ZETA)
-    assert past == 400 and below == 400
+        zeta = 10.0 ** rng.uniform(-3.0, 12.0) * rng.choice((-1.0, 1.0))
+        gamma = (beta - alpha) / (2.0 * zeta)
+        z = (beta - alpha) / (2.0 * gamma)
+        cs_ref, sn_ref = _angle_40_digits(alpha, beta, gamma)
+        cs, sn = kernels.jacobi_angle(alpha, beta, gamma)
+        err = max(abs(cs - cs_ref) / np.spacing(float(cs_ref)), abs(sn - sn_ref) / np.spacing(abs(float(sn_ref))))
+        assert err <= 3.5, (alpha, beta, gamma, float(err))
+        if abs(z) >= kernels.SERIES_ZETA:
+            series += 1
+            worst["series"] = max(worst["series"], float(err))
+            f_cs, f_sn = _rutishauser(alpha, beta, gamma)
+            worst["formula"] = max(worst["formula"], float(max(abs(f_cs - cs_ref) / np.spacing(float(cs_ref)),
+                                                               abs(f_sn - sn_ref) / np.spacing(abs(float(sn_ref))))))  # fmt: skip
+            if abs(z) > 2.0**27:
+                assert (cs, sn) == (1.0, 0.5 / z)
+        else:
+            full += 1
+    assert series >= 400 and full >= 250, (series, full)  # 494 and 306
+    assert worst["series"] <= worst["formula"], worst
 
 
 def test_the_jacobi_sweeps_stop_at_rounding_along_a_smooth_path(rng):
@@ -169,3 +194,103 @@ def test_the_jacobi_sweeps_stop_at_rounding_along_a_smooth_path(rng):
             off = np.abs(G - np.diag(np.diag(G))) / np.outer(d, d)
             assert off.max() <= 1e-14
     assert cap == 0 and worst <= 8, (worst, cap)  # 6 seen; the old rule: the cap at 212 steps
+
+
+def _orthogonal(rng, n):
+    q, r = np.linalg.qr(rng.normal(size=(n, n)))
+    return q * np.sign(np.diag(r))
+
+
+def test_values_only_stops_with_the_singular_values_of_the_full_jacobi(rng):
+    """jacobi_rotate(values_only=True) leaves the column norms at the singular values, as the full rule does.
+
+    80 J = P diag(sigma) Q^T (5 x 5, 5 x 12 and 5 x 3, scaled columns), cold and warm-started: clustered values
+    (1 and 1 + 1e-9, 0.3 twice), a spread to 1e-6, log-uniform ones, and all equal. Against 40-digit singular values
+    both rules are within 8 eps sigma_max (5.1 seen for each; normwise: one-sided Jacobi's relative accuracy is the scaled condition
+    number's, the same for both), and the two rules' values within 2 eps sigma_max of each other; on the well-conditioned
+    sets (sigma_min >= 1e-3) within 2e-13 relative.
+    """
+    checked = 0
+    for trial in range(80):
+        m, n = 5, (5, 12, 3, 5)[trial % 4]
+        k = min(m, n)
+        sets = (np.array([1.0, 1.0 + 1e-9, 0.3, 0.3, 1e-3]), np.array([2.0, 1.0, 0.5, 0.25, 1e-6]), np.exp(rng.uniform(-6.0, 1.0, 5)),
+                np.ones(5))  # fmt: skip
+        sigma = sets[trial % 4 if trial % 3 else 3][:k]
+        P, Q = _orthogonal(rng, m), _orthogonal(rng, n)
+        J = P[:, :k] @ np.diag(sigma) @ Q[:, :k].T
+        scale = rng.uniform(0.5, 2.0, n)
+        exact = np.sort([float(x) for x in mpmath.svd_r(mpmath.matrix((J * scale).tolist()), compute_uv=False)])[::-1][:k]
+        U0 = _orthogonal(rng, m) if trial % 2 else np.eye(m)
+        values = {}
+        for values_only in (True, False):
+            U, A = U0.copy(), np.empty((n, m))
+            smin, _, _ = kernels.dls_sigma_into(J, scale, 0.01, 0.01, U, A, values_only)
+            norms = np.sort(np.sqrt((A**2).sum(axis=0)))[::-1][:k]
+            assert np.abs(norms - exact).max() <= 8 * 2.2e-16 * exact[0], (trial, values_only)
+            if exact[-1] >= 1e-3:
+                assert (np.abs(norms - exact) / exact).max() <= 2e-13, (trial, values_only)
+            assert smin == pytest.approx(norms[-1], rel=0, abs=0)
+            values[values_only] = norms
+        assert np.abs(values[True] - values[False]).max() <= 2 * 2.2e-16 * exact[0], trial
+        checked += 1
+    assert checked == 80
+
+
+def test_values_only_rotates_less_along_a_smooth_path(rng):
+    """Along the warm-started path of the sweeps test, the second-order rule takes fewer rotations (counted from the sweeps)."""
+    sweeps = {}
+    for values_only in (True, False):
+        r = np.random.default_rng(7)
+        base, drift = r.normal(size=(5, 5)), r.normal(size=(5, 5))
+        U, total = np.eye(5), 0
+        for k in range(1000):
+            A = (base + np.sin(1e-3 * k) * drift) @ U
+            total += kernels.jacobi_rotate(A, U, values_only)
+        sweeps[values_only] = total
+    assert sweeps[True] < 0.9 * sweeps[False], sweeps
+
+
+def test_orthonormalize_restores_a_drifted_warm_start(rng):
+    """A U drifted from orthogonal (1e-12, as the warm start drifts over a long run) comes back orthonormal to 1e-15 (U^T U's rounding).
+
+    Modified Gram-Schmidt keeps each column's direction up to the earlier columns' corrections: the result is within
+    the drift of the input. An orthonormal U is left to rounding.
+    """
+    for _ in range(20):
+        Q = _orthogonal(rng, 5)
+        U = Q + 1e-12 * rng.normal(size=(5, 5))
+        assert np.abs(U.T @ U - np.eye(5)).max() > 1e-13
+        kernels.orthonormalize(U)
+        assert np.abs(U.T @ U - np.eye(5)).max() <= 1e-15
+        assert np.abs(U - Q).max() <= 1e-11
+    E = np.eye(5)
+    kernels.orthonormalize(E)
+    assert np.array_equal(E, np.eye(5))
+
+
+def test_values_only_holds_the_second_order_bound_on_one_pair():
+    """Two columns with |a_1|^2 = 1, |a_2|^2 = 1 + delta, a_1 . a_2 = g over a grid of delta and g (1e-18 to 1e-2).
+
+    Their singular values are known in closed form (the 2 x 2 Gram's eigenvalues, here in 40 digits from the float
+    columns themselves). Whether the rule skips the pair (g below the rounding of the norms, or g^2 / delta below it)
+    or rotates it, the column norms^2 end within 4 eps of them: the skip is never taken where it would show, and
+    it is taken where the full rule would rotate.
+    """
+    skipped = rotated = 0
+    for delta in (0.0, 1e-18, 1e-15, 1e-12, 1e-9, 1e-6, 1e-3, 0.5):
+        for g in (1e-18, 1e-16, 1e-14, 1e-12, 1e-10, 1e-8, 1e-6, 1e-4, 1e-2):
+            a1 = np.array([1.0, 0.0, 0.0])
+            a2 = np.array([g, math.sqrt(1.0 + delta - g * g), 0.0])
+            A = np.column_stack([a1, a2])
+            with mpmath.workdps(40):
+                G = mpmath.matrix(A.tolist()).T * mpmath.matrix(A.tolist())
+                exact = sorted(float(x) for x in mpmath.eigsy(G, eigvals_only=True))
+            before, full = A.copy(), A.copy()
+            kernels.jacobi_rotate(A, np.eye(2), True)
+            kernels.jacobi_rotate(full, np.eye(2))
+            skip = np.array_equal(A, before)
+            skipped, rotated = skipped + (skip and not np.array_equal(full, before)), rotated + (not skip)
+            got = sorted((A**2).sum(axis=0))
+            assert np.abs(np.subtract(got, exact)).max() <= 4 * 2.2e-16 * exact[-1], (delta, g)
+    assert skipped >= 8 and rotated >= 15, (skipped, rotated)  # skipped where the full rule rotates: 10 of the 72

@@ -306,7 +306,7 @@ def law_guided(state, kin, dyn, gamma, park, goal, law, out, U_svd, ws, n_held):
     Mbar, Vbar, Gbar = dyn
     tau, tau_star = out
     c, vdot, b = law.c, ws.vdot, ws.b
-    smin, _, lam2 = dls_sigma_into(J, law.scale, c[C_EPS], c[C_LMAX], U_svd, ws.A)  # the records' (J# b is not used)
+    smin, _, lam2 = dls_sigma_into(J, law.scale, c[C_EPS], c[C_LMAX], U_svd, ws.A, True)  # the records (J# b is not used): the values alone
     lam = math.sqrt(lam2)
     r = law.base_row
     bx, by = b[r], b[r + 1]

@@ -355,22 +355,29 @@ def spd_solve(A: np.ndarray, b: np.ndarray) -> np.ndarray:
     return x
 
 
-#: past this |zeta| the rotation's (cos, sin) are (1, 1 / (2 zeta)) to the last bit (:func:`jacobi_angle`)
-SMALL_ANGLE_ZETA = 1.4e8
+#: from this |zeta| on, :func:`jacobi_angle` takes its (cos, sin) from their series, without square roots or a second division
+SERIES_ZETA = 512.0
 
 
 def _jacobi_angle(alpha: float, beta: float, gamma: float) -> tuple[float, float]:
     """(cos, sin) of the Jacobi rotation that makes two columns orthogonal: |a_i|^2 = alpha, |a_j|^2 = beta, a_i . a_j = gamma.
 
     Rutishauser's form: zeta = (beta - alpha) / (2 gamma), t = sign(zeta) / (|zeta| + sqrt(1 + zeta^2)),
-    cos = 1 / sqrt(1 + t^2), sin = t cos. For |zeta| > 1.4e8 (> 2^27: zeta^2 > 2^54, so 1 + zeta^2 rounds to
-    zeta^2, and t^2 < 2^-56, so 1 + t^2 rounds to 1) that is (1, 1 / (2 zeta)) exactly, without its two square
-    roots and two divisions: the warm-started SVD's late rotations, at rounding level, are all such (a third of
-    the paper run's). ``gamma`` must be nonzero.
+    cos = 1 / sqrt(1 + t^2), sin = t cos: two square roots and three divisions in a chain. From |zeta| = 512 on
+    (nearly every rotation of the warm-started SVD: the paper run's are at |zeta| ~ 2^9 to 2^30) the two series take
+    their place: with u = 1 / (2 zeta), w = u^2, t = u (1 - w + 2 w^2 - 5 w^3 + ...) (Catalan's numbers) and
+    cos = 1 - t^2 / 2 + 3 t^4 / 8 - 5 t^6 / 16 + ...; at w <= 2^-20 the first terms left out are below 2^-57 of
+    the result, so the series are as exact as the formula's own rounding (``tests/test_kernels.py`` holds both
+    to 40-digit values). Past |zeta| = 2^27 they give (1, 1 / (2 zeta)) exactly. ``gamma`` must be nonzero.
     """
     zeta = (beta - alpha) / (2.0 * gamma)
-    if abs(zeta) > SMALL_ANGLE_ZETA:
-        return 1.0, 0.5 / zeta
+    if abs(zeta) >= SERIES_ZETA:
+        u = 0.5 / zeta
+        w = u * u
+        t = u * (1.0 - w * (1.0 - 2.0 * w))
+        s = t * t
+        cs = 1.0 - s * (0.5 - 0.375 * s)
+        return cs, cs * t
     t = (1.0 if zeta >= 0.0 else -1.0) / (abs(zeta) + math.sqrt(1.0 + zeta * zeta))
     cs = 1.0 / math.sqrt(1.0 + t * t)
     return cs, cs * t
@@ -379,7 +386,7 @@ def _jacobi_angle(alpha: float, beta: float, gamma: float) -> tuple[float, float
 jacobi_angle = leaf(_jacobi_angle)
 
 
-def _jacobi_rotate(A: np.ndarray, V: np.ndarray) -> int:
+def _jacobi_rotate(A: np.ndarray, V: np.ndarray, values_only: bool = False) -> int:
     """One-sided Jacobi (Hestenes) on A (m, n) in place, V (n, n) rotated alongside, until A's columns are orthogonal.
 
     With A = J V on entry, A = J V on exit too, and A_i = sigma_i u_i: an SVD of J, accurate to
@@ -388,6 +395,13 @@ def _jacobi_rotate(A: np.ndarray, V: np.ndarray) -> int:
     robot) n - m columns go to zero; a pair with a column below 1e-15 of J's norm is left alone, since
     rounding keeps such a column from ever being orthogonal to the others. Returns the sweeps taken (the last
     one rotates nothing; 60 at most).
+
+    ``values_only``: stop once the column norms are the singular values to rounding, not the columns orthogonal.
+    A rotation moves |a_i|^2 and |a_j|^2 by t gamma, |t| <= min(1, |gamma| / |beta - alpha|); where that is within
+    the dot product's rounding of the smaller norm it is skipped. The remaining |gamma| then shifts the column norms
+    from the singular values by second order only (gamma^2 / |beta - alpha|, the pair's own bound), so the values are
+    as exact, but the columns are not singular vectors: for sigma alone (the guided law's records), not J# b. The
+    paper run takes 2.9 sweeps and 14 rotations a step instead of 3.8 and 20.
     """
     m, n = A.shape
     total = 0.0
@@ -399,6 +413,7 @@ def _jacobi_rotate(A: np.ndarray, V: np.ndarray) -> int:
     # m-term dot product; below it a rotation only moves rounding about (at 1e-16 the paper run spent 60 sweeps,
     # the cap, at 158 of its 19593 steps; at this rule 5 at most)
     tol = math.sqrt(m) * 1.1102230246251565e-16
+    tol2 = tol * tol
     sweeps = 0
     for _ in range(60):
         sweeps += 1
@@ -410,7 +425,10 @@ def _jacobi_rotate(A: np.ndarray, V: np.ndarray) -> int:
                     alpha += A[k, i] * A[k, i]
                     beta += A[k, j] * A[k, j]
                     gamma += A[k, i] * A[k, j]
-                if gamma == 0.0 or abs(gamma) <= tol * math.sqrt(alpha * beta) or min(alpha, beta) <= negligible:
+                low = min(alpha, beta)
+                if gamma == 0.0 or gamma * gamma <= tol2 * (alpha * beta) or low <= negligible:  # |gamma| <= tol sqrt(alpha beta)
+                    continue
+                if values_only and (abs(gamma) <= tol * low or gamma * gamma <= tol * low * abs(beta - alpha)):
                     continue
                 rotated = True
                 cs, sn = jacobi_angle(alpha, beta, gamma)
@@ -489,12 +507,14 @@ jacobi_svd = jit(_jacobi_svd)
 
 
 def _dls_sigma_into(
-    J: np.ndarray, scale: np.ndarray, epsilon: float, lambda_max: float, U: np.ndarray, A: np.ndarray
+    J: np.ndarray, scale: np.ndarray, epsilon: float, lambda_max: float, U: np.ndarray, A: np.ndarray,
+    values_only: bool = False,
 ) -> tuple[float, float, float]:  # fmt: skip
     """The SVD half of :func:`dls_solve_into`: A = Js^T U made orthogonal by columns, U updated.
 
     Returns (sigma_min, sigma_min^2, lambda^2), the squares as :func:`dls_solve_into` goes on with them to J# b.
-    The guided law needs only sigma_min and lambda (its records).
+    The guided law needs only sigma_min and lambda (its records): ``values_only`` stops the Jacobi there
+    (:func:`jacobi_rotate`), and A's columns are then not singular vectors.
     """
     m, n = J.shape
     for c in range(n):
@@ -503,7 +523,7 @@ def _dls_sigma_into(
             for k in range(m):
                 t += J[k, c] * U[k, r]
             A[c, r] = scale[c] * t
-    jacobi_rotate(A, U)
+    jacobi_rotate(A, U, values_only)
     smin2 = min_column_norm2(A)  # the k-th largest, k = min(m, n): below it, a tall J's extra columns
     smin = math.sqrt(smin2) if m > 0 else 0.0
     lam2 = 0.0
@@ -550,6 +570,33 @@ def _dls_solve_into(
 
 
 dls_solve_into = leaf(_dls_solve_into)
+
+
+def _orthonormalize(U: np.ndarray) -> None:
+    """U's columns made orthonormal in place (modified Gram-Schmidt), for a U (m, n) that is nearly so.
+
+    The warm start of the SVD is a product of every rotation since the run began: each step's rounding moves it
+    from orthogonal by about 2e-16, and the singular values of Js^T U then drift from J's by as much (4e-12 of
+    sigma_min after the paper run's 19593 steps). :mod:`mobman_pin.engine.loop` calls this every
+    :data:`mobman_pin.engine.loop.ORTHONORMALIZE_EVERY` steps.
+    """
+    m, n = U.shape
+    for j in range(n):
+        for i in range(j):
+            t = 0.0
+            for r in range(m):
+                t += U[r, i] * U[r, j]
+            for r in range(m):
+                U[r, j] -= t * U[r, i]
+        t = 0.0
+        for r in range(m):
+            t += U[r, j] * U[r, j]
+        t = 1.0 / math.sqrt(t)
+        for r in range(m):
+            U[r, j] *= t
+
+
+orthonormalize = leaf(_orthonormalize)
 
 
 def _symmetric_pinv_apply(G: np.ndarray, a: np.ndarray, rcond: float, V: np.ndarray, D: np.ndarray, out: np.ndarray) -> None:
@@ -660,4 +707,4 @@ def _dls_solve(J: np.ndarray, b: np.ndarray, scale: np.ndarray, epsilon: float, 
 dls_solve = jit(_dls_solve)
 
 
-__all__ = ["SMALL_ANGLE_ZETA", "cholesky_factor_into", "cholesky_factor_n", "cholesky_solve_into", "cholesky_solve_n", "cholesky_solve_sized", "forward_substitute", "forward_substitute_n", "dls_solve", "dls_solve_from", "dls_sigma_into", "dls_solve_into", "jacobi_angle", "jacobi_rotate", "jacobi_svd", "jacobi_svd_from", "base_columns", "layout", "matvec", "model_inputs", "null_space_add", "output_terms", "project_vector", "reduced_project", "reduced_solve", "reduced_terms", "sigma_min", "task_space_terms", "spd_solve", "symmetric_pinv_apply"]
+__all__ = ["SERIES_ZETA", "cholesky_factor_into", "cholesky_factor_n", "cholesky_solve_into", "cholesky_solve_n", "cholesky_solve_sized", "forward_substitute", "forward_substitute_n", "dls_solve", "dls_solve_from", "dls_sigma_into", "dls_solve_into", "jacobi_angle", "jacobi_rotate", "jacobi_svd", "jacobi_svd_from", "base_columns", "layout", "matvec", "model_inputs", "null_space_add", "orthonormalize", "output_terms", "project_vector", "reduced_project", "reduced_solve", "reduced_terms", "sigma_min", "task_space_terms", "spd_solve", "symmetric_pinv_apply"]

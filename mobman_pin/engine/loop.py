@@ -64,7 +64,12 @@ from ..control.law import (  # fmt: skip
 )
 from ..control.potentials import firas_magnitude, goal_scale, pair_push
 from ..control.tasks import task_error_into
-from ..dynamics.kernels import cholesky_factor_into, forward_substitute, symmetric_pinv_apply
+from ..dynamics.kernels import (
+    cholesky_factor_into,
+    forward_substitute,
+    orthonormalize,
+    symmetric_pinv_apply,
+)
 from ..exceptions import InputError, UnreachableError
 from ..geometry import gjk, pairs
 from ..geometry.proximity import ShapeArrays
@@ -88,6 +93,10 @@ from ..sim.stop import (
 )
 from . import capability, rigid, terms, tree
 from . import closed_forms as fast
+
+#: the SVD's warm start U is made orthonormal again every this many steps (:func:`mobman_pin.dynamics.kernels.orthonormalize`):
+#: it drifts by about 2e-16 a step, so sigma_min stays within 4e-15 of J's (at 1 it would cost 0.15 us a step)
+ORTHONORMALIZE_EVERY = 16
 
 
 class Steps(NamedTuple):
@@ -417,6 +426,8 @@ def run_chunk(steps, crit, law, goal, T, S, reach, carry, rec):
         # common case, whose calls are all leaves, without reference counts) or law_held, then law_limited (the
         # torque QP) when tau* is beyond the limits
         done = False
+        if k % ORTHONORMALIZE_EVERY == 0:
+            orthonormalize(U_svd)
         n_held = law_front(q, v, (X, J, Jdv), F_extra, shift, goal, law, Xdot, lw)
         if c[C_GUIDED] != 0.0:  # the guided planner: the wheels serve the base point, the joints go to the goal's
             done, smin, _ = law_guided((q, v), (J, Jdv, Xdot), (Mbar, Vbar, Gbar), gamma, park, goal, law, (tau, tau_star), U_svd, lw,
