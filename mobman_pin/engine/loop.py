@@ -384,28 +384,34 @@ def run_chunk(steps, crit, law, goal, T, S, reach, carry, rec):
     closed = terms.uses_closed_forms(law)
     p_closed, look_ahead = law.p, c[C_L]
     rk = (sw.kq, sw.kv, sw.qs, sw.vs, sw.Mbar, sw.Vbar, sw.Gbar, sw.L)  # closed_forms.rk4_into's scratch
+    # the tuples the step passes, built once: a tuple of arrays built in the loop took a reference count (an atomic
+    # increment and decrement) per array per step, 0.2 us a step in all; their arrays are written in place
+    state, outs, kin, dyn, torques = (q, v), (X, J, Jdv), (J, Jdv, Xdot), (Mbar, Vbar, Gbar), (tau, tau_star)
+    poses = pairs.LinkPoses(gR, gt, centers, co_moved)
+    kinds, bounds, rot, e, base_row, guide_v, tree_w = law.kinds, law.bounds, lw.rot, lw.e, law.base_row, law.guide, sw.tree
+    path, q_goal = goal.path, goal.q_goal
     for k in range(k0, k1):
         # --- the law at (q, v)
         if closed:
-            terms.closed_state_into(q, v, p_closed, look_ahead, T, oR, ot, (X, J, Jdv), (Mbar, Vbar, Gbar))
+            terms.closed_state_into(q, v, p_closed, look_ahead, T, oR, ot, outs, dyn)
         else:
             terms.state_into(q, v, law, T, sw, X, J, Jdv, Mbar, Vbar, Gbar)
-        task_error_into(X, X_d, law.kinds, law.bounds, lw.rot, lw.e)  # law_front shifts it in place
+        task_error_into(X, X_d, kinds, bounds, rot, e)  # law_front shifts it in place
         err2 = 0.0
         for r in range(m):
-            err2 += lw.e[r] ** 2
+            err2 += e[r] ** 2
         err = math.sqrt(err2)  # |X - X_d| of the real goal (log(R R_d^T) on orientation rows): the detour's input and the stop rules'
-        nb = law.base_row
+        nb = base_row
         n_base = 0
         if no > 0:
             tree.geometry_placements(T, oR, ot, gR, gt)
             pairs.track_links(gR, gt, prev_R, prev_t, co_moved, reach, link_center_local, centers, k == 0)
-            n_pairs = pairs.coherent_pairs(S, pairs.LinkPoses(gR, gt, centers, co_moved), rho0, coherence, found, ws, scratch)
+            n_pairs = pairs.coherent_pairs(S, poses, rho0, coherence, found, ws, scratch)
             n_base = repulsion(q, n_pairs, found, T, oR, ot, c, gamma, base)
             if c[C_PAPER] != 0.0:
                 paper_repulsion(X, S, ws, scratch[0], c, F_extra)
             elif c[C_INERTIAL] != 0.0:
-                inertial_repulsion(n_pairs, found, T, sw.tree, Mbar, c, law.base_row, gamma, F_extra, iw)
+                inertial_repulsion(n_pairs, found, T, tree_w, Mbar, c, base_row, gamma, F_extra, iw)
             if c[C_GOAL_RHO] > 0.0:  # the repulsion faded near the goal (GoalScaling)
                 s_goal = goal_scale(err, c[C_GOAL_RHO], c[C_GOAL_N])
                 for r in range(nv):
@@ -418,9 +424,9 @@ def run_chunk(steps, crit, law, goal, T, S, reach, carry, rec):
             shift[0], shift[1] = detour_state[escape.OFFSET_X], detour_state[escape.OFFSET_Y]
             shift[2], shift[3] = shift[0], shift[1]
         if c[C_GUIDED] != 0.0:  # the carrot along the route, then the parking phase (mobman_pin.control.guide)
-            guide.guide_step(guide_state, goal.path, q, goal.q_goal, (X[nb], X[nb + 1]), (X_d[nb], X_d[nb + 1]), c[C_L], law.guide, shift,
+            guide.guide_step(guide_state, path, q, q_goal, (X[nb], X[nb + 1]), (X_d[nb], X_d[nb + 1]), c[C_L], guide_v, shift,
                              park)  # fmt: skip
-            if steps.replan and guide.needs_route(guide_state, law.guide):
+            if steps.replan and guide.needs_route(guide_state, guide_v):
                 return REPLAN, k  # L left the tube: Python plans from q and this step runs again on the new route
         # the torque law of PotentialFieldController.__call__ in parts: law_front, then law_free (no joint held: the
         # common case, whose calls are all leaves, without reference counts) or law_held, then law_limited (the
@@ -428,9 +434,9 @@ def run_chunk(steps, crit, law, goal, T, S, reach, carry, rec):
         done = False
         if k % ORTHONORMALIZE_EVERY == 0:
             orthonormalize(U_svd)
-        n_held = law_front(q, v, (X, J, Jdv), F_extra, shift, goal, law, Xdot, lw)
+        n_held = law_front(q, v, outs, F_extra, shift, goal, law, Xdot, lw)
         if c[C_GUIDED] != 0.0:  # the guided planner: the wheels serve the base point, the joints go to the goal's
-            done, smin, _ = law_guided((q, v), (J, Jdv, Xdot), (Mbar, Vbar, Gbar), gamma, park, goal, law, (tau, tau_star), U_svd, lw,
+            done, smin, _ = law_guided(state, kin, dyn, gamma, park, goal, law, torques, U_svd, lw,
                                         n_held)  # fmt: skip
         elif n_held == 0:
             done, smin, _ = law_free(J, Mbar, Vbar, Gbar, gamma, v, law, tau, tau_star, U_svd, lw)
@@ -460,7 +466,7 @@ def run_chunk(steps, crit, law, goal, T, S, reach, carry, rec):
         min_clear = np.inf
         for i in range(no):
             min_clear = min(min_clear, clear[i])
-        err_stop = guide.goal_error(err, crit[0], q, goal.q_goal, law.guide) if c[C_GUIDED] != 0.0 else err
+        err_stop = guide.goal_error(err, crit[0], q, q_goal, guide_v) if c[C_GUIDED] != 0.0 else err
         code = stop_check(k, finite, v_max, tau_max, min_clear, err_stop, math.sqrt(speed2), has_goal, counters, crit)
         if has_goal and code != NONFINITE_STATE and code != COLLISION and code != NONFINITE_TORQUE and code != BLOWUP:
             r_err[k] = err
