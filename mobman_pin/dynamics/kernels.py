@@ -454,6 +454,14 @@ def _min_column_norm2(A: np.ndarray) -> float:
     """
     m, n = A.shape
     k = min(m, n)
+    if k == n:  # as many rows as columns or more (the law's A = Js^T U): the smallest of the n norms
+        best = np.inf
+        for c in range(n):
+            t = 0.0
+            for r in range(m):
+                t += A[r, c] * A[r, c]
+            best = min(best, t)
+        return best
     # the k-th largest of the n norms, by counting: norm c is it when fewer than k are larger and at least k are >= it
     best = 0.0
     for c in range(n):
