@@ -272,6 +272,10 @@ def generate() -> str:
                             "Eq. 7 at (q, v) into Mbar (5, 5), Vbar (5,), Gbar (5,), corrected (the wheels' spin in Mbar)."))
     parts.append(_emit_into("kinematics_into_corrected", "q, v, p, L, X, J, Jdot_v", {"X": r["X"], "J": r["J"], "Jdot_v": r["Jdot_v"]},
                             "X (5,), J = dX/dq S (5, 5) and Jdot v (5,) at (q, v) (eq. 4-5, look-ahead L), corrected."))
+    # both at the law's state in one CSE: they share the joint angles' sincos and products of them
+    parts.append(_emit_into("state_into_corrected", "q, v, p, L, X, J, Jdot_v, Mbar, Vbar, Gbar",
+                            {"X": r["X"], "J": r["J"], "Jdot_v": r["Jdot_v"], "Mbar": r["Mbar"], "Vbar": r["Vbar"], "Gbar": r["Gbar"]},
+                            "kinematics_into_corrected and reduced_into_corrected at once (one CSE over both), corrected."))  # fmt: skip
     parts.append(_emit("potential_energy", "q, p", _model("corrected")["U"], "U (eq. 20) [J].", set()))
     return "\n\n".join(parts)
 

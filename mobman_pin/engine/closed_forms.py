@@ -42,6 +42,8 @@ output_jacobian_q_dot = jit(gen.output_jacobian_q_dot_corrected)
 reduced_into = _leaf(gen.reduced_into_corrected)
 #: (X, J, Jdot v) written into arrays: the generated reduced form
 kinematics_into = _leaf(gen.kinematics_into_corrected)
+#: both at once, (X, J, Jdot v, Mbar, Vbar, Gbar): one CSE, the joint angles' sincos taken once
+state_into = _leaf(gen.state_into_corrected)
 
 
 @jit

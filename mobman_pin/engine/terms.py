@@ -94,8 +94,7 @@ def closed_state_into(q, v, p, look_ahead, T: Tree, oR, ot, kin, dyn) -> None:
     """
     X, J, Jdv = kin
     Mbar, Vbar, Gbar = dyn
-    fast.kinematics_into(q, v, p, look_ahead, X, J, Jdv)
-    fast.reduced_into(q, v, p, Mbar, Vbar, Gbar)
+    fast.state_into(q, v, p, look_ahead, X, J, Jdv, Mbar, Vbar, Gbar)  # kinematics_into and reduced_into in one
     joint_placements(q, T, oR, ot)
 
 
