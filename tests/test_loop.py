@@ -62,6 +62,34 @@ def test_law_per_query_against_the_python_law(reference, repulsion):
     assert pushed >= 80  # the comparison covers states where the repulsion acts (86 of the 150)
 
 
+def test_inertial_law_per_query_given_the_loop_pairs(reference):
+    """The inertial repulsion on the closed forms (its own branch of ``terms.state_into``, with the tree pass).
+
+    Compared given the loop's pairs: with coal's the torque differs by the closest points of a non-unique patch,
+    which Lambda_p amplifies (docs/design.md); given the same pairs, 2e-14 relative was seen.
+    """
+    from test_engine_robots import _loop_pairs
+
+    sc, robot, run = reference
+    controller = build_controller(robot, sc, repulsion="inertial")
+    controller.detour = None
+    prox, coal_pairs = controller.proximity, controller.proximity.pairs
+    pushed = 0
+    for q, v in _states(run, 40):
+        ours = _loop_pairs(controller, q, sc.rho0)
+        prox.pairs = lambda q, update_kinematics=True, cutoff=np.inf, ours=ours: ours
+        try:
+            ref = controller(q, v)
+        finally:
+            prox.pairs = coal_pairs
+        got = loop.law_at(controller, q, v)
+        scale = max(1.0, float(np.abs(ref.tau_request).max()))
+        assert np.abs(got.tau_request - ref.tau_request).max() <= 1e-9 * scale
+        assert np.abs(got.tau - ref.tau).max() <= 2e-4 * scale
+        pushed += bool(np.min(ref.clearance) < sc.rho0)
+    assert pushed >= 20
+
+
 def test_law_per_query_at_random_states_near_the_obstacles(reference, rng):
     """Random configurations and speeds around the pillar and the scan: distances, repulsion, holds and the torque QP."""
     sc, robot, _ = reference
