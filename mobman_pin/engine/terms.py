@@ -117,8 +117,7 @@ def state_into(q, v, law: Law, T: Tree, ws: StepWork, X, J, Jdv, Mbar, Vbar, Gba
     W = ws.tree
     if law.c[C_CLOSED] != 0.0:
         if law.c[C_INERTIAL] != 0.0:  # the inertial repulsion's point Jacobians need the tree pass's columns
-            fast.kinematics_into(q, v, law.p, law.c[C_L], X, J, Jdv)
-            fast.reduced_into(q, v, law.p, Mbar, Vbar, Gbar)
+            fast.state_into(q, v, law.p, law.c[C_L], X, J, Jdv, Mbar, Vbar, Gbar)
             rigid.forward_into(q, v, T, W)
         else:
             closed_state_into(q, v, law.p, law.c[C_L], T, W.oR, W.ot, (X, J, Jdv), (Mbar, Vbar, Gbar))
