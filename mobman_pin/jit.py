@@ -8,7 +8,7 @@ engine and the Python path run the same source:
   that does), compiled without reference counting. The caller owns every array. Why this
   matters is in ``docs/design.md`` (reference counts on the hot paths).
 * :data:`inline_leaf`: as :data:`leaf`, inlined into each caller by numba (its IR, before LLVM): for the small
-  kernels inside other kernels' loops, where a call's cost shows (the Cholesky factor inside a solve).
+  kernels inside other kernels' loops, where a call's cost shows (the Cholesky factor and forward substitution).
 * :data:`parallel`: as :data:`jit`, with numba's ``parallel=True`` for batches over :data:`prange`.
 * :data:`literally`: numba's, to compile a kernel for a constant size (its loops unrolled); the identity without numba.
 * :func:`require_numba`: raise :class:`~mobman_pin.DependencyError` with the install hint

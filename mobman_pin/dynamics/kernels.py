@@ -274,7 +274,7 @@ def _cholesky_factor_n(A: np.ndarray, L: np.ndarray, n: int) -> bool:
     return True
 
 
-cholesky_factor_n = inline_leaf(_cholesky_factor_n)  # inlined: 20 ns of a 5 x 5 solve's 163 were the calls
+cholesky_factor_n = inline_leaf(_cholesky_factor_n)  # inlined into its callers (the inertial repulsion's factor): a call cost 20 ns
 
 
 def _cholesky_factor_into(A: np.ndarray, L: np.ndarray) -> bool:
@@ -358,8 +358,9 @@ cholesky_solve_into = leaf(_cholesky_solve_into)
 def _cholesky_solve_sized(A: np.ndarray, b: np.ndarray, L: np.ndarray, x: np.ndarray, n: int) -> None:
     """:func:`cholesky_solve_n` compiled for the literal size n, its loops unrolled: for callers whose size is fixed.
 
-    ``n`` must be a constant at the call (numba's ``literally``). The paper robot's 5 x 5 solve takes 113 ns this way
-    against 143 at a run-time size (the same operations in the same order: the same numbers).
+    ``n`` must be a constant at the call (numba's ``literally``). The same operations in the same order as at a
+    run-time size, so the same numbers (with the factor's square roots, before the L D L^T form, a 5 x 5 solve took
+    113 ns this way against 143).
     """
     literally(n)
     cholesky_solve_n(A, b, L, x, n)
