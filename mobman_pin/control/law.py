@@ -22,8 +22,8 @@ import numpy as np
 
 from ..dynamics.kernels import (
     cholesky_solve_into,
-    dls_sigma_into,
     dls_solve_into,
+    dls_values_into,
     matvec,
     null_space_add,
 )
@@ -53,13 +53,14 @@ class LawWork(NamedTuple):
     fold: np.ndarray  #: (nv,) Mbar^-1 Gamma_rep, the repulsion folded into v' where the limits hold a joint
     L: np.ndarray  #: (nv, nv) Mbar's Cholesky factor (scratch)
     rot: np.ndarray  #: (3, 3, 3) an orientation task's rotations (scratch of the task error)
+    gram: np.ndarray  #: (m, 2 m + 1) the records' Gram matrix and its factors (:func:`mobman_pin.dynamics.kernels.dls_values_into`)
 
 
 @jit
 def law_workspace(m, nv):
     """Scratch of the law's parts for m task rows and nv reduced velocities."""
     return LawWork(np.empty(m), np.empty(m), np.empty(m), np.empty(nv), np.zeros(nv - 2, dtype=np.bool_), np.zeros(nv - 2),
-                   np.empty((nv, m)), np.zeros(nv), np.zeros(nv), np.zeros((nv, nv)), np.zeros((3, 3, 3)))  # fmt: skip
+                   np.empty((nv, m)), np.zeros(nv), np.zeros(nv), np.zeros((nv, nv)), np.zeros((3, 3, 3)), np.zeros((m, 2 * m + 1)))  # fmt: skip
 
 
 @leaf
@@ -306,7 +307,7 @@ def law_guided(state, kin, dyn, gamma, park, goal, law, out, U_svd, ws, n_held):
     Mbar, Vbar, Gbar = dyn
     tau, tau_star = out
     c, vdot, b = law.c, ws.vdot, ws.b
-    smin, _, lam2 = dls_sigma_into(J, law.scale, c[C_EPS], c[C_LMAX], U_svd, ws.A, True)  # the records (J# b is not used): the values alone
+    smin, _, lam2 = dls_values_into(J, law.scale, c[C_EPS], c[C_LMAX], U_svd, ws.A, ws.gram)  # the records (J# b is not used): the values alone
     lam = math.sqrt(lam2)
     r = law.base_row
     bx, by = b[r], b[r + 1]

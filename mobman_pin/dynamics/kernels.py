@@ -20,6 +20,7 @@ import math
 import numpy as np
 
 from ..jit import inline_leaf, jit, leaf, literally
+from .warm_sigma import near_orthogonal_sigma_min2
 
 
 def _base_columns(phi: float, R: float, D: float, sr: float, sl: float) -> np.ndarray:
@@ -537,16 +538,8 @@ def _jacobi_svd(J: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 jacobi_svd = jit(_jacobi_svd)
 
 
-def _dls_sigma_into(
-    J: np.ndarray, scale: np.ndarray, epsilon: float, lambda_max: float, U: np.ndarray, A: np.ndarray,
-    values_only: bool = False,
-) -> tuple[float, float, float]:  # fmt: skip
-    """The SVD half of :func:`dls_solve_into`: A = Js^T U made orthogonal by columns, U updated.
-
-    Returns (sigma_min, sigma_min^2, lambda^2), the squares as :func:`dls_solve_into` goes on with them to J# b.
-    The guided law needs only sigma_min and lambda (its records): ``values_only`` stops the Jacobi there
-    (:func:`jacobi_rotate`), and A's columns are then not singular vectors.
-    """
+def _scaled_rotated_into(J: np.ndarray, scale: np.ndarray, U: np.ndarray, A: np.ndarray) -> None:
+    """A (n, m) = Js^T U, Js = J diag(scale) (J (m, n), U (m, m)): the SVD's start from the warm U."""
     m, n = J.shape
     for c in range(n):
         for r in range(m):
@@ -554,8 +547,13 @@ def _dls_sigma_into(
             for k in range(m):
                 t += J[k, c] * U[k, r]
             A[c, r] = scale[c] * t
-    jacobi_rotate(A, U, values_only)
-    smin2 = min_column_norm2(A)  # the k-th largest, k = min(m, n): below it, a tall J's extra columns
+
+
+scaled_rotated_into = leaf(_scaled_rotated_into)
+
+
+def _damping(smin2: float, m: int, epsilon: float, lambda_max: float) -> tuple[float, float, float]:
+    """(sigma_min, sigma_min^2, lambda^2) of the DLS from sigma_min^2: lambda^2 = lambda_max^2 (1 - (sigma_min / eps)^2) below eps."""
     smin = math.sqrt(smin2) if m > 0 else 0.0
     lam2 = 0.0
     if smin < epsilon:
@@ -563,7 +561,48 @@ def _dls_sigma_into(
     return smin, smin2, lam2
 
 
+damping = leaf(_damping)
+
+
+def _dls_sigma_into(
+    J: np.ndarray, scale: np.ndarray, epsilon: float, lambda_max: float, U: np.ndarray, A: np.ndarray,
+    values_only: bool = False,
+) -> tuple[float, float, float]:  # fmt: skip
+    """The SVD half of :func:`dls_solve_into`: A = Js^T U made orthogonal by columns, U updated.
+
+    Returns (sigma_min, sigma_min^2, lambda^2), the squares as :func:`dls_solve_into` goes on with them to J# b.
+    ``values_only`` stops the Jacobi once the column norms are the singular values (:func:`jacobi_rotate`), and A's
+    columns are then not singular vectors.
+    """
+    scaled_rotated_into(J, scale, U, A)
+    jacobi_rotate(A, U, values_only)
+    return damping(min_column_norm2(A), J.shape[0], epsilon, lambda_max)  # the k-th largest, k = min(m, n): below it, a tall J's extra columns
+
+
 dls_sigma_into = leaf(_dls_sigma_into)
+
+
+def _dls_values_into(
+    J: np.ndarray, scale: np.ndarray, epsilon: float, lambda_max: float, U: np.ndarray, A: np.ndarray, W: np.ndarray,
+) -> tuple[float, float, float]:  # fmt: skip
+    """:func:`dls_sigma_into`'s (sigma_min, sigma_min^2, lambda^2) for the values alone (the guided law's records).
+
+    From the warm U, A = Js^T U is nearly orthogonal, and
+    :func:`mobman_pin.dynamics.warm_sigma.near_orthogonal_sigma_min2` takes sigma_min^2 from its Gram matrix, with a
+    certificate, leaving U as it is; where it does not certify its value (a cold or stale U, two singular values
+    close), the values-only Jacobi runs and rotates U. ``W`` (m, 2 m + 1): scratch. Over the paper run's 19593
+    Jacobians in a loop inside numba, 384 ns a call against :func:`dls_sigma_into`'s 758 (the Jacobi taken at 214 of
+    them; ``docs/design.md``).
+    """
+    scaled_rotated_into(J, scale, U, A)
+    smin2 = near_orthogonal_sigma_min2(A, U, W)
+    if smin2 < 0.0:
+        jacobi_rotate(A, U, True)
+        smin2 = min_column_norm2(A)
+    return damping(smin2, J.shape[0], epsilon, lambda_max)
+
+
+dls_values_into = leaf(_dls_values_into)
 
 
 def _dls_solve_into(
@@ -738,4 +777,4 @@ def _dls_solve(J: np.ndarray, b: np.ndarray, scale: np.ndarray, epsilon: float, 
 dls_solve = jit(_dls_solve)
 
 
-__all__ = ["SERIES_ZETA", "cholesky_factor_into", "cholesky_factor_n", "cholesky_solve_into", "cholesky_solve_n", "cholesky_solve_sized", "forward_substitute", "forward_substitute_n", "dls_solve", "dls_solve_from", "dls_sigma_into", "dls_solve_into", "jacobi_angle", "jacobi_rotate", "jacobi_svd", "jacobi_svd_from", "base_columns", "layout", "matvec", "model_inputs", "null_space_add", "orthonormalize", "output_terms", "project_vector", "reduced_project", "reduced_solve", "reduced_terms", "sigma_min", "task_space_terms", "spd_solve", "symmetric_pinv_apply"]
+__all__ = ["SERIES_ZETA", "cholesky_factor_into", "cholesky_factor_n", "cholesky_solve_into", "cholesky_solve_n", "cholesky_solve_sized", "forward_substitute", "forward_substitute_n", "dls_solve", "dls_solve_from", "damping", "dls_sigma_into", "dls_solve_into", "dls_values_into", "jacobi_angle", "jacobi_rotate", "jacobi_svd", "jacobi_svd_from", "base_columns", "layout", "matvec", "model_inputs", "null_space_add", "orthonormalize", "output_terms", "project_vector", "reduced_project", "reduced_solve", "reduced_terms", "scaled_rotated_into", "sigma_min", "task_space_terms", "spd_solve", "symmetric_pinv_apply"]
