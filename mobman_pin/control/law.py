@@ -27,6 +27,7 @@ from ..dynamics.kernels import (
     matvec,
     null_space_add,
 )
+from ..dynamics.warm_dls import dls_warm_into
 from ..jit import jit, leaf
 from .guide import GV_SERVO, guided_accel_into
 from .limits import joint_holds_into, limit_torque_kernel, speed_caps_into
@@ -53,14 +54,14 @@ class LawWork(NamedTuple):
     fold: np.ndarray  #: (nv,) Mbar^-1 Gamma_rep, the repulsion folded into v' where the limits hold a joint
     L: np.ndarray  #: (nv, nv) Mbar's Cholesky factor (scratch)
     rot: np.ndarray  #: (3, 3, 3) an orientation task's rotations (scratch of the task error)
-    gram: np.ndarray  #: (m, 2 m + 1) the records' Gram matrix and its factors (:func:`mobman_pin.dynamics.kernels.dls_values_into`)
+    gram: np.ndarray  #: (m, 2 m + 4) the SVD's Gram matrix, its factors and solves (:func:`mobman_pin.dynamics.warm_dls.dls_warm_into`)
 
 
 @jit
 def law_workspace(m, nv):
     """Scratch of the law's parts for m task rows and nv reduced velocities."""
     return LawWork(np.empty(m), np.empty(m), np.empty(m), np.empty(nv), np.zeros(nv - 2, dtype=np.bool_), np.zeros(nv - 2),
-                   np.empty((nv, m)), np.zeros(nv), np.zeros(nv), np.zeros((nv, nv)), np.zeros((3, 3, 3)), np.zeros((m, 2 * m + 1)))  # fmt: skip
+                   np.empty((nv, m)), np.zeros(nv), np.zeros(nv), np.zeros((nv, nv)), np.zeros((3, 3, 3)), np.zeros((m, 2 * m + 4)))  # fmt: skip
 
 
 @leaf
@@ -232,16 +233,16 @@ def law_front(q, v, kin, F_extra, shift, goal, law, Xdot, ws):
 def law_free(J, Mbar, Vbar, Gbar, gamma, v, law, tau, tau_star, U_svd, ws):
     """The law's rest when no joint is held: v' = J# b (+ N v'_posture), tau* = Mbar v' + Vbar + Gamma_rep (+ Gbar).
 
-    The SVD is warm-started from U_svd (m, m); the posture enters when J has fewer rows than columns. When the
+    J# b and the posture's null space (when J has fewer rows than columns) come from the warm start U_svd (m, m) by
+    one SPD solve (:func:`mobman_pin.dynamics.warm_dls.dls_warm_into`; the Jacobi SVD where it does not certify sigma_min or
+    the solve's condition is past its bound). When the
     repulsion would drive a joint out of its speed band (:func:`cap_folded_speeds`), Gamma_rep is folded into v' and
     that joint held, as in :func:`law_held`. Writes tau* and, when the limits are off or tau* is within them, tau;
     returns (whether it did, sigma_min, lambda).
     """
     c, scale, vdot = law.c, law.scale, ws.vdot
     m, nv = J.shape
-    smin, lam = dls_solve_into(J, ws.b, scale, c[C_EPS], c[C_LMAX], U_svd, ws.A, vdot)
-    if m < nv:
-        null_space_add(ws.A, scale, lam, ws.posture, vdot)
+    smin, lam = dls_warm_into(J, ws.b, scale, c[C_EPS], c[C_LMAX], U_svd, ws.A, ws.gram, ws.posture, m < nv, vdot)
     n_held = cap_folded_speeds(Mbar, gamma, v, law, ws)
     return torque_with_holds((Mbar, Vbar, Gbar), gamma, n_held, law, ws, (tau, tau_star)), smin, lam
 
