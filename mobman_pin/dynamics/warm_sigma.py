@@ -10,9 +10,12 @@ of the Gram matrix G = A^T A (m, m), which is nearly diagonal, and it can be fou
   f' = -1 - |H^-1 b|^2;
 * Newton from lam_0 = G[p, p] (f(lam_0) = -b^T H^-1 b <= 0) moves left, and since f is decreasing and concave
   where H is positive definite, each step stays right of the root, which it approaches quadratically;
-* the same factor brackets the root: left of lam, H is larger than H(lam), so f > 0 below lam + f(lam), and the root
-  lies in [lam + f, lam + f / (1 + |H^-1 b|^2)]. It stops when that is within :data:`SETTLED`: one or two
-  square-root-free L D L^T factors of the (m - 1) x (m - 1) H.
+* the same factor brackets the root: with x = H(lam)^-1 b and eps >= 0, b^T H(lam - eps)^-1 b = b^T H^-1 b -
+  eps |x|^2 + eps^2 r with 0 <= r <= x^T H^-1 x (the series' rest, exactly, in H's eigenbasis), so the root is
+  lam - eps with eps between Newton's step a / (1 + |x|^2), a = -f(lam), and the smaller root of
+  (x^T H^-1 x) eps^2 - (1 + |x|^2) eps + a = 0. It stops when that bracket is within :data:`SETTLED` of lam, at
+  its middle: one square-root-free L D L^T factor of the (m - 1) x (m - 1) H at 85 % of the paper run's steps,
+  two at the rest.
 
 **The certificate.** Every factor's pivots are checked positive: H(lam) is positive definite at the last lam, so G -
 lam I has at most one eigenvalue <= 0 (the Schur complement's inertia), and at f(lam) = 0 it is the smallest one.
