@@ -235,7 +235,7 @@ def law_free(J, Mbar, Vbar, Gbar, gamma, v, law, tau, tau_star, U_svd, ws):
 
     J# b and the posture's null space (when J has fewer rows than columns) come from the warm start U_svd (m, m) by
     one SPD solve (:func:`mobman_pin.dynamics.warm_dls.dls_warm_into`; the Jacobi SVD where it does not certify sigma_min or
-    the solve's condition is past its bound). When the
+    G is too far from diagonal for the solve). When the
     repulsion would drive a joint out of its speed band (:func:`cap_folded_speeds`), Gamma_rep is folded into v' and
     that joint held, as in :func:`law_held`. Writes tau* and, when the limits are off or tau* is within them, tau;
     returns (whether it did, sigma_min, lambda).

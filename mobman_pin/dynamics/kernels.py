@@ -589,8 +589,9 @@ def _dls_values_into(
 
     From the warm U, A = Js^T U is nearly orthogonal, and
     :func:`mobman_pin.dynamics.warm_sigma.near_orthogonal_sigma_min2` takes sigma_min^2 from its Gram matrix, with a
-    certificate, leaving U as it is; where it does not certify its value (a cold or stale U, two singular values
-    close), the values-only Jacobi runs and rotates U. ``W`` (m, 2 m + 1): scratch. Over the paper run's 19593
+    certificate, and turns U's smallest column after the smallest singular vector; where it does not certify its value
+    (a cold or stale U, another singular value close), the values-only Jacobi runs and rotates U. ``W`` (m, 2 m + 1)
+    or wider: scratch. Over the paper run's 19593
     Jacobians in a loop inside numba, 384 ns a call against :func:`dls_sigma_into`'s 758 (the Jacobi taken at 214 of
     them; ``docs/design.md``).
     """

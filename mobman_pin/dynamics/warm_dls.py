@@ -32,6 +32,58 @@ from .warm_sigma import near_orthogonal_sigma_min2
 MAX_OFF = 0.5
 
 
+def _gram_solve_into(
+    J: np.ndarray, b: np.ndarray, scale: np.ndarray, epsilon: float, lambda_max: float, U: np.ndarray, A: np.ndarray,
+    W: np.ndarray, posture: np.ndarray, with_posture: bool, x: np.ndarray,
+) -> tuple[float, float]:  # fmt: skip
+    """:func:`dls_warm_into`'s solve for J (m, n), m <= n: (sigma_min, lambda), or (0, -1) where it does not take it."""
+    m, n = J.shape
+    c, rhs, sol = 2 * m + 1, 2 * m + 2, 2 * m + 3  # W's columns: U^T b (before U turns), a right-hand side, its solution
+    for i in range(m):
+        t = 0.0
+        for r in range(m):
+            t += U[r, i] * b[r]
+        W[i, c] = t
+    scaled_rotated_into(J, scale, U, A)
+    smin2 = near_orthogonal_sigma_min2(A, U, W)
+    if smin2 < 0.0:
+        return 0.0, -1.0
+    smin, _, lam2 = damping(smin2, m, epsilon, lambda_max)
+    off2 = 0.0  # |G_hat - I|_F^2 / 2
+    for i in range(m):
+        for j in range(i + 1, m):
+            off2 += W[i, j] * W[i, j] / ((W[i, i] + lam2) * (W[j, j] + lam2))
+    if not 2.0 * off2 <= MAX_OFF * MAX_OFF:
+        return 0.0, -1.0
+    G, L = W[:, :m], W[:, m : 2 * m]
+    for i in range(m):
+        W[i, i] += lam2  # G + lambda^2 I (G is not read again)
+    cholesky_solve_n(G, W[:, c], L, W[:, sol], m)
+    for r in range(n):  # x = S A y
+        t = 0.0
+        for i in range(m):
+            t += A[r, i] * W[i, sol]
+        x[r] = t
+    if with_posture:  # + S (p' - A (G + lambda^2 I)^-1 A^T p'), p' = S^-1 posture
+        for i in range(m):
+            t = 0.0
+            for r in range(n):
+                t += A[r, i] * posture[r] / scale[r]
+            W[i, rhs] = t
+        cholesky_solve_n(G, W[:, rhs], L, W[:, sol], m)
+        for r in range(n):
+            t = posture[r] / scale[r] + x[r]
+            for i in range(m):
+                t -= A[r, i] * W[i, sol]
+            x[r] = t
+    for r in range(n):
+        x[r] *= scale[r]
+    return (smin, math.sqrt(lam2)) if math.isfinite(x[0]) else (0.0, -1.0)
+
+
+gram_solve_into = leaf(_gram_solve_into)
+
+
 def _dls_warm_into(
     J: np.ndarray, b: np.ndarray, scale: np.ndarray, epsilon: float, lambda_max: float, U: np.ndarray, A: np.ndarray,
     W: np.ndarray, posture: np.ndarray, with_posture: bool, x: np.ndarray,
@@ -43,52 +95,11 @@ def _dls_warm_into(
     columns), U^T b, the solve's right-hand side and its solution.
     """
     m, n = J.shape
-    if m > n or W.shape[1] < 2 * m + 4:  # a tall J: the Jacobi's (its m - n extra columns are not singular vectors)
-        smin, lam = dls_solve_into(J, b, scale, epsilon, lambda_max, U, A, x)
-        if with_posture and m < n:
-            null_space_add(A, scale, lam, posture, x)
-        return smin, lam
-    c, rhs, sol = 2 * m + 1, 2 * m + 2, 2 * m + 3  # W's columns: U^T b (before U turns), a right-hand side, its solution
-    for i in range(m):
-        t = 0.0
-        for r in range(m):
-            t += U[r, i] * b[r]
-        W[i, c] = t
-    scaled_rotated_into(J, scale, U, A)
-    smin2 = near_orthogonal_sigma_min2(A, U, W)
-    if smin2 >= 0.0:
-        smin, _, lam2 = damping(smin2, m, epsilon, lambda_max)
-        off2 = 0.0  # |G_hat - I|_F^2 / 2
-        for i in range(m):
-            for j in range(i + 1, m):
-                off2 += W[i, j] * W[i, j] / ((W[i, i] + lam2) * (W[j, j] + lam2))
-        if 2.0 * off2 <= MAX_OFF * MAX_OFF:
-            G, L = W[:, :m], W[:, m : 2 * m]
-            for i in range(m):
-                W[i, i] += lam2  # G + lambda^2 I (G is not read again)
-            cholesky_solve_n(G, W[:, c], L, W[:, sol], m)
-            for r in range(n):  # x = S A y
-                t = 0.0
-                for i in range(m):
-                    t += A[r, i] * W[i, sol]
-                x[r] = t
-            if with_posture and m < n:  # + S (p' - A (G + lambda^2 I)^-1 A^T p'), p' = S^-1 posture
-                for i in range(m):
-                    t = 0.0
-                    for r in range(n):
-                        t += A[r, i] * posture[r] / scale[r]
-                    W[i, rhs] = t
-                cholesky_solve_n(G, W[:, rhs], L, W[:, sol], m)
-                for r in range(n):
-                    t = posture[r] / scale[r] + x[r]
-                    for i in range(m):
-                        t -= A[r, i] * W[i, sol]
-                    x[r] = t
-            for r in range(n):
-                x[r] *= scale[r]
-            if math.isfinite(x[0]):
-                return smin, math.sqrt(lam2)
-    # not certified, G too far from diagonal for the solve, or the solve failed: the Jacobi's, from A = Js^T U again
+    if m <= n and W.shape[1] >= 2 * m + 4:  # not a tall J, whose m - n extra columns of A are not singular vectors
+        res = gram_solve_into(J, b, scale, epsilon, lambda_max, U, A, W, posture, with_posture and m < n, x)
+        if res[1] >= 0.0:
+            return res
+    # not certified, G too far from diagonal for the solve, the solve failed, or a tall J: the Jacobi's, from A = Js^T U
     smin, lam = dls_solve_into(J, b, scale, epsilon, lambda_max, U, A, x)
     if with_posture and m < n:
         null_space_add(A, scale, lam, posture, x)
