@@ -21,17 +21,22 @@ import pinocchio as pin
 
 from mobman_pin import InputError, MobileManipulator, Scenario
 from mobman_pin.control import Attractive, ControlOutput, Firas, PotentialFieldController
+from mobman_pin.control.escape import NO_DETOUR
+from mobman_pin.control.guide import Guide
 from mobman_pin.control.law import (
-    C_CORRECTED,
-    C_EPS,
-    C_LMAX,
-    N_CONSTANTS,
+    BaseSettings,
     Goal,
+    InverseSettings,
     Law,
+    Modes,
+    PostureSettings,
     law_free,
     law_front,
     law_workspace,
 )
+from mobman_pin.control.limits import NO_LIMITS
+from mobman_pin.control.modes import RepulsionKind
+from mobman_pin.control.potentials import NO_GOAL_SCALING, FirasSettings
 from mobman_pin.control.tasks import KIND_BASE, KIND_POSITION, ResolvedTasks, task_error_into
 from mobman_pin.dynamics.robots import home
 from mobman_pin.engine.closed_forms import (
@@ -57,23 +62,21 @@ _NO_JOINT_LIMITS = np.full(3, np.inf)
 _FRAMES = np.zeros(2, dtype=np.int64)  # the tree's frames (unused: the closed forms)
 _NO_POSTURE = np.zeros(3)  # the posture's reference (unused: J is square)
 _NO_GOAL, _NO_PATH = np.zeros(6), np.zeros((2, 3))  # the guided planner's goal and route (unused: the field alone)
-_NO_GUIDE = np.zeros(12)  # its settings (unused)
+_NO_GUIDE = Guide().settings()  # its settings (unused)
+_NO_FIRAS = FirasSettings(0.0, 1.0)  # the whole-body repulsion arrives as gamma (unused)
+_NO_POSTURE_GAINS = PostureSettings(0.0, 0.0, 0.0)  # unused: J is square
+_BASE = BaseSettings(0.0, 0.0)  # unused: the closed forms take L as an argument
+_WHOLE_BODY = int(RepulsionKind.WHOLE_BODY)  # numba takes no int() of an IntEnum member
 
 
 @jit
-def paper_law(p, c):
-    """The unlimited law's :class:`~mobman_pin.control.law.Law` of the paper robot (p: its parameters)."""
+def paper_law(p, epsilon, lambda_max, with_gravity):
+    """The unlimited law's :class:`~mobman_pin.control.law.Law` of the paper robot without obstacles (p: its parameters)."""
     scale = np.ones(5)
     scale[0], scale[1] = 1.0 / p[0], 1.0 / p[0]  # the wheel columns as rim speed
-    return Law(p, c, _BOUNDS, _NO_LIMITS, _NO_JOINT_LIMITS, _NO_JOINT_LIMITS, _NO_JOINT_LIMITS, scale, _FRAMES, _NO_GUIDE, _KINDS, 3)
-
-
-@jit
-def law_constants(epsilon, lambda_max, with_gravity):
-    """The law's constants ``c`` (:mod:`mobman_pin.control.law`'s slots) of the unlimited law without obstacles."""
-    c = np.zeros(N_CONSTANTS)
-    c[C_EPS], c[C_LMAX], c[C_CORRECTED] = epsilon, lambda_max, 1.0 if with_gravity else 0.0
-    return c
+    modes = Modes(_WHOLE_BODY, with_gravity, False, False, False, False, False)
+    return Law(modes, InverseSettings(epsilon, lambda_max), _NO_FIRAS, NO_LIMITS, NO_DETOUR, _NO_POSTURE_GAINS, NO_GOAL_SCALING,
+               _NO_GUIDE, _BASE, p, _BOUNDS, _NO_LIMITS, _NO_JOINT_LIMITS, _NO_JOINT_LIMITS, _NO_JOINT_LIMITS, scale, _FRAMES, _KINDS, 3)  # fmt: skip
 
 
 @jit
@@ -93,7 +96,7 @@ def torque_law(q, v, gamma, F_extra, X_d, kp, kv, epsilon, lambda_max, L, p, wit
     kva[:] = kv
     tau, tau_star, Xdot = np.empty(5), np.empty(5), np.empty(5)
     ws = law_workspace(5, 5)
-    law = paper_law(p, law_constants(epsilon, lambda_max, with_gravity))
+    law = paper_law(p, float(epsilon), float(lambda_max), bool(with_gravity))
     task_error_into(X, X_d, law.kinds, law.bounds, ws.rot, ws.e)
     law_front(q, v, (X, J, Jdv), F_extra, np.zeros(4), Goal(X_d, kpa, kva, _NO_POSTURE, _NO_GOAL, _NO_PATH), law, Xdot, ws)
     _, smin, lam = law_free(J, Mbar, Vbar, Gbar, gamma, v, law, tau, tau_star, U_svd, ws)
@@ -131,7 +134,7 @@ def rollout(q0, v0, n_steps, dt, X_d, kp, kv, epsilon, lambda_max, L, p, with_gr
     kpa, kva = np.empty(5), np.empty(5)
     kpa[:] = kp
     kva[:] = kv
-    law = paper_law(p, law_constants(epsilon, lambda_max, with_gravity))
+    law = paper_law(p, float(epsilon), float(lambda_max), bool(with_gravity))
     X, J, Jdv = np.empty(5), np.empty((5, 5)), np.empty(5)
     Mbar, Vbar, Gbar, a1 = np.empty((5, 5)), np.empty(5), np.empty(5), np.empty(5)
     tau, tau_star, Xdot = np.empty(5), np.empty(5), np.empty(5)

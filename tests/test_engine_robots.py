@@ -24,7 +24,6 @@ import warnings
 import numpy as np
 import pytest
 
-from mobman_pin.control.law import C_CLOSED
 from mobman_pin.control.tasks import KIND_ORIENTATION, BasePoint, FrameOrientation, FramePosition
 from mobman_pin.engine import loop, tree
 from mobman_pin.geometry import gjk, pairs
@@ -197,7 +196,7 @@ def test_the_paper_robot_with_other_tasks_leaves_its_closed_forms():
     sc = paper_scenario().replace(tasks=POSE_TASKS, planner="field")
     robot = build_robot(sc)
     controller = build_controller(robot, sc)
-    assert loop.pack(controller, 1e-3).law.c[C_CLOSED] == 0.0
+    assert not loop.pack(controller, 1e-3).law.modes.closed
     _, turned = _law_per_query("paper", sc, robot, controller, np.random.default_rng(5))
     assert turned > 0.5
 

@@ -82,7 +82,7 @@ def test_a_ring_of_pillars_is_unreachable_and_a_gap_is_a_way():
 def test_the_carrot_leads_along_the_route_and_never_goes_back():
     """On a straight route: lead ahead of L's projection; L stepping back leaves it; at the end it is the goal."""
     path = Route(np.array([[0.0, 0.0], [10.0, 0.0]]), 10.0, 1, 0.5).as_path()
-    g = Guide(lead=0.6).vector()
+    g = Guide(lead=0.6).settings()
     st = np.zeros(GUIDE_STATE)
     assert carrot_update(st, path, 2.0, 0.3, g) == pytest.approx((2.6, 0.0))
     assert carrot_update(st, path, 1.0, -0.2, g) == pytest.approx((2.6, 0.0))  # back: the progress holds
@@ -93,7 +93,7 @@ def test_the_carrot_leads_along_the_route_and_never_goes_back():
 @pytest.mark.parametrize("heading_deg", [0.0, 90.0, 180.0, -120.0])
 def test_astolfi_parks_a_unicycle(heading_deg):
     """A kinematic unicycle (integrated here) under the parking law, from 0.25 m off at four headings, ends at the goal pose."""
-    l, g = 0.2, Guide().vector()
+    l, g = 0.2, Guide().settings()
     st = np.zeros(GUIDE_STATE)
     goal = np.array([0.0, 0.0, math.radians(30.0)])
     q = np.array([-0.15, 0.2, math.radians(heading_deg)])

@@ -5,6 +5,7 @@ from __future__ import annotations
 import ast
 import importlib
 import sys
+import typing
 import warnings
 from pathlib import Path
 
@@ -15,7 +16,7 @@ from mobman_pin._deprecated import MOVED
 
 PACKAGE = Path(mobman_pin.__file__).resolve().parent
 #: the decorators (and wrappers) that compile a kernel: mobman_pin.jit's
-COMPILERS = {"jit", "leaf", "parallel"}
+COMPILERS = {"jit", "leaf", "inline_leaf", "parallel", "threaded"}
 
 
 def test_every_public_name_imports():
@@ -81,3 +82,32 @@ def test_no_compiled_function_takes_more_than_twelve_parameters():
     found = _compiled_functions()
     assert len(found) >= 60  # the scan sees the kernels (a broken scan would pass on nothing)
     assert [f for f in found if f[2] > 12] == []
+
+
+#: the slot names the law's settings once travelled by, in float vectors: c[C_EPS], g[GV_SERVO], crit[0]
+SLOT_PREFIXES = ("C_", "GV_")
+
+
+def _slot_indexed(path: Path) -> list[str]:
+    """'file:line text' of every subscript in ``path`` indexed by a settings slot name or ``crit[<int>]``."""
+    hits = []
+    for node in ast.walk(ast.parse(path.read_text())):
+        if not isinstance(node, ast.Subscript):
+            continue
+        index = node.slice
+        by_slot = isinstance(index, ast.Name) and index.id.startswith(SLOT_PREFIXES)
+        by_number = isinstance(node.value, ast.Name) and node.value.id == "crit" and isinstance(index, ast.Constant)
+        if by_slot or by_number:
+            hits.append(f"{path.relative_to(PACKAGE).as_posix()}:{node.lineno} {ast.unparse(node)}")
+    return hits
+
+
+def test_the_law_reads_its_settings_by_name():
+    """No settings vector indexed by slots; the modes are bools and an enum's int, never floats."""
+    from mobman_pin.control.law import Law, Modes
+
+    hits = [h for path in sorted(PACKAGE.rglob("*.py")) for h in _slot_indexed(path)]
+    assert hits == []
+    assert "c" not in Law._fields
+    hints = typing.get_type_hints(Modes)
+    assert {name: hints[name] for name in Modes._fields if hints[name] not in (bool, int)} == {}

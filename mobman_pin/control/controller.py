@@ -69,40 +69,15 @@ from ..dynamics.model import MobileManipulator
 from ..exceptions import ScenarioError
 from ..geometry.obstacles import Obstacle
 from ..geometry.proximity import RobotProximity
-from .escape import Circulation, Detour
+from .escape import NO_DETOUR, Circulation, Detour
 from .guide import Guide, GuideState
 from .law import (  # fmt: skip
-    C_BASE_RADIUS,
-    C_BRAKE,
-    C_BUFFER,
-    C_CORRECTED,
-    C_DAMPING,
-    C_DETOUR,
-    C_DT,
-    C_EPS,
-    C_GOAL_N,
-    C_GOAL_RHO,
-    C_GUIDED,
-    C_INERTIAL,
-    C_K0,
-    C_L,
-    C_LIMITED,
-    C_LMAX,
-    C_MIN_PROGRESS,
-    C_MU,
-    C_PAPER,
-    C_POSTURE_KP,
-    C_POSTURE_KV,
-    C_RHO0,
-    C_SPEED_FRACTION,
-    C_STALL,
-    C_STEP,
-    C_TASK_SPEED,
-    C_TIMEOUT,
-    C_WHEEL_DAMPING,
-    N_CONSTANTS,
+    BaseSettings,
     Goal,
+    InverseSettings,
     Law,
+    Modes,
+    PostureSettings,
     law_free,
     law_front,
     law_guided,
@@ -110,9 +85,9 @@ from .law import (  # fmt: skip
     law_limited,
     law_workspace,
 )
-from .limits import Limits
-from .modes import Escape, Repulsion, TorqueLaw, resolve
-from .potentials import Attractive, Firas, GoalScaling, pair_push
+from .limits import NO_LIMITS, Limits
+from .modes import Escape, Repulsion, RepulsionKind, TorqueLaw, resolve
+from .potentials import NO_GOAL_SCALING, Attractive, Firas, GoalScaling, pair_push
 from .route import Route, base_extent
 from .tasks import PAPER_TASKS, ResolvedTasks, Task, task_error_into
 
@@ -128,6 +103,10 @@ class DampedInverse:
 
     epsilon: float = 0.03
     lambda_max: float = 0.03
+
+    def settings(self) -> InverseSettings:
+        """The numbers as the compiled law reads them."""
+        return InverseSettings(float(self.epsilon), float(self.lambda_max))
 
     def solve(self, J: np.ndarray, b: np.ndarray, col_scale: np.ndarray) -> tuple[np.ndarray, float, float]:
         """x = J# b for J (m, n), m <= n, with columns scaled by ``col_scale``; returns (x, sigma_min, lambda).
@@ -166,6 +145,10 @@ class Posture:
     kp: float = 1.0
     kv: float = 2.0
     wheel_damping: float = 1.0
+
+    def settings(self) -> PostureSettings:
+        """The gains as the compiled law reads them (q_ref travels in :class:`~.law.Goal`)."""
+        return PostureSettings(float(self.kp), float(self.kv), float(self.wheel_damping))
 
 
 class PotentialFieldController:
@@ -258,35 +241,21 @@ class PotentialFieldController:
 
         ``dt``: the control step the detour's timers count [s] (default: the controller's). Built afresh on each
         call, from the controller's settings as they are then (a test may set ``detour`` to None, a planner the
-        route). The paper robot's closed forms are off (c[C_CLOSED] = 0): :func:`mobman_pin.engine.loop.pack`
+        route). The paper robot's closed forms are off (``modes.closed``): :func:`mobman_pin.engine.loop.pack`
         turns them on for its own tree.
         """
-        robot, lim, d, g = self.robot, self.limits, self.detour, self.guide
-        c = np.zeros(N_CONSTANTS)
-        c[C_EPS], c[C_LMAX] = self.inverse.epsilon, self.inverse.lambda_max
-        c[C_K0], c[C_RHO0] = self.firas.k0, self.firas.rho0
-        c[C_PAPER] = self.repulsion_mode is Repulsion.PAPER
-        c[C_INERTIAL] = self.repulsion_mode is Repulsion.INERTIAL
-        c[C_CORRECTED] = self.law is TorqueLaw.CORRECTED
-        c[C_LIMITED] = lim is not None
-        if lim is not None:
-            c[C_TASK_SPEED], c[C_BRAKE], c[C_SPEED_FRACTION] = lim.task_speed, lim.brake, lim.speed_fraction
-            c[C_BUFFER], c[C_DAMPING], c[C_MU] = lim.buffer, lim.damping, lim.mu
-        c[C_DETOUR] = d is not None
-        c[C_DT] = self.dt if dt is None else dt
-        if d is not None:
-            c[C_STEP], c[C_STALL], c[C_MIN_PROGRESS], c[C_TIMEOUT] = d.step, d.stall_time, d.min_progress, d.timeout
-        c[C_BASE_RADIUS], c[C_L] = self.base_radius, robot.look_ahead
-        c[C_POSTURE_KP], c[C_POSTURE_KV], c[C_WHEEL_DAMPING] = self.posture.kp, self.posture.kv, self.posture.wheel_damping
-        if self.goal_scaling is not None:  # C_GOAL_RHO = 0: plain FIRAS
-            c[C_GOAL_RHO], c[C_GOAL_N] = self.goal_scaling.rho_s, self.goal_scaling.n
-        c[C_GUIDED] = g is not None
+        robot, lim, d, g, gs = self.robot, self.limits, self.detour, self.guide, self.goal_scaling
+        modes = Modes(int(RepulsionKind.of(self.repulsion_mode)), self.law is TorqueLaw.CORRECTED, lim is not None, d is not None,
+                      g is not None, gs is not None, False)  # fmt: skip
+        detour = (NO_DETOUR if d is None else d.settings())._replace(dt=float(self.dt if dt is None else dt))  # the timers count at dt
         p = np.zeros(1) if robot.params is None else np.asarray(robot.params.as_tuple(), dtype=float)
         tasks = self.tasks
         base_row = -1 if tasks.base_rows is None else tasks.base_rows.start
-        law = Law(p, c, tasks.bounds.copy(), robot.effort_limit.astype(float), robot.joint_lower.astype(float),
-                  robot.joint_upper.astype(float), robot.velocity_limit.astype(float), self._scale.copy(),
-                  np.array(tasks.frame_ids, dtype=np.int64), Guide().vector() if g is None else g.g.copy(), tasks.kinds.copy(),
+        law = Law(modes, self.inverse.settings(), self.firas.settings(), NO_LIMITS if lim is None else lim.settings(), detour,
+                  self.posture.settings(), NO_GOAL_SCALING if gs is None else gs.settings(), Guide().settings() if g is None else g.g,
+                  BaseSettings(float(self.base_radius), float(robot.look_ahead)), p, tasks.bounds.copy(),
+                  robot.effort_limit.astype(float), robot.joint_lower.astype(float), robot.joint_upper.astype(float),
+                  robot.velocity_limit.astype(float), self._scale.copy(), np.array(tasks.frame_ids, dtype=np.int64), tasks.kinds.copy(),
                   base_row)  # fmt: skip
         n_joints = robot.nv - 2
         q_ref = np.asarray(self.q_ref if len(self.q_ref) == n_joints else np.zeros(n_joints), dtype=float).copy()

@@ -25,11 +25,11 @@ the two ways around.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 
 from ..jit import jit, leaf
-from .modes import ESCAPES  # noqa: F401  (the names of the escapes, kept here for their old importers)
 
 
 def _tangent(sense: np.ndarray, obstacle: int, nx: float, ny: float, gx: float, gy: float) -> tuple[float, float]:
@@ -60,21 +60,35 @@ K, BEST, BEST_K, OFFSET_X, OFFSET_Y, UNTIL, TARGET_X, TARGET_Y, COUNT = range(9)
 DETOUR_STATE = 9
 
 
+class DetourSettings(NamedTuple):
+    """A :class:`Detour`'s numbers as :func:`detour_update` reads them (:meth:`Detour.settings`)."""
+
+    dt: float  #: the control period [s]
+    step: float  #: how far beside the robot the subgoal lies [m]
+    stall_time: float  #: how long without progress starts a detour [s]
+    min_progress: float  #: the progress that counts [m]
+    timeout: float  #: the longest detour [s]
+
+
+#: the settings of a law without a detour (never read: :attr:`mobman_pin.control.law.Modes.detour` is off)
+NO_DETOUR = DetourSettings(1e-3, 0.0, 0.0, 0.0, 0.0)
+
+
 def _detour_update(
     state: np.ndarray, sense: np.ndarray, error: float, base: tuple[float, float], goal: tuple[float, float], pairs: tuple,
-    n_pairs: int, dt: float, params: tuple[float, float, float, float],
+    n_pairs: int, settings: DetourSettings,
 ) -> None:  # fmt: skip
     """One control step of :class:`Detour` on its state vector (the one definition; numba-compatible).
 
     ``state``: the slots K ... COUNT; the shift of the base goal is (state[OFFSET_X], state[OFFSET_Y]).
     ``error``: |X - X_d| [m]; ``base``, ``goal``: the base point and its goal (x, y) [m]. ``pairs``:
     (obstacle (n,), horizontal normal (n, 2), distance (n,)) of the obstacles near the base, the first
-    n_pairs of them. ``dt`` [s]; ``params``: the detour's (step [m], stall_time [s], min_progress [m], timeout [s]).
+    n_pairs of them. ``settings``: :class:`DetourSettings`.
     """
     bx, by = base
     gx, gy = goal
     pair_obstacle, pair_normal, pair_distance = pairs
-    step, stall_time, min_progress, timeout = params
+    dt, step, stall_time, min_progress, timeout = settings.dt, settings.step, settings.stall_time, settings.min_progress, settings.timeout
     state[K] += 1.0
     k = state[K]
     if state[UNTIL] >= 0.0:
@@ -173,6 +187,10 @@ class Detour:
         self.sense = Circulation(n_obstacles)
         self.reset()
 
+    def settings(self) -> DetourSettings:
+        """The numbers as :func:`detour_update` reads them."""
+        return DetourSettings(float(self.dt), float(self.step), float(self.stall_time), float(self.min_progress), float(self.timeout))
+
     def reset(self) -> None:
         """Forget the state (a new run)."""
         self.sense.reset()
@@ -205,7 +223,6 @@ class Detour:
         distance = np.array([p[2] for p in base_pairs], dtype=float)
         detour_update(
             self.state, self.sense.sense, float(error), (float(base_xy[0]), float(base_xy[1])), (float(goal_xy[0]), float(goal_xy[1])),
-            (obstacle, normal, distance), n, float(self.dt),
-            (float(self.step), float(self.stall_time), float(self.min_progress), float(self.timeout)),
+            (obstacle, normal, distance), n, self.settings(),
         )  # fmt: skip
         return self.offset

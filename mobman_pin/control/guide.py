@@ -41,6 +41,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -51,6 +52,24 @@ from .potentials import GoalScaling
 #: the slots of the carrot's state vector (:func:`carrot_update`)
 G_S, G_SEG, G_AT_END, G_OFF, G_PARK, G_REPLANS, G_TURN, G_NO_ROUTE = range(8)
 GUIDE_STATE = 8
+
+
+class GuideSettings(NamedTuple):
+    """:class:`Guide`'s numbers as the compiled kernels read them (:meth:`Guide.settings`; the units of :class:`Guide`)."""
+
+    lead: float
+    tube: float
+    park_radius: float
+    k_rho: float
+    k_alpha: float
+    k_beta: float
+    servo: float
+    v_max: float
+    w_max: float
+    position_tolerance: float
+    heading_tolerance: float
+    joint_tolerance: float
+    max_replans: float  #: a count, as a float (compared with the state's replan count)
 
 
 @dataclass(frozen=True)
@@ -101,16 +120,9 @@ class Guide:
         if not self.k_alpha > self.k_rho:
             raise ScenarioError(f"Guide.k_alpha={self.k_alpha!r}: expected more than k_rho={self.k_rho!r} (Astolfi's law)")
 
-    def vector(self) -> np.ndarray:
+    def settings(self) -> GuideSettings:
         """The settings as :func:`carrot_update`, :func:`parking_velocity` and :func:`goal_error` read them."""
-        return np.array([self.lead, self.tube, self.park_radius, self.k_rho, self.k_alpha, self.k_beta, self.servo, self.v_max,
-                         self.w_max, self.position_tolerance, self.heading_tolerance, self.joint_tolerance, self.max_replans],
-                        dtype=float)  # fmt: skip
-
-
-#: the slots of :meth:`Guide.vector`
-(GV_LEAD, GV_TUBE, GV_PARK, GV_KRHO, GV_KALPHA, GV_KBETA, GV_SERVO, GV_VMAX, GV_WMAX, GV_POS, GV_HEAD, GV_JOINT,
- GV_MAXREP) = range(13)  # fmt: skip
+        return GuideSettings(*(float(getattr(self, name)) for name in GuideSettings._fields))
 
 
 
@@ -121,14 +133,14 @@ def _wrap(a: float) -> float:
 wrap = leaf(_wrap)
 
 
-def _carrot_update(state: np.ndarray, path: np.ndarray, px: float, py: float, g: np.ndarray) -> tuple[float, float]:
+def _carrot_update(state: np.ndarray, path: np.ndarray, px: float, py: float, g: GuideSettings) -> tuple[float, float]:
     """The carrot (x, y) [m] for L at (px, py); updates ``state`` (G_S, G_SEG, G_AT_END, G_OFF).
 
-    ``path`` (n, 3): x, y, s of the route; ``g``: :meth:`Guide.vector`. The projection searches forward
+    ``path`` (n, 3): x, y, s of the route; ``g``: :meth:`Guide.settings`. The projection searches forward
     from the last segment, no farther than twice the lead past the last progress, and never goes back.
     """
     n = path.shape[0]
-    lead = g[GV_LEAD]
+    lead = g.lead
     s_cur = state[G_S]
     seg0 = int(state[G_SEG])
     best_d2, best_s, best_seg = math.inf, s_cur, seg0
@@ -161,7 +173,7 @@ def _carrot_update(state: np.ndarray, path: np.ndarray, px: float, py: float, g:
 carrot_update = leaf(_carrot_update)
 
 
-def _parking_velocity(state: np.ndarray, q: np.ndarray, q_goal: np.ndarray, look_ahead: float, g: np.ndarray) -> tuple[float, float]:
+def _parking_velocity(state: np.ndarray, q: np.ndarray, q_goal: np.ndarray, look_ahead: float, g: GuideSettings) -> tuple[float, float]:
     """L's desired velocity (2,) [m/s] under Astolfi's law for the base pose q[0:3] toward q_goal[0:3] (see the module doc).
 
     Near the goal's position (P within the position tolerance and off the goal heading's line by less than
@@ -173,12 +185,12 @@ def _parking_velocity(state: np.ndarray, q: np.ndarray, q_goal: np.ndarray, look
     dx, dy = q_goal[0] - x, q_goal[1] - y
     rho = math.hypot(dx, dy)
     lateral = abs(-math.sin(q_goal[2]) * dx + math.cos(q_goal[2]) * dy)  # what a turn and a move along the heading leave
-    if state[G_TURN] != 0.0 and (rho > 2.0 * g[GV_POS] or lateral > 0.5 * g[GV_POS]):
+    if state[G_TURN] != 0.0 and (rho > 2.0 * g.position_tolerance or lateral > 0.5 * g.position_tolerance):
         state[G_TURN] = 0.0
-    elif state[G_TURN] == 0.0 and rho < g[GV_POS] and lateral < 0.25 * g[GV_POS]:
+    elif state[G_TURN] == 0.0 and rho < g.position_tolerance and lateral < 0.25 * g.position_tolerance:
         state[G_TURN] = 1.0
     if state[G_TURN] != 0.0:
-        v, w = g[GV_KRHO] * (dx * math.cos(phi) + dy * math.sin(phi)), g[GV_KALPHA] * wrap(q_goal[2] - phi)
+        v, w = g.k_rho * (dx * math.cos(phi) + dy * math.sin(phi)), g.k_alpha * wrap(q_goal[2] - phi)
     else:
         bearing = math.atan2(dy, dx)
         alpha = wrap(bearing - phi)
@@ -186,12 +198,12 @@ def _parking_velocity(state: np.ndarray, q: np.ndarray, q_goal: np.ndarray, look
         sign = 1.0
         if abs(alpha) > 0.5 * math.pi:  # the goal is behind: drive backward
             sign, alpha, beta = -1.0, wrap(alpha + math.pi), wrap(beta + math.pi)
-        v, w = sign * g[GV_KRHO] * rho, g[GV_KALPHA] * alpha + g[GV_KBETA] * beta
+        v, w = sign * g.k_rho * rho, g.k_alpha * alpha + g.k_beta * beta
     s = 1.0
-    if abs(v) > g[GV_VMAX]:
-        s = g[GV_VMAX] / abs(v)
-    if abs(w) * s > g[GV_WMAX]:
-        s = g[GV_WMAX] / abs(w)
+    if abs(v) > g.v_max:
+        s = g.v_max / abs(v)
+    if abs(w) * s > g.w_max:
+        s = g.w_max / abs(w)
     v, w = s * v, s * w
     c, sn = math.cos(phi), math.sin(phi)
     return v * c - w * look_ahead * sn, v * sn + w * look_ahead * c
@@ -233,17 +245,17 @@ def _guided_accel_into(J: np.ndarray, row: int, bx: float, by: float, v: np.ndar
 guided_accel_into = leaf(_guided_accel_into)
 
 
-def _goal_error(task_error: float, tol: float, q: np.ndarray, q_goal: np.ndarray, g: np.ndarray) -> float:
+def _goal_error(task_error: float, tol: float, q: np.ndarray, q_goal: np.ndarray, g: GuideSettings) -> float:
     """The goal configuration's error as a task error [m]: ``tol`` times the largest of the error/tolerance ratios.
 
     The ratios: |X - X_d| / tol, |P - P_goal| / position_tolerance, |heading error| / heading_tolerance and
     each joint's |q - q_goal| / joint_tolerance. So the result is below ``tol`` exactly when all of them hold.
     """
     r = task_error / tol
-    r = max(r, math.hypot(q[0] - q_goal[0], q[1] - q_goal[1]) / g[GV_POS])
-    r = max(r, abs(wrap(q[2] - q_goal[2])) / g[GV_HEAD])
+    r = max(r, math.hypot(q[0] - q_goal[0], q[1] - q_goal[1]) / g.position_tolerance)
+    r = max(r, abs(wrap(q[2] - q_goal[2])) / g.heading_tolerance)
     for i in range(3, q.shape[0]):
-        r = max(r, abs(q[i] - q_goal[i]) / g[GV_JOINT])
+        r = max(r, abs(q[i] - q_goal[i]) / g.joint_tolerance)
     return tol * r
 
 
@@ -251,7 +263,7 @@ goal_error = leaf(_goal_error)
 
 
 def _guide_step(state: np.ndarray, path: np.ndarray, q: np.ndarray, q_goal: np.ndarray, L: tuple[float, float],
-                L_goal: tuple[float, float], look_ahead: float, g: np.ndarray, shift: np.ndarray, park: np.ndarray) -> None:  # fmt: skip
+                L_goal: tuple[float, float], look_ahead: float, g: GuideSettings, shift: np.ndarray, park: np.ndarray) -> None:  # fmt: skip
     """One control step of the guided planner: the goals' ``shift`` (4,) [m] and ``park`` (3,): (on, L' x, L' y).
 
     shift[0:2] moves L's goal (``L_goal``) to the carrot along ``path``, shift[2:4] the other position tasks'
@@ -264,9 +276,9 @@ def _guide_step(state: np.ndarray, path: np.ndarray, q: np.ndarray, q_goal: np.n
     shift[2], shift[3] = shift[0], shift[1]
     near = math.hypot(L[0] - L_goal[0], L[1] - L_goal[1])
     if state[G_PARK] != 0.0:
-        if near > 2.0 * g[GV_PARK] or state[G_AT_END] == 0.0:
+        if near > 2.0 * g.park_radius or state[G_AT_END] == 0.0:
             state[G_PARK] = 0.0
-    elif state[G_AT_END] != 0.0 and near < g[GV_PARK]:
+    elif state[G_AT_END] != 0.0 and near < g.park_radius:
         state[G_PARK] = 1.0
     park[0] = state[G_PARK]
     if park[0] != 0.0:
@@ -276,15 +288,15 @@ def _guide_step(state: np.ndarray, path: np.ndarray, q: np.ndarray, q_goal: np.n
 guide_step = leaf(_guide_step)
 
 
-def _needs_route(state: np.ndarray, g: np.ndarray) -> bool:
+def _needs_route(state: np.ndarray, g: GuideSettings) -> bool:
     """Whether L has left the route's tube (farther than ``tube`` from it, not parking) with new routes left."""
-    return state[G_OFF] > g[GV_TUBE] and state[G_PARK] == 0.0 and state[G_REPLANS] < g[GV_MAXREP] and state[G_NO_ROUTE] == 0.0
+    return state[G_OFF] > g.tube and state[G_PARK] == 0.0 and state[G_REPLANS] < g.max_replans and state[G_NO_ROUTE] == 0.0
 
 
 needs_route = leaf(_needs_route)
 
 
-def _new_route_taken(state: np.ndarray, found: bool, g: np.ndarray) -> None:
+def _new_route_taken(state: np.ndarray, found: bool, g: GuideSettings) -> None:
     """A new route from where the robot is: back to its start (``found``), or no more tries (none from here)."""
     if found:
         state[G_S], state[G_SEG], state[G_AT_END] = 0.0, 0.0, 0.0
@@ -312,7 +324,7 @@ class GuideState:
         self.path = self.first_path
         self.q_goal = np.asarray(q_goal, dtype=float).copy()
         self.guide = guide
-        self.g = guide.vector()
+        self.g = guide.settings()
         self.state = np.zeros(GUIDE_STATE)
         self.shift, self.park = np.zeros(4), np.zeros(3)
 
@@ -344,6 +356,6 @@ class GuideState:
 
 
 __all__ = [
-    "GUIDE_STATE", "G_AT_END", "G_NO_ROUTE", "G_OFF", "G_PARK", "G_REPLANS", "G_S", "G_SEG", "G_TURN", "Guide", "GuideState", "carrot_update",
+    "GUIDE_STATE", "G_AT_END", "G_NO_ROUTE", "G_OFF", "G_PARK", "G_REPLANS", "G_S", "G_SEG", "G_TURN", "Guide", "GuideSettings", "GuideState", "carrot_update",
     "goal_error", "guide_step", "guided_accel_into", "needs_route", "new_route_taken", "parking_velocity", "wrap",
 ]

@@ -8,7 +8,7 @@ that the common case allocates nothing and its calls carry no reference counts (
 null-space posture), then :func:`law_free` (no joint held: v' = J# b by the warm-started SVD, plus
 N v'_posture when m < nv, tau* = Mbar v' + Vbar + Gamma_rep (+ Gbar)), :func:`law_held` or
 :func:`law_guided`, then :func:`law_limited` (the torque QP) when tau* is beyond the limits. The law's
-numbers travel in one vector ``c`` (the C_* slots), built by
+numbers travel as :class:`Law`: named settings (:class:`Modes` and one NamedTuple per part), built by
 :meth:`~mobman_pin.control.controller.PotentialFieldController.law_arrays`. ``tests/numpy_law.py`` is the
 numpy law they are held to.
 """
@@ -29,15 +29,49 @@ from ..dynamics.kernels import (
 )
 from ..dynamics.warm_dls import dls_warm_into
 from ..jit import jit, leaf
-from .guide import GV_SERVO, guided_accel_into
-from .limits import joint_holds_into, limit_torque_kernel, speed_caps_into
+from .escape import DetourSettings
+from .guide import GuideSettings, guided_accel_into
+from .limits import LimitSettings, joint_holds_into, limit_torque_kernel, speed_caps_into
+from .potentials import FirasSettings, GoalScalingSettings
 from .tasks import KIND_BASE, KIND_POSITION, speed_limited_attraction_into
 
-#: slots of the law's constants ``c`` (:func:`mobman_pin.engine.loop.pack` fills them)
-(C_EPS, C_LMAX, C_K0, C_RHO0, C_PAPER, C_CORRECTED, C_LIMITED, C_TASK_SPEED, C_BRAKE, C_SPEED_FRACTION, C_BUFFER,
- C_DAMPING, C_MU, C_DETOUR, C_DT, C_STEP, C_STALL, C_MIN_PROGRESS, C_TIMEOUT, C_BASE_RADIUS, C_L, C_GOAL_RHO,
- C_GOAL_N, C_CLOSED, C_POSTURE_KP, C_POSTURE_KV, C_WHEEL_DAMPING, C_INERTIAL, C_GUIDED) = range(29)  # fmt: skip
-N_CONSTANTS = 29
+
+class Modes(NamedTuple):
+    """The law's switches, resolved once where the law is built (never a float compared in the loop).
+
+    :meth:`~mobman_pin.control.controller.PotentialFieldController.law_arrays` sets them from the controller's
+    settings; :func:`mobman_pin.engine.loop.pack` sets ``closed`` for its own tree.
+    """
+
+    repulsion: int  #: :class:`~mobman_pin.control.modes.RepulsionKind`: whole-body, inertial or the paper's
+    corrected: bool  #: Gbar in tau* (the corrected law, errata E13); False: the printed law
+    limited: bool  #: the joint holds, the task speed limit and the torque QP (:attr:`Law.limits`)
+    detour: bool  #: the detour's subgoals (:attr:`Law.detour`)
+    guided: bool  #: the guided planner: the carrot, the parking and the joints' PD (:attr:`Law.guide`)
+    goal_scaled: bool  #: the repulsion faded near the goal (:attr:`Law.goal_scaling`)
+    closed: bool  #: the paper robot's generated closed forms for the model's terms, not the tree kernels
+
+
+class InverseSettings(NamedTuple):
+    """The damped least-squares inverse (:class:`~mobman_pin.control.controller.DampedInverse`)."""
+
+    epsilon: float  #: sigma_min below which the damping starts (scaled J) [m]
+    lambda_max: float  #: the damping at sigma_min = 0 [m]
+
+
+class PostureSettings(NamedTuple):
+    """The null-space posture (:class:`~mobman_pin.control.controller.Posture`; read when m < nv)."""
+
+    kp: float  #: [1/s^2]
+    kv: float  #: [1/s]
+    wheel_damping: float  #: [1/s]
+
+
+class BaseSettings(NamedTuple):
+    """The base's measures the law reads."""
+
+    radius: float  #: the circle about the base point that holds the base (the paper's repulsion) [m]
+    look_ahead: float  #: the base point's distance ahead of the axle, l [m]
 
 
 class LawWork(NamedTuple):
@@ -89,7 +123,7 @@ def send_if_within(law, tau, tau_star):
     for r in range(tau_star.shape[0]):
         if not abs(tau_star[r]) <= effort[r]:
             within = False
-    done = law.c[C_LIMITED] == 0.0 or within
+    done = not law.modes.limited or within
     if done:
         for r in range(tau_star.shape[0]):
             tau[r] = tau_star[r]
@@ -120,8 +154,7 @@ def cap_folded_speeds(Mbar, gamma, v, law, ws):
     :func:`fold_and_hold` then adds; zero without a repulsion), writing ws.held and ws.a_held. A joint is held only
     with the limits on, so every step that folds has computed ws.fold here first.
     """
-    c = law.c
-    if c[C_LIMITED] == 0.0:
+    if not law.modes.limited:
         return 0
     pushed = False
     for i in range(gamma.shape[0]):
@@ -133,7 +166,7 @@ def cap_folded_speeds(Mbar, gamma, v, law, ws):
     else:
         for i in range(ws.fold.shape[0]):
             ws.fold[i] = 0.0
-    return speed_caps_into(v, law.speed, c[C_SPEED_FRACTION], c[C_DAMPING], ws.vdot, ws.fold, ws.held, ws.a_held)
+    return speed_caps_into(v, law.speed, law.limits.speed_fraction, law.limits.damping, ws.vdot, ws.fold, ws.held, ws.a_held)
 
 
 @leaf
@@ -146,7 +179,7 @@ def torque_with_holds(dyn, gamma, n_held, law, ws, out):
     """
     Mbar, Vbar, Gbar = dyn
     tau, tau_star = out
-    with_gravity = law.c[C_CORRECTED] != 0.0
+    with_gravity = law.modes.corrected
     if n_held == 0:
         torque_request(Mbar, ws.vdot, Vbar, gamma, Gbar, with_gravity, tau_star)
     else:
@@ -156,10 +189,23 @@ def torque_with_holds(dyn, gamma, n_held, law, ws, out):
 
 
 class Law(NamedTuple):
-    """The law's constant arrays (nv reduced velocities, nv - 2 joints, m task rows)."""
+    """What the law reads, built once per run: its settings by name and its constant arrays.
 
-    p: np.ndarray  #: the paper robot's parameters (PARAM_INDEX order) when c[C_CLOSED]; unused otherwise
-    c: np.ndarray  #: the law's constants (the C_* slots of :mod:`.law`)
+    nv reduced velocities, nv - 2 joints, m task rows. Each part's settings come from its own object
+    (:class:`~mobman_pin.control.limits.Limits`, :class:`~mobman_pin.control.potentials.Firas` ...), read only
+    where :attr:`modes` turns that part on.
+    """
+
+    modes: Modes
+    inverse: InverseSettings
+    firas: FirasSettings
+    limits: LimitSettings  #: read when modes.limited
+    detour: DetourSettings  #: read when modes.detour
+    posture: PostureSettings  #: read when m < nv
+    goal_scaling: GoalScalingSettings  #: read when modes.goal_scaled
+    guide: GuideSettings  #: read when modes.guided
+    base: BaseSettings
+    p: np.ndarray  #: the paper robot's parameters (PARAM_INDEX order) when modes.closed; unused otherwise
     bounds: np.ndarray  #: the task rows' bounds (tasks.bounds)
     effort: np.ndarray  #: (nv,) [N m]
     lower: np.ndarray  #: (nv - 2,) the joints' ranges [rad or m]
@@ -167,7 +213,6 @@ class Law(NamedTuple):
     speed: np.ndarray  #: (nv - 2,) the joints' speed limits [rad/s or m/s]
     scale: np.ndarray  #: (nv,) J's column scales: 1 / R for the wheels (rim speed), 1 for the joints
     frames: np.ndarray  #: (n_tasks,) int: each task's frame in the tree (the base task's: the look-ahead point's)
-    guide: np.ndarray  #: the guided planner's settings (:meth:`mobman_pin.control.guide.Guide.vector`; read when c[C_GUIDED])
     kinds: np.ndarray  #: (n_tasks,) int: each task's kind (:data:`mobman_pin.control.tasks.KIND_POSITION` ...)
     base_row: int  #: the base task's first row (the detour, the guide and the inertial repulsion steer it); -1: none
 
@@ -196,7 +241,7 @@ def law_front(q, v, kin, F_extra, shift, goal, law, Xdot, ws):
     """
     _, J, Jdv = kin
     kp, kv, q_ref = goal.kp, goal.kv, goal.q_ref
-    c, lower, upper, speed = law.c, law.lower, law.upper, law.speed
+    lim, lower, upper, speed = law.limits, law.lower, law.upper, law.speed
     e, F, b, post = ws.e, ws.F, ws.b, ws.posture
     m, nv = J.shape
     for r in range(m):
@@ -212,20 +257,21 @@ def law_front(q, v, kin, F_extra, shift, goal, law, Xdot, ws):
         elif law.kinds[task] == KIND_POSITION:
             e[a] -= shift[2]
             e[a + 1] -= shift[3]
-    if c[C_LIMITED] == 0.0:
+    if not law.modes.limited:
         for r in range(m):
             F[r] = -kp[r] * e[r] - kv[r] * Xdot[r]
     else:
-        speed_limited_attraction_into(e, Xdot, kp, kv, law.bounds, c[C_TASK_SPEED], F)
+        speed_limited_attraction_into(e, Xdot, kp, kv, law.bounds, lim.task_speed, F)
     for r in range(m):
         b[r] = F[r] + F_extra[r] - Jdv[r]
     if m < nv:  # the null-space posture (Posture): the joints toward q_ref, the wheels and joints damped
-        post[0], post[1] = -c[C_WHEEL_DAMPING] * v[0], -c[C_WHEEL_DAMPING] * v[1]
+        pose = law.posture
+        post[0], post[1] = -pose.wheel_damping * v[0], -pose.wheel_damping * v[1]
         for i in range(2, nv):
-            post[i] = -c[C_POSTURE_KP] * (q[i + 1] - q_ref[i - 2]) - c[C_POSTURE_KV] * v[i]
-    if c[C_LIMITED] == 0.0:
+            post[i] = -pose.kp * (q[i + 1] - q_ref[i - 2]) - pose.kv * v[i]
+    if not law.modes.limited:
         return 0
-    return joint_holds_into(q[3:], v[2:], lower, upper, speed, c[C_SPEED_FRACTION], c[C_BRAKE], c[C_BUFFER], c[C_DAMPING], ws.held,
+    return joint_holds_into(q[3:], v[2:], lower, upper, speed, lim.speed_fraction, lim.brake, lim.buffer, lim.damping, ws.held,
                             ws.a_held)  # fmt: skip
 
 
@@ -240,9 +286,9 @@ def law_free(J, Mbar, Vbar, Gbar, gamma, v, law, tau, tau_star, U_svd, ws):
     that joint held, as in :func:`law_held`. Writes tau* and, when the limits are off or tau* is within them, tau;
     returns (whether it did, sigma_min, lambda).
     """
-    c, scale, vdot = law.c, law.scale, ws.vdot
+    inv, scale, vdot = law.inverse, law.scale, ws.vdot
     m, nv = J.shape
-    smin, lam = dls_warm_into(J, ws.b, scale, c[C_EPS], c[C_LMAX], U_svd, ws.A, ws.gram, ws.posture, m < nv, vdot)
+    smin, lam = dls_warm_into(J, ws.b, scale, inv.epsilon, inv.lambda_max, U_svd, ws.A, ws.gram, ws.posture, m < nv, vdot)
     n_held = cap_folded_speeds(Mbar, gamma, v, law, ws)
     return torque_with_holds((Mbar, Vbar, Gbar), gamma, n_held, law, ws, (tau, tau_star)), smin, lam
 
@@ -253,7 +299,7 @@ def law_held(J, Mbar, Vbar, Gbar, gamma, v, law, tau_star, ws):
 
     The posture enters in the free columns' null space. Writes tau*; returns (sigma_min, lambda).
     """
-    c, vdot, held_j, a_held = law.c, ws.vdot, ws.held, ws.a_held
+    vdot, held_j, a_held = ws.vdot, ws.held, ws.a_held
     m, nv = J.shape
     held = np.zeros(nv, dtype=np.bool_)
     vdot[:] = 0.0
@@ -277,14 +323,14 @@ def law_held(J, Mbar, Vbar, Gbar, gamma, v, law, tau_star, ws):
         Jf[:, a] = J[:, free[a]]
         sf[a], pf[a] = law.scale[free[a]], ws.posture[free[a]]
     Uf, Af, vf = np.eye(m), np.empty((nf, m)), np.empty(nf)
-    smin, lam = dls_solve_into(Jf, bh, sf, c[C_EPS], c[C_LMAX], Uf, Af, vf)
+    smin, lam = dls_solve_into(Jf, bh, sf, law.inverse.epsilon, law.inverse.lambda_max, Uf, Af, vf)
     if m < nf:
         null_space_add(Af, sf, lam, pf, vf)
     for a in range(nf):
         vdot[free[a]] = vf[a]
     cap_folded_speeds(Mbar, gamma, v, law, ws)  # ws.fold; and the free joints the repulsion would drive out of their speed band
     fold_and_hold(held_j, a_held, vdot, ws.fold)  # the limits override the repulsion too
-    torque_request(Mbar, vdot, Vbar, None, Gbar, c[C_CORRECTED] != 0.0, tau_star)  # Gamma_rep is in v' now
+    torque_request(Mbar, vdot, Vbar, None, Gbar, law.modes.corrected, tau_star)  # Gamma_rep is in v' now
     return smin, lam
 
 
@@ -307,15 +353,15 @@ def law_guided(state, kin, dyn, gamma, park, goal, law, out, U_svd, ws, n_held):
     J, Jdv, Xdot = kin
     Mbar, Vbar, Gbar = dyn
     tau, tau_star = out
-    c, vdot, b = law.c, ws.vdot, ws.b
-    smin, _, lam2 = dls_values_into(J, law.scale, c[C_EPS], c[C_LMAX], U_svd, ws.A, ws.gram)  # the records (J# b is not used): the values alone
+    vdot, b = ws.vdot, ws.b
+    smin, _, lam2 = dls_values_into(J, law.scale, law.inverse.epsilon, law.inverse.lambda_max, U_svd, ws.A, ws.gram)  # the records (J# b is not used): the values alone
     lam = math.sqrt(lam2)
     r = law.base_row
     bx, by = b[r], b[r + 1]
     if park[0] != 0.0:
-        bx = law.guide[GV_SERVO] * (park[1] - Xdot[r]) - Jdv[r]
-        by = law.guide[GV_SERVO] * (park[2] - Xdot[r + 1]) - Jdv[r + 1]
-    fraction = c[C_SPEED_FRACTION] if c[C_LIMITED] != 0.0 else np.inf
+        bx = law.guide.servo * (park[1] - Xdot[r]) - Jdv[r]
+        by = law.guide.servo * (park[2] - Xdot[r + 1]) - Jdv[r + 1]
+    fraction = law.limits.speed_fraction if law.modes.limited else np.inf
     guided_accel_into(J, r, bx, by, v, q, goal.q_goal, (goal.kp[0], fraction), law.speed, vdot)
     n_held += cap_folded_speeds(Mbar, gamma, v, law, ws)
     return torque_with_holds((Mbar, Vbar, Gbar), gamma, n_held, law, ws, (tau, tau_star)), smin, lam
@@ -328,8 +374,8 @@ def law_limited(J, Mbar, law, tau, tau_star, ws):
     held = np.zeros(nv, dtype=np.bool_)
     for i in range(nv - 2):
         held[2 + i] = ws.held[i]
-    tau[:] = limit_torque_kernel(tau_star, Mbar, J, law.effort, law.c[C_MU], held, 100.0)[0]
+    tau[:] = limit_torque_kernel(tau_star, Mbar, J, law.effort, law.limits.mu, held, 100.0)[0]
 
 
-__all__ = ["Goal", "Law", "LawWork", "N_CONSTANTS", "fold_and_hold", "law_free", "law_front", "law_held", "law_guided", "law_limited", "law_workspace",
+__all__ = ["BaseSettings", "Goal", "InverseSettings", "Law", "LawWork", "Modes", "PostureSettings", "fold_and_hold", "law_free", "law_front", "law_held", "law_guided", "law_limited", "law_workspace",
            "send_if_within", "torque_request", "torque_with_holds"]

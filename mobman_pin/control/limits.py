@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -266,6 +267,21 @@ def limit_torque(
     )  # fmt: skip
 
 
+class LimitSettings(NamedTuple):
+    """:class:`Limits`' numbers as the compiled law reads them (:meth:`Limits.settings`)."""
+
+    task_speed: float  #: [m/s, rad/s per task]
+    brake: float  #: [rad/s^2 or m/s^2]
+    speed_fraction: float  #: [-]
+    buffer: float  #: [rad or m]
+    damping: float  #: [1/s]
+    mu: float  #: [-]
+
+
+#: the settings of the unlimited law (never read: :attr:`mobman_pin.control.law.Modes.limited` is off)
+NO_LIMITS = LimitSettings(0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+
+
 @dataclass(frozen=True)
 class Limits:
     """What a robot that obeys its limits adds to the law: a task speed limit, joint range and speed holds, the torque QP.
@@ -295,6 +311,11 @@ class Limits:
                 continue
             if not (np.isfinite(value) and value > 0.0):
                 raise ScenarioError(f"Limits.{name} must be a finite number > 0, got {value!r}")
+
+    def settings(self) -> LimitSettings:
+        """The numbers as the compiled law reads them (:attr:`mobman_pin.control.law.Law.limits`)."""
+        return LimitSettings(float(self.task_speed), float(self.brake), float(self.speed_fraction), float(self.buffer),
+                             float(self.damping), float(self.mu))  # fmt: skip
 
     def barrier(self, q: np.ndarray, qdot: np.ndarray, lower: np.ndarray, upper: np.ndarray, speed: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The joints held by their limits and the acceleration they get: (held (n,) bool, v' (n,)).

@@ -7,7 +7,7 @@ keep their strings while the code compares members.
 
 from __future__ import annotations
 
-from enum import StrEnum
+from enum import IntEnum, StrEnum
 from typing import TypeVar
 
 from ..exceptions import ScenarioError
@@ -26,6 +26,19 @@ class Repulsion(StrEnum):
     WHOLE_BODY = "whole-body"  #: every link-obstacle pair within rho0, through (J_p S)^T
     INERTIAL = "inertial"  #: the same, weighted by each pair's operational-space inertia
     PAPER = "paper"  #: the paper's: on the end effector A and on the base point only
+
+
+class RepulsionKind(IntEnum):
+    """:class:`Repulsion` as the compiled law compares it (:attr:`mobman_pin.control.law.Modes.repulsion`)."""
+
+    WHOLE_BODY = 0
+    INERTIAL = 1
+    PAPER = 2
+
+    @classmethod
+    def of(cls, mode: Repulsion) -> RepulsionKind:
+        """The kind of a :class:`Repulsion` member."""
+        return cls[mode.name]
 
 
 class Escape(StrEnum):
@@ -64,4 +77,4 @@ REPULSIONS = tuple(m.value for m in Repulsion)
 ESCAPES = tuple(m.value for m in Escape)
 PLANNERS = tuple(m.value for m in Planner)
 
-__all__ = ["ESCAPES", "LAWS", "PLANNERS", "REPULSIONS", "Escape", "Planner", "Repulsion", "TorqueLaw", "resolve"]
+__all__ = ["ESCAPES", "LAWS", "PLANNERS", "REPULSIONS", "Escape", "Planner", "Repulsion", "RepulsionKind", "TorqueLaw", "resolve"]

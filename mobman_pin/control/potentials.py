@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -107,6 +108,24 @@ class Attractive:
         return 2.0 * float(np.sqrt(kp))
 
 
+class GoalScalingSettings(NamedTuple):
+    """:class:`GoalScaling`'s numbers as the compiled law reads them (:meth:`GoalScaling.settings`)."""
+
+    rho_s: float  #: [m, or the task rows' units]
+    n: float  #: [-]
+
+
+#: the settings of plain FIRAS (never read: :attr:`mobman_pin.control.law.Modes.goal_scaled` is off)
+NO_GOAL_SCALING = GoalScalingSettings(0.0, 0.0)
+
+
+class FirasSettings(NamedTuple):
+    """:class:`Firas`' numbers as the compiled law reads them (:meth:`Firas.settings`)."""
+
+    k0: float  #: the gain
+    rho0: float  #: the influence distance [m]
+
+
 @dataclass(frozen=True)
 class GoalScaling:
     """The repulsion scaled by min(1, |X - X_d| / rho_s)^n near the goal (see the module doc).
@@ -121,6 +140,10 @@ class GoalScaling:
     def __post_init__(self) -> None:
         object.__setattr__(self, "rho_s", _check("goal_scaling.rho_s", self.rho_s))
         object.__setattr__(self, "n", _check("goal_scaling.n", self.n))
+
+    def settings(self) -> GoalScalingSettings:
+        """The numbers as the compiled law reads them."""
+        return GoalScalingSettings(float(self.rho_s), float(self.n))
 
     def scale(self, rho_g: float) -> float:
         """s(rho_g) in [0, 1]."""
@@ -141,6 +164,10 @@ class Firas:
     def __post_init__(self) -> None:
         object.__setattr__(self, "k0", _check("k0", self.k0, allow_zero=True))
         object.__setattr__(self, "rho0", _check("rho0", self.rho0))
+
+    def settings(self) -> FirasSettings:
+        """The numbers as the compiled law reads them."""
+        return FirasSettings(float(self.k0), float(self.rho0))
 
     def potential(self, rho: float) -> float:
         """phi_o(rho) (eq. 13); +inf for rho <= 0."""

@@ -27,6 +27,7 @@ repulsion, limits on or off, and escape ``"detour"`` or ``"none"``;
 from __future__ import annotations
 
 import math
+import threading
 import time
 from collections.abc import Callable, Sequence
 from typing import NamedTuple
@@ -37,22 +38,6 @@ from .._validation import as_positive, as_vector
 from ..control import escape, guide, route
 from ..control.controller import PotentialFieldController
 from ..control.law import (  # fmt: skip
-    C_BASE_RADIUS,
-    C_CLOSED,
-    C_DETOUR,
-    C_DT,
-    C_GOAL_N,
-    C_GOAL_RHO,
-    C_GUIDED,
-    C_INERTIAL,
-    C_K0,
-    C_L,
-    C_MIN_PROGRESS,
-    C_PAPER,
-    C_RHO0,
-    C_STALL,
-    C_STEP,
-    C_TIMEOUT,
     Goal,
     Law,
     law_free,
@@ -62,6 +47,7 @@ from ..control.law import (  # fmt: skip
     law_limited,
     law_workspace,
 )
+from ..control.modes import RepulsionKind
 from ..control.potentials import firas_magnitude, goal_scale, pair_push
 from ..control.tasks import task_error_into
 from ..dynamics.kernels import (
@@ -73,7 +59,7 @@ from ..dynamics.kernels import (
 from ..exceptions import InputError, UnreachableError
 from ..geometry import gjk, pairs
 from ..geometry.proximity import ShapeArrays
-from ..jit import jit, leaf, parallel, prange
+from ..jit import jit, leaf, thread_count, threaded
 from ..sim.result import SimulationResult, record_steps, row_floats  # fmt: skip
 from ..sim.stop import (
     AT_REST,
@@ -85,7 +71,7 @@ from ..sim.stop import (
     NONFINITE_TORQUE,
     RUNNING,
     StopCriteria,
-    criteria_vector,
+    StopSettings,
     new_counters,
     saturation_note,
     stop_check,
@@ -176,18 +162,19 @@ def pack(controller: PotentialFieldController, dt: float, *, closed_forms: bool 
     robot = controller.robot
     law, goal = controller.law_arrays(dt)
     # the closed forms (5x faster than the tree: bench_robots) have the paper's tasks; any other list runs on the tree
-    law.c[C_CLOSED] = closed_forms and robot.params is not None and controller.tasks.is_paper
+    closed = bool(closed_forms and robot.params is not None and controller.tasks.is_paper)
+    law = law._replace(modes=law.modes._replace(closed=closed))
     shapes = controller.proximity.shape_arrays()
     reach = np.array([pairs.shape_reach(k, s) for k, s in zip(shapes.link_kind, shapes.link_size, strict=True)])
     return Packed(law, goal, tree.pack_tree(robot, controller.proximity.geom_model), shapes, reach)
 
 
 @leaf
-def repulsion(q, n_pairs, found, T, oR, ot, c, gamma, base):
+def repulsion(q, n_pairs, found, T, oR, ot, law, gamma, base):
     """Gamma_rep (nv,) of :meth:`PotentialFieldController.repulsion` from the step's pairs; returns the base pairs' count.
 
     ``found``: the step's pairs (:class:`mobman_pin.geometry.pairs.FoundPairs`, the first ``n_pairs``); ``T`` the tree
-    and (oR, ot) its placements; ``c`` the law's constants. Whole-body mode: FIRAS at each pair within rho0,
+    and (oR, ot) its placements; ``law``: :class:`~mobman_pin.control.law.Law`. Whole-body mode: FIRAS at each pair within rho0,
     (J_p S)^T f, into ``gamma``. ``base`` (:class:`BasePairs`, the detour's input): per obstacle, the nearest
     pair of a base link within rho0. Paper mode: :func:`paper_repulsion`.
     """
@@ -195,7 +182,8 @@ def repulsion(q, n_pairs, found, T, oR, ot, c, gamma, base):
     base_obs, base_normal, base_dist = base
     geom_joint = T.geom_joint
     gamma[:] = 0.0
-    k0, rho0 = c[C_K0], c[C_RHO0]
+    k0, rho0 = law.firas
+    whole_body = law.modes.repulsion == RepulsionKind.WHOLE_BODY
     n_base = 0
     for j in range(n_pairs):
         d = dist[j]
@@ -215,7 +203,7 @@ def repulsion(q, n_pairs, found, T, oR, ot, c, gamma, base):
                 base_obs[m], base_normal[m, 0], base_normal[m, 1], base_dist[m] = k, ex, ey, d
                 if m == n_base:
                     n_base += 1
-        if c[C_PAPER] != 0.0 or c[C_INERTIAL] != 0.0:
+        if not whole_body:
             continue
         f = pair_push(d, ex, ey, ez, k0, rho0)
         if f == 0.0:
@@ -247,7 +235,7 @@ def inertial_workspace(nv):
 
 
 @leaf
-def inertial_repulsion(n_pairs, found, T, W, Mbar, c, base_row, gamma, F_extra, iw):
+def inertial_repulsion(n_pairs, found, T, W, Mbar, firas, base_row, gamma, F_extra, iw):
     """The inertial repulsion of :meth:`PotentialFieldController.repulsion` into gamma (nv,) and F_extra (m,).
 
     Each pair within rho0 asks its link's point for the FIRAS acceleration a [m/s^2] along the pair's offset:
@@ -260,7 +248,7 @@ def inertial_repulsion(n_pairs, found, T, W, Mbar, c, base_row, gamma, F_extra, 
     index, dist, points = found.ids, found.dist, found.points
     gamma[:] = 0.0
     F_extra[:] = 0.0
-    k0, rho0 = c[C_K0], c[C_RHO0]
+    k0, rho0 = firas
     nv = gamma.shape[0]
     factored = False
     L, Jp, Y, G, a, f = iw.L, iw.Jp, iw.Y, iw.G, iw.a, iw.f
@@ -301,20 +289,20 @@ def inertial_repulsion(n_pairs, found, T, W, Mbar, c, base_row, gamma, F_extra, 
 
 
 @jit
-def paper_repulsion(X, S, ws, scratch, c, F_extra):
+def paper_repulsion(X, S, ws, scratch, law, F_extra):
     """The paper's repulsion into F_extra (5,): FIRAS on A (X[0:3]) and on the base point (X[3:5], with the platform's radius).
 
     ``S``: the shapes (:class:`~mobman_pin.geometry.proximity.ShapeArrays`); ``ws``, ``scratch``: GJK's and the pairs'.
     """
     obs_kind = S.obs_kind
     F_extra[:] = 0.0
-    k0, rho0 = c[C_K0], c[C_RHO0]
+    k0, rho0 = law.firas
     for k in range(obs_kind.shape[0]):
         for which in range(2):
             if which == 0:
                 d, nx, ny, nz = pairs.point_distance((X[0], X[1], X[2]), 0.0, k, S, ws, scratch)
             else:
-                d, nx, ny, nz = pairs.point_distance((X[3], X[4], 0.0), c[C_BASE_RADIUS], k, S, ws, scratch)
+                d, nx, ny, nz = pairs.point_distance((X[3], X[4], 0.0), law.base.radius, k, S, ws, scratch)
             if 0.0 < d < rho0:
                 mag = firas_magnitude(d, k0, rho0)
                 if which == 0:
@@ -344,13 +332,13 @@ def record_row(k, q, v, tau, X, tau_star, clear, rec):
 def run_chunk(steps, crit, law, goal, T, S, reach, carry, rec):
     """Steps ``steps.k0`` .. ``steps.k1 - 1`` of a run, writing ``carry`` and the rows of ``rec`` in place.
 
-    ``steps``: :class:`Steps`; ``crit``: :func:`mobman_pin.sim.stop.criteria_vector`; ``law``, ``goal``,
+    ``steps``: :class:`Steps`; ``crit``: :class:`mobman_pin.sim.stop.StopSettings`; ``law``, ``goal``,
     ``T`` (the tree), ``S`` (the shapes) and ``reach``: of :class:`Packed`; ``carry``: :class:`Carry`;
     ``rec``: :class:`Records`. Returns (code, k): the stop code of :func:`mobman_pin.sim.stop.stop_check`
     and the last row written.
     """
     k0, k1, n_steps, dt, has_goal, _ = steps
-    c = law.c
+    modes = law.modes
     X_d = goal.X_d
     q, v, work, counters = carry.q, carry.v, carry.work, carry.counters
     detour_state, sense, U_svd, co_moved = carry.detour_state, carry.sense, carry.U_svd, carry.moved
@@ -372,7 +360,7 @@ def run_chunk(steps, crit, law, goal, T, S, reach, carry, rec):
     base = BasePairs(np.empty(max(no, 1), dtype=np.int64), np.empty((max(no, 1), 2)), np.empty(max(no, 1)))
     base_obs, base_normal, base_dist = base
     tau, tau_star, Xdot = np.empty(nv), np.empty(nv), np.empty(m)
-    rho0 = c[C_RHO0]
+    rho0 = law.firas.rho0
     X, J, Jdv = np.empty(m), np.empty((m, nv)), np.empty(m)
     Mbar, Vbar, Gbar, a1 = np.empty((nv, nv)), np.empty(nv), np.empty(nv), np.empty(nv)
     L_chol = np.empty((nv, nv))
@@ -381,8 +369,9 @@ def run_chunk(steps, crit, law, goal, T, S, reach, carry, rec):
     iw = inertial_workspace(nv)
     # the paper robot's closed forms called directly (terms.uses_closed_forms): through the calls that carry the tree,
     # the law and the workspace, the same state, energy and RK4 took 0.34 us more a step
-    closed = terms.uses_closed_forms(law)
-    p_closed, look_ahead = law.p, c[C_L]
+    model = terms.terms_of(law)
+    closed = terms.uses_closed_forms(model)
+    p_closed, look_ahead = law.p, law.base.look_ahead
     rk = (sw.kq, sw.kv, sw.qs, sw.vs, sw.Mbar, sw.Vbar, sw.Gbar, sw.L)  # closed_forms.rk4_into's scratch
     # the tuples the step passes, built once: a tuple of arrays built in the loop took a reference count (an atomic
     # increment and decrement) per array per step, 0.2 us a step in all; their arrays are written in place
@@ -395,7 +384,7 @@ def run_chunk(steps, crit, law, goal, T, S, reach, carry, rec):
         if closed:
             terms.closed_state_into(q, v, p_closed, look_ahead, T, oR, ot, outs, dyn)
         else:
-            terms.state_into(q, v, law, T, sw, X, J, Jdv, Mbar, Vbar, Gbar)
+            terms.state_into(q, v, model, T, sw, X, J, Jdv, Mbar, Vbar, Gbar)
         task_error_into(X, X_d, kinds, bounds, rot, e)  # law_front shifts it in place
         err2 = 0.0
         for r in range(m):
@@ -407,24 +396,23 @@ def run_chunk(steps, crit, law, goal, T, S, reach, carry, rec):
             tree.geometry_placements(T, oR, ot, gR, gt)
             pairs.track_links(gR, gt, prev_R, prev_t, co_moved, reach, link_center_local, centers, k == 0)
             n_pairs = pairs.coherent_pairs(S, poses, rho0, coherence, found, ws, scratch)
-            n_base = repulsion(q, n_pairs, found, T, oR, ot, c, gamma, base)
-            if c[C_PAPER] != 0.0:
-                paper_repulsion(X, S, ws, scratch[0], c, F_extra)
-            elif c[C_INERTIAL] != 0.0:
-                inertial_repulsion(n_pairs, found, T, tree_w, Mbar, c, base_row, gamma, F_extra, iw)
-            if c[C_GOAL_RHO] > 0.0:  # the repulsion faded near the goal (GoalScaling)
-                s_goal = goal_scale(err, c[C_GOAL_RHO], c[C_GOAL_N])
+            n_base = repulsion(q, n_pairs, found, T, oR, ot, law, gamma, base)
+            if modes.repulsion == RepulsionKind.PAPER:
+                paper_repulsion(X, S, ws, scratch[0], law, F_extra)
+            elif modes.repulsion == RepulsionKind.INERTIAL:
+                inertial_repulsion(n_pairs, found, T, tree_w, Mbar, law.firas, base_row, gamma, F_extra, iw)
+            if modes.goal_scaled:  # the repulsion faded near the goal (GoalScaling)
+                s_goal = goal_scale(err, law.goal_scaling.rho_s, law.goal_scaling.n)
                 for r in range(nv):
                     gamma[r] *= s_goal
                 for r in range(m):
                     F_extra[r] *= s_goal
-        if c[C_DETOUR] != 0.0:
-            escape.detour_update(detour_state, sense, err, (X[nb], X[nb + 1]), (X_d[nb], X_d[nb + 1]), base, n_base, c[C_DT],
-                                 (c[C_STEP], c[C_STALL], c[C_MIN_PROGRESS], c[C_TIMEOUT]))  # fmt: skip
+        if modes.detour:
+            escape.detour_update(detour_state, sense, err, (X[nb], X[nb + 1]), (X_d[nb], X_d[nb + 1]), base, n_base, law.detour)
             shift[0], shift[1] = detour_state[escape.OFFSET_X], detour_state[escape.OFFSET_Y]
             shift[2], shift[3] = shift[0], shift[1]
-        if c[C_GUIDED] != 0.0:  # the carrot along the route, then the parking phase (mobman_pin.control.guide)
-            guide.guide_step(guide_state, path, q, q_goal, (X[nb], X[nb + 1]), (X_d[nb], X_d[nb + 1]), c[C_L], guide_v, shift,
+        if modes.guided:  # the carrot along the route, then the parking phase (mobman_pin.control.guide)
+            guide.guide_step(guide_state, path, q, q_goal, (X[nb], X[nb + 1]), (X_d[nb], X_d[nb + 1]), look_ahead, guide_v, shift,
                              park)  # fmt: skip
             if steps.replan and guide.needs_route(guide_state, guide_v):
                 return REPLAN, k  # L left the tube: Python plans from q and this step runs again on the new route
@@ -435,7 +423,7 @@ def run_chunk(steps, crit, law, goal, T, S, reach, carry, rec):
         if k % ORTHONORMALIZE_EVERY == 0:
             orthonormalize(U_svd)
         n_held = law_front(q, v, outs, F_extra, shift, goal, law, Xdot, lw)
-        if c[C_GUIDED] != 0.0:  # the guided planner: the wheels serve the base point, the joints go to the goal's
+        if modes.guided:  # the guided planner: the wheels serve the base point, the joints go to the goal's
             done, smin, _ = law_guided(state, kin, dyn, gamma, park, goal, law, torques, U_svd, lw,
                                         n_held)  # fmt: skip
         elif n_held == 0:
@@ -447,7 +435,7 @@ def run_chunk(steps, crit, law, goal, T, S, reach, carry, rec):
         # --- the records of row k
         record_row(k, q, v, tau, X, tau_star, clear, rec)
         r_smin[k] = smin
-        r_energy[k] = fast.energy_from(Mbar, q, v, p_closed) if closed else terms.energy_at(q, v, Mbar, law, T, sw)
+        r_energy[k] = fast.energy_from(Mbar, q, v, p_closed) if closed else terms.energy_at(q, v, Mbar, model, T, sw)
         r_balance[k] = r_energy[k] - r_energy[0] - work[0]
         # --- the stop rules
         v_max = tau_max = 0.0
@@ -466,7 +454,7 @@ def run_chunk(steps, crit, law, goal, T, S, reach, carry, rec):
         min_clear = np.inf
         for i in range(no):
             min_clear = min(min_clear, clear[i])
-        err_stop = guide.goal_error(err, crit[0], q, q_goal, guide_v) if c[C_GUIDED] != 0.0 else err
+        err_stop = guide.goal_error(err, crit.goal_tolerance, q, q_goal, guide_v) if modes.guided else err
         code = stop_check(k, finite, v_max, tau_max, min_clear, err_stop, math.sqrt(speed2), has_goal, counters, crit)
         if has_goal and code != NONFINITE_STATE and code != COLLISION and code != NONFINITE_TORQUE and code != BLOWUP:
             r_err[k] = err
@@ -477,7 +465,7 @@ def run_chunk(steps, crit, law, goal, T, S, reach, carry, rec):
             fast.rk4_into(q, v, tau, dt, p_closed, a1, rk, q_next, v_next, v_int)
         else:
             terms.accel_from(Mbar, Vbar, Gbar, tau, L_chol, a1)
-            terms.rk4_into(q, v, tau, dt, a1, law, T, sw, q_next, v_next, v_int)
+            terms.rk4_into(q, v, tau, dt, a1, model, T, sw, q_next, v_next, v_int)
         for i in range(nv):
             work[0] += tau[i] * v_int[i]
         phi_mid = 0.5 * (q[2] + q_next[2])
@@ -577,34 +565,71 @@ def new_records(n, nq, nv, m, no):
     )  # fmt: skip
 
 
-@parallel
-def rollout_batch(runs, n_steps, dt, crit, law, T, S, reach):
-    """N runs of the loop at once over every core (numba prange), one per row of ``runs`` (:class:`Runs`).
+class BatchOut(NamedTuple):
+    """What :func:`rollout_batch` keeps of N runs (one row each, written by :func:`rollout_row`)."""
 
-    ``crit``: the stop criteria vector; ``law``, ``T``, ``S``, ``reach``: of :class:`Packed`. Returns per run
-    (code, last row) (N, 2), the final (q, v) (N, nq) and (N, nv), the smallest clearance per obstacle
-    (N, no) [m] and the final |X - X_d| (N,) [m].
+    code: np.ndarray  #: (N, 2) int: the stop code and the last row
+    q: np.ndarray  #: (N, nq) the final configurations
+    v: np.ndarray  #: (N, nv)
+    clearance: np.ndarray  #: (N, no) the smallest clearance per obstacle [m]
+    task_error: np.ndarray  #: (N,) the final |X - X_d| [m]
+
+
+@threaded
+def rollout_row(i, runs, n_steps, dt, crit, law, T, S, reach, out):
+    """Run ``i`` of a batch (:class:`Runs`' row i) from its start to its stop, its outcome into row i of ``out``.
+
+    Compiled without the GIL (:data:`mobman_pin.jit.threaded`), so that :func:`rollout_batch`'s threads run
+    rows side by side. ``crit``: :class:`mobman_pin.sim.stop.StopSettings`; ``law``, ``T``, ``S``, ``reach``:
+    of :class:`Packed`; ``out``: :class:`BatchOut`.
     """
     Q0, KP, KV, XD, QR, QG, PATH = runs
-    N, nl, no, nt = Q0.shape[0], S.link_kind.shape[0], S.obs_kind.shape[0], S.tris.shape[0]
+    nl, no, nt = S.link_kind.shape[0], S.obs_kind.shape[0], S.tris.shape[0]
     nq, nv, n_rows = Q0.shape[1], law.effort.shape[0], XD.shape[1]
-    out_code = np.zeros((N, 2), dtype=np.int64)
-    q_end, v_end = np.empty((N, nq)), np.empty((N, nv))
-    clear_min, err_end = np.empty((N, no)), np.empty(N)
     n = n_steps + 1
-    for i in prange(N):
-        rec = new_records(n, nq, nv, n_rows, no)
-        code, k = run_chunk(Steps(0, n, n_steps, dt, True, False), crit, law, Goal(XD[i], KP[i], KV[i], QR[i], QG[i], PATH[i]), T, S, reach,
-                            new_carry(Q0[i], nv, n_rows, nl, no, nt), rec)  # fmt: skip
-        out_code[i, 0], out_code[i, 1] = code, k
-        q_end[i], v_end[i] = rec.q[k], rec.v[k]
-        for o in range(no):
-            m = np.inf
-            for r in range(k + 1):
-                m = min(m, rec.clearance[r, o])
-            clear_min[i, o] = m
-        err_end[i] = rec.task_error[k]
-    return out_code, q_end, v_end, clear_min, err_end
+    rec = new_records(n, nq, nv, n_rows, no)
+    code, k = run_chunk(Steps(0, n, n_steps, dt, True, False), crit, law, Goal(XD[i], KP[i], KV[i], QR[i], QG[i], PATH[i]), T, S, reach,
+                        new_carry(Q0[i], nv, n_rows, nl, no, nt), rec)  # fmt: skip
+    out.code[i, 0], out.code[i, 1] = code, k
+    out.q[i], out.v[i] = rec.q[k], rec.v[k]
+    for o in range(no):
+        m = np.inf
+        for r in range(k + 1):
+            m = min(m, rec.clearance[r, o])
+        out.clearance[i, o] = m
+    out.task_error[i] = rec.task_error[k]
+
+
+def rollout_batch(runs: Runs, n_steps: int, dt: float, crit: StopSettings, law: Law, T: tree.Tree, S: ShapeArrays,
+                  reach: np.ndarray) -> BatchOut:  # fmt: skip
+    """N runs of the loop at once on every core, one per row of ``runs`` (:class:`Runs`), by :func:`rollout_row`.
+
+    One thread per core takes the next row until none is left; each row runs compiled without the GIL. (Not
+    numba's prange: its parallel functions take no tuple that holds tuples, and :class:`Law` holds its settings
+    as NamedTuples.)
+    """
+    N, nq = runs.Q0.shape
+    nv, no = law.effort.shape[0], S.obs_kind.shape[0]
+    out = BatchOut(np.zeros((N, 2), dtype=np.int64), np.empty((N, nq)), np.empty((N, nv)), np.empty((N, no)), np.empty(N))
+    if N == 0:
+        return out
+    rows = iter(range(N))  # shared by the threads: next() on a range iterator holds the GIL
+    lock = threading.Lock()
+
+    def work() -> None:
+        while True:
+            with lock:
+                i = next(rows, None)
+            if i is None:
+                return
+            rollout_row(i, runs, n_steps, dt, crit, law, T, S, reach, out)
+
+    threads = [threading.Thread(target=work, name=f"rollout-{j}") for j in range(min(N, thread_count()))]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    return out
 
 
 class Runs(NamedTuple):
@@ -666,7 +691,7 @@ def simulate_batch(
     n_steps = record_steps(as_positive("duration", duration), dt, 0)  # only the outcomes are kept: no records to bound
     start = time.perf_counter()
     QR, QG, PATH = np.tile(P.goal.q_ref, (N, 1)), np.tile(P.goal.q_goal, (N, 1)), _routes(controller, Q0, P.goal.path)
-    codes, q_end, v_end, clear, err = rollout_batch(Runs(Q0, KP, KV, XD, QR, QG, PATH), n_steps, dt, criteria_vector(stop, dt), P.law, P.tree,
+    codes, q_end, v_end, clear, err = rollout_batch(Runs(Q0, KP, KV, XD, QR, QG, PATH), n_steps, dt, stop.settings(dt), P.law, P.tree,
                                                     P.shapes, P.reach)  # fmt: skip
     wall = time.perf_counter() - start
     status = tuple(STATUS[int(code)] for code in codes[:, 0])
@@ -721,7 +746,7 @@ def _run(
     carry.v[:] = v
     if counters is not None:
         carry = carry._replace(counters=counters)
-    crit = criteria_vector(stop, dt)
+    crit = stop.settings(dt)
     per_chunk = max(1, int(round(chunk / dt)))
     k0, code, k = 0, RUNNING, 0
     goal = P.goal
@@ -746,8 +771,8 @@ def _run(
 
 
 __all__ = [
-    "STATUS", "BasePairs", "BatchResult", "Carry", "Runs", "Goal", "InertialWork", "Law", "LawAt", "Packed", "Records", "Steps",
+    "STATUS", "BasePairs", "BatchOut", "BatchResult", "Carry", "Runs", "Goal", "InertialWork", "Law", "LawAt", "Packed", "Records", "Steps",
     "inertial_repulsion", "inertial_workspace", "law_at", "new_carry", "new_records", "pack", "paper_repulsion", "record_row",
-    "repulsion", "rollout_batch", "run_chunk", "simulate_batch",
+    "repulsion", "rollout_batch", "rollout_row", "run_chunk", "simulate_batch",
     "simulate_compiled", "warm_up",
 ]

@@ -1,6 +1,6 @@
 """The model's terms for the compiled loop, from either source: the paper robot's closed forms or any robot's tree.
 
-One switch, ``law.c[C_CLOSED]``, resolved by :func:`mobman_pin.engine.loop.pack`: the paper robot's
+One switch, ``law.modes.closed`` (:attr:`Terms.closed`), resolved by :func:`mobman_pin.engine.loop.pack`: the paper robot's
 generated closed forms (:mod:`.closed_forms`, 5x faster than the tree for its 5 velocities:
 ``benchmarks/bench_robots.py``) or the tree kernels (:mod:`.rigid`) for every other robot. Both
 give, at the public (q, v):
@@ -19,7 +19,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..control.law import C_CLOSED, C_INERTIAL, C_L, Law
+from ..control.law import Law
+from ..control.modes import RepulsionKind
 from ..control.tasks import KIND_BASE, KIND_ORIENTATION
 from ..dynamics import so3
 from ..dynamics.kernels import cholesky_solve_into
@@ -56,8 +57,32 @@ def step_workspace(T: Tree, nq: int, nv: int) -> StepWork:
                     np.empty(3), np.empty(3))  # fmt: skip
 
 
+class Terms(NamedTuple):
+    """What the model's terms read of the law (:func:`terms_of`): a few words, not the law's whole tuple.
+
+    Every leaf call copies its tuple arguments' fields: with the whole :class:`Law` (its settings as NamedTuples)
+    passed to the terms' calls, the TIAGo run took 9.87 us a step, with this 8.88 (medians of five runs a process,
+    in processes alternating with the code before the settings had names: 8.8 there).
+    """
+
+    closed: bool  #: the paper robot's generated closed forms (law.modes.closed)
+    tree_pass: bool  #: on the closed forms, the tree pass too (the inertial repulsion's point Jacobians)
+    p: np.ndarray  #: the paper robot's parameters (read when closed)
+    look_ahead: float  #: l [m]
+    frames: np.ndarray  #: (n_tasks,) the tasks' frames in the tree
+    kinds: np.ndarray  #: (n_tasks,) their kinds
+    bounds: np.ndarray  #: their first rows
+
+
+@jit
+def terms_of(law: Law) -> Terms:
+    """The :class:`Terms` of ``law``."""
+    return Terms(law.modes.closed, law.modes.repulsion == RepulsionKind.INERTIAL, law.p, law.base.look_ahead, law.frames, law.kinds,
+                 law.bounds)  # fmt: skip
+
+
 @leaf
-def _tree_outputs(T: Tree, law: Law, ws: StepWork, X: np.ndarray, J: np.ndarray, Jdv: np.ndarray) -> None:
+def _tree_outputs(T: Tree, law: Terms, ws: StepWork, X: np.ndarray, J: np.ndarray, Jdv: np.ndarray) -> None:
     """X, J, Jdot v of the task list from the tree pass (:mod:`mobman_pin.control.tasks`).
 
     Per task, at its rows ``law.bounds[t]`` on: a frame's origin (3 rows) or the look-ahead point's x, y (2 rows)
@@ -99,32 +124,32 @@ def closed_state_into(q, v, p, look_ahead, T: Tree, oR, ot, kin, dyn) -> None:
 
 
 @leaf
-def uses_closed_forms(law: Law) -> bool:
+def uses_closed_forms(terms: Terms) -> bool:
     """Whether a step's terms come from the closed forms alone (:func:`closed_state_into`, ``closed_forms.rk4_into``).
 
     The inertial repulsion needs the tree pass's columns as well, so it takes :func:`state_into`.
     """
-    return law.c[C_CLOSED] != 0.0 and law.c[C_INERTIAL] == 0.0
+    return terms.closed and not terms.tree_pass
 
 
 @leaf
-def state_into(q, v, law: Law, T: Tree, ws: StepWork, X, J, Jdv, Mbar, Vbar, Gbar) -> None:
+def state_into(q, v, terms: Terms, T: Tree, ws: StepWork, X, J, Jdv, Mbar, Vbar, Gbar) -> None:
     """At (q, v): X (m,), J (m, nv), Jdot v (m,); Mbar, Vbar, Gbar; the joints' placements in ws.tree (oR, ot).
 
     On the tree (and for the inertial repulsion on the closed forms too) ws.tree holds the whole pass of
     :func:`mobman_pin.engine.rigid.forward_into` at (q, v).
     """
     W = ws.tree
-    if law.c[C_CLOSED] != 0.0:
-        if law.c[C_INERTIAL] != 0.0:  # the inertial repulsion's point Jacobians need the tree pass's columns
-            fast.state_into(q, v, law.p, law.c[C_L], X, J, Jdv, Mbar, Vbar, Gbar)
+    if terms.closed:
+        if terms.tree_pass:  # the inertial repulsion's point Jacobians need the tree pass's columns
+            fast.state_into(q, v, terms.p, terms.look_ahead, X, J, Jdv, Mbar, Vbar, Gbar)
             rigid.forward_into(q, v, T, W)
         else:
-            closed_state_into(q, v, law.p, law.c[C_L], T, W.oR, W.ot, (X, J, Jdv), (Mbar, Vbar, Gbar))
+            closed_state_into(q, v, terms.p, terms.look_ahead, T, W.oR, W.ot, (X, J, Jdv), (Mbar, Vbar, Gbar))
         return
     rigid.forward_into(q, v, T, W)
     rigid.reduced_dynamics_into(T, W, v, Mbar, Vbar, Gbar)
-    _tree_outputs(T, law, ws, X, J, Jdv)
+    _tree_outputs(T, terms, ws, X, J, Jdv)
 
 
 @leaf
@@ -147,7 +172,7 @@ def qdot_into(q, v, drive, out):
 
 
 @leaf
-def rk4_into(q, v, tau, dt, a1, law: Law, T: Tree, ws: StepWork, q_next, v_next, v_int) -> None:
+def rk4_into(q, v, tau, dt, a1, terms: Terms, T: Tree, ws: StepWork, q_next, v_next, v_int) -> None:
     """One RK4 step of q' = S v, v' = forward dynamics, tau held, without allocating.
 
     ``a1`` (nv,): v' at (q, v) (the law has Mbar, Vbar, Gbar there: :func:`accel_from`). Writes q_next (nq,),
@@ -156,8 +181,8 @@ def rk4_into(q, v, tau, dt, a1, law: Law, T: Tree, ws: StepWork, q_next, v_next,
     On the closed forms it is :func:`mobman_pin.engine.closed_forms.rk4_into`, the same steps (the paper robot's
     wheel signs are +1).
     """
-    if law.c[C_CLOSED] != 0.0:
-        fast.rk4_into(q, v, tau, dt, law.p, a1, (ws.kq, ws.kv, ws.qs, ws.vs, ws.Mbar, ws.Vbar, ws.Gbar, ws.L), q_next, v_next, v_int)
+    if terms.closed:
+        fast.rk4_into(q, v, tau, dt, terms.p, a1, (ws.kq, ws.kv, ws.qs, ws.vs, ws.Mbar, ws.Vbar, ws.Gbar, ws.L), q_next, v_next, v_int)
         return
     kq, kv, qs, vs, W = ws.kq, ws.kv, ws.qs, ws.vs, ws.tree
     nq, nv = q.shape[0], v.shape[0]
@@ -185,10 +210,10 @@ def rk4_into(q, v, tau, dt, a1, law: Law, T: Tree, ws: StepWork, q_next, v_next,
 
 
 @leaf
-def energy_at(q, v, Mbar, law: Law, T: Tree, ws: StepWork) -> float:
+def energy_at(q, v, Mbar, terms: Terms, T: Tree, ws: StepWork) -> float:
     """T + U [J] at the state of the last :func:`state_into` (Mbar its)."""
-    if law.c[C_CLOSED] != 0.0:
-        return fast.energy_from(Mbar, q, v, law.p)
+    if terms.closed:
+        return fast.energy_from(Mbar, q, v, terms.p)
     return rigid.energy_from(T, ws.tree, Mbar, v)
 
 

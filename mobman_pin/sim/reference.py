@@ -30,7 +30,6 @@ from .stop import (
     NONFINITE_TORQUE,
     RUNNING,
     StopCriteria,
-    criteria_vector,
     new_counters,
     saturation_note,
     stop_check,
@@ -163,7 +162,7 @@ def simulate(
         "tau_request": np.empty((n_steps + 1, robot.nv)),
     }  # fmt: skip
     has_request = False
-    crit, counters = criteria_vector(stop, dt), new_counters()
+    crit, counters = stop.settings(dt), new_counters()
     error: type[MobmanError] | None = None
     status, message = "finished", f"ran the full {duration:g} s"
     zero = np.zeros(robot.nv)

@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -46,19 +47,32 @@ class StopCriteria:
     max_speed: float = 1e4
     max_torque: float = 1e7
 
+    def settings(self, dt: float) -> StopSettings:
+        """The criteria as :func:`stop_check` reads them, the times counted in steps of ``dt`` [s] (at least one)."""
+        def steps(t: float) -> int:
+            return max(1, int(round(t / dt)))
+
+        return StopSettings(float(self.goal_tolerance), float(self.speed_tolerance), steps(self.settle_time), steps(self.stall_time),
+                            steps(self.progress_window), float(self.min_progress), float(self.max_speed), float(self.max_torque))  # fmt: skip
+
+
+class StopSettings(NamedTuple):
+    """:class:`StopCriteria` as :func:`stop_check` reads them (:meth:`StopCriteria.settings`)."""
+
+    goal_tolerance: float  #: [m]
+    speed_tolerance: float  #: [m/s]
+    settle_steps: int
+    stall_steps: int
+    progress_steps: int
+    min_progress: float  #: [m]
+    max_speed: float  #: [rad/s]
+    max_torque: float  #: [N m]
+
 
 #: what :func:`stop_check` returns
 RUNNING, CONVERGED, NONFINITE_STATE, COLLISION, NONFINITE_TORQUE, BLOWUP, AT_REST, NO_PROGRESS = range(8)
 #: the slots of the checks' counters (:func:`stop_check`)
 AT_GOAL, AT_REST_STEPS, BEST_ERR, BEST_K = range(4)
-
-
-def criteria_vector(stop: StopCriteria, dt: float) -> np.ndarray:
-    """The criteria as :func:`stop_check` reads them, steps counted at ``dt`` [s]."""
-    return np.array([
-        stop.goal_tolerance, stop.speed_tolerance, max(1, int(round(stop.settle_time / dt))), max(1, int(round(stop.stall_time / dt))),
-        max(1, int(round(stop.progress_window / dt))), stop.min_progress, stop.max_speed, stop.max_torque,
-    ], dtype=float)  # fmt: skip
 
 
 def _new_counters() -> np.ndarray:
@@ -73,7 +87,7 @@ new_counters = jit(_new_counters)
 
 def _stop_check(
     k: int, state_finite: bool, v_max: float, tau_max: float, min_clear: float, err: float, speed: float, has_goal: bool,
-    counters: np.ndarray, crit: np.ndarray,
+    counters: np.ndarray, crit: StopSettings,
 ) -> int:  # fmt: skip
     """Whether the run ends at step k, and why (RUNNING ... NO_PROGRESS); updates ``counters``.
 
@@ -88,21 +102,21 @@ def _stop_check(
         return COLLISION
     if not math.isfinite(tau_max):
         return NONFINITE_TORQUE
-    if v_max > crit[6] or tau_max > crit[7]:
+    if v_max > crit.max_speed or tau_max > crit.max_torque:
         return BLOWUP
     if not has_goal:
         return RUNNING
-    tol, speed_tol = crit[0], crit[1]
+    tol, speed_tol = crit.goal_tolerance, crit.speed_tolerance
     counters[AT_GOAL] = counters[AT_GOAL] + 1.0 if (err < tol and speed < speed_tol) else 0.0
     counters[AT_REST_STEPS] = counters[AT_REST_STEPS] + 1.0 if (err >= tol and speed < speed_tol and k > 0) else 0.0
     best = counters[BEST_ERR]
-    if err < best - min(crit[5], 0.1 * best):
+    if err < best - min(crit.min_progress, 0.1 * best):
         counters[BEST_ERR], counters[BEST_K] = err, float(k)
-    if counters[AT_GOAL] >= crit[2]:
+    if counters[AT_GOAL] >= crit.settle_steps:
         return CONVERGED
-    if counters[AT_REST_STEPS] >= crit[3]:
+    if counters[AT_REST_STEPS] >= crit.stall_steps:
         return AT_REST
-    if err >= tol and k - counters[BEST_K] >= crit[4]:
+    if err >= tol and k - counters[BEST_K] >= crit.progress_steps:
         return NO_PROGRESS
     return RUNNING
 
@@ -151,5 +165,5 @@ def saturation_note(robot: MobileManipulator, tau: np.ndarray) -> str:
 
 __all__ = [
     "AT_REST", "BLOWUP", "COLLISION", "CONVERGED", "NONFINITE_STATE", "NONFINITE_TORQUE", "NO_PROGRESS", "RUNNING",
-    "StopCriteria", "criteria_vector", "new_counters", "saturation_note", "stop_check", "stop_message",
+    "StopCriteria", "StopSettings", "new_counters", "saturation_note", "stop_check", "stop_message",
 ]
