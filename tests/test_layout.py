@@ -1,18 +1,13 @@
-"""The layout holds: old module paths alias the new ones (with a warning), no compiled kernel takes a long list."""
+"""The layout holds: every module imports, no compiled kernel takes a long list, the law reads its settings by name."""
 
 from __future__ import annotations
 
 import ast
-import importlib
 import sys
 import typing
-import warnings
 from pathlib import Path
 
-import pytest
-
 import mobman_pin
-from mobman_pin._deprecated import MOVED
 
 PACKAGE = Path(mobman_pin.__file__).resolve().parent
 #: the decorators (and wrappers) that compile a kernel: mobman_pin.jit's
@@ -25,27 +20,12 @@ def test_every_public_name_imports():
         assert getattr(mobman_pin, name) is not None, name
 
 
-@pytest.mark.parametrize("old", sorted(MOVED))
-def test_an_old_module_path_is_the_new_module_with_a_warning(old):
-    new = importlib.import_module(MOVED[old])
-    sys.modules.pop(old, None)
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        got = importlib.import_module(old)
-    assert got is new
-    assert [str(w.message) for w in caught if w.category is DeprecationWarning] == [
-        f"{old} is deprecated; import {MOVED[old]} instead (the old path goes in the next release)"
-    ]
-
-
-def test_the_package_itself_imports_no_old_path():
-    for old in MOVED:
-        sys.modules.pop(old, None)
+def test_every_module_imports_without_a_deprecation():
+    """Each module of the package imports on its own, and none warns that it moved (no alias modules are left)."""
     modules = sorted(
         ".".join(("mobman_pin", *p.relative_to(PACKAGE).with_suffix("").parts)).removesuffix(".__init__")
-        for p in PACKAGE.rglob("*.py") if "planning" not in p.parts and p.name != "__main__.py"
+        for p in PACKAGE.rglob("*.py") if p.name != "__main__.py"
     )  # fmt: skip
-    modules = [m for m in modules if m not in MOVED]
     assert len(modules) >= 50
     code = "import importlib, warnings; warnings.simplefilter('error', DeprecationWarning)\n" + "".join(
         f"importlib.import_module({m!r})\n" for m in modules

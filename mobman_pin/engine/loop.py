@@ -77,8 +77,7 @@ from ..sim.stop import (
     stop_check,
     stop_message,
 )
-from . import capability, rigid, terms, tree
-from . import closed_forms as fast
+from . import capability, closed_forms, rigid, terms, tree
 
 #: the SVD's warm start U is made orthonormal again every this many steps (:func:`mobman_pin.dynamics.kernels.orthonormalize`):
 #: it drifts by about 2e-16 a step, so sigma_min stays within 4e-15 of J's (at 1 it would cost 0.15 us a step)
@@ -435,7 +434,7 @@ def run_chunk(steps, crit, law, goal, T, S, reach, carry, rec):
         # --- the records of row k
         record_row(k, q, v, tau, X, tau_star, clear, rec)
         r_smin[k] = smin
-        r_energy[k] = fast.energy_from(Mbar, q, v, p_closed) if closed else terms.energy_at(q, v, Mbar, model, T, sw)
+        r_energy[k] = closed_forms.energy_from(Mbar, q, v, p_closed) if closed else terms.energy_at(q, v, Mbar, model, T, sw)
         r_balance[k] = r_energy[k] - r_energy[0] - work[0]
         # --- the stop rules
         v_max = tau_max = 0.0
@@ -461,8 +460,8 @@ def run_chunk(steps, crit, law, goal, T, S, reach, carry, rec):
         if code != RUNNING or k == n_steps:
             return code, k
         if closed:  # the closed forms' (their 5 x 5 solve compiled for its size), terms.rk4_into's closed branch
-            fast.accel_from(Mbar, Vbar, Gbar, tau, L_chol, a1)
-            fast.rk4_into(q, v, tau, dt, p_closed, a1, rk, q_next, v_next, v_int)
+            closed_forms.accel_from(Mbar, Vbar, Gbar, tau, L_chol, a1)
+            closed_forms.rk4_into(q, v, tau, dt, p_closed, a1, rk, q_next, v_next, v_int)
         else:
             terms.accel_from(Mbar, Vbar, Gbar, tau, L_chol, a1)
             terms.rk4_into(q, v, tau, dt, a1, model, T, sw, q_next, v_next, v_int)

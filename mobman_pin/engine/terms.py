@@ -25,8 +25,7 @@ from ..control.tasks import KIND_BASE, KIND_ORIENTATION
 from ..dynamics import so3
 from ..dynamics.kernels import cholesky_solve_into
 from ..jit import jit, leaf
-from . import closed_forms as fast
-from . import rigid
+from . import closed_forms, rigid
 from .tree import Tree, joint_placements
 
 
@@ -119,7 +118,7 @@ def closed_state_into(q, v, p, look_ahead, T: Tree, oR, ot, kin, dyn) -> None:
     """
     X, J, Jdv = kin
     Mbar, Vbar, Gbar = dyn
-    fast.state_into(q, v, p, look_ahead, X, J, Jdv, Mbar, Vbar, Gbar)  # kinematics_into and reduced_into in one
+    closed_forms.state_into(q, v, p, look_ahead, X, J, Jdv, Mbar, Vbar, Gbar)  # kinematics_into and reduced_into in one
     joint_placements(q, T, oR, ot)
 
 
@@ -142,7 +141,7 @@ def state_into(q, v, terms: Terms, T: Tree, ws: StepWork, X, J, Jdv, Mbar, Vbar,
     W = ws.tree
     if terms.closed:
         if terms.tree_pass:  # the inertial repulsion's point Jacobians need the tree pass's columns
-            fast.state_into(q, v, terms.p, terms.look_ahead, X, J, Jdv, Mbar, Vbar, Gbar)
+            closed_forms.state_into(q, v, terms.p, terms.look_ahead, X, J, Jdv, Mbar, Vbar, Gbar)
             rigid.forward_into(q, v, T, W)
         else:
             closed_state_into(q, v, terms.p, terms.look_ahead, T, W.oR, W.ot, (X, J, Jdv), (Mbar, Vbar, Gbar))
@@ -182,7 +181,7 @@ def rk4_into(q, v, tau, dt, a1, terms: Terms, T: Tree, ws: StepWork, q_next, v_n
     wheel signs are +1).
     """
     if terms.closed:
-        fast.rk4_into(q, v, tau, dt, terms.p, a1, (ws.kq, ws.kv, ws.qs, ws.vs, ws.Mbar, ws.Vbar, ws.Gbar, ws.L), q_next, v_next, v_int)
+        closed_forms.rk4_into(q, v, tau, dt, terms.p, a1, (ws.kq, ws.kv, ws.qs, ws.vs, ws.Mbar, ws.Vbar, ws.Gbar, ws.L), q_next, v_next, v_int)
         return
     kq, kv, qs, vs, W = ws.kq, ws.kv, ws.qs, ws.vs, ws.tree
     nq, nv = q.shape[0], v.shape[0]
@@ -213,7 +212,7 @@ def rk4_into(q, v, tau, dt, a1, terms: Terms, T: Tree, ws: StepWork, q_next, v_n
 def energy_at(q, v, Mbar, terms: Terms, T: Tree, ws: StepWork) -> float:
     """T + U [J] at the state of the last :func:`state_into` (Mbar its)."""
     if terms.closed:
-        return fast.energy_from(Mbar, q, v, terms.p)
+        return closed_forms.energy_from(Mbar, q, v, terms.p)
     return rigid.energy_from(T, ws.tree, Mbar, v)
 
 

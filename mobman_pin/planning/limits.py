@@ -1,5 +1,0 @@
-"""Deprecated alias of :mod:`mobman_pin.control.limits` (kept for one release)."""
-
-from .._deprecated import alias
-
-alias(__name__)
