@@ -20,7 +20,13 @@ import numpy as np
 import pinocchio as pin
 
 from mobman_pin import InputError, MobileManipulator, Scenario
-from mobman_pin.control import Attractive, ControlOutput, Firas, PotentialFieldController
+from mobman_pin.control import (
+    Attractive,
+    ControllerSettings,
+    ControlOutput,
+    Firas,
+    PotentialFieldController,
+)
 from mobman_pin.control.escape import NO_DETOUR
 from mobman_pin.control.guide import Guide
 from mobman_pin.control.law import (
@@ -35,7 +41,7 @@ from mobman_pin.control.law import (
     law_workspace,
 )
 from mobman_pin.control.limits import NO_LIMITS
-from mobman_pin.control.modes import RepulsionKind
+from mobman_pin.control.modes import RepulsionKind, TorqueLaw
 from mobman_pin.control.potentials import NO_GOAL_SCALING, FirasSettings
 from mobman_pin.control.tasks import KIND_BASE, KIND_POSITION, ResolvedTasks, task_error_into
 from mobman_pin.dynamics.robots import home
@@ -235,7 +241,6 @@ def compiled_controller(robot: MobileManipulator, scenario: Scenario, law: str =
     """The scenario's unlimited law without escape, compiled (as ``build_controller(compiled=True)`` built it)."""
     tasks = ResolvedTasks(robot, scenario.tasks, scenario.kp, scenario.kv)
     X_d = goal_output(robot, scenario, tasks)
-    controller = CompiledController(robot, Attractive(X_d, scenario.kp, scenario.kv), Firas(scenario.k0, scenario.rho0),
-                                    scenario.obstacles, repulsion=scenario.repulsion, law=law)  # fmt: skip
-    controller.set_goal_configuration(scenario.q_goal if scenario.q_goal is not None else home(robot))
-    return controller
+    settings = ControllerSettings(firas=Firas(scenario.k0, scenario.rho0), repulsion=scenario.repulsion, law=TorqueLaw(law))
+    return CompiledController(robot, Attractive(X_d, scenario.kp, scenario.kv), scenario.obstacles, settings,
+                              q_goal=scenario.q_goal if scenario.q_goal is not None else home(robot))

@@ -10,7 +10,12 @@ velocities, ``qdot = S(q) v``; ``tau = [tau_r, tau_l, tau_1, tau_2, tau_3]`` [N 
 """
 
 from .closed_form import ClosedFormModel
-from .control.controller import ControlOutput, DampedInverse, PotentialFieldController
+from .control.controller import (
+    ControllerSettings,
+    ControlOutput,
+    DampedInverse,
+    PotentialFieldController,
+)
 from .control.guide import Guide
 from .control.potentials import Attractive, Firas
 from .dynamics.model import MobileManipulator
@@ -47,6 +52,7 @@ __all__ = [
     "ClosedFormModel",
     "ControlOutput",
     "Cylinder",
+    "ControllerSettings",
     "DampedInverse",
     "Firas",
     "Obstacle",

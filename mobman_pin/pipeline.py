@@ -8,10 +8,10 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .control.controller import DampedInverse, PotentialFieldController
+from .control.controller import ControllerSettings, DampedInverse, PotentialFieldController
 from .control.guide import GuideState
 from .control.limits import Limits
-from .control.modes import Escape, Planner
+from .control.modes import Escape, Planner, Repulsion, TorqueLaw, resolve
 from .control.potentials import Attractive, Firas
 from .control.route import Route, Unreachable, base_extent, plan_route
 from .control.tasks import ResolvedTasks
@@ -101,15 +101,16 @@ def build_controller(
         route, guide_state = plan_guide(robot, scenario)
         rho0 = min(rho0, scenario.guide.rho0)
         goal_scaling = scenario.guide.goal_scaling if goal_scaling is None else goal_scaling
-    controller = PotentialFieldController(
-        robot, Attractive(X_d, scenario.kp, scenario.kv), Firas(scenario.k0, rho0), scenario.obstacles,
-        repulsion=repulsion, law=law, inverse=inverse, tasks=scenario.tasks, limits=Limits() if scenario.limits else None,
-        escape=Escape.NONE if guide_state is not None else scenario.escape, dt=scenario.dt, goal_scaling=goal_scaling,
-        guide=guide_state, meshes=scenario.meshes,
+    settings = ControllerSettings(
+        firas=Firas(scenario.k0, rho0), repulsion=resolve(Repulsion, repulsion, "repulsion", "a repulsion model"),
+        law=resolve(TorqueLaw, law, "law", "a torque law"), inverse=inverse, tasks=scenario.tasks,
+        limits=Limits() if scenario.limits else None,
+        escape=Escape.NONE if guide_state is not None else resolve(Escape, scenario.escape, "escape", "an escape method"),
+        dt=scenario.dt, goal_scaling=goal_scaling, meshes=scenario.meshes,
     )  # fmt: skip
-    controller.set_goal_configuration(scenario.q_goal if scenario.q_goal is not None else home(robot))
-    controller.route = route
-    return controller
+    return PotentialFieldController(robot, Attractive(X_d, scenario.kp, scenario.kv), scenario.obstacles, settings,
+                                    q_goal=scenario.q_goal if scenario.q_goal is not None else home(robot), guide=guide_state,
+                                    route=route)  # fmt: skip
 
 
 def plan_guide(robot: MobileManipulator, scenario: Scenario) -> tuple[Route, GuideState]:

@@ -332,7 +332,7 @@ def _main(ns: argparse.Namespace) -> int:
             if bar is not None:
                 bar.update(k * scenario.dt - bar.n)
 
-        run = run_scenario(scenario, law=ns.law, repulsion=ns.repulsion, progress=progress, robot=robot, engine=engine)
+        run = run_scenario(scenario, law=ns.law, progress=progress, robot=robot, engine=engine)  # the scenario holds --repulsion
         if bar is not None:
             bar.total = bar.n = float(run.result.t[-1]) if len(run.result.t) else 0.0  # it ends where the run stopped
             bar.refresh()

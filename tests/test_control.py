@@ -6,7 +6,11 @@ import numpy as np
 import pytest
 
 from mobman_pin import ScenarioError
-from mobman_pin.control.controller import DampedInverse, PotentialFieldController
+from mobman_pin.control.controller import (
+    ControllerSettings,
+    DampedInverse,
+    PotentialFieldController,
+)
 from mobman_pin.control.potentials import Attractive, Firas
 from mobman_pin.geometry.obstacles import Box, Cylinder
 from mobman_pin.scenario import paper_configuration
@@ -38,7 +42,7 @@ def test_dls_bounded_at_a_singularity():
 
 def _controller(robot, obstacles, repulsion="whole-body", law="corrected", k0=1.0):
     X_d = robot.output(paper_configuration(5, 4, 30, (60, 10, 20)))
-    return PotentialFieldController(robot, Attractive(X_d, 2.0, 2.0), Firas(k0, 1.0), obstacles, repulsion=repulsion, law=law)
+    return PotentialFieldController(robot, Attractive(X_d, 2.0, 2.0), obstacles, ControllerSettings(firas=Firas(k0, 1.0), repulsion=repulsion, law=law))
 
 
 def test_whole_body_repulsion_is_minus_gradient_of_the_barrier(robot):
@@ -124,13 +128,13 @@ def test_paper_repulsion_pushes_A_and_the_base_away(robot):
 )
 def test_bad_choices(robot, kwargs, message):
     with pytest.raises(ScenarioError) as err:
-        PotentialFieldController(robot, Attractive(np.zeros(5)), Firas(), [], **kwargs)
+        PotentialFieldController(robot, Attractive(np.zeros(5)), [], ControllerSettings(**kwargs))
     assert str(err.value) == message
 
 
 def test_goal_of_wrong_size(robot):
     with pytest.raises(ScenarioError, match=r"^X_d must have 5 entries \(the task rows \['A.x', 'A.y', 'A.z', 'L.x', 'L.y'\]\), got 3$"):
-        PotentialFieldController(robot, Attractive(np.zeros(3)), Firas(), [])
+        PotentialFieldController(robot, Attractive(np.zeros(3)))
 
 
 def test_broad_phase_keeps_every_pair_that_matters(robot, rng):

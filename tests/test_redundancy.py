@@ -7,10 +7,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from mobman_pin.control.controller import Posture, PotentialFieldController
+from mobman_pin.control.controller import ControllerSettings, Posture, PotentialFieldController
 from mobman_pin.control.escape import Circulation, Detour
 from mobman_pin.control.limits import Limits
-from mobman_pin.control.potentials import Attractive, Firas
+from mobman_pin.control.potentials import Attractive
 from mobman_pin.control.tasks import PAPER_TASKS, ResolvedTasks
 from mobman_pin.dynamics import robots
 
@@ -29,9 +29,7 @@ def _goal(robot, dx=2.0):
 
 def _law(robot, posture=Posture(), limits=None, kp=1.0, kv=2.0):
     q_goal, X_d = _goal(robot)
-    c = PotentialFieldController(robot, Attractive(X_d, kp, kv), Firas(), [], posture=posture, limits=limits)
-    c.set_goal_configuration(q_goal)
-    return c
+    return PotentialFieldController(robot, Attractive(X_d, kp, kv), [], ControllerSettings(posture=posture, limits=limits), q_goal=q_goal)
 
 
 def _state(robot, rng):
@@ -69,9 +67,9 @@ def test_posture_task_brings_the_joints_home(tiago):
 def test_square_J_is_the_paper_law(robot, rng):
     """On the paper robot (J square) the posture is not used: any posture gives the same torque, bit for bit."""
     X_d = robot.output(robots.home(robot))
-    base = PotentialFieldController(robot, Attractive(X_d, 2.0, 2.0), Firas(), [])
-    other = PotentialFieldController(robot, Attractive(X_d, 2.0, 2.0), Firas(), [], posture=Posture(kp=9.0, kv=9.0))
-    other.set_goal_configuration(robots.home(robot) + 0.3)
+    base = PotentialFieldController(robot, Attractive(X_d, 2.0, 2.0))
+    other = PotentialFieldController(robot, Attractive(X_d, 2.0, 2.0), [], ControllerSettings(posture=Posture(kp=9.0, kv=9.0)),
+                                     q_goal=robots.home(robot) + 0.3)
     assert not base.redundant
     for _ in range(5):
         q, v = rng.normal(size=6), rng.normal(size=5)

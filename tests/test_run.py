@@ -221,3 +221,10 @@ def test_output_paths_are_checked_before_simulating(tmp_path, capsys):
     assert cli.main(["--out", str(tmp_path / "p"), "--quiet", "--html", str(tmp_path / "page")]) == 2
     assert capsys.readouterr().err.strip().splitlines()[-1] == f"error: --html {tmp_path / 'page'}: is a folder; name the HTML file to write"
     assert not (tmp_path / "p" / "trajectory.npz").exists()  # nothing was simulated
+
+
+def test_repulsion_option_reaches_the_run(tmp_path):
+    """--repulsion changes the law that runs (the summary names it), set once on the scenario."""
+    assert cli.main(["--out", str(tmp_path), "--quiet", "--duration", "0.2", "--repulsion", "inertial"]) in (0, 1)
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["repulsion"] == "inertial"

@@ -6,10 +6,16 @@
   :mod:`.escape`: the detour and the circulation escapes from local minima.
 """
 
-from .controller import ControlOutput, DampedInverse, Posture, PotentialFieldController
+from .controller import (
+    ControllerSettings,
+    ControlOutput,
+    DampedInverse,
+    Posture,
+    PotentialFieldController,
+)
 from .escape import Circulation, Detour
 from .limits import Limits
 from .potentials import Attractive, Firas, GoalScaling
 from .tasks import PAPER_TASKS, ResolvedTasks, Task
 
-__all__ = ["Attractive", "Circulation", "ControlOutput", "DampedInverse", "Detour", "Firas", "GoalScaling", "Limits", "PAPER_TASKS", "Posture", "PotentialFieldController", "ResolvedTasks", "Task"]
+__all__ = ["Attractive", "Circulation", "ControlOutput", "ControllerSettings", "DampedInverse", "Detour", "Firas", "GoalScaling", "Limits", "PAPER_TASKS", "Posture", "PotentialFieldController", "ResolvedTasks", "Task"]

@@ -27,11 +27,11 @@ the extra freedom follows a posture task in the null space of J: v'_posture =
 -kq (q_j - q_ref) - dq q_j' on the joints and -dw w on the wheels, with q_ref
 the goal configuration's joints. With a square J the posture term is absent.
 
-**Limits** (``limits=``, see :mod:`.limits`): joint-range barriers added to
+**Limits** (``ControllerSettings.limits``, see :mod:`.limits`): joint-range barriers added to
 v'*, and the torque QP on the URDF's effort limits. ``limits=None`` is the
 paper's unlimited law.
 
-Repulsion (``repulsion=``):
+Repulsion (``ControllerSettings.repulsion``):
 
 * ``"whole-body"`` (default; Khatib 1986): every link's closest point to every
   obstacle within rho0 gets the force F = k0 (1/rho - 1/rho0)/rho^2 n [N]
@@ -49,7 +49,7 @@ Repulsion (``repulsion=``):
   bounding radius, so that rho is the platform's distance, not the point's.
   It needs the paper's task list.
 
-Escape (``escape=``, :mod:`.escape`): ``"circulation"`` adds a tangential
+Escape (``ControllerSettings.escape``, :mod:`.escape`): ``"circulation"`` adds a tangential
 field around each obstacle that the robot turns about; ``"none"`` is the
 plain field.
 """
@@ -151,65 +151,97 @@ class Posture:
         return PostureSettings(float(self.kp), float(self.kv), float(self.wheel_damping))
 
 
+@dataclass(frozen=True)
+class ControllerSettings:
+    """How the torque law is set up: every option of :class:`PotentialFieldController`, checked once here.
+
+    Attributes:
+        firas: the FIRAS repulsion (k0, rho0).
+        repulsion: ``"whole-body"`` (default), ``"inertial"`` or ``"paper"``.
+        law: ``"corrected"`` (default) or ``"printed"`` (omits Gbarbar).
+        inverse: the singularity-robust inverse.
+        tasks: the task list (default: the paper's X, :data:`~.tasks.PAPER_TASKS`).
+        posture: the null-space posture task (used when J has fewer rows than nv).
+        limits: joint-range barriers and the torque QP; None for the unlimited law.
+        escape: ``"circulation"``, ``"detour"`` or ``"none"`` (:mod:`.escape`).
+        dt: the control period the detour's timers count [s].
+        goal_scaling: the repulsion scaled down near the goal (:class:`~.potentials.GoalScaling`); None: plain FIRAS.
+        meshes: how mesh links enter the distances (:class:`~mobman_pin.geometry.proximity.RobotProximity`'s).
+
+    Raises:
+        ScenarioError: a mode that is not one (``law='exact' is not a torque law; choose one of [...]``).
+    """
+
+    firas: Firas = Firas()
+    repulsion: Repulsion = Repulsion.WHOLE_BODY
+    law: TorqueLaw = TorqueLaw.CORRECTED
+    inverse: DampedInverse = DampedInverse()
+    tasks: tuple[Task, ...] = PAPER_TASKS
+    posture: Posture = Posture()
+    limits: Limits | None = None
+    escape: Escape = Escape.NONE
+    dt: float = 1e-3
+    goal_scaling: GoalScaling | None = None
+    meshes: str = "pieces"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "law", resolve(TorqueLaw, self.law, "law", "a torque law"))
+        object.__setattr__(self, "repulsion", resolve(Repulsion, self.repulsion, "repulsion", "a repulsion model"))
+        object.__setattr__(self, "escape", resolve(Escape, self.escape, "escape", "an escape method"))
+        object.__setattr__(self, "tasks", tuple(self.tasks))
+
+
 class PotentialFieldController:
     """The torque law of section 4 on a :class:`MobileManipulator` (see the module doc).
 
     Args:
         robot: the model.
         attractive: the goal X_d (as the task list's outputs) and the default gains kp, kv.
-        firas: the FIRAS repulsion (k0, rho0).
         obstacles: the obstacles (primitives and scans).
-        repulsion: ``"whole-body"`` (default) or ``"paper"``.
-        law: ``"corrected"`` (default) or ``"printed"`` (omits Gbarbar).
-        inverse: the singularity-robust inverse.
-        tasks: the task list (default: the paper's X, :data:`~.tasks.PAPER_TASKS`).
-        posture: the null-space posture task (used when J has fewer rows than nv).
-        limits: joint-range barriers and the torque QP; None for the unlimited law.
-        escape: ``"circulation"`` or ``"none"`` (:mod:`.escape`).
-        goal_scaling: the repulsion scaled down near the goal (:class:`~.potentials.GoalScaling`); None: plain FIRAS.
+        settings: the law's options (:class:`ControllerSettings`).
+        q_goal: the goal configuration (nq,): the posture's reference when ``settings.posture`` gives none, and the
+            circulation's goal side; None: set later by :meth:`set_goal_configuration` (or none).
         guide: the guided planner's route and state (:class:`~.guide.GuideState`): the base goal as a carrot along
-            the route, then the parking phase; None: the field alone (with ``escape``). It needs a base task.
+            the route, then the parking phase; None: the field alone (with ``settings.escape``). It needs a base task.
+        route: the guided planner's route, as planned (:class:`~.route.Route`; reported, not read by the law).
+
+    Raises:
+        ScenarioError: X_d of the wrong size, a mode the task list cannot take (the paper's repulsion without the
+            paper's tasks, an escape or a guide without a base task), a posture reference of the wrong size.
     """
 
     def __init__(
         self,
         robot: MobileManipulator,
         attractive: Attractive,
-        firas: Firas,
         obstacles: Sequence[Obstacle] = (),
-        repulsion: str = Repulsion.WHOLE_BODY,
-        law: str = TorqueLaw.CORRECTED,
-        inverse: DampedInverse = DampedInverse(),
+        settings: ControllerSettings = ControllerSettings(),
         *,
-        tasks: Sequence[Task] = PAPER_TASKS,
-        posture: Posture = Posture(),
-        limits: Limits | None = None,
-        escape: str = Escape.NONE,
-        dt: float = 1e-3,
-        goal_scaling: GoalScaling | None = None,
+        q_goal: np.ndarray | None = None,
         guide: GuideState | None = None,
-        meshes: str = "pieces",
+        route: Route | None = None,
     ) -> None:
-        law = resolve(TorqueLaw, law, "law", "a torque law")
-        repulsion = resolve(Repulsion, repulsion, "repulsion", "a repulsion model")
-        escape = resolve(Escape, escape, "escape", "an escape method")
-        self.tasks = ResolvedTasks(robot, tasks, attractive.kp, attractive.kv)
+        if not isinstance(settings, ControllerSettings):
+            raise ScenarioError(f"settings must be a ControllerSettings, got {type(settings).__name__} {settings!r}")
+        law, repulsion, escape, posture, dt = settings.law, settings.repulsion, settings.escape, settings.posture, settings.dt
+        self.settings = settings
+        self.tasks = ResolvedTasks(robot, settings.tasks, attractive.kp, attractive.kv)
         if attractive.X_d.shape != (self.tasks.dim,):
             raise ScenarioError(
                 f"X_d must have {self.tasks.dim} entries (the task rows {self.tasks.names()}), got {attractive.X_d.shape[0]}"
             )
         if repulsion is Repulsion.PAPER and not self.tasks.is_paper:
             raise ScenarioError("repulsion='paper' acts on the paper's outputs (A, then the base point); use repulsion='whole-body' with other tasks")
-        self.robot, self.attractive, self.firas = robot, attractive, firas
-        self.repulsion_mode, self.law, self.inverse = repulsion, law, inverse
-        self.posture, self.limits, self.escape = posture, limits, escape
-        self.goal_scaling, self.guide, self.dt = goal_scaling, guide, dt
-        self.route: Route | None = None  #: the guided planner's route, set by whoever planned it
+        self.robot, self.attractive, self.firas = robot, attractive, settings.firas
+        self.repulsion_mode, self.law, self.inverse = repulsion, law, settings.inverse
+        self.posture, self.limits, self.escape = posture, settings.limits, escape
+        self.goal_scaling, self.guide, self.dt = settings.goal_scaling, guide, dt
+        self.route = route  #: the guided planner's route (None: no guide)
         n_joints = robot.nv - 2
         if posture.q_ref is not None and np.shape(posture.q_ref) != (n_joints,):
             raise ScenarioError(f"Posture.q_ref must have {n_joints} entries (robot.joint_names), got {np.shape(posture.q_ref)}")
         self.redundant = self.tasks.dim < robot.nv
-        self.proximity = RobotProximity(robot, obstacles, meshes=meshes)  # meshes: RobotProximity's
+        self.proximity = RobotProximity(robot, obstacles, meshes=settings.meshes)  # meshes: RobotProximity's
         self.obstacles = self.proximity.obstacles
         self._scale = np.ones(robot.nv)
         self._scale[:2] = 1.0 / robot.drive.R  # v_scaled = [R w_r, R w_l, ...]
@@ -222,6 +254,8 @@ class PotentialFieldController:
         if guide is not None and self._base_rows is None:
             raise ScenarioError("the guided planner steers the base point: add a base task (kind 'base'), or use planner='field'")
         self._base_pairs: list[tuple[int, np.ndarray, float]] = []
+        if q_goal is not None:
+            self.set_goal_configuration(q_goal)
 
     @property
     def q_ref(self) -> np.ndarray:
