@@ -72,17 +72,16 @@ from ..geometry.proximity import RobotProximity
 from .escape import NO_DETOUR, Circulation, Detour
 from .guide import Guide, GuideState
 from .law import (  # fmt: skip
+    SENT,
     BaseSettings,
     Goal,
     InverseSettings,
     Law,
     Modes,
     PostureSettings,
-    law_free,
-    law_front,
-    law_guided,
-    law_held,
-    law_limited,
+    fade_push,
+    law_finish,
+    law_step,
     law_workspace,
 )
 from .limits import NO_LIMITS, Limits
@@ -302,9 +301,8 @@ class PotentialFieldController:
         """The torque at state (q, v) (unchecked: the simulation's hot path).
 
         Pinocchio gives the task kinematics and the reduced dynamics, coal the pairs (:meth:`repulsion`); the
-        guide and the detour take their step; the law itself is :mod:`.law`'s leaves, as in the compiled loop:
-        :func:`~.law.law_front`, then :func:`~.law.law_guided`, :func:`~.law.law_free` or :func:`~.law.law_held`,
-        then :func:`~.law.law_limited` when tau* is beyond the limits. The SVD starts cold on each call.
+        guide and the detour take their step; the law itself is :func:`~.law.fade_push`, :func:`~.law.law_step` and
+        (when it leaves a rest) :func:`~.law.law_finish`: the one step the compiled loop takes too. The SVD starts cold on each call.
         """
         robot = self.robot
         nv = robot.nv
@@ -319,9 +317,8 @@ class PotentialFieldController:
         ws = law_workspace(m, nv)
         task_error_into(X, goal.X_d, law.kinds, law.bounds, ws.rot, ws.e)  # law_front shifts it in place
         err = math.sqrt(float(ws.e @ ws.e))  # |X - X_d| of the real goal: the goal scaling's and the detour's input
-        if self.goal_scaling is not None:
-            s = self.goal_scaling.scale(err)
-            gamma, F_extra = s * gamma, s * F_extra
+        gamma, F_extra = np.ascontiguousarray(gamma, dtype=float), np.ascontiguousarray(F_extra, dtype=float)
+        fade_push(err, law, gamma, F_extra)  # in place: repulsion() returns fresh arrays
         shift, park = np.zeros(4), None
         sl = self._base_rows
         if self.guide is not None and sl is not None:
@@ -334,19 +331,11 @@ class PotentialFieldController:
         if self.circulation is not None and sl is not None and self.obstacles and self.repulsion_mode is not Repulsion.WHOLE_BODY:
             F_extra[sl] += self._circulation(ws.e[sl] - shift[:2])
         Xdot, tau, tau_star = np.empty(m), np.empty(nv), np.empty(nv)
-        U_svd = np.eye(m)
-        n_held = law_front(q, v, (X, J, Jdv), np.ascontiguousarray(F_extra, dtype=float), shift, goal, law, Xdot, ws)
-        gamma = np.ascontiguousarray(gamma, dtype=float)
-        done = False
-        if park is not None:  # the guided planner: the wheels serve the base point, the joints go to the goal's
-            done, smin, lam = law_guided((q, v), (J, Jdv, Xdot), (Mbar, Vbar, Gbar), gamma, park, goal, law, (tau, tau_star), U_svd, ws,
-                                         n_held)  # fmt: skip
-        elif n_held == 0:
-            done, smin, lam = law_free(J, Mbar, Vbar, Gbar, gamma, v, law, tau, tau_star, U_svd, ws)
-        else:
-            smin, lam = law_held(J, Mbar, Vbar, Gbar, gamma, v, law, tau_star, ws)
-        if not done:
-            law_limited(J, Mbar, law, tau, tau_star, ws)
+        state, kin, dyn, torques, push = (q, v), (J, Jdv, Xdot), (Mbar, Vbar, Gbar), (tau, tau_star), (gamma, F_extra)
+        status, smin, lam = law_step(state, (X, J, Jdv), kin, dyn, torques, push, (shift, np.zeros(3) if park is None else park), goal,
+                                     law, np.eye(m), ws)  # fmt: skip
+        if status != SENT:  # the joints the limits hold, the torque QP
+            smin, lam = law_finish(status, smin, lam, state, kin, dyn, torques, push, law, ws)
         return ControlOutput(tau, X, Xdot, clearance, float(smin), float(lam), tau_star)
 
     def _circulation(self, e_b: np.ndarray) -> np.ndarray:

@@ -32,7 +32,7 @@ from ..jit import jit, leaf
 from .escape import DetourSettings
 from .guide import GuideSettings, guided_accel_into
 from .limits import LimitSettings, joint_holds_into, limit_torque_kernel, speed_caps_into
-from .potentials import FirasSettings, GoalScalingSettings
+from .potentials import FirasSettings, GoalScalingSettings, goal_scale
 from .tasks import KIND_BASE, KIND_POSITION, speed_limited_attraction_into
 
 
@@ -377,5 +377,76 @@ def law_limited(J, Mbar, law, tau, tau_star, ws):
     tau[:] = limit_torque_kernel(tau_star, Mbar, J, law.effort, law.limits.mu, held, 100.0)[0]
 
 
-__all__ = ["BaseSettings", "Goal", "InverseSettings", "Law", "LawWork", "Modes", "PostureSettings", "fold_and_hold", "law_free", "law_front", "law_held", "law_guided", "law_limited", "law_workspace",
+@leaf
+def fade_push(err, law, gamma, F_extra):
+    """The repulsion faded near the goal (:class:`~mobman_pin.control.potentials.GoalScaling`, when modes.goal_scaled).
+
+    ``err``: |X - X_d| of the real goal; gamma (nv,) and F_extra (m,) scaled in place. The one definition for the
+    controller and the compiled loop. ``law``: :class:`Law`, or any tuple with its ``modes`` and ``goal_scaling``
+    (the loop passes those two alone: each leaf call copies its tuples' fields).
+    """
+    if not law.modes.goal_scaled:
+        return
+    s = goal_scale(err, law.goal_scaling.rho_s, law.goal_scaling.n)
+    for r in range(gamma.shape[0]):
+        gamma[r] *= s
+    for r in range(F_extra.shape[0]):
+        F_extra[r] *= s
+
+
+#: what :func:`law_step` left to do: nothing (tau sent), the torque QP, or the held joints' solve and the QP
+SENT, LIMIT, HELD = 0, 1, 2
+
+
+@leaf
+def law_step(state, outs, kin, dyn, torques, push, plan, goal, law, U_svd, ws):
+    """The torque law at one state: the one step of both engines (the controller and the compiled loop).
+
+    :func:`law_front`, then :func:`law_guided` (modes.guided) or :func:`law_free` (no joint held). What allocates
+    is left to :func:`law_finish`, which the caller runs when the returned status is not :data:`SENT`: the held
+    joints' solve (:data:`HELD`) and the torque QP (:data:`LIMIT`, tau* beyond the limits). A leaf, so that the
+    common step's call carries no reference counts (as a compiled function with reference counting, its call cost
+    the paper run 0.8 us a step).
+
+    ``state``: (q, v); ``outs``: (X, J, Jdot v); ``kin``: (J, Jdot v, Xdot), Xdot written; ``dyn``: (Mbar, Vbar,
+    Gbar); ``torques``: (tau, tau*), written; ``push``: (Gamma_rep (nv,), F_extra (m,)) (:func:`fade_push` applied);
+    ``plan``: the planner's (shift (4,), park (3,)) of this step (:func:`mobman_pin.control.guide.guide_step` or the
+    detour's shift); ``goal``: :class:`Goal`; ``law``: :class:`Law`; ``U_svd`` (m, m): the SVD's warm start;
+    ``ws``: :class:`LawWork`, whose ``e`` holds the task error at X on entry. The caller builds the tuples once
+    (a tuple of arrays built per step costs a reference count per array). Returns (status, sigma_min, lambda).
+    """
+    q, v = state
+    J, _, Xdot = kin
+    Mbar, Vbar, Gbar = dyn
+    tau, tau_star = torques
+    gamma, F_extra = push
+    shift, park = plan
+    n_held = law_front(q, v, outs, F_extra, shift, goal, law, Xdot, ws)
+    if law.modes.guided:  # the guided planner: the wheels serve the base point, the joints go to the goal's
+        done, smin, lam = law_guided(state, kin, dyn, gamma, park, goal, law, torques, U_svd, ws, n_held)
+    elif n_held == 0:
+        done, smin, lam = law_free(J, Mbar, Vbar, Gbar, gamma, v, law, tau, tau_star, U_svd, ws)
+    else:
+        return HELD, math.nan, math.nan
+    return (SENT if done else LIMIT), smin, lam
+
+
+@jit
+def law_finish(status, smin, lam, state, kin, dyn, torques, push, law, ws):
+    """The rest of :func:`law_step` when it returned ``status`` (not :data:`SENT`); returns (sigma_min, lambda).
+
+    :data:`HELD`: :func:`law_held` (tau*), then the torque QP; :data:`LIMIT`: the torque QP
+    (:func:`law_limited`) on tau*. The arguments are :func:`law_step`'s.
+    """
+    _, v = state
+    J = kin[0]
+    Mbar, Vbar, Gbar = dyn
+    tau, tau_star = torques
+    if status == HELD:
+        smin, lam = law_held(J, Mbar, Vbar, Gbar, push[0], v, law, tau_star, ws)
+    law_limited(J, Mbar, law, tau, tau_star, ws)
+    return smin, lam
+
+
+__all__ = ["HELD", "LIMIT", "SENT", "BaseSettings", "Goal", "fade_push", "law_finish", "law_step", "InverseSettings", "Law", "LawWork", "Modes", "PostureSettings", "fold_and_hold", "law_free", "law_front", "law_held", "law_guided", "law_limited", "law_workspace",
            "send_if_within", "torque_request", "torque_with_holds"]

@@ -40,6 +40,7 @@ from ..control.controller import PotentialFieldController
 from ..control.law import (  # fmt: skip
     Goal,
     Law,
+    fade_push,
     law_free,
     law_front,
     law_guided,
@@ -48,7 +49,7 @@ from ..control.law import (  # fmt: skip
     law_workspace,
 )
 from ..control.modes import RepulsionKind
-from ..control.potentials import firas_magnitude, goal_scale, pair_push
+from ..control.potentials import firas_magnitude, pair_push
 from ..control.tasks import task_error_into
 from ..dynamics.kernels import (
     cholesky_factor_into,
@@ -400,12 +401,7 @@ def run_chunk(steps, crit, law, goal, T, S, reach, carry, rec):
                 paper_repulsion(X, S, ws, scratch[0], law, F_extra)
             elif modes.repulsion == RepulsionKind.INERTIAL:
                 inertial_repulsion(n_pairs, found, T, tree_w, Mbar, law.firas, base_row, gamma, F_extra, iw)
-            if modes.goal_scaled:  # the repulsion faded near the goal (GoalScaling)
-                s_goal = goal_scale(err, law.goal_scaling.rho_s, law.goal_scaling.n)
-                for r in range(nv):
-                    gamma[r] *= s_goal
-                for r in range(m):
-                    F_extra[r] *= s_goal
+            fade_push(err, law, gamma, F_extra)  # the repulsion faded near the goal (GoalScaling)
         if modes.detour:
             escape.detour_update(detour_state, sense, err, (X[nb], X[nb + 1]), (X_d[nb], X_d[nb + 1]), base, n_base, law.detour)
             shift[0], shift[1] = detour_state[escape.OFFSET_X], detour_state[escape.OFFSET_Y]
@@ -415,16 +411,16 @@ def run_chunk(steps, crit, law, goal, T, S, reach, carry, rec):
                              park)  # fmt: skip
             if steps.replan and guide.needs_route(guide_state, guide_v):
                 return REPLAN, k  # L left the tube: Python plans from q and this step runs again on the new route
-        # the torque law of PotentialFieldController.__call__ in parts: law_front, then law_free (no joint held: the
-        # common case, whose calls are all leaves, without reference counts) or law_held, then law_limited (the
-        # torque QP) when tau* is beyond the limits
-        done = False
+        # the torque law: the step PotentialFieldController.__call__ takes (law_step)
         if k % ORTHONORMALIZE_EVERY == 0:
             orthonormalize(U_svd)
+        # law_step's sequence, its calls written out here: through law_step (a leaf taking the step's tuples),
+        # the paper run took 0.2-0.3 us a step more (3.48-3.54 against 3.24-3.32 us, alternating processes);
+        # test_loop holds this law to the controller's law_step per query
+        done = False
         n_held = law_front(q, v, outs, F_extra, shift, goal, law, Xdot, lw)
         if modes.guided:  # the guided planner: the wheels serve the base point, the joints go to the goal's
-            done, smin, _ = law_guided(state, kin, dyn, gamma, park, goal, law, torques, U_svd, lw,
-                                        n_held)  # fmt: skip
+            done, smin, _ = law_guided(state, kin, dyn, gamma, park, goal, law, torques, U_svd, lw, n_held)
         elif n_held == 0:
             done, smin, _ = law_free(J, Mbar, Vbar, Gbar, gamma, v, law, tau, tau_star, U_svd, lw)
         else:
