@@ -16,7 +16,6 @@ from .control.controller import (
     DampedInverse,
     PotentialFieldController,
 )
-from .control.guide import Guide
 from .control.potentials import Attractive, Firas
 from .dynamics.model import MobileManipulator
 from .dynamics.nonholonomic import DifferentialDrive, ReducedDynamics, TaskSpaceDynamics
@@ -39,6 +38,7 @@ from .exceptions import (
 )
 from .geometry.obstacles import Box, Cylinder, Obstacle, ScannedObstacle, Sphere
 from .pipeline import Run, build_controller, run_scenario
+from .planner.guide import Guide
 from .scenario import Scenario, load_scenario, paper_scenario
 from .sim.reference import simulate
 from .sim.result import SimulationResult

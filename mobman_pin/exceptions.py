@@ -31,7 +31,7 @@ class ScenarioError(MobmanError, ValueError):
 
 
 class UnreachableError(ScenarioError):
-    """No way to the goal exists: the guided planner's evidence (:class:`mobman_pin.control.route.Unreachable`) is ``evidence``."""
+    """No way to the goal exists: the guided planner's evidence (:class:`mobman_pin.planner.route.Unreachable`) is ``evidence``."""
 
     def __init__(self, message: str, evidence: Any = None) -> None:
         super().__init__(message)

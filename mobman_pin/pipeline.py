@@ -9,11 +9,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .control.controller import ControllerSettings, DampedInverse, PotentialFieldController
-from .control.guide import GuideState
 from .control.limits import Limits
-from .control.modes import Escape, Planner, Repulsion, TorqueLaw, resolve
+from .control.modes import Escape, Repulsion, TorqueLaw, resolve
 from .control.potentials import Attractive, Firas
-from .control.route import Route, Unreachable, base_extent, plan_route
 from .control.tasks import ResolvedTasks
 from .dynamics.model import MobileManipulator
 from .dynamics.robots import home
@@ -23,8 +21,8 @@ from .exceptions import (
     InputError,
     ScenarioError,
     SimulationError,
-    UnreachableError,
 )
+from .planner import Plan, PlanRequest, planner_named
 from .scenario import Scenario, build_robot
 from .sim.reference import PinocchioEngine, simulate
 from .sim.result import record_steps, row_floats
@@ -45,6 +43,7 @@ class Run:
     result: SimulationResult
     error: SimulationError | None  #: why it ended early, if it did
     engine_name: str = "pinocchio"  #: the engine that stepped it: "pinocchio" or "compiled"
+    plan: Plan | None = None  #: what the planner handed the run (its route, its guide)
 
     @property
     def X_s(self) -> np.ndarray:
@@ -80,63 +79,42 @@ def goal_output(robot: MobileManipulator, scenario: Scenario, tasks: ResolvedTas
     return tasks.targets(scenario.q_goal)
 
 
+def build_plan(robot: MobileManipulator, scenario: Scenario) -> Plan:
+    """The plan of the scenario's planner (:func:`mobman_pin.planner.planner_named`) for ``scenario`` on ``robot``.
+
+    Raises:
+        ScenarioError: a scenario the planner cannot take.
+        UnreachableError: no way to the goal exists; ``evidence`` holds the proof.
+    """
+    request = PlanRequest(robot, scenario.q_start, scenario.q_goal, scenario.X_goal, scenario.obstacles, scenario.tasks, scenario.guide,
+                          scenario.rho0, scenario.goal_scaling, resolve(Escape, scenario.escape, "escape", "an escape method"))  # fmt: skip
+    return planner_named(scenario.planner).plan(request)
+
+
 def build_controller(
     robot: MobileManipulator,
     scenario: Scenario,
     law: str = "corrected",
     repulsion: str | None = None,
     inverse: DampedInverse = DampedInverse(),
+    plan: Plan | None = None,
 ) -> PotentialFieldController:
-    """The torque law for ``scenario`` on ``robot``: its tasks, limits and escape.
+    """The torque law for ``scenario`` on ``robot``: its tasks, limits and the plan's field and guide.
 
-    ``repulsion``: None takes the scenario's.
+    ``repulsion``: None takes the scenario's; ``plan``: None plans now (:func:`build_plan`).
     """
     repulsion = scenario.repulsion if repulsion is None else repulsion
     tasks = ResolvedTasks(robot, scenario.tasks, scenario.kp, scenario.kv)
     X_d = goal_output(robot, scenario, tasks)
-    route: Route | None = None
-    guide_state: GuideState | None = None
-    rho0, goal_scaling = scenario.rho0, scenario.goal_scaling
-    if scenario.planner is Planner.GUIDED:  # its field only guards the links: Guide.rho0 and Guide.goal_scaling
-        route, guide_state = plan_guide(robot, scenario)
-        rho0 = min(rho0, scenario.guide.rho0)
-        goal_scaling = scenario.guide.goal_scaling if goal_scaling is None else goal_scaling
+    plan = build_plan(robot, scenario) if plan is None else plan
     settings = ControllerSettings(
-        firas=Firas(scenario.k0, rho0), repulsion=resolve(Repulsion, repulsion, "repulsion", "a repulsion model"),
+        firas=Firas(scenario.k0, plan.rho0), repulsion=resolve(Repulsion, repulsion, "repulsion", "a repulsion model"),
         law=resolve(TorqueLaw, law, "law", "a torque law"), inverse=inverse, tasks=scenario.tasks,
-        limits=Limits() if scenario.limits else None,
-        escape=Escape.NONE if guide_state is not None else resolve(Escape, scenario.escape, "escape", "an escape method"),
-        dt=scenario.dt, goal_scaling=goal_scaling, meshes=scenario.meshes,
+        limits=Limits() if scenario.limits else None, escape=plan.escape, dt=scenario.dt, goal_scaling=plan.goal_scaling,
+        meshes=scenario.meshes,
     )  # fmt: skip
     return PotentialFieldController(robot, Attractive(X_d, scenario.kp, scenario.kv), scenario.obstacles, settings,
-                                    q_goal=scenario.q_goal if scenario.q_goal is not None else home(robot), guide=guide_state,
-                                    route=route)  # fmt: skip
-
-
-def plan_guide(robot: MobileManipulator, scenario: Scenario) -> tuple[Route, GuideState]:
-    """The guided planner's route for ``scenario`` and the state that follows it.
-
-    Raises:
-        ScenarioError: the scenario has no goal configuration, or tasks without a base point.
-        UnreachableError: no way to the goal exists; ``evidence`` holds the proof (:class:`~.control.route.Unreachable`).
-    """
-    if scenario.q_goal is None:
-        raise ScenarioError("planner 'guided' parks at the goal configuration: give q_goal, or use planner='field'")
-    if scenario.X_goal is not None:
-        raise ScenarioError("planner 'guided' parks at the goal configuration, and a task goal (X_goal) of its own could contradict it: "
-                            "use planner='field' for a task goal")  # fmt: skip
-    if not any(t.kind == "base" for t in scenario.tasks):
-        raise ScenarioError("planner 'guided' steers the base point: add a base task (kind 'base'), or use planner='field'")
-    base = base_extent(robot)
-    found = plan_route(scenario.q_start, scenario.q_goal, scenario.obstacles, base, scenario.guide.margin)
-    if isinstance(found, Unreachable):
-        raise UnreachableError(f"unreachable: {found.reason}", found)
-
-    def replan(q: np.ndarray) -> np.ndarray | None:
-        again = plan_route(q, scenario.q_goal, scenario.obstacles, base, scenario.guide.margin)
-        return again.as_path() if isinstance(again, Route) else None
-
-    return found, GuideState(found.as_path(), scenario.q_goal, scenario.guide, replan)
+                                    q_goal=scenario.q_goal if scenario.q_goal is not None else home(robot), guide=plan.guide)  # fmt: skip
 
 
 ENGINES = ("auto", "pinocchio", "compiled")
@@ -255,7 +233,8 @@ def run_scenario(
     robot = build_robot(scenario) if robot is None else robot
     # the run's length against its records' memory, before any compiling or stepping
     record_steps(scenario.duration, scenario.dt, row_floats(robot.nq, robot.nv, sum(t.dim for t in scenario.tasks), len(scenario.obstacles)))
-    controller = build_controller(robot, scenario, law)  # the scenario holds the repulsion now
+    plan = build_plan(robot, scenario)
+    controller = build_controller(robot, scenario, law, plan=plan)  # the scenario holds the repulsion now
     check_start(robot, scenario, controller)
     names = [o.name or f"obstacles[{i}]" for i, o in enumerate(scenario.obstacles)]  # unique: the scenario checks
     packed = None if engine == "pinocchio" else _pack_compiled(controller, scenario.dt, required=engine == "compiled")
@@ -280,4 +259,4 @@ def run_scenario(
         error = None
     except SimulationError as exc:
         result, error = exc.result, exc
-    return Run(scenario, robot, controller, result, error, engine)
+    return Run(scenario, robot, controller, result, error, engine, plan)

@@ -24,13 +24,14 @@ import numpy as np
 
 from . import plots, strict_json, viewer
 from .console import one_line_warnings
-from .control.modes import ESCAPES, LAWS, PLANNERS, REPULSIONS
+from .control.modes import ESCAPES, LAWS, REPULSIONS
 from .control.potentials import Attractive, GoalScaling
 from .dynamics.robots import ROBOTS
 from .engine import capability
 from .exceptions import MobmanError, ScenarioError
 from .geometry.proximity import MESH_MODES
 from .pipeline import ENGINES, Run, choose_engine, run_scenario
+from .planner import planner_names
 from .scenario import (
     build_robot,
     paper_scenario,
@@ -129,7 +130,7 @@ def parser() -> argparse.ArgumentParser:
                    help="fade the repulsion near the goal, min(1, |X - X_d| / 1 m)^2 (Ge & Cui 2000) (default: the scenario's, plain FIRAS)")
     p.add_argument("--no-limits", action="store_true", help="the paper's unlimited law: no effort, range or speed limits (default: obey the URDF's)")
     p.add_argument("--escape", choices=ESCAPES, default=None, help="local-minimum escape of planner 'field' (default: the scenario's, detour)")
-    p.add_argument("--planner", choices=PLANNERS, default=None,
+    p.add_argument("--planner", choices=planner_names(), default=None,
                    help="guided: a route for the base, a carrot along it, then parking at the goal configuration; field: the "
                         "paper's field with --escape (default: the scenario's, guided)")  # fmt: skip
     p.add_argument("--meshes", choices=MESH_MODES, default=None,
@@ -150,6 +151,7 @@ def parser() -> argparse.ArgumentParser:
 def summary_table(run: Run) -> str:
     """The run's summary as the two-column table printed at the end of a run."""
     s = run.result.summary()
+    route = None if run.plan is None else run.plan.route
     rows = [
         ("status", s["status"]),
         ("converged", str(s["converged"])),
@@ -175,8 +177,7 @@ def summary_table(run: Run) -> str:
         ("simulated time", f"{s['sim_time_s']:.3f} s"),
         ("wall time", f"{s['wall_time_s']:.2f} s"),
         ("real-time factor", f"{s['real_time_factor']:.2f}x" if s["real_time_factor"] else "-"),
-        ("planner", str(run.scenario.planner) + ("" if run.controller.route is None else
-                                                  f" (route {run.controller.route.length:.2f} m, tier {run.controller.route.tier})")),
+        ("planner", str(run.scenario.planner) + ("" if route is None else f" (route {route.length:.2f} m, tier {route.tier})")),
         ("engine", run.engine_name),
     ]
     width = max(len(r[0]) for r in rows)
@@ -193,6 +194,7 @@ def write_outputs(run: Run, out: Path) -> dict:
     """Plots, summary.json and trajectory.npz of a run into ``out``."""
     out.mkdir(parents=True, exist_ok=True)
     r = run.result
+    route = None if run.plan is None else run.plan.route
     wheels, links, top, error = (out / name for name in FIGURES)
     plots.wheel_torques(r, wheels)
     plots.link_torques(r, links)
@@ -210,9 +212,9 @@ def write_outputs(run: Run, out: Path) -> dict:
         escape=run.controller.escape,
         planner=run.scenario.planner,
         meshes=run.scenario.meshes,
-        route=None if run.controller.route is None else {
-            "length_m": run.controller.route.length, "tier": run.controller.route.tier, "radius_m": run.controller.route.radius,
-            "waypoints": run.controller.route.points.tolist(), "replans": run.controller.guide.replans,  # type: ignore[union-attr]
+        route=None if route is None else {
+            "length_m": route.length, "tier": route.tier, "radius_m": route.radius,
+            "waypoints": route.points.tolist(), "replans": run.controller.guide.replans,  # type: ignore[union-attr]
         },  # fmt: skip
         law=run.controller.law,
         repulsion=run.controller.repulsion_mode,

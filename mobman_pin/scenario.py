@@ -19,8 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from .control.guide import Guide
-from .control.modes import ESCAPES, PLANNERS, REPULSIONS, Escape, Planner, Repulsion, resolve
+from .control.modes import ESCAPES, REPULSIONS, Escape, Repulsion, resolve
 from .control.potentials import DEFAULT_RHO0, GoalScaling
 from .control.tasks import PAPER_TASKS, TASK_KINDS, Task
 from .dynamics import robots
@@ -30,6 +29,7 @@ from .dynamics.robots import home
 from .exceptions import MobmanError, ScenarioError
 from .geometry.obstacles import Box, Cylinder, Obstacle, ScannedObstacle, Sphere
 from .geometry.proximity import MESH_MODES
+from .planner import Guide, planner_named, planner_names
 
 #: defaults of a scenario (the paper's section 5), defined once
 DEFAULTS: dict[str, float] = {"kp": 2.0, "k0": 1.0, "rho0": DEFAULT_RHO0, "duration": 20.0, "dt": 1e-3}
@@ -67,7 +67,7 @@ class Scenario:
         goal_scaling: the repulsion faded near the goal (:class:`~mobman_pin.control.potentials.GoalScaling`;
             a file's ``goal_scaling = true`` or ``{ rho_s = 1.0, n = 2.0 }``); None: plain FIRAS.
         planner: ``"guided"`` (a route for the base, a carrot along it, then parking at the goal pose:
-            :mod:`mobman_pin.control.guide`; the escape is not used) or ``"field"`` (the paper's field
+            :mod:`mobman_pin.planner.guide`; the escape is not used) or ``"field"`` (the paper's field
             with ``escape``).
         guide: the guided planner's settings.
         meshes: how a mesh link is measured: ``"pieces"`` (its convex hull, or convex pieces where the hull stands
@@ -94,7 +94,7 @@ class Scenario:
     escape: str = Escape.DETOUR
     repulsion: str = Repulsion.WHOLE_BODY
     goal_scaling: GoalScaling | None = None
-    planner: str = Planner.GUIDED
+    planner: str = "guided"
     guide: Guide = field(default_factory=Guide)
     meshes: str = "pieces"
 
@@ -104,7 +104,7 @@ class Scenario:
         # the modes, resolved once here (strings in, members kept: a member equals its string)
         object.__setattr__(self, "escape", resolve(Escape, self.escape, "escape", "an escape method"))
         object.__setattr__(self, "repulsion", resolve(Repulsion, self.repulsion, "repulsion", "a repulsion model"))
-        object.__setattr__(self, "planner", resolve(Planner, self.planner, "planner", "a planner"))
+        object.__setattr__(self, "planner", planner_named(self.planner).name)
         first: dict[str, int] = {}
         for i, o in enumerate(self.obstacles):  # the names key the clearances, the summaries and the legends
             if o.name and o.name in first:  # (an unnamed obstacle is reported as obstacles[i])
@@ -265,8 +265,8 @@ def scenario_from_dict(data: Mapping[str, Any], source: str = "scenario", robot:
             r.number("goal_scaling.n", scaling.get("n", default.n), positive=True),
         )
     planner = data.get("planner", "guided")
-    if planner not in PLANNERS:
-        r.fail("planner", f"expected one of {list(PLANNERS)}", planner)
+    if planner not in planner_names():
+        r.fail("planner", f"expected one of {planner_names()}", planner)
     meshes = data.get("meshes", "pieces")
     if meshes not in MESH_MODES:
         r.fail("meshes", f"expected one of {list(MESH_MODES)}", meshes)

@@ -16,7 +16,7 @@ import math
 import numpy as np
 
 from mobman_pin.control.controller import PotentialFieldController
-from mobman_pin.control.guide import guided_accel_into
+from mobman_pin.control.guided import guided_accel_into
 from mobman_pin.control.limits import limit_torque, speed_caps_into
 from mobman_pin.control.modes import TorqueLaw
 

@@ -14,19 +14,20 @@ import numpy as np
 import pytest
 
 from mobman_pin import ScenarioError, UnreachableError
-from mobman_pin.control.guide import (
+from mobman_pin.control.guided import guided_accel_into
+from mobman_pin.engine import loop
+from mobman_pin.geometry.footprint import BaseExtent
+from mobman_pin.geometry.obstacles import Box, Cylinder
+from mobman_pin.pipeline import build_controller, run_scenario
+from mobman_pin.planner.guide import (
     G_AT_END,
     G_S,
     GUIDE_STATE,
     Guide,
     carrot_update,
-    guided_accel_into,
     parking_velocity,
 )
-from mobman_pin.control.route import BaseExtent, Route, footprints, plan_route, shortest_path
-from mobman_pin.engine import loop
-from mobman_pin.geometry.obstacles import Box, Cylinder
-from mobman_pin.pipeline import build_controller, run_scenario
+from mobman_pin.planner.route import Route, footprints, plan_route, shortest_path
 from mobman_pin.scenario import build_robot, paper_scenario, scenario_from_dict
 
 #: a wall across the paper's straight line from start to goal: the field stalls at it
@@ -168,7 +169,7 @@ def test_the_field_stalls_at_a_wall_and_the_guide_goes_round():
     guided = run_scenario(sc, engine="compiled")
     assert field.status == "local minimum"
     assert guided.result.status == "converged" and guided.result.goal_reached()["configuration"]
-    assert guided.controller.route.length > 1.1 * math.hypot(5.0, 4.0)
+    assert guided.plan.route.length > 1.1 * math.hypot(5.0, 4.0)
 
 
 def test_goal_scaling_lets_the_guided_planner_park_beside_a_post():

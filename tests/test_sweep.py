@@ -332,11 +332,11 @@ def test_a_diverged_row_keeps_its_message():
     from mobman_pin.sweep.runner import outcome
 
     res = run_scenario(paper_scenario().replace(duration=0.01)).result
-    ctl = SimpleNamespace(route=None, firas=SimpleNamespace(rho0=1.0), goal_scaling=None)
-    run = SimpleNamespace(result=res, error=DivergenceError("blow-up at t = 0.934 s", res), engine_name="compiled", controller=ctl)
+    ctl = SimpleNamespace(firas=SimpleNamespace(rho0=1.0), goal_scaling=None)
+    run = SimpleNamespace(result=res, error=DivergenceError("blow-up at t = 0.934 s", res), engine_name="compiled", controller=ctl, plan=None)
     row = outcome(run)
     assert row["error"] == "DivergenceError: blow-up at t = 0.934 s" and row["engine"] == "compiled"
-    assert "error" not in outcome(SimpleNamespace(result=res, error=None, engine_name="compiled", controller=ctl))
+    assert "error" not in outcome(SimpleNamespace(result=res, error=None, engine_name="compiled", controller=ctl, plan=None))
 
 
 def test_a_scan_that_reads_in_collision_at_the_start_is_known_whole():

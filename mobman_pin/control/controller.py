@@ -67,10 +67,11 @@ import pinocchio as pin
 from ..dynamics.kernels import dls_solve
 from ..dynamics.model import MobileManipulator
 from ..exceptions import ScenarioError
+from ..geometry.footprint import base_extent
 from ..geometry.obstacles import Obstacle
 from ..geometry.proximity import RobotProximity
 from .escape import NO_DETOUR, Circulation, Detour
-from .guide import Guide, GuideState
+from .guided import NO_GUIDE, GuideTracker
 from .law import (  # fmt: skip
     SENT,
     BaseSettings,
@@ -87,7 +88,6 @@ from .law import (  # fmt: skip
 from .limits import NO_LIMITS, Limits
 from .modes import Escape, Repulsion, RepulsionKind, TorqueLaw, resolve
 from .potentials import NO_GOAL_SCALING, Attractive, Firas, GoalScaling, pair_push
-from .route import Route, base_extent
 from .tasks import PAPER_TASKS, ResolvedTasks, Task, task_error_into
 
 
@@ -200,9 +200,9 @@ class PotentialFieldController:
         settings: the law's options (:class:`ControllerSettings`).
         q_goal: the goal configuration (nq,): the posture's reference when ``settings.posture`` gives none, and the
             circulation's goal side; None: set later by :meth:`set_goal_configuration` (or none).
-        guide: the guided planner's route and state (:class:`~.guide.GuideState`): the base goal as a carrot along
-            the route, then the parking phase; None: the field alone (with ``settings.escape``). It needs a base task.
-        route: the guided planner's route, as planned (:class:`~.route.Route`; reported, not read by the law).
+        guide: the guided planner's per-step goal (:class:`~.guided.GuideTracker`, such as
+            :class:`mobman_pin.planner.guide.GuideState`): the base goal as a carrot along the route, then the
+            parking phase; None: the field alone (with ``settings.escape``). It needs a base task.
 
     Raises:
         ScenarioError: X_d of the wrong size, a mode the task list cannot take (the paper's repulsion without the
@@ -217,8 +217,7 @@ class PotentialFieldController:
         settings: ControllerSettings = ControllerSettings(),
         *,
         q_goal: np.ndarray | None = None,
-        guide: GuideState | None = None,
-        route: Route | None = None,
+        guide: GuideTracker | None = None,
     ) -> None:
         if not isinstance(settings, ControllerSettings):
             raise ScenarioError(f"settings must be a ControllerSettings, got {type(settings).__name__} {settings!r}")
@@ -235,7 +234,6 @@ class PotentialFieldController:
         self.repulsion_mode, self.law, self.inverse = repulsion, law, settings.inverse
         self.posture, self.limits, self.escape = posture, settings.limits, escape
         self.goal_scaling, self.guide, self.dt = settings.goal_scaling, guide, dt
-        self.route = route  #: the guided planner's route (None: no guide)
         n_joints = robot.nv - 2
         if posture.q_ref is not None and np.shape(posture.q_ref) != (n_joints,):
             raise ScenarioError(f"Posture.q_ref must have {n_joints} entries (robot.joint_names), got {np.shape(posture.q_ref)}")
@@ -285,7 +283,7 @@ class PotentialFieldController:
         tasks = self.tasks
         base_row = -1 if tasks.base_rows is None else tasks.base_rows.start
         law = Law(modes, self.inverse.settings(), self.firas.settings(), NO_LIMITS if lim is None else lim.settings(), detour,
-                  self.posture.settings(), NO_GOAL_SCALING if gs is None else gs.settings(), Guide().settings() if g is None else g.g,
+                  self.posture.settings(), NO_GOAL_SCALING if gs is None else gs.settings(), NO_GUIDE if g is None else g.g,
                   BaseSettings(float(self.base_radius), float(robot.look_ahead)), p, tasks.bounds.copy(),
                   robot.effort_limit.astype(float), robot.joint_lower.astype(float), robot.joint_upper.astype(float),
                   robot.velocity_limit.astype(float), self._scale.copy(), np.array(tasks.frame_ids, dtype=np.int64), tasks.kinds.copy(),

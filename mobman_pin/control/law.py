@@ -30,7 +30,7 @@ from ..dynamics.kernels import (
 from ..dynamics.warm_dls import dls_warm_into
 from ..jit import jit, leaf
 from .escape import DetourSettings
-from .guide import GuideSettings, guided_accel_into
+from .guided import GuideSettings, guided_accel_into
 from .limits import LimitSettings, joint_holds_into, limit_torque_kernel, speed_caps_into
 from .potentials import FirasSettings, GoalScalingSettings, goal_scale
 from .tasks import KIND_BASE, KIND_POSITION, speed_limited_attraction_into
@@ -225,7 +225,7 @@ class Goal(NamedTuple):
     kv: np.ndarray  #: (m,) per row [1/s]
     q_ref: np.ndarray  #: (nv - 2,) the null-space posture's joint reference [rad or m]
     q_goal: np.ndarray  #: (nq,) the goal configuration (the guided planner's parking and stop rule)
-    path: np.ndarray  #: (n, 3) the guided planner's route: x, y, s [m] (:meth:`mobman_pin.control.route.Route.as_path`)
+    path: np.ndarray  #: (n, 3) the guided planner's route: x, y, s [m] (:meth:`mobman_pin.planner.route.Route.as_path`)
 
 
 @leaf
@@ -336,7 +336,7 @@ def law_held(J, Mbar, Vbar, Gbar, gamma, v, law, tau_star, ws):
 
 @leaf
 def law_guided(state, kin, dyn, gamma, park, goal, law, out, U_svd, ws, n_held):
-    """The law's rest under the guided planner (:func:`mobman_pin.control.guide.guided_accel_into`).
+    """The law's rest under the guided planner (:func:`mobman_pin.control.guided.guided_accel_into`).
 
     ``state``: (q, v); ``kin``: (J, Jdot v, Xdot); ``dyn``: (Mbar, Vbar, Gbar); ``out``: (tau, tau*), written;
     ``n_held``: how many joints the limits hold (:func:`law_front`'s count, ws.held the joints).
@@ -410,7 +410,7 @@ def law_step(state, outs, kin, dyn, torques, push, plan, goal, law, U_svd, ws):
 
     ``state``: (q, v); ``outs``: (X, J, Jdot v); ``kin``: (J, Jdot v, Xdot), Xdot written; ``dyn``: (Mbar, Vbar,
     Gbar); ``torques``: (tau, tau*), written; ``push``: (Gamma_rep (nv,), F_extra (m,)) (:func:`fade_push` applied);
-    ``plan``: the planner's (shift (4,), park (3,)) of this step (:func:`mobman_pin.control.guide.guide_step` or the
+    ``plan``: the planner's (shift (4,), park (3,)) of this step (:func:`mobman_pin.planner.guide.guide_step` or the
     detour's shift); ``goal``: :class:`Goal`; ``law``: :class:`Law`; ``U_svd`` (m, m): the SVD's warm start;
     ``ws``: :class:`LawWork`, whose ``e`` holds the task error at X on entry. The caller builds the tuples once
     (a tuple of arrays built per step costs a reference count per array). Returns (status, sigma_min, lambda).

@@ -49,13 +49,6 @@ class Escape(StrEnum):
     NONE = "none"
 
 
-class Planner(StrEnum):
-    """What brings the robot to its goal (:mod:`.guide`)."""
-
-    GUIDED = "guided"  #: a global route for the base, a carrot along it, then a parking phase at the goal pose
-    FIELD = "field"  #: the paper's potential field alone, with the scenario's escape
-
-
 M = TypeVar("M", bound=StrEnum)
 
 
@@ -75,6 +68,5 @@ def resolve(mode: type[M], value: object, field: str, what: str) -> M:
 LAWS = tuple(m.value for m in TorqueLaw)
 REPULSIONS = tuple(m.value for m in Repulsion)
 ESCAPES = tuple(m.value for m in Escape)
-PLANNERS = tuple(m.value for m in Planner)
 
-__all__ = ["ESCAPES", "LAWS", "PLANNERS", "REPULSIONS", "Escape", "Planner", "Repulsion", "RepulsionKind", "TorqueLaw", "resolve"]
+__all__ = ["ESCAPES", "LAWS", "REPULSIONS", "Escape", "Repulsion", "RepulsionKind", "TorqueLaw", "resolve"]

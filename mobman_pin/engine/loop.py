@@ -35,7 +35,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .._validation import as_positive, as_vector
-from ..control import escape, guide, route
+from ..control import escape
 from ..control.controller import PotentialFieldController
 from ..control.law import (  # fmt: skip
     Goal,
@@ -59,8 +59,10 @@ from ..dynamics.kernels import (
 )
 from ..exceptions import InputError, UnreachableError
 from ..geometry import gjk, pairs
+from ..geometry.footprint import base_extent
 from ..geometry.proximity import ShapeArrays
 from ..jit import jit, leaf, thread_count, threaded
+from ..planner import guide, route
 from ..sim.result import SimulationResult, record_steps, row_floats  # fmt: skip
 from ..sim.stop import (
     AT_REST,
@@ -105,7 +107,7 @@ class Carry(NamedTuple):
     counters: np.ndarray  #: the stop rules' counters (:func:`mobman_pin.sim.stop.new_counters`)
     detour_state: np.ndarray  #: the detour's state machine (:func:`mobman_pin.control.escape.new_detour_state`)
     sense: np.ndarray  #: (no,) the detour's sense per obstacle
-    guide_state: np.ndarray  #: the guided planner's carrot and phase (:data:`mobman_pin.control.guide.GUIDE_STATE` slots)
+    guide_state: np.ndarray  #: the guided planner's carrot and phase (:data:`mobman_pin.planner.guide.GUIDE_STATE` slots)
     U_svd: np.ndarray  #: (m, m) the SVD's warm start (the task rows' left singular vectors)
     moved: np.ndarray  #: (nl,) the links' summed motion bounds [m]
     coherence: pairs.Coherence  #: the pairs' memory (:func:`mobman_pin.geometry.pairs.new_pair_state`)
@@ -406,7 +408,7 @@ def run_chunk(steps, crit, law, goal, T, S, reach, carry, rec):
             escape.detour_update(detour_state, sense, err, (X[nb], X[nb + 1]), (X_d[nb], X_d[nb + 1]), base, n_base, law.detour)
             shift[0], shift[1] = detour_state[escape.OFFSET_X], detour_state[escape.OFFSET_Y]
             shift[2], shift[3] = shift[0], shift[1]
-        if modes.guided:  # the carrot along the route, then the parking phase (mobman_pin.control.guide)
+        if modes.guided:  # the carrot along the route, then the parking phase (mobman_pin.planner.guide)
             guide.guide_step(guide_state, path, q, q_goal, (X[nb], X[nb + 1]), (X_d[nb], X_d[nb + 1]), look_ahead, guide_v, shift,
                              park)  # fmt: skip
             if steps.replan and guide.needs_route(guide_state, guide_v):
@@ -659,7 +661,7 @@ def simulate_batch(
 
     ``q0`` (N, nq) the starts; ``kp``, ``kv`` (N,) or (N, m) and ``X_d`` (N, m) vary the gains and the
     goal per run (default: the controller's). Only the outcomes are kept, not the trajectories. Under the
-    guided planner each start gets its own route (:func:`mobman_pin.control.route.plan_route`) to the
+    guided planner each start gets its own route (:func:`mobman_pin.planner.route.plan_route`) to the
     controller's goal configuration, which also stays the parking's and the stop rule's.
 
     Raises:
@@ -706,7 +708,10 @@ def _routes(controller: PotentialFieldController, Q0: np.ndarray, path: np.ndarr
     g = controller.guide
     if g is None:
         return np.tile(path, (Q0.shape[0], 1, 1))
-    base = route.base_extent(controller.robot)
+    if not isinstance(g, guide.GuideState):
+        raise InputError(f"a batch plans each start's route with the guided planner's settings: the guide must be a GuideState, "
+                         f"got {type(g).__name__}")  # fmt: skip
+    base = base_extent(controller.robot)
     paths = []
     for i, q0 in enumerate(Q0):
         found = route.plan_route(q0, g.q_goal, controller.obstacles, base, g.guide.margin)
@@ -733,7 +738,7 @@ def _run(
 ) -> tuple[int, int]:  # fmt: skip
     """Run the loop in chunks of ``chunk`` [s] from (q, v) over n_steps, into ``rec``: (stop code, last row).
 
-    ``replan``: the guided planner's new route from a configuration (:meth:`~mobman_pin.control.guide.GuideState.new_route`'s);
+    ``replan``: the guided planner's new route from a configuration (:meth:`~mobman_pin.planner.guide.GuideState.new_route`'s);
     the guide's final state is copied into ``guide_state``.
     """
     S = P.shapes

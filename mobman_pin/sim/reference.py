@@ -19,9 +19,9 @@ import numpy as np
 
 from .._validation import as_positive, as_vector
 from ..control.controller import ControlOutput
-from ..control.guide import goal_error
 from ..dynamics.model import MobileManipulator
 from ..exceptions import InputError, MobmanError
+from ..planner.guide import goal_error
 from .result import SimulationResult, record_steps, row_floats
 from .stop import (
     BLOWUP,

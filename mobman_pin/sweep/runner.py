@@ -42,7 +42,7 @@ ROW_COLUMNS: dict[str, str] = {
     "goal_scaling": "repulsion faded near the goal (GoalScaling) or plain FIRAS",
     "planner": "guided (route, carrot, parking) or field (the paper's field with the escape)",
     "route_length": "the guided planner's route for the base point [m] (NaN: none)",
-    "route_tier": "the route's tier (control.route.TIERS: 1 most cautious; 0: none)",
+    "route_tier": "the route's tier (planner.route.TIERS: 1 most cautious; 0: none)",
     "replans": "new routes taken when the base point left the route's tube",
     "law": "torque law",
     "engine": "the engine that stepped it (pinocchio or compiled)",
@@ -139,7 +139,7 @@ def outcome(run) -> dict[str, Any]:
     res = run.result
     n = len(res.t)
     out: dict[str, Any] = {"engine": str(run.engine_name), "status": res.status, "steps": n}
-    route = run.controller.route
+    route = None if run.plan is None else run.plan.route
     out["rho0"], out["goal_scaling"] = float(run.controller.firas.rho0), run.controller.goal_scaling is not None  # as run
     if route is not None:
         out["route_length"], out["route_tier"], out["replans"] = float(route.length), int(route.tier), run.controller.guide.replans

@@ -15,9 +15,10 @@ from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from ..control.modes import ESCAPES, LAWS, PLANNERS, REPULSIONS
+from ..control.modes import ESCAPES, LAWS, REPULSIONS
 from ..control.potentials import Attractive, GoalScaling
 from ..exceptions import ScenarioError
+from ..planner import planner_names
 from ..scenario import Scenario
 
 
@@ -50,7 +51,7 @@ class Variant:
     planner: str | None = None
 
     def __post_init__(self) -> None:
-        choices = {"repulsion": REPULSIONS, "escape": ESCAPES, "law": LAWS, "planner": PLANNERS}
+        choices = {"repulsion": REPULSIONS, "escape": ESCAPES, "law": LAWS, "planner": tuple(planner_names())}
         for name, allowed in choices.items():
             value = getattr(self, name)
             if value is not None and value not in allowed:

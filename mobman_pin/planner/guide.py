@@ -41,35 +41,17 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import NamedTuple
 
 import numpy as np
 
+from ..control.guided import GuideSettings
+from ..control.potentials import GoalScaling
 from ..exceptions import ScenarioError
 from ..jit import leaf
-from .potentials import GoalScaling
 
 #: the slots of the carrot's state vector (:func:`carrot_update`)
 G_S, G_SEG, G_AT_END, G_OFF, G_PARK, G_REPLANS, G_TURN, G_NO_ROUTE = range(8)
 GUIDE_STATE = 8
-
-
-class GuideSettings(NamedTuple):
-    """:class:`Guide`'s numbers as the compiled kernels read them (:meth:`Guide.settings`; the units of :class:`Guide`)."""
-
-    lead: float
-    tube: float
-    park_radius: float
-    k_rho: float
-    k_alpha: float
-    k_beta: float
-    servo: float
-    v_max: float
-    w_max: float
-    position_tolerance: float
-    heading_tolerance: float
-    joint_tolerance: float
-    max_replans: float  #: a count, as a float (compared with the state's replan count)
 
 
 @dataclass(frozen=True)
@@ -212,39 +194,6 @@ def _parking_velocity(state: np.ndarray, q: np.ndarray, q_goal: np.ndarray, look
 parking_velocity = leaf(_parking_velocity)
 
 
-def _guided_accel_into(J: np.ndarray, row: int, bx: float, by: float, v: np.ndarray, q: np.ndarray, q_goal: np.ndarray, gains: tuple,
-                       speed: np.ndarray, vdot: np.ndarray) -> None:  # fmt: skip
-    """The guided planner's v' (nv,): the wheels give the base point the acceleration asked of it, the joints go to the goal's.
-
-    (bx, by) is what the base rows ask of J v' (the carrot's attraction minus Jdot v on the route; the
-    servo to Astolfi's velocity when parking). L rides on the base, so its Jacobian rows J[row:row + 2] have
-    no joint columns, and their wheel block is invertible for a look-ahead l != 0: the wheels' v' solves
-    J[row:row + 2, 0:2] v'_w = (bx, by). Each joint servos to a speed: v'_j = kv (q'_j* - q'_j) with
-    q'_j* = -(kp / kv) (q_j - q_goal_j) held within +-``fraction`` of its speed limit ``speed[j]`` (the task
-    speed servo's form, :mod:`.limits`; without limits ``fraction`` is inf and it is the PD law
-    -kp (q_j - q_goal_j) - kv q'_j), critically damped: kv = 2 sqrt(kp), so that a goal at the edge of a
-    joint's range is not overshot (TIAGo's went 1.6 cm past with the task's kv). ``gains``: (kp [1/s^2],
-    fraction [-]). The arm rides to its goal posture in joint space, so the run ends at the goal joints, not
-    at another arm solution for A.
-    """
-    kp, fraction = gains
-    kv = 2.0 * math.sqrt(kp)
-    a, b, c, d = J[row, 0], J[row, 1], J[row + 1, 0], J[row + 1, 1]
-    det = a * d - b * c
-    vdot[0] = (d * bx - b * by) / det
-    vdot[1] = (-c * bx + a * by) / det
-    for i in range(2, v.shape[0]):
-        e = q[i + 1] - q_goal[i + 1]
-        cap = fraction * speed[i - 2]
-        if kv > 0.0 and cap < math.inf:
-            vdot[i] = kv * (min(cap, max(-cap, -(kp / kv) * e)) - v[i])
-        else:
-            vdot[i] = -kp * e - kv * v[i]
-
-
-guided_accel_into = leaf(_guided_accel_into)
-
-
 def _goal_error(task_error: float, tol: float, q: np.ndarray, q_goal: np.ndarray, g: GuideSettings) -> float:
     """The goal configuration's error as a task error [m]: ``tol`` times the largest of the error/tolerance ratios.
 
@@ -356,6 +305,6 @@ class GuideState:
 
 
 __all__ = [
-    "GUIDE_STATE", "G_AT_END", "G_NO_ROUTE", "G_OFF", "G_PARK", "G_REPLANS", "G_S", "G_SEG", "G_TURN", "Guide", "GuideSettings", "GuideState", "carrot_update",
-    "goal_error", "guide_step", "guided_accel_into", "needs_route", "new_route_taken", "parking_velocity", "wrap",
+    "GUIDE_STATE", "G_AT_END", "G_NO_ROUTE", "G_OFF", "G_PARK", "G_REPLANS", "G_S", "G_SEG", "G_TURN", "Guide", "GuideState", "carrot_update",
+    "goal_error", "guide_step", "needs_route", "new_route_taken", "parking_velocity", "wrap",
 ]

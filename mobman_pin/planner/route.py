@@ -44,6 +44,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ..geometry.footprint import BaseExtent
 from ..geometry.obstacles import Obstacle, ScannedObstacle
 
 #: the tiers of :func:`plan_route`, most cautious first
@@ -201,44 +202,6 @@ def separation(start: np.ndarray, goal: np.ndarray, prints: Sequence[Footprint],
     return Unreachable(reason, radius, tuple(near), area(cs), area(cg))
 
 
-class BaseExtent(NamedTuple):
-    """The base's size as the route sees it."""
-
-    radius_L: float  #: the disc about L that holds the base's geometry [m]
-    inscribed_P: float  #: the largest disc about P within the base's footprint (its bounding box about P) [m]
-    top: float  #: the base's highest point, world z [m] (the floor is at z = -R)
-    look_ahead: float  #: L's distance ahead of P [m]
-
-
-def base_extent(robot) -> BaseExtent:
-    """The base's :class:`BaseExtent` from its links' geometry (the geometries on the base joint, at the home configuration).
-
-    ``radius_L`` is the radius about L of the circle that holds every base geometry's bounding sphere;
-    ``inscribed_P`` the half of the bounding box's narrowest side about P (at least 5 cm).
-    """
-    import pinocchio as pin
-
-    model, data = robot.model, robot.data
-    pin.forwardKinematics(model, data, robot.model_configuration(np.zeros(robot.nq)))
-    gd = robot.collision_model.createData()
-    pin.updateGeometryPlacements(model, data, robot.collision_model, gd)
-    r, lo, hi = 0.0, np.full(3, np.inf), np.full(3, -np.inf)
-    for g, M in zip(robot.collision_model.geometryObjects, gd.oMg, strict=True):
-        if g.parentJoint != 1:
-            continue
-        g.geometry.computeLocalAABB()
-        c = M.act(g.geometry.aabb_center)
-        r = max(r, float(np.hypot(c[0] - robot.look_ahead, c[1])) + g.geometry.aabb_radius)
-        box = g.geometry.aabb_local
-        for corner in np.array(np.meshgrid(*zip(box.min_, box.max_, strict=True))).reshape(3, -1).T:
-            w = M.act(corner)
-            lo, hi = np.minimum(lo, w), np.maximum(hi, w)
-    if not np.all(np.isfinite(lo)):
-        return BaseExtent(r, 0.05, 0.0, float(robot.look_ahead))
-    inscribed = max(0.05, float(min(-lo[0], hi[0], -lo[1], hi[1])))
-    return BaseExtent(r, inscribed, float(hi[2]), float(robot.look_ahead))
-
-
 def plan_route(start_q: np.ndarray, goal_q: np.ndarray, obstacles: Sequence[Obstacle], base: BaseExtent, margin: float) -> Route | Unreachable:
     """The route of the base point L from configuration start_q to goal_q (nq,), tier by tier (:data:`TIERS`)."""
     prints = footprints(obstacles)
@@ -263,4 +226,4 @@ def plan_route(start_q: np.ndarray, goal_q: np.ndarray, obstacles: Sequence[Obst
     return evidence
 
 
-__all__ = ["TIERS", "BaseExtent", "Footprint", "Route", "Unreachable", "base_extent", "footprints", "plan_route", "separation", "shortest_path"]
+__all__ = ["TIERS", "Footprint", "Route", "Unreachable", "footprints", "plan_route", "separation", "shortest_path"]
