@@ -11,7 +11,7 @@
    stepping the bare model (RK4, no controller, no obstacles) for comparison.
 2. Batch rollouts of a sweep over gains on every core: robot-steps per
    second, without obstacles (``compiled_paper.rollout_batch``) and with them
-   (``loop.simulate_batch``), both numba prange.
+   (``loop.simulate_batch``, one nogil thread per core over the rows).
 
     python benchmarks/bench_rollout.py [--quick] [--json FILE]
 """
@@ -208,7 +208,7 @@ def main(argv: list[str] | None = None) -> int:
         walls.append(res.wall_time)
     wall = float(np.median(walls))
     steps = int((res.steps - 1).sum())
-    key = "with obstacles (loop.simulate_batch, numba prange over rollouts)"
+    key = "with obstacles (loop.simulate_batch, one nogil thread per core)"
     batch[key] = {"rollouts": n_obs, "robot_steps": steps, "wall_s": wall, "wall_s_runs": walls, "robot_steps_per_s": steps / wall,
                   "threads": workers}  # fmt: skip
     rows.append((key, n_obs, steps, f"{wall:.2f}", f"{steps / wall:.3g}"))

@@ -28,7 +28,6 @@ from mobman_pin.control import (
     PotentialFieldController,
 )
 from mobman_pin.control.escape import NO_DETOUR
-from mobman_pin.control.guide import Guide
 from mobman_pin.control.law import (
     BaseSettings,
     Goal,
@@ -60,6 +59,7 @@ from mobman_pin.engine.closed_forms import (
 )
 from mobman_pin.jit import jit, leaf, parallel, prange
 from mobman_pin.pipeline import goal_output
+from mobman_pin.planner.guide import Guide
 
 _BOUNDS = np.array([0, 3, 5], dtype=np.int64)  # the paper's tasks' rows: A, then the base point
 _KINDS = np.array([KIND_POSITION, KIND_BASE], dtype=np.int64)

@@ -36,9 +36,16 @@ def test_example_runs(path, tmp_path):
     assert re.search(EXPECTED[path.name], done.stdout), done.stdout
 
 
-def test_the_readme_shows_the_examples_as_they_are():
-    readme = (ROOT / "README.md").read_text()
-    blocks = re.findall(r"```python\n# examples/(\w+\.py)\n(.*?)```", readme, flags=re.S)
-    assert len(blocks) >= 3
-    for name, body in blocks:
-        assert body.strip() == (ROOT / "examples" / name).read_text().strip(), name
+def _example_blocks(page: Path) -> list[tuple[str, str]]:
+    return re.findall(r"```python\n# examples/(\w+\.py)\n(.*?)```", page.read_text(), flags=re.S)
+
+
+def test_the_readme_and_the_docs_show_the_examples_as_they_are():
+    """Each page's snippet of examples/ is the file itself; the README shows at least three, and every example is shown."""
+    pages = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
+    shown = {page.name: _example_blocks(page) for page in pages}
+    assert len(shown["README.md"]) >= 3
+    for page, blocks in shown.items():
+        for name, body in blocks:
+            assert body.strip() == (ROOT / "examples" / name).read_text().strip(), (page, name)
+    assert sorted({name for blocks in shown.values() for name, _ in blocks}) == sorted(p.name for p in (ROOT / "examples").glob("*.py"))

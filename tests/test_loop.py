@@ -173,7 +173,7 @@ def test_unsupported_laws_are_refused_with_the_reason(reference):
 
 @pytest.mark.parametrize("planner", ["field", "guided"])
 def test_batch_equals_the_runs_one_by_one(reference, planner):
-    """simulate_batch (numba prange over runs) gives each run's outcome exactly as simulate_compiled does."""
+    """simulate_batch (one thread per core over the runs) gives each run's outcome exactly as simulate_compiled does."""
     sc, robot, _ = reference
     sc = sc.replace(duration=2.0, planner=planner)
     controller = build_controller(robot, sc)
