@@ -13,6 +13,7 @@ from numpy_law import dls_with_null_space
 from mobman_pin.control.controller import DampedInverse
 from mobman_pin.dynamics import kernels, robots
 from mobman_pin.jit import COMPILED
+from mobman_pin.numerics import linalg
 
 
 def _robots():
@@ -61,8 +62,8 @@ def test_compiled_kernels_equal_their_python(rng):
         A = rng.normal(size=(n, n))
         A = A @ A.T + n * np.eye(n)
         b = rng.normal(size=n)
-        np.testing.assert_allclose(kernels.spd_solve(A, b), kernels.spd_solve.py_func(A, b), rtol=1e-13, atol=1e-14)
-        np.testing.assert_allclose(kernels.spd_solve(A, b), np.linalg.solve(A, b), rtol=1e-11, atol=1e-12)
+        np.testing.assert_allclose(linalg.spd_solve(A, b), linalg.spd_solve.py_func(A, b), rtol=1e-13, atol=1e-14)
+        np.testing.assert_allclose(linalg.spd_solve(A, b), np.linalg.solve(A, b), rtol=1e-11, atol=1e-12)
     np.testing.assert_array_equal(kernels.base_columns(0.3, 0.1, 0.25, 1.0, -1.0), kernels._base_columns(0.3, 0.1, 0.25, 1.0, -1.0))
 
 
@@ -78,19 +79,19 @@ def test_the_sized_cholesky_solve_is_the_run_time_one_to_the_bit(rng):
             B = rng.normal(size=(n, n))
             A, b = B @ B.T + 0.1 * np.eye(n), rng.normal(size=n)
             x_run, x_sized, L = np.empty(n), np.empty(n), np.empty((n, n))
-            kernels.cholesky_solve_into(A, b, L, x_run)
-            kernels.cholesky_solve_sized(A, b, L, x_sized, n)
+            linalg.cholesky_solve_into(A, b, L, x_run)
+            linalg.cholesky_solve_sized(A, b, L, x_sized, n)
             np.testing.assert_array_equal(x_sized, x_run)
             np.testing.assert_allclose(x_sized, np.linalg.solve(A, b), rtol=1e-11, atol=1e-11 * np.abs(x_run).max())
             checked += 1
     assert checked == 150
     x = np.empty(2)
-    kernels.cholesky_solve_sized(np.array([[1.0, 2.0], [2.0, 1.0]]), np.ones(2), np.empty((2, 2)), x, 2)
+    linalg.cholesky_solve_sized(np.array([[1.0, 2.0], [2.0, 1.0]]), np.ones(2), np.empty((2, 2)), x, 2)
     assert np.isnan(x).all()
 
 
 def test_spd_solve_flags_an_indefinite_matrix():
-    assert np.isnan(kernels.spd_solve(np.array([[1.0, 2.0], [2.0, 1.0]]), np.ones(2))).all()
+    assert np.isnan(linalg.spd_solve(np.array([[1.0, 2.0], [2.0, 1.0]]), np.ones(2))).all()
 
 
 @pytest.mark.parametrize("m, n", [(5, 5), (5, 12), (5, 9), (3, 7), (6, 4)])
@@ -113,11 +114,11 @@ def test_damped_inverse_and_null_space_are_the_svds(m, n, rng):
         inverse = DampedInverse(epsilon=0.5 if trial % 2 else 0.01, lambda_max=0.3)  # damped, then mostly undamped
         x_ref, smin_ref, lam_ref, N = dls_with_null_space(J, b, scale, inverse.epsilon, inverse.lambda_max)
         A, x = np.empty((n, m)), np.empty(n)
-        smin, lam = kernels.dls_solve_into(J, b, scale, inverse.epsilon, inverse.lambda_max, U, A, x)
+        smin, lam = linalg.dls_solve_into(J, b, scale, inverse.epsilon, inverse.lambda_max, U, A, x)
         assert smin == pytest.approx(smin_ref, abs=1e-13) and lam == pytest.approx(lam_ref, abs=1e-13)
         np.testing.assert_allclose(U @ U.T, np.eye(m), atol=1e-13)
         np.testing.assert_allclose(x, x_ref, atol=1e-11 * max(1.0, np.abs(x_ref).max()))
-        kernels.null_space_add(A, scale, lam, p, x)
+        linalg.null_space_add(A, scale, lam, p, x)
         np.testing.assert_allclose(x, x_ref + N @ p, atol=1e-11 * max(1.0, np.abs(x_ref).max()))
         checked += 1
     assert checked == 40
@@ -156,10 +157,10 @@ def test_the_jacobi_angle_s_series_are_as_exact_as_the_formula(rng):
         gamma = (beta - alpha) / (2.0 * zeta)
         z = (beta - alpha) / (2.0 * gamma)
         cs_ref, sn_ref = _angle_40_digits(alpha, beta, gamma)
-        cs, sn = kernels.jacobi_angle(alpha, beta, gamma)
+        cs, sn = linalg.jacobi_angle(alpha, beta, gamma)
         err = max(abs(cs - cs_ref) / np.spacing(float(cs_ref)), abs(sn - sn_ref) / np.spacing(abs(float(sn_ref))))
         assert err <= 3.5, (alpha, beta, gamma, float(err))
-        if abs(z) >= kernels.SERIES_ZETA:
+        if abs(z) >= linalg.SERIES_ZETA:
             series += 1
             worst["series"] = max(worst["series"], float(err))
             f_cs, f_sn = _rutishauser(alpha, beta, gamma)
@@ -187,7 +188,7 @@ def test_the_jacobi_sweeps_stop_at_rounding_along_a_smooth_path(rng):
         for k in range(3000):
             s = 1e-3 * k
             A = (base + np.sin(s) * drift) @ U
-            sweeps = kernels.jacobi_rotate(A, U)
+            sweeps = linalg.jacobi_rotate(A, U)
             worst, cap = max(worst, sweeps), cap + (sweeps >= 60)
             G = A.T @ A
             d = np.sqrt(np.diag(G))
@@ -225,7 +226,7 @@ def test_values_only_stops_with_the_singular_values_of_the_full_jacobi(rng):
         values = {}
         for values_only in (True, False):
             U, A = U0.copy(), np.empty((n, m))
-            smin, _, _ = kernels.dls_sigma_into(J, scale, 0.01, 0.01, U, A, values_only)
+            smin, _, _ = linalg.dls_sigma_into(J, scale, 0.01, 0.01, U, A, values_only)
             norms = np.sort(np.sqrt((A**2).sum(axis=0)))[::-1][:k]
             assert np.abs(norms - exact).max() <= 8 * 2.2e-16 * exact[0], (trial, values_only)
             if exact[-1] >= 1e-3:
@@ -246,7 +247,7 @@ def test_values_only_rotates_less_along_a_smooth_path(rng):
         U, total = np.eye(5), 0
         for k in range(1000):
             A = (base + np.sin(1e-3 * k) * drift) @ U
-            total += kernels.jacobi_rotate(A, U, values_only)
+            total += linalg.jacobi_rotate(A, U, values_only)
         sweeps[values_only] = total
     assert sweeps[True] < 0.9 * sweeps[False], sweeps
 
@@ -261,11 +262,11 @@ def test_orthonormalize_restores_a_drifted_warm_start(rng):
         Q = _orthogonal(rng, 5)
         U = Q + 1e-12 * rng.normal(size=(5, 5))
         assert np.abs(U.T @ U - np.eye(5)).max() > 1e-13
-        kernels.orthonormalize(U)
+        linalg.orthonormalize(U)
         assert np.abs(U.T @ U - np.eye(5)).max() <= 1e-15
         assert np.abs(U - Q).max() <= 1e-11
     E = np.eye(5)
-    kernels.orthonormalize(E)
+    linalg.orthonormalize(E)
     assert np.array_equal(E, np.eye(5))
 
 
@@ -287,8 +288,8 @@ def test_values_only_holds_the_second_order_bound_on_one_pair():
                 G = mpmath.matrix(A.tolist()).T * mpmath.matrix(A.tolist())
                 exact = sorted(float(x) for x in mpmath.eigsy(G, eigvals_only=True))
             before, full = A.copy(), A.copy()
-            kernels.jacobi_rotate(A, np.eye(2), True)
-            kernels.jacobi_rotate(full, np.eye(2))
+            linalg.jacobi_rotate(A, np.eye(2), True)
+            linalg.jacobi_rotate(full, np.eye(2))
             skip = np.array_equal(A, before)
             skipped, rotated = skipped + (skip and not np.array_equal(full, before)), rotated + (not skip)
             got = sorted((A**2).sum(axis=0))

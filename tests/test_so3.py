@@ -1,4 +1,4 @@
-"""The compiled SO(3) maps (mobman_pin.dynamics.so3) against Pinocchio's exp3 and log3, per query."""
+"""The compiled SO(3) maps (mobman_pin.numerics.so3) against Pinocchio's exp3 and log3, per query."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from mobman_pin.dynamics import so3
+from mobman_pin.numerics import so3
 
 
 def _log(R: np.ndarray) -> np.ndarray:

@@ -1,4 +1,4 @@
-"""The DLS from a warm start (mobman_pin.dynamics.warm_dls): numpy's SVD formula, and the Jacobi's where it falls back."""
+"""The DLS from a warm start (mobman_pin.numerics.warm_dls): numpy's SVD formula, and the Jacobi's where it falls back."""
 
 from __future__ import annotations
 
@@ -6,8 +6,8 @@ import mpmath
 import numpy as np
 from numpy_law import dls_with_null_space
 
-from mobman_pin.dynamics import kernels
-from mobman_pin.dynamics.warm_dls import MAX_OFF, dls_warm_into
+from mobman_pin.numerics import linalg
+from mobman_pin.numerics.warm_dls import MAX_OFF, dls_warm_into
 
 
 def _orthogonal(rng, n):
@@ -81,7 +81,7 @@ def test_undamped_solve_is_as_accurate_as_the_svd(rng):
         kappa = sigma[0] / sigma[-1]
         U, b = _warm(rng, J, np.ones(5), 10.0 ** rng.uniform(-3.0, -1.0) / kappa), rng.normal(size=5)
         x_jacobi = np.empty(5)
-        kernels.dls_solve_into(J, b, np.ones(5), 1e-300, 0.0, U.copy(), np.empty((5, 5)), x_jacobi)
+        linalg.dls_solve_into(J, b, np.ones(5), 1e-300, 0.0, U.copy(), np.empty((5, 5)), x_jacobi)
         x, _, lam = _call(J, b, np.ones(5), 1e-300, 0.0, U, np.zeros(5))
         solved += not np.array_equal(x, x_jacobi)
         exact = np.array([float(t) for t in mpmath.lu_solve(mpmath.matrix(J.tolist()), mpmath.matrix(b.tolist()))])
@@ -108,7 +108,7 @@ def test_falls_back_to_the_jacobi_where_it_should(rng):
         scale, b, posture = np.ones(n), rng.normal(size=m), rng.normal(size=n)
         x, smin, lam = _call(J, b, scale, 0.03, 0.03, U0.copy(), posture)
         x_ref, U, A = np.empty(n), U0.copy(), np.empty((n, m))
-        smin_ref, lam_ref = kernels.dls_solve_into(J, b, scale, 0.03, 0.03, U, A, x_ref)
+        smin_ref, lam_ref = linalg.dls_solve_into(J, b, scale, 0.03, 0.03, U, A, x_ref)
         if m < n:
-            kernels.null_space_add(A, scale, lam_ref, posture, x_ref)
+            linalg.null_space_add(A, scale, lam_ref, posture, x_ref)
         assert np.array_equal(x, x_ref) and smin == smin_ref and lam == lam_ref, k

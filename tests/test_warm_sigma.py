@@ -1,12 +1,12 @@
-"""The records' sigma_min from a warm start (mobman_pin.dynamics.warm_sigma): 40-digit values, the certificate, U followed."""
+"""The records' sigma_min from a warm start (mobman_pin.numerics.warm_sigma): 40-digit values, the certificate, U followed."""
 
 from __future__ import annotations
 
 import mpmath
 import numpy as np
 
-from mobman_pin.dynamics import kernels
-from mobman_pin.dynamics.warm_sigma import MAX_COS, follow_smallest, near_orthogonal_sigma_min2
+from mobman_pin.numerics import linalg
+from mobman_pin.numerics.warm_sigma import MAX_COS, follow_smallest, near_orthogonal_sigma_min2
 
 EPS = 2.0**-52
 
@@ -63,7 +63,7 @@ def test_warm_start_gives_the_40_digit_sigma_min(rng):
 
 
 def test_equals_the_values_only_jacobi_from_the_same_start(rng):
-    """From the same A, the Newton path and the values-only Jacobi (kernels.jacobi_rotate) within 1e-13 relative (kappa <= 100)."""
+    """From the same A, the Newton path and the values-only Jacobi (linalg.jacobi_rotate) within 1e-13 relative (kappa <= 100)."""
     counted = 0
     for trial in range(60):
         m, n = ((5, 5), (5, 12), (4, 6))[trial % 3]
@@ -72,8 +72,8 @@ def test_equals_the_values_only_jacobi_from_the_same_start(rng):
         A = Js.T @ U
         got = near_orthogonal_sigma_min2(A, U.copy(), np.zeros((m, 2 * m + 1)))
         Aj, Uj = A.copy(), U.copy()
-        kernels.jacobi_rotate(Aj, Uj, True)
-        ref = kernels.min_column_norm2(Aj)
+        linalg.jacobi_rotate(Aj, Uj, True)
+        ref = linalg.min_column_norm2(Aj)
         assert got > 0.0 and abs(got - ref) <= 1e-13 * ref, (trial, got, ref)
         counted += 1
     assert counted == 60
@@ -90,7 +90,7 @@ def test_never_certifies_a_value_that_is_not_the_smallest():
     G = np.array([[1.0, 0.0, 0.0], [0.0, 2.0, 1.8], [0.0, 1.8, 2.0]])
     A = np.linalg.cholesky(G).T  # A^T A = G
     assert near_orthogonal_sigma_min2(A, np.eye(3), np.zeros((3, 7))) == -1.0
-    smin, smin2, _ = kernels.dls_values_into(A.T, np.ones(3), 0.01, 0.01, np.eye(3), np.empty((3, 3)), np.zeros((3, 7)))
+    smin, smin2, _ = linalg.dls_values_into(A.T, np.ones(3), 0.01, 0.01, np.eye(3), np.empty((3, 3)), np.zeros((3, 7)))
     assert abs(smin2 - 0.2) <= 1e-15
 
 

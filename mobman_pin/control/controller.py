@@ -64,12 +64,12 @@ from typing import NamedTuple
 import numpy as np
 import pinocchio as pin
 
-from ..dynamics.kernels import dls_solve
 from ..dynamics.model import MobileManipulator
 from ..exceptions import ScenarioError
 from ..geometry.footprint import base_extent
 from ..geometry.obstacles import Obstacle
 from ..geometry.proximity import RobotProximity
+from ..numerics.linalg import dls_solve
 from .escape import NO_DETOUR, Circulation, Detour
 from .guided import NO_GUIDE, GuideTracker
 from .law import (  # fmt: skip
@@ -110,7 +110,7 @@ class DampedInverse:
     def solve(self, J: np.ndarray, b: np.ndarray, col_scale: np.ndarray) -> tuple[np.ndarray, float, float]:
         """x = J# b for J (m, n), m <= n, with columns scaled by ``col_scale``; returns (x, sigma_min, lambda).
 
-        :func:`mobman_pin.dynamics.kernels.dls_solve` (a Jacobi SVD), the solve the law's leaves make.
+        :func:`mobman_pin.dynamics.linalg.dls_solve` (a Jacobi SVD), the solve the law's leaves make.
         """
         x, smin, lam = dls_solve(np.ascontiguousarray(J, dtype=float), np.ascontiguousarray(b, dtype=float),
                                  np.ascontiguousarray(col_scale, dtype=float), float(self.epsilon), float(self.lambda_max))  # fmt: skip

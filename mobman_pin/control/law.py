@@ -20,15 +20,15 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..dynamics.kernels import (
+from ..jit import jit, leaf
+from ..numerics.linalg import (
     cholesky_solve_into,
     dls_solve_into,
     dls_values_into,
     matvec,
     null_space_add,
 )
-from ..dynamics.warm_dls import dls_warm_into
-from ..jit import jit, leaf
+from ..numerics.warm_dls import dls_warm_into
 from .escape import DetourSettings
 from .guided import GuideSettings, guided_accel_into
 from .limits import LimitSettings, joint_holds_into, limit_torque_kernel, speed_caps_into
@@ -83,12 +83,12 @@ class LawWork(NamedTuple):
     vdot: np.ndarray  #: (nv,) v'
     held: np.ndarray  #: (nv - 2,) bool: the joints the limits hold
     a_held: np.ndarray  #: (nv - 2,) their accelerations
-    A: np.ndarray  #: (nv, m) the SVD's Js^T U (:func:`mobman_pin.dynamics.kernels.dls_solve_into`)
+    A: np.ndarray  #: (nv, m) the SVD's Js^T U (:func:`mobman_pin.dynamics.linalg.dls_solve_into`)
     posture: np.ndarray  #: (nv,) v'_posture (read when m < nv)
     fold: np.ndarray  #: (nv,) Mbar^-1 Gamma_rep, the repulsion folded into v' where the limits hold a joint
     L: np.ndarray  #: (nv, nv) Mbar's Cholesky factor (scratch)
     rot: np.ndarray  #: (3, 3, 3) an orientation task's rotations (scratch of the task error)
-    gram: np.ndarray  #: (m, 2 m + 4) the SVD's Gram matrix, its factors and solves (:func:`mobman_pin.dynamics.warm_dls.dls_warm_into`)
+    gram: np.ndarray  #: (m, 2 m + 4) the SVD's Gram matrix, its factors and solves (:func:`mobman_pin.numerics.warm_dls.dls_warm_into`)
 
 
 @jit
@@ -280,7 +280,7 @@ def law_free(J, Mbar, Vbar, Gbar, gamma, v, law, tau, tau_star, U_svd, ws):
     """The law's rest when no joint is held: v' = J# b (+ N v'_posture), tau* = Mbar v' + Vbar + Gamma_rep (+ Gbar).
 
     J# b and the posture's null space (when J has fewer rows than columns) come from the warm start U_svd (m, m) by
-    one SPD solve (:func:`mobman_pin.dynamics.warm_dls.dls_warm_into`; the Jacobi SVD where it does not certify sigma_min or
+    one SPD solve (:func:`mobman_pin.numerics.warm_dls.dls_warm_into`; the Jacobi SVD where it does not certify sigma_min or
     G is too far from diagonal for the solve). When the
     repulsion would drive a joint out of its speed band (:func:`cap_folded_speeds`), Gamma_rep is folded into v' and
     that joint held, as in :func:`law_held`. Writes tau* and, when the limits are off or tau* is within them, tau;

@@ -41,9 +41,9 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..dynamics.kernels import spd_solve
 from ..exceptions import ScenarioError
 from ..jit import jit, leaf
+from ..numerics.linalg import spd_solve
 
 
 def _box_qp(H: np.ndarray, x_star: np.ndarray, lo: np.ndarray, hi: np.ndarray, max_iter: int = 100) -> tuple[np.ndarray, int]:

@@ -26,10 +26,10 @@ from typing import NamedTuple
 import numpy as np
 import pinocchio as pin
 
-from ..dynamics import so3
 from ..dynamics.model import MobileManipulator
 from ..exceptions import ScenarioError
 from ..jit import jit, leaf
+from ..numerics import so3
 
 #: the task kinds' codes in the compiled engine (:attr:`ResolvedTasks.kinds`)
 KIND_POSITION, KIND_ORIENTATION, KIND_BASE = 0, 1, 2
@@ -199,7 +199,7 @@ def _task_error_into(X: np.ndarray, X_d: np.ndarray, kinds: np.ndarray, bounds: 
     """The task error into e (m,): X - X_d, and on an orientation task's rows log(R R_d^T) (world) [rad].
 
     ``kinds`` (n_tasks,), ``bounds`` (n_tasks + 1,): :attr:`ResolvedTasks.kinds` and ``bounds``; ``rot`` (3, 3, 3):
-    scratch. The one definition, for both engines (:func:`mobman_pin.dynamics.so3.error_into`).
+    scratch. The one definition, for both engines (:func:`mobman_pin.numerics.so3.error_into`).
     """
     for r in range(e.shape[0]):
         e[r] = X[r] - X_d[r]

@@ -5,8 +5,8 @@
   :class:`TaskSpaceDynamics` (eq. 8).
 * :mod:`.robots`: the named robots (``load("tiago")``); :mod:`.packages`: where their packages live.
 * :mod:`.urdf`: URDF reading and checks; :mod:`.description`: the paper robot's xacro.
-* :mod:`.kernels`: the E-projection kernels and the small linear algebra, written once for both engines;
-  :mod:`.warm_sigma`: sigma_min from a warm start, certified; :mod:`.warm_dls`: the DLS from it by one SPD solve.
+* :mod:`.kernels`: the E-projection kernels, written once for both engines (the linear algebra they use is
+  :mod:`mobman_pin.numerics`).
 """
 
 from .model import MobileManipulator

@@ -18,9 +18,10 @@ import math
 import numpy as np
 
 from ..closed_form import _generated as gen
-from ..dynamics.kernels import cholesky_solve_sized, task_space_terms
+from ..dynamics.kernels import task_space_terms
 from ..dynamics.params import PARAM_INDEX
 from ..jit import jit, leaf, parallel, prange, require_numba
+from ..numerics.linalg import cholesky_solve_sized
 
 require_numba()  # the closed forms are only worth compiling
 

@@ -51,17 +51,17 @@ from ..control.law import (  # fmt: skip
 from ..control.modes import RepulsionKind
 from ..control.potentials import firas_magnitude, pair_push
 from ..control.tasks import task_error_into
-from ..dynamics.kernels import (
-    cholesky_factor_into,
-    forward_substitute,
-    orthonormalize,
-    symmetric_pinv_apply,
-)
 from ..exceptions import InputError, UnreachableError
 from ..geometry import gjk, pairs
 from ..geometry.footprint import base_extent
 from ..geometry.proximity import ShapeArrays
 from ..jit import jit, leaf, thread_count, threaded
+from ..numerics.linalg import (
+    cholesky_factor_into,
+    forward_substitute,
+    orthonormalize,
+    symmetric_pinv_apply,
+)
 from ..planner import guide, route
 from ..sim.result import SimulationResult, record_steps, row_floats  # fmt: skip
 from ..sim.stop import (
@@ -82,7 +82,7 @@ from ..sim.stop import (
 )
 from . import capability, closed_forms, rigid, terms, tree
 
-#: the SVD's warm start U is made orthonormal again every this many steps (:func:`mobman_pin.dynamics.kernels.orthonormalize`):
+#: the SVD's warm start U is made orthonormal again every this many steps (:func:`mobman_pin.dynamics.linalg.orthonormalize`):
 #: it drifts by about 2e-16 a step, so sigma_min stays within 4e-15 of J's (at 1 it would cost 0.15 us a step)
 ORTHONORMALIZE_EVERY = 16
 

@@ -22,9 +22,9 @@ import numpy as np
 from ..control.law import Law
 from ..control.modes import RepulsionKind
 from ..control.tasks import KIND_BASE, KIND_ORIENTATION
-from ..dynamics import so3
-from ..dynamics.kernels import cholesky_solve_into
 from ..jit import jit, leaf
+from ..numerics import so3
+from ..numerics.linalg import cholesky_solve_into
 from . import closed_forms, rigid
 from .tree import Tree, joint_placements
 

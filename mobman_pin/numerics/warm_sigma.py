@@ -75,7 +75,7 @@ def _near_orthogonal_sigma_min2(A: np.ndarray, U: np.ndarray, W: np.ndarray) -> 
     Where it is, U's column p (A's smallest) is turned to the smallest left singular vector (:func:`follow_smallest`),
     so that the warm start follows it. ``W`` (m, 2 m + 1) or wider is scratch: G (both triangles) in its first m
     columns, H's factor in the next m - 1 (unit lower L below the diagonal, 1 / D on it), L^-1 b (then L^-1 x) and
-    x = H^-1 b in the last two; G is left in place (:mod:`mobman_pin.dynamics.warm_dls` reads it).
+    x = H^-1 b in the last two; G is left in place (:mod:`mobman_pin.numerics.warm_dls` reads it).
     """
     n, m = A.shape
     if m == 0 or m > n or W.shape[0] < m or W.shape[1] < 2 * m + 1:

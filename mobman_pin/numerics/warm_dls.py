@@ -2,12 +2,12 @@
 
 The plain law needs J# b = S Js^T (Js Js^T + lambda^2 I)^-1 b (Js = J diag(scale), S = diag(scale); eq. 15's
 inverse with Nakamura's damping) and, when J is wide, the damped null space N_s = I - Js^T (Js Js^T + lambda^2 I)^-1 Js.
-:func:`mobman_pin.dynamics.kernels.dls_solve_into` takes both from a Jacobi SVD; here they come from the Gram matrix
-G = A^T A = U^T Js Js^T U that :func:`mobman_pin.dynamics.warm_sigma.near_orthogonal_sigma_min2` forms for sigma_min:
+:func:`mobman_pin.dynamics.linalg.dls_solve_into` takes both from a Jacobi SVD; here they come from the Gram matrix
+G = A^T A = U^T Js Js^T U that :func:`mobman_pin.numerics.warm_sigma.near_orthogonal_sigma_min2` forms for sigma_min:
 
     J# b = S A (G + lambda^2 I)^-1 U^T b,    N_s p' = p' - A (G + lambda^2 I)^-1 A^T p',
 
-one m x m L D L^T (:func:`mobman_pin.dynamics.kernels.cholesky_solve_n`) per right-hand side, no rotations.
+one m x m L D L^T (:func:`mobman_pin.dynamics.linalg.cholesky_solve_n`) per right-hand side, no rotations.
 
 **Accuracy.** From the warm start G is nearly diagonal, and then the solve is as accurate as the SVD, not eps
 times G's condition (up to (sigma_max / sigma_min)^2): an L D L^T's backward error is within eps sqrt(G_ii G_jj) of
@@ -25,7 +25,7 @@ import math
 import numpy as np
 
 from ..jit import leaf
-from .kernels import cholesky_solve_n, damping, dls_solve_into, null_space_add, scaled_rotated_into
+from .linalg import cholesky_solve_n, damping, dls_solve_into, null_space_add, scaled_rotated_into
 from .warm_sigma import near_orthogonal_sigma_min2
 
 #: the largest |G_hat - I|_F (G + lambda^2 I scaled to a unit diagonal) at which the solve is taken: cond(G_hat) <= 3
@@ -90,7 +90,7 @@ def _dls_warm_into(
 ) -> tuple[float, float]:  # fmt: skip
     """x (n,) = J# b (+ N posture when ``with_posture``); returns (sigma_min, lambda), as dls_solve_into and null_space_add.
 
-    J (m, n); ``U`` (m, m): the warm start, turned (:func:`mobman_pin.dynamics.warm_sigma.follow_smallest`) or
+    J (m, n); ``U`` (m, m): the warm start, turned (:func:`mobman_pin.numerics.warm_sigma.follow_smallest`) or
     rotated by the Jacobi; ``A`` (n, m) scratch; ``W`` (m, 2 m + 4) scratch: G and its factors (the first 2 m + 1
     columns), U^T b, the solve's right-hand side and its solution.
     """
