@@ -152,3 +152,19 @@ def test_broad_phase_keeps_every_pair_that_matters(robot, rng):
         for p in full:
             if p.distance < 0.5:
                 assert kept[(p.obstacle, p.link)] == p.distance
+
+
+def test_the_law_follows_a_guide_replaced_after_a_call():
+    """The controller keeps its law between calls, and builds it again when its guide is replaced."""
+    from mobman_pin.pipeline import build_controller
+    from mobman_pin.scenario import build_robot, paper_scenario
+
+    sc = paper_scenario()
+    robot = build_robot(sc)
+    guided, plain = build_controller(robot, sc), build_controller(robot, sc)
+    q, v = sc.q_start + 0.05, np.full(robot.nv, 0.1)
+    before = guided(q, v).tau
+    guided.guide = plain.guide = None
+    after, expected = guided(q, v).tau, plain(q, v).tau
+    assert np.abs(before - after).max() > 1e-3  # the guided law differs from the field's
+    np.testing.assert_array_equal(after, expected)

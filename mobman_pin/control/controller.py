@@ -80,7 +80,6 @@ from .law import (  # fmt: skip
     Law,
     Modes,
     PostureSettings,
-    fade_push,
     law_finish,
     law_step,
     law_workspace,
@@ -295,12 +294,25 @@ class PotentialFieldController:
         goal = Goal(self.attractive.X_d.astype(float), tasks.kp.copy(), tasks.kv.copy(), q_ref, q_goal, path)
         return law, goal
 
+    def _law(self) -> tuple[Law, Goal]:
+        """:meth:`law_arrays`, built again only when the detour, the guide or the goal configuration was replaced.
+
+        Built on every call, they cost 7 us of the reference engine's 200 us step (the paper robot).
+        """
+        key = (self.detour, self.guide, self._q_ref, self._goal_xy)
+        cached = self._law_cache
+        if cached is None or any(a is not b for a, b in zip(cached[0], key, strict=True)):
+            cached = self._law_cache = (key, *self.law_arrays())
+        return cached[1], cached[2]
+
+    _law_cache: tuple[tuple, Law, Goal] | None = None
+
     def __call__(self, q: np.ndarray, v: np.ndarray) -> ControlOutput:
         """The torque at state (q, v) (unchecked: the simulation's hot path).
 
         Pinocchio gives the task kinematics and the reduced dynamics, coal the pairs (:meth:`repulsion`); the
-        guide and the detour take their step; the law itself is :func:`~.law.fade_push`, :func:`~.law.law_step` and
-        (when it leaves a rest) :func:`~.law.law_finish`: the one step the compiled loop takes too. The SVD starts cold on each call.
+        guide and the detour take their step; the law itself is :func:`~.law.law_step` and (when it leaves a rest)
+        :func:`~.law.law_finish`: the one step the compiled loop takes too. The SVD starts cold on each call.
         """
         robot = self.robot
         nv = robot.nv
@@ -310,13 +322,14 @@ class PotentialFieldController:
         rd = robot.reduced_dynamics_unchecked(q, v)
         Mbar, Vbar, Gbar = np.ascontiguousarray(rd.Mbar), np.ascontiguousarray(rd.Vbar), np.ascontiguousarray(rd.Gbar)
         gamma, F_extra, clearance = self.repulsion(q, X, Mbar)
-        law, goal = self.law_arrays()
+        law, goal = self._law()
         m = X.shape[0]
         ws = law_workspace(m, nv)
         task_error_into(X, goal.X_d, law.kinds, law.bounds, ws.rot, ws.e)  # law_front shifts it in place
         err = math.sqrt(float(ws.e @ ws.e))  # |X - X_d| of the real goal: the goal scaling's and the detour's input
-        gamma, F_extra = np.ascontiguousarray(gamma, dtype=float), np.ascontiguousarray(F_extra, dtype=float)
-        fade_push(err, law, gamma, F_extra)  # in place: repulsion() returns fresh arrays
+        if self.goal_scaling is not None:  # fade_push's scaling, without a compiled call's typing of the law from Python
+            s = self.goal_scaling.scale(err)
+            gamma, F_extra = s * gamma, s * F_extra
         shift, park = np.zeros(4), None
         sl = self._base_rows
         if self.guide is not None and sl is not None:

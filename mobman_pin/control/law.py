@@ -381,9 +381,10 @@ def law_limited(J, Mbar, law, tau, tau_star, ws):
 def fade_push(err, law, gamma, F_extra):
     """The repulsion faded near the goal (:class:`~mobman_pin.control.potentials.GoalScaling`, when modes.goal_scaled).
 
-    ``err``: |X - X_d| of the real goal; gamma (nv,) and F_extra (m,) scaled in place. The one definition for the
-    controller and the compiled loop. ``law``: :class:`Law`, or any tuple with its ``modes`` and ``goal_scaling``
-    (the loop passes those two alone: each leaf call copies its tuples' fields).
+    ``err``: |X - X_d| of the real goal; gamma (nv,) and F_extra (m,) scaled in place; ``law``: :class:`Law`. The
+    compiled loop's; the controller scales by :meth:`~mobman_pin.control.potentials.GoalScaling.scale`, the same
+    kernel (:func:`~mobman_pin.control.potentials.goal_scale`), since a compiled call from Python types the whole
+    law first (5 us).
     """
     if not law.modes.goal_scaled:
         return
