@@ -191,3 +191,15 @@ def test_a_run_of_no_step_or_of_too_many_is_refused_before_allocating(robot):
         simulate(robot, None, q0, duration=1e9, dt=1e-3)  # 1e12 rows of 32 floats (t, q 6, v, tau, tau* 5 each, X 5, 5 scalars): 256 TB
     assert str(err.value) == ("duration = 1e+09 s at dt = 0.001 s is 1000000000001 recorded steps, 2.38e+05 GiB of records "
                               "(at most 4 GiB): shorten the run or coarsen dt")  # fmt: skip
+
+
+def test_stop_inputs_of_a_step():
+    """What the stop rules read of a step, computed by hand: a torque that is not finite counts as inf."""
+    from mobman_pin.sim.stop import stop_inputs
+
+    q, v = np.array([0.0, 1.0, 2.0]), np.array([-3.0, 2.0])
+    tau, Xdot, clear = np.array([1.0, -4.0]), np.array([3.0, 4.0]), np.array([0.5, 0.2])
+    assert stop_inputs(q, v, tau, Xdot, clear) == (True, 3.0, 4.0, 5.0, 0.2)
+    assert stop_inputs(q, v, np.array([1.0, np.nan]), Xdot, np.zeros(0)) == (True, 3.0, np.inf, 5.0, np.inf)
+    assert stop_inputs(np.array([0.0, np.inf, 0.0]), v, tau, Xdot, clear)[0] is False
+    assert stop_inputs(q, np.array([np.nan, 0.0]), tau, Xdot, clear)[0] is False

@@ -33,6 +33,7 @@ from .stop import (
     new_counters,
     saturation_note,
     stop_check,
+    stop_inputs,
     stop_message,
 )
 
@@ -189,15 +190,13 @@ def simulate(
         if progress is not None and k % 100 == 0:
             progress(k)
         # --- checks on the recorded state (stop_check: the rules written once, for the compiled run too)
-        v_max, tau_max = float(np.abs(v).max()), float(np.abs(tau).max())
-        err = speed = 0.0
+        finite, v_max, tau_max, speed, min_clear = stop_inputs(q, v, tau, Xdot, clear)
+        err = 0.0
         if goal is not None:
             e = task_error(X, goal)
-            err, speed = math.sqrt(float(e @ e)), math.sqrt(float(Xdot @ Xdot))
-        finite = math.isfinite(float(q.sum())) and math.isfinite(v_max)
+            err = math.sqrt(float(e @ e))
         err_stop = err if guide is None or goal is None else goal_error(err, stop.goal_tolerance, q, guide.q_goal, guide.g)
-        code = stop_check(k, finite, v_max, tau_max, float(np.min(clear)) if n_obs else np.inf, err_stop, speed, goal is not None, counters,
-                          crit)  # fmt: skip
+        code = stop_check(k, finite, v_max, tau_max, min_clear, err_stop, speed, goal is not None, counters, crit)
         if goal is not None and code not in (NONFINITE_STATE, COLLISION, NONFINITE_TORQUE, BLOWUP):
             rec["task_error"][k] = err
         if code != RUNNING:

@@ -124,6 +124,35 @@ def _stop_check(
 stop_check = leaf(_stop_check)
 
 
+def _stop_inputs(q: np.ndarray, v: np.ndarray, tau: np.ndarray, Xdot: np.ndarray, clear: np.ndarray) -> tuple[bool, float, float, float, float]:
+    """What :func:`stop_check` reads of a step: (q and v finite, max |v|, max |tau|, |Xdot|, the smallest clearance).
+
+    max |tau| is inf once a torque is not finite; the smallest clearance is inf without obstacles. The one
+    definition for both engines.
+    """
+    finite = True
+    for i in range(q.shape[0]):
+        if not math.isfinite(q[i]):
+            finite = False
+    v_max = tau_max = 0.0
+    for i in range(v.shape[0]):
+        if not math.isfinite(v[i]):
+            finite = False
+        v_max = max(v_max, abs(v[i]))
+    for i in range(tau.shape[0]):
+        tau_max = max(tau_max, abs(tau[i])) if math.isfinite(tau[i]) else math.inf
+    speed2 = 0.0
+    for r in range(Xdot.shape[0]):
+        speed2 += Xdot[r] ** 2
+    min_clear = math.inf
+    for i in range(clear.shape[0]):
+        min_clear = min(min_clear, clear[i])
+    return finite, v_max, tau_max, math.sqrt(speed2), min_clear
+
+
+stop_inputs = leaf(_stop_inputs)
+
+
 def stop_message(code: int, t: float, stop: StopCriteria, err: float, counters: np.ndarray, clear: np.ndarray,
                  obstacle_names: Sequence[str], v_max: float, tau_max: float) -> tuple[str, type[MobmanError] | None, str]:  # fmt: skip
     """(status, the exception to raise or None, message) of a run that ended with ``code`` at time t [s]."""
@@ -165,5 +194,5 @@ def saturation_note(robot: MobileManipulator, tau: np.ndarray) -> str:
 
 __all__ = [
     "AT_REST", "BLOWUP", "COLLISION", "CONVERGED", "NONFINITE_STATE", "NONFINITE_TORQUE", "NO_PROGRESS", "RUNNING",
-    "StopCriteria", "StopSettings", "new_counters", "saturation_note", "stop_check", "stop_message",
+    "StopCriteria", "StopSettings", "new_counters", "saturation_note", "stop_check", "stop_inputs", "stop_message",
 ]
