@@ -24,6 +24,8 @@ to raise Python's ZeroDivisionError. That test cost the paper run 0.15 us a step
 
 from __future__ import annotations
 
+import warnings as _warnings
+
 from .exceptions import DependencyError
 
 try:  # numba is optional: without it the same functions run as Python
@@ -37,6 +39,8 @@ try:  # numba is optional: without it the same functions run as Python
     prange = _nb.prange
     literally = _nb.literally
     COMPILED = True
+    # the task kinds' tree kernels are first-class functions (engine/task_rows.py): numba says so at each compile
+    _warnings.filterwarnings("ignore", message=".*First-class function type feature is experimental", category=_nb.NumbaExperimentalFeatureWarning)
 except ImportError:  # pragma: no cover
 
     def jit(f):  # noqa: D103

@@ -21,7 +21,7 @@ import numpy as np
 
 from .control.modes import ESCAPES, REPULSIONS, Escape, Repulsion, resolve
 from .control.potentials import DEFAULT_RHO0, GoalScaling
-from .control.tasks import PAPER_TASKS, TASK_KINDS, Task
+from .control.tasks import PAPER_TASKS, Task, task_kind, task_kinds
 from .dynamics import robots
 from .dynamics.model import MobileManipulator
 from .dynamics.params import PaperParams
@@ -411,7 +411,7 @@ class _Reader:
         return str(path), options
 
     def tasks(self, name: str, value: Any) -> tuple[Task, ...]:
-        """The ``tasks`` list: tables with kind (position, orientation, base), frame, kp, kv."""
+        """The ``tasks`` list: tables with kind (position, orientation, base, or a registered kind), frame, kp, kv."""
         if not isinstance(value, list) or not value:
             self.fail(name, "expected a non-empty list of tables", value)
         out = []
@@ -419,8 +419,9 @@ class _Reader:
             where = f"{name}[{i}]"
             self.mapping(where, t)
             kind = t.get("kind")
-            if kind not in TASK_KINDS:
-                self.fail(f"{where}.kind", f"expected one of {list(TASK_KINDS)}", kind)
+            kinds = [k.kind for k in task_kinds()]
+            if kind not in kinds:
+                self.fail(f"{where}.kind", f"expected one of {kinds}", kind)
             allowed = ("kind", "kp", "kv") if kind == "base" else ("kind", "frame", "kp", "kv")
             self.only(where, t, allowed)
             kw: dict[str, Any] = {}
@@ -431,7 +432,7 @@ class _Reader:
                 if not isinstance(t["frame"], str):
                     self.fail(f"{where}.frame", "expected a frame name", t["frame"])
                 kw["frame"] = t["frame"]
-            out.append(TASK_KINDS[kind](**kw))
+            out.append(task_kind(kind).cls(**kw))
         return tuple(out)
 
     def obstacles(self, data: Sequence[Any]) -> tuple[Obstacle, ...]:

@@ -378,17 +378,19 @@ def law_limited(J, Mbar, law, tau, tau_star, ws):
 
 
 @leaf
-def fade_push(err, law, gamma, F_extra):
-    """The repulsion faded near the goal (:class:`~mobman_pin.control.potentials.GoalScaling`, when modes.goal_scaled).
+def fade_push(err, scaled, scaling, gamma, F_extra):
+    """The repulsion faded near the goal (:class:`~mobman_pin.control.potentials.GoalScaling`) when ``scaled``.
 
-    ``err``: |X - X_d| of the real goal; gamma (nv,) and F_extra (m,) scaled in place; ``law``: :class:`Law`. The
-    compiled loop's; the controller scales by :meth:`~mobman_pin.control.potentials.GoalScaling.scale`, the same
-    kernel (:func:`~mobman_pin.control.potentials.goal_scale`), since a compiled call from Python types the whole
-    law first (5 us).
+    ``err``: |X - X_d| of the real goal; ``scaled``: the law's ``modes.goal_scaled``; ``scaling``: its
+    ``goal_scaling`` (:class:`~mobman_pin.control.potentials.GoalScalingSettings`); gamma (nv,) and F_extra (m,)
+    scaled in place. The compiled loop's; the controller scales by
+    :meth:`~mobman_pin.control.potentials.GoalScaling.scale`, the same kernel
+    (:func:`~mobman_pin.control.potentials.goal_scale`), since a compiled call from Python types its arguments
+    first (the whole law: 5 us). The two settings, not the law: a leaf call copies its tuples' fields.
     """
-    if not law.modes.goal_scaled:
+    if not scaled:
         return
-    s = goal_scale(err, law.goal_scaling.rho_s, law.goal_scaling.n)
+    s = goal_scale(err, scaling.rho_s, scaling.n)
     for r in range(gamma.shape[0]):
         gamma[r] *= s
     for r in range(F_extra.shape[0]):

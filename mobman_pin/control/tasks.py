@@ -19,7 +19,7 @@ takes the scenario's).
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -72,8 +72,94 @@ Task = FramePosition | FrameOrientation | BasePoint
 #: the paper's output (eq. 4): the end effector A, then the base point L
 PAPER_TASKS: tuple[Task, ...] = (FramePosition(), BasePoint())
 
-TASK_KINDS = {"position": FramePosition, "orientation": FrameOrientation, "base": BasePoint}
-_KIND_CODES = {"position": KIND_POSITION, "orientation": KIND_ORIENTATION, "base": KIND_BASE}
+
+
+class FrameTerms(NamedTuple):
+    """A frame's world terms at (q, v), what a registered task kind's Pinocchio rows are made of (reduced v)."""
+
+    p: np.ndarray  #: (3,) the frame's origin [m]
+    R: np.ndarray  #: (3, 3) its rotation
+    J_point: np.ndarray  #: (3, nv) the origin's velocity is J_point v [m/s]
+    drift_point: np.ndarray  #: (3,) its acceleration at v' = 0 [m/s^2]
+    J_angular: np.ndarray  #: (3, nv) the frame's angular velocity (world) is J_angular v [rad/s]
+    drift_angular: np.ndarray  #: (3,) its angular acceleration at v' = 0 [rad/s^2]
+
+
+class TaskKind(NamedTuple):
+    """A task kind in the registry (:func:`register_task`)."""
+
+    kind: str  #: the scenario's ``kind``
+    cls: type  #: the task's class (a frozen dataclass with ``frame``, ``kp``, ``kv``, and ``kind``, ``dim``)
+    code: int  #: its code in the compiled law (:attr:`ResolvedTasks.kinds`)
+    axes: tuple[str, ...]  #: a label per row (``names()``)
+    pinocchio_rows: Callable[[FrameTerms], tuple[np.ndarray, np.ndarray, np.ndarray]] | None  #: (X, J, Jdot v) rows; None: built in
+    tree_rows: Callable | None  #: the compiled engine's rows (:mod:`mobman_pin.engine.task_rows`); None: built in, or none
+
+
+_KINDS: dict[str, TaskKind] = {
+    "position": TaskKind("position", FramePosition, KIND_POSITION, ("x", "y", "z"), None, None),
+    "orientation": TaskKind("orientation", FrameOrientation, KIND_ORIENTATION, ("rx", "ry", "rz"), None, None),
+    "base": TaskKind("base", BasePoint, KIND_BASE, ("x", "y"), None, None),
+}
+BUILT_IN_TASKS = tuple(_KINDS)
+
+
+def register_task(cls: type, *, axes: Sequence[str], pinocchio_rows: Callable[[FrameTerms], tuple[np.ndarray, np.ndarray, np.ndarray]],
+                  tree_rows: Callable | None = None) -> TaskKind:  # fmt: skip
+    """Add a task kind: its class (``kind`` and ``dim`` class attributes; ``frame``, ``kp``, ``kv`` fields), its rows.
+
+    ``pinocchio_rows(terms: FrameTerms) -> (X (dim,), J (dim, nv), Jdot v (dim,))`` gives its rows on the Pinocchio
+    engine; ``tree_rows`` its rows on the compiled engine's tree (a numba-compatible function,
+    :mod:`mobman_pin.engine.task_rows`; None: the compiled engine refuses the kind, naming it). A registered
+    kind's rows are a vector (error X - X_d) that the planners' shift of the goal does not move.
+
+    Raises:
+        ScenarioError: the kind is taken, or the class or the axes do not fit.
+    """
+    kind, dim = getattr(cls, "kind", None), getattr(cls, "dim", None)
+    if not isinstance(kind, str) or not kind:
+        raise ScenarioError(f"a task class needs a string attribute 'kind', got {kind!r} on {cls.__name__}")
+    if kind in _KINDS:
+        raise ScenarioError(f"task kind {kind!r} is registered already ({_KINDS[kind].cls.__name__})")
+    if not isinstance(dim, int) or not 1 <= dim <= 3:
+        raise ScenarioError(f"task kind {kind!r}: dim must be 1, 2 or 3 rows, got {dim!r}")
+    if len(tuple(axes)) != dim:
+        raise ScenarioError(f"task kind {kind!r}: {dim} rows need {dim} axes, got {list(axes)}")
+    spec = TaskKind(kind, cls, len(_KINDS), tuple(axes), pinocchio_rows, tree_rows)
+    _KINDS[kind] = spec
+    return spec
+
+
+def unregister_task(kind: str) -> None:
+    """Remove a registered task kind (a test's own); the built-in kinds stay, and so do the codes of the others.
+
+    Raises:
+        ScenarioError: a built-in kind, a kind not registered, or not the last one registered.
+    """
+    if kind in BUILT_IN_TASKS:
+        raise ScenarioError(f"task kind {kind!r} is built in; it stays registered")
+    if kind not in _KINDS:
+        raise ScenarioError(f"no task kind {kind!r}; registered: {list(_KINDS)}")
+    if list(_KINDS)[-1] != kind:
+        raise ScenarioError(f"task kind {kind!r} is not the last registered ({list(_KINDS)[-1]!r}): the codes after it would move")
+    del _KINDS[kind]
+
+
+def task_kinds() -> list[TaskKind]:
+    """The registered task kinds, in code order (the built-in ones first)."""
+    return list(_KINDS.values())
+
+
+def task_kind(kind: object) -> TaskKind:
+    """The registered task kind ``kind``.
+
+    Raises:
+        ScenarioError: ``"task kind 'X' is not registered; choose one of ['position', ...]"``.
+    """
+    spec = _KINDS.get(kind) if isinstance(kind, str) else None
+    if spec is None:
+        raise ScenarioError(f"task kind {kind!r} is not registered; choose one of {list(_KINDS)}")
+    return spec
 
 
 class TaskKinematics(NamedTuple):
@@ -126,7 +212,7 @@ class ResolvedTasks:
         #: the rows where each task starts, and the end: (n_tasks + 1,)
         self.bounds = np.array([sl.start for sl in self.slices] + [row], dtype=np.int64)
         #: each task's kind as its KIND_* code: (n_tasks,)
-        self.kinds = np.array([_KIND_CODES[t.kind] for t in self.tasks], dtype=np.int64)
+        self.kinds = np.array([task_kind(t.kind).code for t in self.tasks], dtype=np.int64)
         #: the base task's rows (the last base task's, when there are several), or None without one
         self.base_rows: slice | None = next((sl for t, sl in zip(self.tasks[::-1], self.slices[::-1], strict=True) if t.kind == "base"), None)
         self._rot = np.empty((3, 3, 3))
@@ -165,6 +251,11 @@ class ResolvedTasks:
             Jp = Jw[:3] - _skew(p) @ Jw[3:]
             pdot = Jp @ vm
             dJp = dJw[:3] - _skew(pdot) @ Jw[3:] - _skew(p) @ dJw[3:]
+            spec = task_kind(t.kind)
+            if spec.pinocchio_rows is not None:  # a registered kind: its rows of the frame's terms
+                terms = FrameTerms(p.copy(), M.rotation.copy(), Jp @ E, dJp @ vm + Jp @ am, Jw[3:] @ E, dJw[3:] @ vm + Jw[3:] @ am)
+                X[sl], J[sl], Jdv[sl] = spec.pinocchio_rows(terms)
+                continue
             n = t.dim
             X[sl] = p[:n]
             J[sl] = Jp[:n] @ E
@@ -190,7 +281,7 @@ class ResolvedTasks:
         out = []
         for t, fid in zip(self.tasks, self.frame_ids, strict=True):
             frame = self.robot.model.frames[fid].name
-            axes = {"position": ("x", "y", "z"), "orientation": ("rx", "ry", "rz"), "base": ("x", "y")}[t.kind]
+            axes = task_kind(t.kind).axes
             out += [f"{'L' if t.kind == 'base' else frame}.{a}" for a in axes]
         return out
 

@@ -81,7 +81,7 @@ from ..sim.stop import (
     stop_inputs,
     stop_message,
 )
-from . import capability, closed_forms, rigid, terms, tree
+from . import capability, closed_forms, rigid, task_rows, terms, tree
 
 #: the SVD's warm start U is made orthonormal again every this many steps (:func:`mobman_pin.dynamics.linalg.orthonormalize`):
 #: it drifts by about 2e-16 a step, so sigma_min stays within 4e-15 of J's (at 1 it would cost 0.15 us a step)
@@ -148,6 +148,7 @@ class Packed(NamedTuple):
     tree: tree.Tree
     shapes: ShapeArrays  #: the links and obstacles as gjk shapes
     reach: np.ndarray  #: (nl,) each link shape's reach [m] (pairs.shape_reach)
+    task_rows: tuple | None  #: the registered task kinds' tree kernels, compiled; None: built-in kinds only (:mod:`.task_rows`)
 
 
 def pack(controller: PotentialFieldController, dt: float, *, closed_forms: bool = True) -> Packed:
@@ -169,7 +170,10 @@ def pack(controller: PotentialFieldController, dt: float, *, closed_forms: bool 
     law = law._replace(modes=law.modes._replace(closed=closed))
     shapes = controller.proximity.shape_arrays()
     reach = np.array([pairs.shape_reach(k, s) for k, s in zip(shapes.link_kind, shapes.link_size, strict=True)])
-    return Packed(law, goal, tree.pack_tree(robot, controller.proximity.geom_model), shapes, reach)
+    T = tree.pack_tree(robot, controller.proximity.geom_model)
+    used = tuple(t.kind for t in controller.tasks.tasks)
+    rows = task_rows.compiled_task_rows(T, terms.step_workspace(T, robot.nq, robot.nv), used)
+    return Packed(law, goal, T, shapes, reach, rows)
 
 
 @leaf
@@ -332,11 +336,11 @@ def record_row(k, q, v, tau, X, tau_star, clear, rec):
 
 
 @jit
-def run_chunk(steps, crit, law, goal, T, S, reach, carry, rec):
+def run_chunk(steps, crit, law, goal, T, S, reach, task_rows, carry, rec):
     """Steps ``steps.k0`` .. ``steps.k1 - 1`` of a run, writing ``carry`` and the rows of ``rec`` in place.
 
     ``steps``: :class:`Steps`; ``crit``: :class:`mobman_pin.sim.stop.StopSettings`; ``law``, ``goal``,
-    ``T`` (the tree), ``S`` (the shapes) and ``reach``: of :class:`Packed`; ``carry``: :class:`Carry`;
+    ``T`` (the tree), ``S`` (the shapes), ``reach`` and ``task_rows``: of :class:`Packed`; ``carry``: :class:`Carry`;
     ``rec``: :class:`Records`. Returns (code, k): the stop code of :func:`mobman_pin.sim.stop.stop_check`
     and the last row written.
     """
@@ -372,7 +376,7 @@ def run_chunk(steps, crit, law, goal, T, S, reach, carry, rec):
     iw = inertial_workspace(nv)
     # the paper robot's closed forms called directly (terms.uses_closed_forms): through the calls that carry the tree,
     # the law and the workspace, the same state, energy and RK4 took 0.34 us more a step
-    model = terms.terms_of(law)
+    model = terms.terms_of(law, task_rows)
     closed = terms.uses_closed_forms(model)
     p_closed, look_ahead = law.p, law.base.look_ahead
     rk = (sw.kq, sw.kv, sw.qs, sw.vs, sw.Mbar, sw.Vbar, sw.Gbar, sw.L)  # closed_forms.rk4_into's scratch
@@ -404,7 +408,7 @@ def run_chunk(steps, crit, law, goal, T, S, reach, carry, rec):
                 paper_repulsion(X, S, ws, scratch[0], law, F_extra)
             elif modes.repulsion == RepulsionKind.INERTIAL:
                 inertial_repulsion(n_pairs, found, T, tree_w, Mbar, law.firas, base_row, gamma, F_extra, iw)
-            fade_push(err, law, gamma, F_extra)  # the repulsion faded near the goal (GoalScaling)
+            fade_push(err, modes.goal_scaled, law.goal_scaling, gamma, F_extra)  # the repulsion faded near the goal (GoalScaling)
         if modes.detour:
             escape.detour_update(detour_state, sense, err, (X[nb], X[nb + 1]), (X_d[nb], X_d[nb + 1]), base, n_base, law.detour)
             shift[0], shift[1] = detour_state[escape.OFFSET_X], detour_state[escape.OFFSET_Y]
@@ -559,7 +563,7 @@ class BatchOut(NamedTuple):
 
 
 @threaded
-def rollout_row(i, runs, n_steps, dt, crit, law, T, S, reach, out):
+def rollout_row(i, runs, n_steps, dt, crit, law, T, S, reach, task_rows, out):
     """Run ``i`` of a batch (:class:`Runs`' row i) from its start to its stop, its outcome into row i of ``out``.
 
     Compiled without the GIL (:data:`mobman_pin.jit.threaded`), so that :func:`rollout_batch`'s threads run
@@ -572,7 +576,7 @@ def rollout_row(i, runs, n_steps, dt, crit, law, T, S, reach, out):
     n = n_steps + 1
     rec = new_records(n, nq, nv, n_rows, no)
     code, k = run_chunk(Steps(0, n, n_steps, dt, True, False), crit, law, Goal(XD[i], KP[i], KV[i], QR[i], QG[i], PATH[i]), T, S, reach,
-                        new_carry(Q0[i], nv, n_rows, nl, no, nt), rec)  # fmt: skip
+                        task_rows, new_carry(Q0[i], nv, n_rows, nl, no, nt), rec)  # fmt: skip
     out.code[i, 0], out.code[i, 1] = code, k
     out.q[i], out.v[i] = rec.q[k], rec.v[k]
     for o in range(no):
@@ -584,7 +588,7 @@ def rollout_row(i, runs, n_steps, dt, crit, law, T, S, reach, out):
 
 
 def rollout_batch(runs: Runs, n_steps: int, dt: float, crit: StopSettings, law: Law, T: tree.Tree, S: ShapeArrays,
-                  reach: np.ndarray) -> BatchOut:  # fmt: skip
+                  reach: np.ndarray, task_rows: tuple | None) -> BatchOut:  # fmt: skip
     """N runs of the loop at once on every core, one per row of ``runs`` (:class:`Runs`), by :func:`rollout_row`.
 
     One thread per core takes the next row until none is left; each row runs compiled without the GIL. (Not
@@ -605,7 +609,7 @@ def rollout_batch(runs: Runs, n_steps: int, dt: float, crit: StopSettings, law: 
                 i = next(rows, None)
             if i is None:
                 return
-            rollout_row(i, runs, n_steps, dt, crit, law, T, S, reach, out)
+            rollout_row(i, runs, n_steps, dt, crit, law, T, S, reach, task_rows, out)
 
     threads = [threading.Thread(target=work, name=f"rollout-{j}") for j in range(min(N, thread_count()))]
     for t in threads:
@@ -675,7 +679,7 @@ def simulate_batch(
     start = time.perf_counter()
     QR, QG, PATH = np.tile(P.goal.q_ref, (N, 1)), np.tile(P.goal.q_goal, (N, 1)), _routes(controller, Q0, P.goal.path)
     codes, q_end, v_end, clear, err = rollout_batch(Runs(Q0, KP, KV, XD, QR, QG, PATH), n_steps, dt, stop.settings(dt), P.law, P.tree,
-                                                    P.shapes, P.reach)  # fmt: skip
+                                                    P.shapes, P.reach, P.task_rows)  # fmt: skip
     wall = time.perf_counter() - start
     status = tuple(STATUS[int(code)] for code in codes[:, 0])
     return BatchResult(status, codes[:, 1] + 1, q_end, v_end, clear, err, wall)
@@ -739,7 +743,7 @@ def _run(
     while True:
         k1 = min(k0 + per_chunk, n_steps + 1)
         code, k = run_chunk(Steps(k0, k1, n_steps, float(dt), has_goal, replan is not None), crit, P.law, goal, P.tree, S, P.reach,
-                            carry, rec)  # fmt: skip
+                            P.task_rows, carry, rec)  # fmt: skip
         if code == REPLAN and replan is not None:  # row k is not written yet: run it again on the new route
             path = replan(carry.q.copy())
             guide.new_route_taken(carry.guide_state, path is not None, P.law.guide)

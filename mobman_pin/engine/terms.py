@@ -21,12 +21,14 @@ import numpy as np
 
 from ..control.law import Law
 from ..control.modes import RepulsionKind
-from ..control.tasks import KIND_BASE, KIND_ORIENTATION
+from ..control.tasks import BUILT_IN_TASKS, KIND_BASE, KIND_ORIENTATION, KIND_POSITION
 from ..jit import jit, leaf
-from ..numerics import so3
 from ..numerics.linalg import cholesky_solve_into
-from . import closed_forms, rigid
+from . import closed_forms, rigid, task_rows
 from .tree import Tree, joint_placements
+
+#: the built-in task kinds' count: a registered kind's code less it indexes the kernels
+N_BUILT_IN = len(BUILT_IN_TASKS)
 
 
 class StepWork(NamedTuple):
@@ -69,38 +71,43 @@ class Terms(NamedTuple):
     p: np.ndarray  #: the paper robot's parameters (read when closed)
     look_ahead: float  #: l [m]
     frames: np.ndarray  #: (n_tasks,) the tasks' frames in the tree
-    kinds: np.ndarray  #: (n_tasks,) their kinds
+    kinds: np.ndarray  #: (n_tasks,) their kinds' codes
     bounds: np.ndarray  #: their first rows
+    task_rows: tuple | None  #: the registered kinds' tree kernels, by code - 3 (None: built-in kinds only; :mod:`.task_rows`)
 
 
 @jit
-def terms_of(law: Law) -> Terms:
-    """The :class:`Terms` of ``law``."""
+def terms_of(law: Law, extra) -> Terms:
+    """The :class:`Terms` of ``law``, with the registered task kinds' tree kernels ``extra`` (or None)."""
     return Terms(law.modes.closed, law.modes.repulsion == RepulsionKind.INERTIAL, law.p, law.base.look_ahead, law.frames, law.kinds,
-                 law.bounds)  # fmt: skip
+                 law.bounds, extra)  # fmt: skip
 
 
 @leaf
-def _tree_outputs(T: Tree, law: Terms, ws: StepWork, X: np.ndarray, J: np.ndarray, Jdv: np.ndarray) -> None:
+def _tree_outputs(T: Tree, law: Terms, ws: StepWork, X: np.ndarray, J: np.ndarray, Jdv: np.ndarray, extra) -> None:
     """X, J, Jdot v of the task list from the tree pass (:mod:`mobman_pin.control.tasks`).
 
     Per task, at its rows ``law.bounds[t]`` on: a frame's origin (3 rows) or the look-ahead point's x, y (2 rows)
-    [m], or a frame's rotation vector log(R) [rad] with the world angular velocity as its rate (3 rows).
+    [m], or a frame's rotation vector log(R) [rad] with the world angular velocity as its rate (3 rows) (the
+    built-in kinds, :mod:`.task_rows`); a registered kind's rows from its kernel, ``extra[kind - 3]`` (numba
+    first-class functions). ``extra`` is None when the list has built-in kinds only: numba then prunes the
+    dispatch; the tuple passed through the loop, even unused, made the paper run 3.66 us a step against 3.28.
     """
     W, Jp, dp, R, t, w = ws.tree, ws.Jp, ws.dp, ws.R, ws.t, ws.w
     nv = J.shape[1]
     for task in range(law.kinds.shape[0]):
         joint = rigid.frame_placement(T, W, law.frames[task], R, t)
         off, kind = law.bounds[task], law.kinds[task]
-        if kind == KIND_ORIENTATION:
-            rigid.angular_terms_into(T, W, joint, Jp, dp)
-            so3.log_into(R, w)
-            rows = 3
+        if kind == KIND_POSITION:
+            rows = task_rows.position_rows(T, W, joint, R, t, ws)
+        elif kind == KIND_BASE:
+            rows = task_rows.base_rows(T, W, joint, R, t, ws)
+        elif kind == KIND_ORIENTATION:
+            rows = task_rows.orientation_rows(T, W, joint, R, t, ws)
+        elif extra is not None:
+            rows = extra[kind - N_BUILT_IN](T, W, joint, R, t, ws)  # a registered kind's rows into w, Jp, dp
         else:
-            rigid.point_terms_into(T, W, joint, (t[0], t[1], t[2]), Jp, dp)
-            for r in range(3):
-                w[r] = t[r]
-            rows = 2 if kind == KIND_BASE else 3
+            rows = 0
         for r in range(rows):
             X[off + r], Jdv[off + r] = w[r], dp[r]
             for a in range(nv):
@@ -148,7 +155,7 @@ def state_into(q, v, terms: Terms, T: Tree, ws: StepWork, X, J, Jdv, Mbar, Vbar,
         return
     rigid.forward_into(q, v, T, W)
     rigid.reduced_dynamics_into(T, W, v, Mbar, Vbar, Gbar)
-    _tree_outputs(T, terms, ws, X, J, Jdv)
+    _tree_outputs(T, terms, ws, X, J, Jdv, terms.task_rows)
 
 
 @leaf

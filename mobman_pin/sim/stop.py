@@ -17,7 +17,7 @@ import numpy as np
 
 from ..dynamics.model import MobileManipulator
 from ..exceptions import CollisionError, DivergenceError, LocalMinimumError, MobmanError
-from ..jit import jit, leaf
+from ..jit import inline_leaf, jit, leaf
 
 
 @dataclass(frozen=True)
@@ -128,7 +128,7 @@ def _stop_inputs(q: np.ndarray, v: np.ndarray, tau: np.ndarray, Xdot: np.ndarray
     """What :func:`stop_check` reads of a step: (q and v finite, max |v|, max |tau|, |Xdot|, the smallest clearance).
 
     max |tau| is inf once a torque is not finite; the smallest clearance is inf without obstacles. The one
-    definition for both engines.
+    definition for both engines; inlined into the compiled loop (as a call it cost 0.05-0.1 us a step).
     """
     finite = True
     for i in range(q.shape[0]):
@@ -150,7 +150,7 @@ def _stop_inputs(q: np.ndarray, v: np.ndarray, tau: np.ndarray, Xdot: np.ndarray
     return finite, v_max, tau_max, math.sqrt(speed2), min_clear
 
 
-stop_inputs = leaf(_stop_inputs)
+stop_inputs = inline_leaf(_stop_inputs)
 
 
 def stop_message(code: int, t: float, stop: StopCriteria, err: float, counters: np.ndarray, clear: np.ndarray,
