@@ -212,7 +212,8 @@ class ResolvedTasks:
         #: the rows where each task starts, and the end: (n_tasks + 1,)
         self.bounds = np.array([sl.start for sl in self.slices] + [row], dtype=np.int64)
         #: each task's kind as its KIND_* code: (n_tasks,)
-        self.kinds = np.array([task_kind(t.kind).code for t in self.tasks], dtype=np.int64)
+        self.specs = [task_kind(t.kind) for t in self.tasks]  #: each task's registry entry
+        self.kinds = np.array([spec.code for spec in self.specs], dtype=np.int64)
         #: the base task's rows (the last base task's, when there are several), or None without one
         self.base_rows: slice | None = next((sl for t, sl in zip(self.tasks[::-1], self.slices[::-1], strict=True) if t.kind == "base"), None)
         self._rot = np.empty((3, 3, 3))
@@ -234,7 +235,7 @@ class ResolvedTasks:
         Jdv = np.empty(self.dim)
         rotations = []
         world = pin.ReferenceFrame.WORLD
-        for t, fid, sl in zip(self.tasks, self.frame_ids, self.slices, strict=True):
+        for t, spec, fid, sl in zip(self.tasks, self.specs, self.frame_ids, self.slices, strict=True):
             Jw = pin.getFrameJacobian(model, data, fid, world)
             dJw = pin.getFrameJacobianTimeVariation(model, data, fid, world)
             # the root's x, y columns are constant unit twists: Pinocchio 4.1's spurious phi' term there is dropped
@@ -251,7 +252,6 @@ class ResolvedTasks:
             Jp = Jw[:3] - _skew(p) @ Jw[3:]
             pdot = Jp @ vm
             dJp = dJw[:3] - _skew(pdot) @ Jw[3:] - _skew(p) @ dJw[3:]
-            spec = task_kind(t.kind)
             if spec.pinocchio_rows is not None:  # a registered kind: its rows of the frame's terms
                 terms = FrameTerms(p.copy(), M.rotation.copy(), Jp @ E, dJp @ vm + Jp @ am, Jw[3:] @ E, dJw[3:] @ vm + Jw[3:] @ am)
                 X[sl], J[sl], Jdv[sl] = spec.pinocchio_rows(terms)
@@ -279,9 +279,9 @@ class ResolvedTasks:
     def names(self) -> list[str]:
         """A label per row, e.g. ``A.x`` or ``arm_tool_link.rz`` or ``L.y``."""
         out = []
-        for t, fid in zip(self.tasks, self.frame_ids, strict=True):
+        for t, spec, fid in zip(self.tasks, self.specs, self.frame_ids, strict=True):
             frame = self.robot.model.frames[fid].name
-            axes = task_kind(t.kind).axes
+            axes = spec.axes
             out += [f"{'L' if t.kind == 'base' else frame}.{a}" for a in axes]
         return out
 

@@ -33,10 +33,8 @@ def position_rows(T, W, joint, R, t, ws):
 
 @leaf
 def base_rows(T, W, joint, R, t, ws):
-    """The look-ahead point's x, y (2 rows) [m] (its frame is the base point's)."""
-    rigid.point_terms_into(T, W, joint, (t[0], t[1], t[2]), ws.Jp, ws.dp)
-    for r in range(2):
-        ws.w[r] = t[r]
+    """The look-ahead point's x, y (2 rows) [m] (its frame is the base point's): the point's first two rows."""
+    position_rows(T, W, joint, R, t, ws)
     return 2
 
 
