@@ -37,6 +37,7 @@ from .exceptions import (
     UnreachableError,
 )
 from .geometry.obstacles import Box, Cylinder, Obstacle, ScannedObstacle, Sphere
+from .geometry.shapes import Polytope, register_shape
 from .pipeline import Run, build_controller, run_scenario
 from .planner.guide import Guide
 from .scenario import Scenario, load_scenario, paper_scenario
@@ -56,6 +57,7 @@ __all__ = [
     "DampedInverse",
     "Firas",
     "Obstacle",
+    "Polytope",
     "PotentialFieldController",
     "Run",
     "Scenario",
@@ -66,6 +68,7 @@ __all__ = [
     "build_controller",
     "load_scenario",
     "paper_scenario",
+    "register_shape",
     "run_scenario",
     "simulate",
     "CollisionError",

@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 
 from .exceptions import DependencyError
-from .geometry.obstacles import Box, Cylinder, Obstacle, ScannedObstacle, Sphere
+from .geometry.obstacles import Obstacle, ScannedObstacle
 from .sim.result import SimulationResult
 
 
@@ -76,13 +76,11 @@ def _draw_obstacle_outline(ax, obs: Obstacle, seen: bool) -> None:
 
     style: dict[str, Any] = dict(fc="0.6" if seen else "none", ec="0.3", lw=1.0, ls="-" if seen else "--", alpha=0.8)
     label = obs.name if seen else f"{obs.name} (unseen outline)"
-    if isinstance(obs, (Sphere, Cylinder)):
-        ax.add_patch(mp.Circle((float(obs.center[0]), float(obs.center[1])), obs.radius, label=label, **style))
-    elif isinstance(obs, Box):
-        sx, sy = obs.size[0], obs.size[1]
-        c, s = np.cos(obs.yaw), np.sin(obs.yaw)
-        corner = obs.center[:2] - np.array([c * sx / 2 - s * sy / 2, s * sx / 2 + c * sy / 2])
-        ax.add_patch(mp.Rectangle((float(corner[0]), float(corner[1])), sx, sy, angle=np.degrees(obs.yaw), label=label, **style))
+    outline = obs.drawing().outline
+    if len(outline) >= 3:
+        ax.add_patch(mp.Polygon(outline, closed=True, label=label, **style))
+    else:
+        ax.plot(outline[:, 0], outline[:, 1], color="0.3", lw=2.0, label=label)
 
 
 def top_view(

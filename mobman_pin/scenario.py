@@ -27,14 +27,14 @@ from .dynamics.model import MobileManipulator
 from .dynamics.params import PaperParams
 from .dynamics.robots import home
 from .exceptions import MobmanError, ScenarioError
-from .geometry.obstacles import Box, Cylinder, Obstacle, ScannedObstacle, Sphere
+from .geometry.obstacles import Cylinder, Obstacle, ScannedObstacle, Sphere
 from .geometry.proximity import MESH_MODES
+from .geometry.shapes import Field, shape_kind, shape_kinds
 from .planner import Guide, planner_named, planner_names
 
 #: defaults of a scenario (the paper's section 5), defined once
 DEFAULTS: dict[str, float] = {"kp": 2.0, "k0": 1.0, "rho0": DEFAULT_RHO0, "duration": 20.0, "dt": 1e-3}
 
-OBSTACLE_KINDS = ("sphere", "box", "cylinder", "scan")
 
 
 def paper_configuration(x: float, y: float, phi_deg: float, theta_deg: tuple[float, float, float]) -> np.ndarray:
@@ -329,6 +329,24 @@ class _Reader:
             self.fail(name, f"expected a list of {n} numbers", value)
         return np.array([self.number(f"{name}[{i}]", x) for i, x in enumerate(value)])
 
+    def shape_field(self, name: str, value: Any, field: Field) -> Any:
+        """A shape's field by its schema's type (:data:`mobman_pin.geometry.shapes.FIELD_TYPES`)."""
+        if value is None and not field.required:
+            return field.default
+        if field.type == "vector3":
+            return self.vector(name, value, 3)
+        if field.type == "sizes3":
+            size = self.vector(name, value, 3)
+            if np.any(size <= 0):
+                self.fail(name, "expected positive sizes", value)
+            return tuple(size)
+        if field.type == "integer":
+            if isinstance(value, bool) or not isinstance(value, int) or not 3 <= value <= 1024:
+                self.fail(name, "expected an integer from 3 to 1024", value)
+            return int(value)
+        x = self.number(name, value, positive=field.type == "positive")
+        return math.radians(x) if field.type == "degrees" else x
+
     def configuration(self, name: str, value: Any, robot: MobileManipulator) -> np.ndarray:
         """The configuration table ``name``: q (nq,).
 
@@ -448,14 +466,15 @@ class _Reader:
     def obstacle(self, name: str, value: Any) -> Obstacle:
         self.mapping(name, value)
         kind = value.get("kind")
-        if kind not in OBSTACLE_KINDS:
-            self.fail(f"{name}.kind", f"expected one of {list(OBSTACLE_KINDS)}", kind)
+        kinds = [k.kind for k in shape_kinds()] + ["scan"]
+        if kind not in kinds:
+            self.fail(f"{name}.kind", f"expected one of {kinds}", kind)
         label = str(value.get("name", f"{kind} {name}"))
         try:
             if kind == "scan":
                 self.only(name, value, ("kind", "name", "source", "sensor", "box", "resolution"))
                 if value.get("source", {}).get("kind") == "scan":
-                    self.fail(f"{name}.source.kind", "expected a primitive (sphere, box, cylinder)", "scan")
+                    self.fail(f"{name}.source.kind", f"expected a shape ({', '.join(kinds[:-1])})", "scan")
                 source = self.obstacle(f"{name}.source", value.get("source"))
                 box = value.get("box")
                 if box is not None:
@@ -466,21 +485,11 @@ class _Reader:
                     source, self.vector(f"{name}.sensor", value.get("sensor"), 3), box,
                     self.number(f"{name}.resolution", value.get("resolution", 0.05), positive=True), name=label,
                 )  # fmt: skip
-            center = self.vector(f"{name}.center", value.get("center"), 3)
-            if kind == "sphere":
-                self.only(name, value, ("kind", "name", "center", "radius"))
-                return Sphere(center=center, radius=self.number(f"{name}.radius", value.get("radius"), positive=True), name=label)
-            if kind == "cylinder":
-                self.only(name, value, ("kind", "name", "center", "radius", "height"))
-                return Cylinder(
-                    center=center, radius=self.number(f"{name}.radius", value.get("radius"), positive=True),
-                    height=self.number(f"{name}.height", value.get("height"), positive=True), name=label,
-                )  # fmt: skip
-            self.only(name, value, ("kind", "name", "center", "size", "yaw_deg"))
-            size = self.vector(f"{name}.size", value.get("size"), 3)
-            if np.any(size <= 0):
-                self.fail(f"{name}.size", "expected positive sizes", value.get("size"))
-            return Box(center=center, size=tuple(size), yaw=math.radians(self.number(f"{name}.yaw_deg", value.get("yaw_deg", 0.0))), name=label)
+            spec = shape_kind(kind)
+            self.only(name, value, ("kind", "name", *spec.schema))
+            kw = {f.argument or field: self.shape_field(f"{name}.{field}", value.get(field), f) for field, f in spec.schema.items()
+                  if field in value or f.required}  # fmt: skip
+            return spec.cls(**kw, name=label)
         except ScenarioError as exc:
             if str(exc).startswith(self.source):
                 raise

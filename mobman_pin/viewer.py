@@ -31,7 +31,7 @@ import numpy as np
 from . import browser
 from .browser import find_chromium as find_chromium  # re-exported: whether screenshots can be taken
 from .exceptions import DependencyError, DescriptionWarning
-from .geometry.obstacles import Box, Cylinder, Obstacle, ScannedObstacle, Sphere
+from .geometry.obstacles import Obstacle, ScannedObstacle
 
 if TYPE_CHECKING:  # pragma: no cover
     from .pipeline import Run
@@ -165,21 +165,13 @@ def _rgb(r: float, g: float, b: float) -> int:
 
 def _draw_obstacle(vis: Any, name: str, obs: Obstacle, unseen: bool = False) -> None:
     import meshcat.geometry as g
-    import meshcat.transformations as tf
 
     if unseen:  # what the sensor has not seen: a wireframe
         mat = g.MeshBasicMaterial(color=_rgb(0.3, 0.3, 0.35), wireframe=True, opacity=0.6, transparent=True)
     else:
         mat = g.MeshLambertMaterial(color=_rgb(0.55, 0.55, 0.6))
-    if isinstance(obs, Sphere):
-        vis[name].set_object(g.Sphere(obs.radius), mat)
-        vis[name].set_transform(tf.translation_matrix(obs.center))
-    elif isinstance(obs, Cylinder):  # meshcat's cylinder axis is y
-        vis[name].set_object(g.Cylinder(obs.height, obs.radius), mat)
-        vis[name].set_transform(tf.translation_matrix(obs.center) @ tf.rotation_matrix(np.pi / 2, [1, 0, 0]))
-    elif isinstance(obs, Box):
-        vis[name].set_object(g.Box(obs.size), mat)
-        vis[name].set_transform(tf.translation_matrix(obs.center) @ tf.rotation_matrix(obs.yaw, [0, 0, 1]))
+    drawing = obs.drawing()
+    vis[name].set_object(g.TriangularMeshGeometry(drawing.vertices, drawing.triangles), mat)
 
 
 def build_scene(root: Any, run: Run) -> tuple[Any, Any]:

@@ -14,6 +14,7 @@ EXAMPLES = sorted((ROOT / "examples").glob("*.py"))
 #: what each example must print (its own result, not a number it computed itself)
 EXPECTED = {
     "batch.py": r"\d+ of 16 converged in [\d.]+ s",
+    "custom_shape.py": r"converged at t = [\d.]+ s, .* on the compiled engine\nclosest approach to the ramp: 0\.\d+ m",
     "custom_urdf.py": r"MobileManipulator\('mobman', nq=6, nv=5",
     "named_robot_dynamics.py": r"TIAGo at rest, no torque: \|v'\| = 9\.81",  # free fall of the whole robot: g
     "paper_scenario.py": r"converged at t = 19\.592 s, .* on the compiled engine",

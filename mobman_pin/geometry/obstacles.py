@@ -23,6 +23,7 @@ import numpy as np
 
 from .._validation import as_positive, as_vector
 from ..exceptions import ScenarioError
+from .hulls import Hull
 
 #: GJK to 1e-10 [m]: the default 1e-6 is too coarse for finite-difference checks of grad rho
 DISTANCE_REQUEST = coal.DistanceRequest()
@@ -45,8 +46,23 @@ class Proximity(NamedTuple):
         return d / n if n > 0.0 else np.zeros(3)
 
 
+class Outline(NamedTuple):
+    """An obstacle's footprint on the floor: the convex outline of what is known of it, seen from above."""
+
+    points: np.ndarray  #: (k, 2) [m], world, counter-clockwise (2 points: a flat scan, seen edge on)
+    bottom: float  #: the lowest z of the obstacle [m], world
+
+
+class Drawing(NamedTuple):
+    """How an obstacle is drawn, by the top view (:mod:`mobman_pin.plots`) and the viewer alike."""
+
+    vertices: np.ndarray  #: (n, 3) [m], world
+    triangles: np.ndarray  #: (m, 3) int, indices into vertices
+    outline: np.ndarray  #: (k, 2) [m], world: the floor outline the top view fills
+
+
 class Obstacle(ABC):
-    """A static obstacle with a coal geometry at a world placement."""
+    """A static obstacle with a coal geometry at a world placement (what a shape gives: :mod:`.shapes`)."""
 
     name: str
 
@@ -64,6 +80,19 @@ class Obstacle(ABC):
     def surface(self, resolution: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """A triangulated surface: vertices (n, 3), triangles (m, 3), outward normals (n, 3), world."""
 
+    def hull(self) -> Hull | None:
+        """The shape as a convex polytope in its own frame, for the compiled engine (None: a gjk primitive, or none)."""
+        return None
+
+    def floor_outline(self, resolution: float = 0.05) -> Outline:
+        """The footprint on the floor: the convex hull of :meth:`surface` at ``resolution`` [m], seen from above."""
+        return outline_of(self.surface(resolution)[0])
+
+    def drawing(self) -> Drawing:
+        """The surface at 5 cm and the floor outline (the built-in shapes draw fewer triangles)."""
+        verts, tris, _ = self.surface(0.05)
+        return Drawing(verts, tris, self.floor_outline().points)
+
     def distance(self, geometry: coal.CollisionGeometry, transform: coal.Transform3s) -> Proximity:
         """Distance and closest points between ``geometry`` at ``transform`` and this obstacle (coal)."""
         res = coal.DistanceResult()
@@ -77,7 +106,26 @@ class Obstacle(ABC):
         return self.distance(geom, coal.Transform3s(np.eye(3), p))
 
 
-def _yaw(angle: float) -> np.ndarray:
+def outline_of(points: np.ndarray) -> Outline:
+    """The convex outline on the floor of ``points`` (n, 3) [m], and their lowest z."""
+    from scipy.spatial import ConvexHull, QhullError
+
+    pts = np.asarray(points, dtype=float).reshape(-1, 3)
+    xy = pts[:, :2]
+    try:
+        outline = xy[ConvexHull(xy).vertices]  # counter-clockwise in 2-D
+    except QhullError:  # flat or a single point: its extreme points (routing thickens them by its buffer)
+        outline = xy[[int(np.argmin(xy[:, 0])), int(np.argmax(xy[:, 0]))]]
+    return Outline(outline, float(np.min(pts[:, 2])))
+
+
+def _circle(radius: float, n: int = 48) -> np.ndarray:
+    a = np.linspace(0.0, 2 * np.pi, n, endpoint=False)
+    return radius * np.column_stack([np.cos(a), np.sin(a)])
+
+
+def yaw_rotation(angle: float) -> np.ndarray:
+    """The rotation (3, 3) by ``angle`` [rad] about the world z axis."""
     c, s = np.cos(angle), np.sin(angle)
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
@@ -90,7 +138,7 @@ class _Primitive(Obstacle):
 
     def _finish(self, yaw: float = 0.0) -> None:
         object.__setattr__(self, "center", as_vector(f"{type(self).__name__.lower()} center", self.center, 3))
-        object.__setattr__(self, "_tf", coal.Transform3s(_yaw(yaw), self.center))
+        object.__setattr__(self, "_tf", coal.Transform3s(yaw_rotation(yaw), self.center))
 
     @property
     def transform(self) -> coal.Transform3s:
@@ -113,6 +161,12 @@ class Sphere(_Primitive):
     def geometry(self) -> coal.CollisionGeometry:
         """The coal shape, in the obstacle's own frame."""
         return self._geom  # type: ignore[attr-defined]
+
+    def drawing(self) -> Drawing:
+        """A UV sphere of 12 x 24 cells and its 48-gon outline."""
+        th, ph = np.meshgrid(np.linspace(0.0, np.pi, 13), np.linspace(0.0, 2 * np.pi, 24, endpoint=False), indexing="ij")
+        unit = np.stack([np.sin(th) * np.cos(ph), np.sin(th) * np.sin(ph), np.cos(th)], axis=-1).reshape(-1, 3)
+        return Drawing(self.center + self.radius * unit, _grid_triangles(13, 24, wrap=True), self.center[:2] + _circle(self.radius))
 
     def surface_size(self, resolution: float) -> int:
         """The number of vertices :meth:`surface` makes at ``resolution`` [m]."""
@@ -151,6 +205,12 @@ class Box(_Primitive):
         """The coal shape, in the obstacle's own frame."""
         return self._geom  # type: ignore[attr-defined]
 
+    def drawing(self) -> Drawing:
+        """The six faces (four vertices each: flat shading) and the four corners on the floor."""
+        verts, tris, _ = self.surface(max(self.size) * 2)  # one cell per face
+        corners = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]]) * np.array(self.size[:2]) / 2
+        return Drawing(verts, tris, corners @ yaw_rotation(float(self.yaw))[:2, :2].T + self.center[:2])
+
     def surface_size(self, resolution: float) -> int:
         """The number of vertices :meth:`surface` makes at ``resolution`` [m]."""
         n = [max(2, math.ceil(s / resolution) + 1) for s in self.size]
@@ -175,7 +235,7 @@ class Box(_Primitive):
                 tris.append(_grid_triangles(nu, nw, wrap=False) + sum(len(v) for v in verts))
                 verts.append(pts)
                 normals.append(np.tile(n, (len(pts), 1)))
-        Rz = _yaw(float(self.yaw))
+        Rz = yaw_rotation(float(self.yaw))
         return np.vstack(verts) @ Rz.T + self.center, np.vstack(tris), np.vstack(normals) @ Rz.T
 
 
@@ -196,6 +256,19 @@ class Cylinder(_Primitive):
     def geometry(self) -> coal.CollisionGeometry:
         """The coal shape, in the obstacle's own frame."""
         return self._geom  # type: ignore[attr-defined]
+
+    def drawing(self) -> Drawing:
+        """The side as 48 quads, the two caps as fans, and the 48-gon outline."""
+        ring = _circle(self.radius)
+        n = len(ring)
+        lo, hi = self.center[2] - self.height / 2, self.center[2] + self.height / 2
+        side = np.vstack([np.column_stack([ring, np.full(n, lo)]), np.column_stack([ring, np.full(n, hi)])])
+        caps = np.vstack([side, [[0.0, 0.0, lo], [0.0, 0.0, hi]]])
+        k = np.arange(n)
+        fans = [np.column_stack([np.full(n, 2 * n), (k + 1) % n, k]), np.column_stack([np.full(n, 2 * n + 1), n + k, n + (k + 1) % n])]
+        verts = np.vstack([side, caps]) + np.array([self.center[0], self.center[1], 0.0])
+        tris = np.vstack([_grid_triangles(2, n, wrap=True)] + [f + 2 * n for f in fans])
+        return Drawing(verts, tris, self.center[:2] + ring)
 
     def surface_size(self, resolution: float) -> int:
         """The number of vertices :meth:`surface` makes at ``resolution`` [m]."""
@@ -299,3 +372,11 @@ class ScannedObstacle(Obstacle):
     def surface(self, resolution: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """A triangulation of the surface with edges of about ``resolution`` [m]: (vertices, triangles, normals)."""
         return self.source.surface(resolution)
+
+    def floor_outline(self, resolution: float = 0.05) -> Outline:
+        """The footprint of what was seen: the convex hull of the seen points (``resolution`` is the scan's own)."""
+        return outline_of(self.points)
+
+    def drawing(self) -> Drawing:
+        """The seen triangles and their outline (the source is drawn apart, as unseen)."""
+        return Drawing(self.points, self.triangles, self.floor_outline().points)

@@ -20,7 +20,8 @@ The pairs come from coal (one Python call per pair; any geometry, meshes
 included). The compiled run (:mod:`mobman_pin.engine.loop`) does not use this
 class but :mod:`.pairs`, the same rule with temporal coherence, closed forms for
 vertical prisms and warm-started GJK (:mod:`.gjk`), over the same shapes from
-:meth:`RobotProximity.shape_arrays` (spheres, boxes, cylinders, hulls and scans). The
+:meth:`RobotProximity.shape_arrays` (spheres, boxes, cylinders, hulls and scans; an obstacle
+shape of :mod:`.shapes` as its hull). The
 package's GJK agrees with coal per query to 1e-9 m (``tests/test_gjk.py``, ``tests/test_hulls.py``).
 """
 
@@ -79,7 +80,7 @@ class ShapeArrays(NamedTuple):
     link_radius: np.ndarray  #: (nl,) bounding sphere radius [m]
     link_center: np.ndarray  #: (nl, 3) bounding sphere centre, in the geometry's frame [m]
     obs_kind: np.ndarray  #: (no,)
-    obs_size: np.ndarray  #: (no, 3)
+    obs_size: np.ndarray  #: (no, width): a primitive's sizes (3 entries) or a polytope's packed hull, zero-padded
     obs_R: np.ndarray  #: (no, 3, 3)
     obs_t: np.ndarray  #: (no, 3) [m]
     obs_center: np.ndarray  #: (no, 3) bounding sphere centre, world [m]
@@ -165,7 +166,9 @@ class RobotProximity:
         self._link_kind = np.array(link_kinds, dtype=np.int64)
         self._link_size = np.array(rows).reshape(len(rows), width)
         no = len(self.obstacles)
-        kinds, sizes = np.zeros(no, dtype=np.int64), np.zeros((no, 3))
+        obs_hulls = [None if isinstance(o, ScannedObstacle) or _primitive(o.geometry) is not None else o.hull() for o in self.obstacles]
+        obs_width = max([3] + [hulls.packed_size(h) for h in obs_hulls if h is not None])
+        kinds, sizes = np.zeros(no, dtype=np.int64), np.zeros((no, obs_width))
         Rs, ts = np.zeros((no, 3, 3)), np.zeros((no, 3))
         tri_start, tris = [0], []
         for k, o in enumerate(self.obstacles):
@@ -174,10 +177,13 @@ class RobotProximity:
                 tris.append(o.points[o.triangles])
                 tri_start.append(tri_start[-1] + len(o.triangles))
                 continue
-            got = _primitive(o.geometry)
-            if got is None:
-                return f"obstacle {o.name!r} is not a sphere, box, cylinder or scan"
-            kinds[k], sizes[k] = got
+            got, hull = _primitive(o.geometry), obs_hulls[k]
+            if hull is not None:
+                kinds[k], sizes[k] = gjk.HULL, hulls.pack(hull, obs_width)
+            elif got is None:
+                return f"obstacle {o.name!r} is not a sphere, box, cylinder, convex polytope (its hull()) or scan"
+            else:
+                kinds[k], sizes[k, :3] = got
             Rs[k], ts[k] = o.transform.getRotation(), o.transform.getTranslation()
             tri_start.append(tri_start[-1])
         self._obs_arrays = (kinds, sizes, Rs, ts)

@@ -45,7 +45,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ..geometry.footprint import BaseExtent
-from ..geometry.obstacles import Obstacle, ScannedObstacle
+from ..geometry.obstacles import Obstacle
 
 #: the tiers of :func:`plan_route`, most cautious first
 TIERS = ("all obstacles, the base's disc about L plus the margin", "all obstacles, the base's disc about L",
@@ -89,19 +89,11 @@ class Unreachable(NamedTuple):
 
 
 def footprints(obstacles: Sequence[Obstacle], resolution: float = 0.05) -> list[Footprint]:
-    """Each obstacle's known footprint: the convex hull of its seen points (a scan) or of its surface, on the floor."""
-    from scipy.spatial import ConvexHull, QhullError
-
+    """Each obstacle's known footprint (:meth:`~mobman_pin.geometry.obstacles.Obstacle.floor_outline`): of a scan, its seen points."""
     out = []
     for i, o in enumerate(obstacles):
-        pts = o.points if isinstance(o, ScannedObstacle) else o.surface(resolution)[0]
-        xy = np.asarray(pts, dtype=float)[:, :2]
-        try:
-            hull = ConvexHull(xy)
-            outline = xy[hull.vertices]  # counter-clockwise in 2-D
-        except QhullError:  # a flat or single-point scan: its bounding points, thickened below by the buffer
-            outline = xy[[int(np.argmin(xy[:, 0])), int(np.argmax(xy[:, 0]))]]
-        out.append(Footprint(i, o.name or f"obstacles[{i}]", outline, float(np.min(np.asarray(pts)[:, 2]))))
+        outline = o.floor_outline(resolution)
+        out.append(Footprint(i, o.name or f"obstacles[{i}]", outline.points, outline.bottom))
     return out
 
 
