@@ -106,6 +106,23 @@ class Obstacle(ABC):
         return self.distance(geom, coal.Transform3s(np.eye(3), p))
 
 
+class Placed(Obstacle):
+    """An obstacle that keeps its coal geometry in ``_geom`` and its placement in ``_tf`` (the package's shapes do)."""
+
+    _geom: coal.CollisionGeometry
+    _tf: coal.Transform3s
+
+    @property
+    def geometry(self) -> coal.CollisionGeometry:
+        """The coal shape, in the obstacle's own frame."""
+        return self._geom
+
+    @property
+    def transform(self) -> coal.Transform3s:
+        """The obstacle's placement in the world frame."""
+        return self._tf
+
+
 def outline_of(points: np.ndarray) -> Outline:
     """The convex outline on the floor of ``points`` (n, 3) [m], and their lowest z."""
     from scipy.spatial import ConvexHull, QhullError
@@ -131,7 +148,7 @@ def yaw_rotation(angle: float) -> np.ndarray:
 
 
 @dataclass(frozen=True)
-class _Primitive(Obstacle):
+class _Primitive(Placed):
     center: np.ndarray
     name: str = ""
     _tf: coal.Transform3s = field(init=False, repr=False, compare=False)
@@ -139,11 +156,6 @@ class _Primitive(Obstacle):
     def _finish(self, yaw: float = 0.0) -> None:
         object.__setattr__(self, "center", as_vector(f"{type(self).__name__.lower()} center", self.center, 3))
         object.__setattr__(self, "_tf", coal.Transform3s(yaw_rotation(yaw), self.center))
-
-    @property
-    def transform(self) -> coal.Transform3s:
-        """The obstacle's placement in the world frame."""
-        return self._tf
 
 
 @dataclass(frozen=True)
@@ -156,11 +168,6 @@ class Sphere(_Primitive):
         object.__setattr__(self, "radius", as_positive("sphere radius", self.radius))
         self._finish()
         object.__setattr__(self, "_geom", coal.Sphere(self.radius))
-
-    @property
-    def geometry(self) -> coal.CollisionGeometry:
-        """The coal shape, in the obstacle's own frame."""
-        return self._geom  # type: ignore[attr-defined]
 
     def drawing(self) -> Drawing:
         """A UV sphere of 12 x 24 cells and its 48-gon outline."""
@@ -199,11 +206,6 @@ class Box(_Primitive):
         object.__setattr__(self, "size", tuple(float(s) for s in size))
         self._finish(float(self.yaw))
         object.__setattr__(self, "_geom", coal.Box(*self.size))
-
-    @property
-    def geometry(self) -> coal.CollisionGeometry:
-        """The coal shape, in the obstacle's own frame."""
-        return self._geom  # type: ignore[attr-defined]
 
     def drawing(self) -> Drawing:
         """The six faces (four vertices each: flat shading) and the four corners on the floor."""
@@ -252,11 +254,6 @@ class Cylinder(_Primitive):
         self._finish()
         object.__setattr__(self, "_geom", coal.Cylinder(self.radius, self.height))
 
-    @property
-    def geometry(self) -> coal.CollisionGeometry:
-        """The coal shape, in the obstacle's own frame."""
-        return self._geom  # type: ignore[attr-defined]
-
     def drawing(self) -> Drawing:
         """The side as 48 quads, the two caps as fans, and the 48-gon outline."""
         ring = _circle(self.radius)
@@ -301,7 +298,7 @@ MAX_SURFACE_POINTS = 2_000_000
 BYTES_PER_POINT = 160
 
 
-class ScannedObstacle(Obstacle):
+class ScannedObstacle(Placed):
     """The part of an obstacle's surface a sensor has seen (eq. 15).
 
     The sensor at ``sensor`` [m] sees the surface points whose outward normal
@@ -358,16 +355,6 @@ class ScannedObstacle(Obstacle):
         mesh.endModel()
         self._geom = mesh
         self._tf = coal.Transform3s()
-
-    @property
-    def geometry(self) -> coal.CollisionGeometry:
-        """The coal shape, in the obstacle's own frame."""
-        return self._geom
-
-    @property
-    def transform(self) -> coal.Transform3s:
-        """The obstacle's placement in the world frame."""
-        return self._tf
 
     def surface(self, resolution: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """A triangulation of the surface with edges of about ``resolution`` [m]: (vertices, triangles, normals)."""

@@ -28,7 +28,17 @@ import numpy as np
 from .._validation import as_vector
 from ..exceptions import ScenarioError
 from . import hulls
-from .obstacles import Box, Cylinder, Drawing, Obstacle, Outline, Sphere, outline_of, yaw_rotation
+from .obstacles import (
+    Box,
+    Cylinder,
+    Drawing,
+    Obstacle,
+    Outline,
+    Placed,
+    Sphere,
+    outline_of,
+    yaw_rotation,
+)
 
 #: the types a schema's field may have, as the scenario reads them
 FIELD_TYPES = ("number", "positive", "integer", "degrees", "vector3", "sizes3")
@@ -139,7 +149,7 @@ def _subdivided(V: np.ndarray, tris: np.ndarray, resolution: float) -> tuple[np.
     return np.vstack(verts), np.array(out, dtype=np.int64), np.vstack(normals)
 
 
-class Polytope(Obstacle):
+class Polytope(Placed):
     """A convex polytope: the hull of ``vertices`` (k, 3) [m] in its own frame.
 
     The frame is yawed by ``yaw`` [rad] about z and placed at ``center`` [m] (world). Everything a shape gives (:mod:`.shapes`) follows from the hull: coal's convex shape, the compiled engine's
@@ -154,16 +164,6 @@ class Polytope(Obstacle):
         self._hull = hulls.convex_hull(np.asarray(vertices, dtype=float), f"shape {name or type(self).__name__!r}")
         self._geom = hulls.coal_convex(self._hull)
         self._tf = coal.Transform3s(yaw_rotation(self.yaw), self.center)
-
-    @property
-    def geometry(self) -> coal.CollisionGeometry:
-        """The coal convex shape, in the polytope's own frame."""
-        return self._geom
-
-    @property
-    def transform(self) -> coal.Transform3s:
-        """The polytope's placement in the world frame."""
-        return self._tf
 
     def hull(self) -> hulls.Hull:
         """The hull, in the polytope's own frame (the compiled engine's shape)."""
