@@ -30,3 +30,15 @@ def test_quick_benchmark_writes_json(tmp_path, script, keys):
         assert diffs and max(diffs) < 1e-10
     if script == "bench_scaling.py":
         assert (tmp_path / "scaling_dof.png").is_file() and (tmp_path / "scaling_obstacles.png").is_file()
+
+
+def test_the_paired_benchmark_refuses_a_folder_that_is_no_checkout(tmp_path):
+    """bench_pair.py times two checkouts turn by turn (too slow to run here: each worker compiles its engine)."""
+    import subprocess
+    import sys
+
+    from bench_scripts import BENCH
+
+    run = subprocess.run([sys.executable, str(BENCH / "bench_pair.py"), str(tmp_path), "."], capture_output=True, text=True, timeout=60)
+    assert run.returncode == 2
+    assert run.stderr.strip().endswith(f"error: a={tmp_path}: expected a checkout of mobman_pin (a folder holding mobman_pin/__init__.py)")

@@ -207,3 +207,16 @@ def test_the_paper_robot_through_the_tree_kernels(reference, rng):
     assert got.status == ref.result.status == "converged"
     assert abs(len(got.t) - len(ref.result.t)) <= 1
     assert np.abs(got.energy_balance).max() <= 1e-6  # the tree's energy and RK4 balance the torques' work
+
+
+@pytest.mark.parametrize("limit", [{"max_torque": 2.0}, {"max_speed": 0.5}])
+def test_the_loop_stops_on_a_blow_up_where_the_reference_does(reference, limit):
+    """The loop's own reductions of |tau| and |v| (stop_check's inputs, written out there) stop it at the reference's step."""
+    from mobman_pin.sim.stop import StopCriteria
+
+    sc, robot, _ = reference
+    stop = StopCriteria(**limit)
+    ref = run_scenario(sc.replace(duration=3.0), robot=robot, engine="pinocchio", stop=stop)
+    got = run_scenario(sc.replace(duration=3.0), robot=robot, engine="compiled", stop=stop)
+    assert ref.result.status == got.result.status == "diverged", (ref.result.message, got.result.message)
+    assert got.result.message == ref.result.message and len(got.result.t) == len(ref.result.t)

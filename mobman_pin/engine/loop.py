@@ -78,7 +78,6 @@ from ..sim.stop import (
     new_counters,
     saturation_note,
     stop_check,
-    stop_inputs,
     stop_message,
 )
 from . import capability, closed_forms, rigid, task_rows, terms, tree
@@ -440,7 +439,26 @@ def run_chunk(steps, crit, law, goal, T, S, reach, task_rows, carry, rec):
         r_energy[k] = closed_forms.energy_from(Mbar, q, v, p_closed) if closed else terms.energy_at(q, v, Mbar, model, T, sw)
         r_balance[k] = r_energy[k] - r_energy[0] - work[0]
         # --- the stop rules
-        finite, v_max, tau_max, speed, min_clear = stop_inputs(q, v, tau, Xdot, clear)
+        # stop_check's inputs (sim/stop.stop_inputs, the reference engine's), written out: through stop_inputs the
+        # paper run took 4.6 % longer inlined (numba IR: reference counts), 5.7 % as a leaf call, 2 % as a jit call
+        # (medians of 21 alternating turns); tests/test_loop.py holds the loop's stops to the reference engine's
+        v_max = tau_max = 0.0
+        finite = True
+        for i in range(nq):
+            if not math.isfinite(q[i]):
+                finite = False
+        for i in range(nv):
+            if not math.isfinite(v[i]):
+                finite = False
+            v_max = max(v_max, abs(v[i]))
+            tau_max = max(tau_max, abs(tau[i])) if math.isfinite(tau[i]) else np.inf
+        speed2 = 0.0
+        for r in range(m):
+            speed2 += Xdot[r] ** 2
+        min_clear = np.inf
+        for i in range(no):
+            min_clear = min(min_clear, clear[i])
+        speed = math.sqrt(speed2)
         err_stop = guide.goal_error(err, crit.goal_tolerance, q, q_goal, guide_v) if modes.guided else err
         code = stop_check(k, finite, v_max, tau_max, min_clear, err_stop, speed, has_goal, counters, crit)
         if has_goal and code != NONFINITE_STATE and code != COLLISION and code != NONFINITE_TORQUE and code != BLOWUP:
