@@ -69,7 +69,7 @@ _FRAMES = np.zeros(2, dtype=np.int64)  # the tree's frames (unused: the closed f
 _NO_POSTURE = np.zeros(3)  # the posture's reference (unused: J is square)
 _NO_GOAL, _NO_PATH = np.zeros(6), np.zeros((2, 3))  # the guided planner's goal and route (unused: the field alone)
 _NO_GUIDE = Guide().settings()  # its settings (unused)
-_NO_FIRAS = FirasSettings(0.0, 1.0)  # the whole-body repulsion arrives as gamma (unused)
+_NO_FIRAS = FirasSettings(0.0, 1.0, np.zeros((0, 0)))  # the whole-body repulsion arrives as gamma (unused)
 _NO_POSTURE_GAINS = PostureSettings(0.0, 0.0, 0.0)  # unused: J is square
 _BASE = BaseSettings(0.0, 0.0)  # unused: the closed forms take L as an argument
 _WHOLE_BODY = int(RepulsionKind.WHOLE_BODY)  # numba takes no int() of an IntEnum member

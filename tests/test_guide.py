@@ -13,7 +13,7 @@ import warnings
 import numpy as np
 import pytest
 
-from mobman_pin import ScenarioError, UnreachableError
+from mobman_pin import LocalMinimumError, ScenarioError, UnreachableError
 from mobman_pin.control.guided import guided_accel_into
 from mobman_pin.engine import loop
 from mobman_pin.geometry.footprint import BaseExtent
@@ -172,12 +172,21 @@ def test_the_field_stalls_at_a_wall_and_the_guide_goes_round():
     assert guided.plan.route.length > 1.1 * math.hypot(5.0, 4.0)
 
 
-def test_goal_scaling_lets_the_guided_planner_park_beside_a_post():
-    """A post within the guided field's reach of the goal: with Guide.goal_scaling the goal configuration, without it not."""
+def test_the_goal_influence_lets_the_guided_planner_park_beside_a_post():
+    """A post within the guided field's reach of the goal: each pair capped at its goal distance, the goal configuration
+    is reached, with Guide.goal_scaling and without it; the plain field (no cap, no fade) ends in a local minimum.
+    """
+    from mobman_pin.pipeline import build_plan
+
     sc = paper_scenario().replace(obstacles=(POST,), duration=40.0)
     assert run_scenario(sc, engine="compiled").result.goal_reached()["configuration"]
-    plain = run_scenario(sc.replace(guide=Guide(goal_scaling=None)), engine="compiled").result
-    assert plain.status == "local minimum" and not plain.goal_reached()["configuration"]
+    unfaded = sc.replace(guide=Guide(goal_scaling=None))
+    assert run_scenario(unfaded, engine="compiled").result.goal_reached()["configuration"]
+    robot = build_robot(unfaded)
+    plan = build_plan(robot, unfaded)._replace(goal_influence=False)
+    with pytest.raises(LocalMinimumError) as stuck:
+        loop.simulate_compiled(build_controller(robot, unfaded, plan=plan), unfaded.q_start, duration=40.0, dt=unfaded.dt, q_goal=unfaded.q_goal)
+    assert not stuck.value.result.goal_reached()["configuration"]
 
 
 def test_the_compiled_guided_law_is_the_python_law_per_query():

@@ -86,7 +86,7 @@ from .law import (  # fmt: skip
 )
 from .limits import NO_LIMITS, Limits
 from .modes import Escape, Repulsion, RepulsionKind, TorqueLaw, resolve
-from .potentials import NO_GOAL_SCALING, Attractive, Firas, GoalScaling, pair_push
+from .potentials import NO_GOAL_SCALING, Attractive, Firas, GoalScaling, goal_influence, pair_push
 from .tasks import PAPER_TASKS, ResolvedTasks, Task, task_error_into
 
 
@@ -165,6 +165,9 @@ class ControllerSettings:
         dt: the control period the detour's timers count [s].
         goal_scaling: the repulsion scaled down near the goal (:class:`~.potentials.GoalScaling`); None: plain FIRAS.
         meshes: how mesh links enter the distances (:class:`~mobman_pin.geometry.proximity.RobotProximity`'s).
+        goal_influence: each (obstacle, link) pair's influence capped at its distance at the goal configuration
+            (:func:`~.potentials.goal_influence`), so that no obstacle holds the robot off a goal that is free; the guided
+            planner asks for it. Off: every pair reaches rho0 (the paper's field).
 
     Raises:
         ScenarioError: a mode that is not one (``law='exact' is not a torque law; choose one of [...]``).
@@ -181,6 +184,7 @@ class ControllerSettings:
     dt: float = 1e-3
     goal_scaling: GoalScaling | None = None
     meshes: str = "pieces"
+    goal_influence: bool = False
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "law", resolve(TorqueLaw, self.law, "law", "a torque law"))
@@ -250,6 +254,7 @@ class PotentialFieldController:
         if guide is not None and self._base_rows is None:
             raise ScenarioError("the guided planner steers the base point: add a base task (kind 'base'), or use planner='field'")
         self._base_pairs: list[tuple[int, np.ndarray, float]] = []
+        self._influence = np.full((len(self.obstacles), len(self.proximity.link_names)), float(self.firas.rho0))
         if q_goal is not None:
             self.set_goal_configuration(q_goal)
 
@@ -262,6 +267,16 @@ class PotentialFieldController:
         """The posture reference (when none is given) and the circulation's goal side, from a goal configuration."""
         self._q_ref = np.asarray(q_goal, dtype=float)[3:].copy()
         self._goal_xy = np.asarray(q_goal, dtype=float)[:2].copy()
+        if self.settings.goal_influence and self.obstacles:
+            d = np.full(self._influence.shape, np.inf)
+            for p in self.proximity.pairs(np.asarray(q_goal, dtype=float)):
+                d[p.obstacle, p.link] = p.distance
+            self._influence = goal_influence(self.firas.rho0, d)
+
+    @property
+    def influence(self) -> np.ndarray:
+        """Each (obstacle, link) pair's influence distance (n_obstacles, n_links) [m]: rho0, or capped at the goal."""
+        return self._influence
 
     _q_ref = np.zeros(0)
     _goal_xy: np.ndarray | None = None
@@ -281,7 +296,7 @@ class PotentialFieldController:
         p = np.zeros(1) if robot.params is None else np.asarray(robot.params.as_tuple(), dtype=float)
         tasks = self.tasks
         base_row = -1 if tasks.base_rows is None else tasks.base_rows.start
-        law = Law(modes, self.inverse.settings(), self.firas.settings(), NO_LIMITS if lim is None else lim.settings(), detour,
+        law = Law(modes, self.inverse.settings(), self.firas.settings(self._influence.copy()), NO_LIMITS if lim is None else lim.settings(), detour,
                   self.posture.settings(), NO_GOAL_SCALING if gs is None else gs.settings(), NO_GUIDE if g is None else g.g,
                   BaseSettings(float(self.base_radius), float(robot.look_ahead)), p, tasks.bounds.copy(),
                   robot.effort_limit.astype(float), robot.joint_lower.astype(float), robot.joint_upper.astype(float),
@@ -384,10 +399,11 @@ class PotentialFieldController:
             wrench = np.zeros((robot.model.njoints, 6))
             goal_xy = self._goal_xy if self._goal_xy is not None else q[:2]
             k0 = self.firas.k0
+            influence = self._influence
             for p in pairs:
                 r = p.robot_point
                 d = r - p.obstacle_point
-                push = pair_push(float(p.distance), float(d[0]), float(d[1]), float(d[2]), k0, rho0)
+                push = pair_push(float(p.distance), float(d[0]), float(d[1]), float(d[2]), k0, float(influence[p.obstacle, p.link]))
                 if push != 0.0:
                     f = push * d
                     if self.circulation is not None and p.joint == 1:
@@ -412,7 +428,7 @@ class PotentialFieldController:
             Minv = np.linalg.inv(Mbar)
             for p in pairs:
                 d = p.robot_point - p.obstacle_point
-                push = pair_push(float(p.distance), float(d[0]), float(d[1]), float(d[2]), self.firas.k0, rho0)
+                push = pair_push(float(p.distance), float(d[0]), float(d[1]), float(d[2]), self.firas.k0, float(self._influence[p.obstacle, p.link]))
                 if push != 0.0:
                     a = push * d  # [m/s^2]
                     if p.joint == 1 and self._base_rows is not None:

@@ -124,6 +124,7 @@ class FirasSettings(NamedTuple):
 
     k0: float  #: the gain
     rho0: float  #: the influence distance [m]
+    influence: np.ndarray  #: (no, nl) each (obstacle, link) pair's own influence distance [m], at most rho0 (:func:`goal_influence`)
 
 
 @dataclass(frozen=True)
@@ -150,6 +151,17 @@ class GoalScaling:
         return _goal_scale(float(rho_g), self.rho_s, self.n)
 
 
+def goal_influence(rho0: float, goal_distance: np.ndarray) -> np.ndarray:
+    """Each pair's influence distance capped at its distance at the goal: min(rho0, max(d_goal, 0)) (no, nl) [m].
+
+    With it, no pair pushes at the goal configuration, so the goal stays the field's minimum however near an
+    obstacle it lies (a gripper 5 cm over a table); a pair pushes where its link comes nearer the obstacle than
+    it will be at the goal, with FIRAS's barrier at contact as before. Far from the goal the pairs the goal keeps
+    far (d_goal >= rho0) act as plain FIRAS.
+    """
+    return np.minimum(float(rho0), np.maximum(np.asarray(goal_distance, dtype=float), 0.0))
+
+
 #: the influence distance of the paper scenario and of Firas() [m] (not printed in the paper; chosen here)
 DEFAULT_RHO0 = 1.0
 
@@ -165,9 +177,9 @@ class Firas:
         object.__setattr__(self, "k0", _check("k0", self.k0, allow_zero=True))
         object.__setattr__(self, "rho0", _check("rho0", self.rho0))
 
-    def settings(self) -> FirasSettings:
-        """The numbers as the compiled law reads them."""
-        return FirasSettings(float(self.k0), float(self.rho0))
+    def settings(self, influence: np.ndarray | None = None) -> FirasSettings:
+        """The numbers as the compiled law reads them; ``influence`` (no, nl): the pairs' own influence distances (None: none)."""
+        return FirasSettings(float(self.k0), float(self.rho0), np.zeros((0, 0)) if influence is None else np.asarray(influence, dtype=float))
 
     def potential(self, rho: float) -> float:
         """phi_o(rho) (eq. 13); +inf for rho <= 0."""

@@ -188,7 +188,7 @@ def repulsion(q, n_pairs, found, T, oR, ot, law, gamma, base):
     base_obs, base_normal, base_dist = base
     geom_joint = T.geom_joint
     gamma[:] = 0.0
-    k0, rho0 = law.firas
+    k0, rho0, influence = law.firas
     whole_body = law.modes.repulsion == RepulsionKind.WHOLE_BODY
     n_base = 0
     for j in range(n_pairs):
@@ -211,7 +211,7 @@ def repulsion(q, n_pairs, found, T, oR, ot, law, gamma, base):
                     n_base += 1
         if not whole_body:
             continue
-        f = pair_push(d, ex, ey, ez, k0, rho0)
+        f = pair_push(d, ex, ey, ez, k0, influence[index[j, 0], link])  # the pair's own influence (rho0, or capped at the goal)
         if f == 0.0:
             continue
         tree.add_point_force(gamma, joint, (points[j, 0, 0], points[j, 0, 1], points[j, 0, 2]), (f * ex, f * ey, f * ez), q[2], T,
@@ -254,7 +254,7 @@ def inertial_repulsion(n_pairs, found, T, W, Mbar, firas, base_row, gamma, F_ext
     index, dist, points = found.ids, found.dist, found.points
     gamma[:] = 0.0
     F_extra[:] = 0.0
-    k0, rho0 = firas
+    k0, rho0, influence = firas
     nv = gamma.shape[0]
     factored = False
     L, Jp, Y, G, a, f = iw.L, iw.Jp, iw.Y, iw.G, iw.a, iw.f
@@ -265,7 +265,7 @@ def inertial_repulsion(n_pairs, found, T, W, Mbar, firas, base_row, gamma, F_ext
         ex = points[j, 0, 0] - points[j, 1, 0]
         ey = points[j, 0, 1] - points[j, 1, 1]
         ez = points[j, 0, 2] - points[j, 1, 2]
-        m = pair_push(d, ex, ey, ez, k0, rho0)
+        m = pair_push(d, ex, ey, ez, k0, influence[index[j, 0], index[j, 1]])
         if m == 0.0:
             continue
         a[0], a[1], a[2] = m * ex, m * ey, m * ez
@@ -302,7 +302,7 @@ def paper_repulsion(X, S, ws, scratch, law, F_extra):
     """
     obs_kind = S.obs_kind
     F_extra[:] = 0.0
-    k0, rho0 = law.firas
+    k0, rho0, _ = law.firas
     for k in range(obs_kind.shape[0]):
         for which in range(2):
             if which == 0:

@@ -56,6 +56,7 @@ class Plan(NamedTuple):
     rho0: float  #: the repulsion's reach under this plan [m]
     goal_scaling: GoalScaling | None  #: the repulsion faded near the goal, or None
     escape: Escape  #: the law's escape from local minima (none under a guide)
+    goal_influence: bool = False  #: each pair's repulsion capped at its distance at the goal (ControllerSettings')
 
 
 class Planner(Protocol):

@@ -3,7 +3,8 @@
 Before the run it plans the base point's route through the known obstacles (:func:`.route.plan_route`: the
 shortest way on a visibility graph, tier by tier, or the proof that there is none) and hands the law a
 :class:`.guide.GuideState` that moves the base point's goal along the route and parks the base at the goal pose
-(:mod:`.guide`). Its field only guards the links: the repulsion reaches at most ``Guide.rho0`` and fades at the
+(:mod:`.guide`). Its field only guards the links: the repulsion reaches at most ``Guide.rho0``, no pair reaches farther
+than it will be at the goal (``goal_influence``: nothing holds the robot off a free goal), and it fades at the
 goal (``Guide.goal_scaling`` unless the scenario sets one), and no escape runs. The stop rule is the goal
 configuration (:func:`.guide.goal_error`). ``docs/planning.md`` has the design.
 """
@@ -51,7 +52,7 @@ class GuidedPlanner:
 
         goal_scaling = guide.goal_scaling if request.goal_scaling is None else request.goal_scaling
         state = GuideState(found.as_path(), q_goal, guide, replan)
-        return Plan(state, found, min(float(request.rho0), guide.rho0), goal_scaling, Escape.NONE)
+        return Plan(state, found, min(float(request.rho0), guide.rho0), goal_scaling, Escape.NONE, goal_influence=True)
 
 
 __all__ = ["GuidedPlanner"]
