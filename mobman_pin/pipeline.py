@@ -23,6 +23,7 @@ from .exceptions import (
     SimulationError,
 )
 from .planner import Plan, PlanRequest, planner_named
+from .planner.placement import Placement, ee_error, place
 from .scenario import Scenario, build_robot
 from .sim.reference import PinocchioEngine, simulate
 from .sim.result import record_steps, row_floats
@@ -44,6 +45,13 @@ class Run:
     error: SimulationError | None  #: why it ended early, if it did
     engine_name: str = "pinocchio"  #: the engine that stepped it: "pinocchio" or "compiled"
     plan: Plan | None = None  #: what the planner handed the run (its route, its guide)
+    placement: Placement | None = None  #: the goal configuration chosen for an end-effector target, if one was
+
+    @property
+    def final_ee_error(self) -> tuple[float, float] | None:
+        """The end-effector target's error at the run's last state: (position [m], angle [rad]); None: no target."""
+        goal = self.scenario.ee_goal
+        return None if goal is None else ee_error(self.robot, goal, self.result.q[-1])
 
     @property
     def X_s(self) -> np.ndarray:
@@ -79,6 +87,19 @@ def goal_output(robot: MobileManipulator, scenario: Scenario, tasks: ResolvedTas
     return tasks.targets(scenario.q_goal)
 
 
+def resolve_goal(robot: MobileManipulator, scenario: Scenario) -> tuple[Scenario, Placement | None]:
+    """The scenario with its goal configuration: an end-effector target without one is placed (:func:`place`).
+
+    Raises:
+        UnreachableError: the target has no placement; the message says why in numbers.
+    """
+    goal = scenario.ee_goal
+    if goal is None or scenario.q_goal is not None:
+        return scenario, None
+    placement = place(robot, goal, scenario.q_start, scenario.obstacles, meshes=scenario.meshes, margin=scenario.guide.margin)
+    return scenario.replace(q_goal=placement.q), placement
+
+
 def build_plan(robot: MobileManipulator, scenario: Scenario) -> Plan:
     """The plan of the scenario's planner (:func:`mobman_pin.planner.planner_named`) for ``scenario`` on ``robot``.
 
@@ -111,7 +132,7 @@ def build_controller(
         firas=Firas(scenario.k0, plan.rho0), repulsion=resolve(Repulsion, repulsion, "repulsion", "a repulsion model"),
         law=resolve(TorqueLaw, law, "law", "a torque law"), inverse=inverse, tasks=scenario.tasks,
         limits=Limits() if scenario.limits else None, escape=plan.escape, dt=scenario.dt, goal_scaling=plan.goal_scaling,
-        meshes=scenario.meshes,
+        meshes=scenario.meshes, goal_influence=plan.goal_influence,
     )  # fmt: skip
     return PotentialFieldController(robot, Attractive(X_d, scenario.kp, scenario.kv), scenario.obstacles, settings,
                                     q_goal=scenario.q_goal if scenario.q_goal is not None else home(robot), guide=plan.guide)  # fmt: skip
@@ -233,6 +254,7 @@ def run_scenario(
     robot = build_robot(scenario) if robot is None else robot
     # the run's length against its records' memory, before any compiling or stepping
     record_steps(scenario.duration, scenario.dt, row_floats(robot.nq, robot.nv, sum(t.dim for t in scenario.tasks), len(scenario.obstacles)))
+    scenario, placement = resolve_goal(robot, scenario)
     plan = build_plan(robot, scenario)
     controller = build_controller(robot, scenario, law, plan=plan)  # the scenario holds the repulsion now
     check_start(robot, scenario, controller)
@@ -259,4 +281,4 @@ def run_scenario(
         error = None
     except SimulationError as exc:
         result, error = exc.result, exc
-    return Run(scenario, robot, controller, result, error, engine, plan)
+    return Run(scenario, robot, controller, result, error, engine, plan, placement)

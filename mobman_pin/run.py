@@ -32,6 +32,7 @@ from .exceptions import MobmanError, ScenarioError
 from .geometry.proximity import MESH_MODES
 from .pipeline import ENGINES, Run, choose_engine, run_scenario
 from .planner import planner_names
+from .planner.placement import EEGoal
 from .scenario import (
     build_robot,
     paper_scenario,
@@ -133,6 +134,9 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--planner", choices=planner_names(), default=None,
                    help="guided: a route for the base, a carrot along it, then parking at the goal configuration; field: the "
                         "paper's field with --escape (default: the scenario's, guided)")  # fmt: skip
+    p.add_argument("--ee-goal", type=float, nargs=3, metavar=("X", "Y", "Z"), default=None,
+                   help="bring the end effector to this point [m, world frame; the floor is at z = -R]: the planner chooses "
+                        "where the base stands and the arm's posture (replaces the scenario's goal; default: its goal)")  # fmt: skip
     p.add_argument("--meshes", choices=MESH_MODES, default=None,
                    help="a mesh link as: pieces (its convex hull, or convex pieces where the hull stands off the mesh by more "
                         "than 2 cm), hull (its convex hull), exact (the mesh: the Pinocchio engine only) (default: the scenario's, pieces)")  # fmt: skip
@@ -225,6 +229,13 @@ def write_outputs(run: Run, out: Path) -> dict:
         dt=run.scenario.dt,
         params=run.scenario.params.as_dict(),
     )
+    if run.placement is not None:
+        q = run.placement.q
+        summary["placement"] = {"x": float(q[0]), "y": float(q[1]), "phi_deg": math.degrees(q[2]),
+                                "joints": dict(zip(run.robot.joint_names, q[3:].tolist(), strict=True)),
+                                "route_length_m": run.placement.route_length, "clearance_m": run.placement.clearance}  # fmt: skip
+    if run.final_ee_error is not None:
+        summary["final_ee_error"] = {"position_m": run.final_ee_error[0], "angle_deg": math.degrees(run.final_ee_error[1])}
     (out / "summary.json").write_text(strict_json.dumps(summary, indent=2))
     return summary
 
@@ -303,6 +314,10 @@ def _main(ns: argparse.Namespace) -> int:
             changes["planner"] = ns.planner
         if ns.meshes is not None:
             changes["meshes"] = ns.meshes
+        if ns.ee_goal is not None:
+            if not all(math.isfinite(x) and abs(x) < 1e6 for x in ns.ee_goal):
+                raise ScenarioError(f"--ee-goal {' '.join(f'{x:g}' for x in ns.ee_goal)}: expected three finite coordinates [m]")
+            changes.update(ee_goal=EEGoal(np.array(ns.ee_goal)), q_goal=None, X_goal=None)
         scenario = scenario.replace(**changes)
         _writable_dir(ns.out, "--out")
         for name in OUTPUTS:  # the files the run will write: none may be a folder (checked before simulating)

@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pinocchio as pin
 
 from .control.modes import ESCAPES, REPULSIONS, Escape, Repulsion, resolve
 from .control.potentials import DEFAULT_RHO0, GoalScaling
@@ -31,6 +32,7 @@ from .geometry.obstacles import Cylinder, Obstacle, ScannedObstacle, Sphere
 from .geometry.proximity import MESH_MODES
 from .geometry.shapes import Field, shape_kind, shape_kinds
 from .planner import Guide, planner_named, planner_names
+from .planner.placement import EEGoal
 
 #: defaults of a scenario (the paper's section 5), defined once
 DEFAULTS: dict[str, float] = {"kp": 2.0, "k0": 1.0, "rho0": DEFAULT_RHO0, "duration": 20.0, "dt": 1e-3}
@@ -70,6 +72,8 @@ class Scenario:
             :mod:`mobman_pin.planner.guide`; the escape is not used) or ``"field"`` (the paper's field
             with ``escape``).
         guide: the guided planner's settings.
+        ee_goal: an end-effector target (:class:`~mobman_pin.planner.placement.EEGoal`); with no ``q_goal`` the
+            run's placement (:func:`mobman_pin.pipeline.resolve_goal`) chooses the goal configuration.
         meshes: how a mesh link is measured: ``"pieces"`` (its convex hull, or convex pieces where the hull stands
             off the mesh by more than 2 cm), ``"hull"`` (its convex hull) or ``"exact"`` (the mesh itself: the
             Pinocchio engine only).
@@ -97,8 +101,11 @@ class Scenario:
     planner: str = "guided"
     guide: Guide = field(default_factory=Guide)
     meshes: str = "pieces"
+    ee_goal: EEGoal | None = None
 
     def __post_init__(self) -> None:
+        if self.ee_goal is not None and not isinstance(self.ee_goal, EEGoal):
+            raise ScenarioError(f"scenario: field 'ee_goal': expected an EEGoal, got {type(self.ee_goal).__name__} {self.ee_goal!r}")
         if self.meshes not in MESH_MODES:
             raise ScenarioError(f"scenario: field 'meshes': expected one of {list(MESH_MODES)}, got {self.meshes!r}")
         # the modes, resolved once here (strings in, members kept: a member equals its string)
@@ -235,7 +242,11 @@ def scenario_from_dict(data: Mapping[str, Any], source: str = "scenario", robot:
     tasks = r.tasks("tasks", data.get("tasks")) if "tasks" in data else PAPER_TASKS
     goal = data.get("goal")
     X_goal = None
-    if isinstance(goal, Mapping) and "task" in goal:
+    ee_goal = None
+    if isinstance(goal, Mapping) and "ee" in goal:
+        ee_goal = r.ee_goal("goal", goal, robot)
+        goal = None
+    elif isinstance(goal, Mapping) and "task" in goal:
         X_goal = r.vector("goal.task", goal["task"], sum(t.dim for t in tasks))
         goal = {k: v for k, v in goal.items() if k != "task"}
         if not goal:
@@ -294,6 +305,7 @@ def scenario_from_dict(data: Mapping[str, Any], source: str = "scenario", robot:
         goal_scaling=goal_scaling,
         planner=planner,
         meshes=meshes,
+        ee_goal=ee_goal,
     )
 
 
@@ -346,6 +358,56 @@ class _Reader:
             return int(value)
         x = self.number(name, value, positive=field.type == "positive")
         return math.radians(x) if field.type == "degrees" else x
+
+    def ee_goal(self, name: str, goal: Mapping[str, Any], robot: MobileManipulator) -> EEGoal:
+        """``[goal.ee]`` (the target) and what else ``[goal]`` gives: the coordinates the placement holds."""
+        self.only(name, goal, ("ee", "x", "y", "phi_deg", "joints", "joints_deg"))
+        where, ee = f"{name}.ee", goal["ee"]
+        self.mapping(where, ee)
+        self.only(where, ee, ("position", "rpy_deg", "quat_wxyz", "frame", "tolerance"))
+        if "position" not in ee:
+            self.fail(f"{where}.position", "missing; expected [x, y, z] [m] in the world frame", None)
+        position = self.vector(f"{where}.position", ee["position"], 3)
+        if "rpy_deg" in ee and "quat_wxyz" in ee:
+            self.fail(where, "expected one of rpy_deg or quat_wxyz, not both", dict(ee))
+        rotation = None
+        if "rpy_deg" in ee:
+            rotation = pin.rpy.rpyToMatrix(*np.radians(self.vector(f"{where}.rpy_deg", ee["rpy_deg"], 3)))
+        elif "quat_wxyz" in ee:
+            wxyz = self.vector(f"{where}.quat_wxyz", ee["quat_wxyz"], 4)
+            norm = float(np.linalg.norm(wxyz))
+            if not 0.99 < norm < 1.01:
+                self.fail(f"{where}.quat_wxyz", f"expected a unit quaternion [w, x, y, z] (its norm is {norm:.4g})", ee["quat_wxyz"])
+            rotation = pin.Quaternion(*(wxyz / norm)).toRotationMatrix()
+        frame = ee.get("frame")
+        if frame is not None and not isinstance(frame, str):
+            self.fail(f"{where}.frame", "expected a frame name", frame)
+        tolerance = ee.get("tolerance", {})
+        self.mapping(f"{where}.tolerance", tolerance)
+        self.only(f"{where}.tolerance", tolerance, ("position", "angle_deg"))
+        pos_tol = self.number(f"{where}.tolerance.position", tolerance.get("position", 0.01), positive=True)
+        ang_tol = math.radians(self.number(f"{where}.tolerance.angle_deg", tolerance.get("angle_deg", 3.0), positive=True))
+        held: dict[str, float] = {}
+        for key, coordinate, scale in (("x", "x", 1.0), ("y", "y", 1.0), ("phi_deg", "phi", math.pi / 180.0)):
+            if key in goal:
+                held[coordinate] = self.number(f"{name}.{key}", goal[key]) * scale
+        names = list(robot.joint_names)
+        for key, scale in (("joints", 1.0), ("joints_deg", math.pi / 180.0)):
+            table = goal.get(key, {})
+            self.mapping(f"{name}.{key}", table)
+            for joint, x in table.items():
+                if joint not in names:
+                    self.fail(f"{name}.{key}.{joint}", f"the robot has no such joint; its joints are {names}", x)
+                if joint in held:
+                    self.fail(f"{name}.{key}.{joint}", "given in both joints and joints_deg; give it once", x)
+                i = names.index(joint)
+                held[joint] = value = self.number(f"{name}.{key}.{joint}", x) * scale
+                lo, hi = robot.joint_lower[i], robot.joint_upper[i]
+                if not (lo - 1e-9 <= value <= hi + 1e-9):
+                    self.fail(f"{name}.{joint}", f"outside the joint's range [{lo:.6g}, {hi:.6g}]", value)
+        if frame is not None and not robot.model.existFrame(frame):
+            self.fail(f"{where}.frame", "the robot has no such frame", frame)
+        return EEGoal(position, rotation, frame, pos_tol, ang_tol, held)
 
     def configuration(self, name: str, value: Any, robot: MobileManipulator) -> np.ndarray:
         """The configuration table ``name``: q (nq,).

@@ -1,0 +1,70 @@
+"""Manipulation scenes: a target over a table, pillars on the way, the base placed by the planner; how many are reached.
+
+Each seed's scene (:func:`mobman_pin.sweep.tables.table_scene`) runs on the compiled engine from its end-effector
+goal: placed (:func:`mobman_pin.planner.placement.place`), routed and parked by the guided planner. A scene is
+reached when the run converged with the frame within the goal's tolerance; refused when the placement proved
+there is no free, routable configuration (UnreachableError); otherwise it ends in its status (local minimum,
+collision, ...), each counted.
+
+    python benchmarks/table_study.py [--scenes 48] [--robot paper] [--json FILE]
+"""
+
+from __future__ import annotations
+
+import argparse
+import collections
+import sys
+import time
+import warnings
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).parent))
+from _timing import machine, write_json  # noqa: E402
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--scenes", type=int, default=48, help="seeds 0 .. N-1 (default 48)")
+    ap.add_argument("--robot", default="paper", help="a named robot (default paper)")
+    ap.add_argument("--json", type=Path, help="write the results here")
+    ns = ap.parse_args(argv)
+    if not 1 <= ns.scenes <= 100_000:
+        ap.error(f"--scenes {ns.scenes}: expected 1 to 100000")
+    warnings.simplefilter("ignore")  # the named robots' inertia warnings
+    from mobman_pin.exceptions import UnreachableError
+    from mobman_pin.pipeline import run_scenario
+    from mobman_pin.scenario import build_robot
+    from mobman_pin.sweep.tables import TableSpec, table_scene
+
+    spec = TableSpec(robot=ns.robot)
+    robot = None
+    counts: collections.Counter[str] = collections.Counter()
+    rows = []
+    start = time.perf_counter()
+    for seed in range(ns.scenes):
+        scene = table_scene(seed, spec)
+        robot = build_robot(scene.scenario) if robot is None else robot
+        try:
+            run = run_scenario(scene.scenario, robot=robot, engine="compiled")
+        except UnreachableError as exc:
+            counts["refused"] += 1
+            rows.append({"seed": seed, "outcome": "refused", "message": str(exc)})
+            continue
+        err = run.final_ee_error
+        assert err is not None
+        reached = run.result.status == "converged" and err[0] <= scene.scenario.ee_goal.position_tolerance
+        outcome = "reached" if reached else run.result.status
+        counts[outcome] += 1
+        rows.append({"seed": seed, "outcome": outcome, "message": run.result.message, "ee_error_m": err[0]})
+    seconds = time.perf_counter() - start
+    placed = ns.scenes - counts["refused"]
+    print(f"{ns.robot}: {ns.scenes} table scenes in {seconds:.1f} s: " + ", ".join(f"{k} {v}" for k, v in sorted(counts.items())))
+    if placed:
+        print(f"reached {counts['reached']} of the {placed} with a placement ({100 * counts['reached'] / placed:.0f} %)")
+    write_json(str(ns.json) if ns.json else None, {"machine": machine(), "robot": ns.robot, "scenes": ns.scenes, "counts": dict(counts),
+                                                   "seconds": seconds, "rows": rows})  # fmt: skip
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
