@@ -6,7 +6,7 @@ reached when the run converged with the frame within the goal's tolerance; refus
 there is no free, routable configuration (UnreachableError); otherwise it ends in its status (local minimum,
 collision, ...), each counted.
 
-    python benchmarks/table_study.py [--scenes 48] [--robot paper] [--json FILE]
+    python benchmarks/table_study.py [--scenes 48] [--first 0] [--robot paper] [--json FILE]
 """
 
 from __future__ import annotations
@@ -24,7 +24,8 @@ from _timing import machine, write_json  # noqa: E402
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--scenes", type=int, default=48, help="seeds 0 .. N-1 (default 48)")
+    ap.add_argument("--scenes", type=int, default=48, help="how many scenes (default 48)")
+    ap.add_argument("--first", type=int, default=0, help="the first seed (default 0): seeds first .. first + N - 1")
     ap.add_argument("--robot", default="paper", help="a named robot (default paper)")
     ap.add_argument("--json", type=Path, help="write the results here")
     ns = ap.parse_args(argv)
@@ -41,7 +42,9 @@ def main(argv: list[str] | None = None) -> int:
     counts: collections.Counter[str] = collections.Counter()
     rows = []
     start = time.perf_counter()
-    for seed in range(ns.scenes):
+    if not 0 <= ns.first <= 2**62:
+        ap.error(f"--first {ns.first}: expected 0 to 2**62")
+    for seed in range(ns.first, ns.first + ns.scenes):
         scene = table_scene(seed, spec)
         robot = build_robot(scene.scenario) if robot is None else robot
         try:
@@ -61,7 +64,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{ns.robot}: {ns.scenes} table scenes in {seconds:.1f} s: " + ", ".join(f"{k} {v}" for k, v in sorted(counts.items())))
     if placed:
         print(f"reached {counts['reached']} of the {placed} with a placement ({100 * counts['reached'] / placed:.0f} %)")
-    write_json(str(ns.json) if ns.json else None, {"machine": machine(), "robot": ns.robot, "scenes": ns.scenes, "counts": dict(counts),
+    write_json(str(ns.json) if ns.json else None, {"machine": machine(), "robot": ns.robot, "first": ns.first, "scenes": ns.scenes, "counts": dict(counts),
                                                    "seconds": seconds, "rows": rows})  # fmt: skip
     return 0
 

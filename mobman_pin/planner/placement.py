@@ -87,7 +87,7 @@ class PlacementWeights(NamedTuple):
     """How :func:`place` weighs a free, routable candidate (cost = route length [m] + the terms below)."""
 
     facing: float = 0.3  #: [m/rad] times the target's bearing from the base's heading (0: the target straight ahead)
-    turn: float = 1.0  #: [m/rad] times the heading change from the route's last leg to the goal's heading (parking)
+    turn: float = 2.0  #: [m/rad] times the heading change from the route's last leg to the goal's heading (parking)
     travel: float = 0.5  #: [m/rad] times the joints' travel from the start posture (|q_goal - q_start| over the joints)
     limits: float = 0.5  #: times the mean squared distance to mid-range, in half ranges (0 at mid-range, 1 at a limit)
     clearance: float = 0.02  #: [m^2] over the clearance [m]
@@ -274,7 +274,7 @@ def _held_mask(robot: MobileManipulator, held: Mapping[str, float]) -> tuple[np.
 
 def place(
     robot: MobileManipulator, goal: EEGoal, q_start: np.ndarray, obstacles: Sequence[Obstacle] = (), *, meshes: str = "pieces",
-    clearance: float = 0.05, margin: float = 0.15, seeds: int = 512, candidates: int = 12, seed: int = 0,
+    clearance: float = 0.05, margin: float = 0.15, seeds: int = 512, candidates: int = 40, seed: int = 0,
     weights: PlacementWeights | None = None,
 ) -> Placement:  # fmt: skip
     """The goal configuration that puts ``goal.frame`` on the target (see the module doc).
