@@ -28,6 +28,11 @@ def pyplot():
     return plt
 
 
+def clip_caption(peak: float) -> str:
+    """The note of a torque plot whose axis is clipped: the peak to three significant digits (0.26, not 0)."""
+    return f"clipped: peak |tau| = {peak:.3g} N m"
+
+
 def _torques(result: SimulationResult, cols: Sequence[int], labels: Sequence[str], title: str, path: Path) -> Path:
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(7, 4), constrained_layout=True)
@@ -42,7 +47,7 @@ def _torques(result: SimulationResult, cols: Sequence[int], labels: Sequence[str
     typical = np.percentile(np.abs(result.tau[:, cols]), 99)
     if peak > 5 * typical > 0:  # short repulsion spikes: show the bulk, say where the peak is
         ax.set_ylim(-2 * typical, 2 * typical)
-        ax.text(0.99, 0.02, f"clipped: peak |tau| = {peak:.0f} N m", transform=ax.transAxes, ha="right", fontsize=8)
+        ax.text(0.99, 0.02, clip_caption(peak), transform=ax.transAxes, ha="right", fontsize=8)
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return path

@@ -247,12 +247,17 @@ def _scenario(ns: argparse.Namespace):
 
         if not ns.robot.lower().endswith(".urdf") and ns.robot not in ROBOTS:
             raise ScenarioError(f"--robot {ns.robot}: neither a named robot {list(ROBOTS)} nor a .urdf file")
-        robot_table = {"urdf": ns.robot} if ns.robot.lower().endswith(".urdf") else {"name": ns.robot}
+        # a file is where the user stands, not where a scenario file would be: an absolute path from here
+        robot_table = {"urdf": str(Path(ns.robot).resolve())} if ns.robot.lower().endswith(".urdf") else {"name": ns.robot}
         if ns.wheel_joints:
             robot_table["wheel_joints"] = list(ns.wheel_joints)
         if ns.ee_frame:
             robot_table["ee_frame"] = ns.ee_frame
         if ns.package_dir:
+            for d in ns.package_dir:
+                if not d.is_dir():
+                    raise ScenarioError(f"--package-dir {d}: {'is a file, not a folder' if d.exists() else 'no such folder'} "
+                                        f"(expected the folder that holds the URDF's packages)")  # fmt: skip
             robot_table["package_dirs"] = [str(d.resolve()) for d in ns.package_dir]
         if ns.lock:
             robot_table["locked_joints"] = dict(ns.lock)

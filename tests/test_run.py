@@ -228,3 +228,26 @@ def test_repulsion_option_reaches_the_run(tmp_path):
     assert cli.main(["--out", str(tmp_path), "--quiet", "--duration", "0.2", "--repulsion", "inertial"]) in (0, 1)
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["repulsion"] == "inertial"
+
+
+def test_a_relative_robot_path_is_relative_to_where_the_user_stands(tmp_path):
+    """--robot sub/robot.urdf from the folder above it: the file is found (it was looked for under sub/sub/)."""
+    import shutil
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    (tmp_path / "sub").mkdir()
+    shutil.copy(Path(__file__).resolve().parent.parent / "urdf" / "mobman.urdf", tmp_path / "sub" / "robot.urdf")
+    run = subprocess.run([sys.executable, "-m", "mobman_pin.run", "--robot", "sub/robot.urdf", "--ee-frame", "A", "--duration", "0.05",
+                          "--out", "out"], cwd=tmp_path, capture_output=True, text=True, timeout=600)  # fmt: skip
+    assert "no such file" not in run.stderr, run.stderr
+    assert run.returncode == 1 and (tmp_path / "out" / "summary.json").is_file(), run.stderr[-1000:]  # ran its 0.05 s, not converged
+
+
+def test_a_clipped_torque_plot_says_its_peak_as_it_is():
+    """TurtleBot3's wheels peaked at 0.26 N m and the caption read 0 N m."""
+    from mobman_pin.plots import clip_caption
+
+    assert clip_caption(0.2604) == "clipped: peak |tau| = 0.26 N m"
+    assert clip_caption(1234.5) == "clipped: peak |tau| = 1.23e+03 N m"

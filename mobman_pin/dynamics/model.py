@@ -284,7 +284,7 @@ class MobileManipulator:
         if not model.existFrame(ee_frame):
             raise DescriptionError(
                 f"URDF file {self.urdf_path} has no frame {ee_frame!r} for the end effector; "
-                f"its links are {[f.name for f in model.frames if f.type == pin.FrameType.BODY]}"
+                f"its links are {[f.name for f in model.frames if f.type == pin.FrameType.BODY and f.name != P_LINK]}"  # P: the package's own
             )
         self.ee_frame = ee_frame
         self.ee_frame_id = model.getFrameId(ee_frame)
@@ -363,6 +363,10 @@ class MobileManipulator:
                 continue
             if isinstance(value, bool) or not isinstance(value, (int, float, np.floating)) or not math.isfinite(value):
                 raise DescriptionError(f"locked_joints[{n!r}] must be a finite number (or None), got {value!r}")
+            lo, hi = info[n].lower, info[n].upper
+            if info[n].type in ("revolute", "prismatic") and not (lo - 1e-9 <= value <= hi + 1e-9):
+                raise DescriptionError(f"locked_joints[{n!r}] = {float(value):g} is outside the joint's range [{lo:.6g}, {hi:.6g}] "
+                                       f"({'rad' if info[n].type == 'revolute' else 'm'}, from {self.urdf_path.name})")  # fmt: skip
             locked[n] = float(value)
             reasons[n] = urdf_tools.GIVEN
         order = [n for n in info if n in locked]  # file order
