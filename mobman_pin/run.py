@@ -248,6 +248,9 @@ def _scenario(ns: argparse.Namespace):
         if not ns.robot.lower().endswith(".urdf") and ns.robot not in ROBOTS:
             raise ScenarioError(f"--robot {ns.robot}: neither a named robot {list(ROBOTS)} nor a .urdf file")
         # a file is where the user stands, not where a scenario file would be: an absolute path from here
+        if ns.robot.lower().endswith(".urdf") and not Path(ns.robot).is_file():
+            where = Path(ns.robot).resolve()
+            raise ScenarioError(f"--robot {ns.robot}: {'is a folder' if where.is_dir() else 'no such file'} (looked for {where})")
         robot_table = {"urdf": str(Path(ns.robot).resolve())} if ns.robot.lower().endswith(".urdf") else {"name": ns.robot}
         if ns.wheel_joints:
             robot_table["wheel_joints"] = list(ns.wheel_joints)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -155,7 +156,7 @@ def test_robot_option_runs_the_shipped_scenario(tmp_path, capsys):
     [
         (["--robot", "tiago", "--engine", "compiled", "--escape", "circulation"],
          "error: engine 'compiled': the compiled engine has the detour and no escape (pass --escape detour or none); use engine 'pinocchio' (any robot, any law)"),
-        (["--robot", "nowhere.urdf"], "error: nowhere.urdf: field 'robot.urdf': no such file, got 'nowhere.urdf'"),
+        (["--robot", "nowhere.urdf"], "error: --robot nowhere.urdf: no such file (looked for {cwd}/nowhere.urdf)"),
         (["--robot", "r2d2"], "error: --robot r2d2: neither a named robot ['paper', 'tiago', 'stretch', 'albert'] nor a .urdf file"),
         (["--ee-frame", "A"], "error: --wheel-joints, --ee-frame, --package-dir, --lock and --free describe a robot: pass it with --robot"),
         (["--robot", "paper", "--ee-frame", "nope"],
@@ -167,7 +168,7 @@ def test_robot_option_runs_the_shipped_scenario(tmp_path, capsys):
 )  # fmt: skip
 def test_robot_and_engine_errors(args, message, tmp_path, capsys):
     assert cli.main([*args, "--out", str(tmp_path), "--quiet"]) == 2
-    assert capsys.readouterr().err.strip().splitlines()[-1] == message
+    assert capsys.readouterr().err.strip().splitlines()[-1] == message.format(cwd=Path.cwd().resolve())
 
 
 def test_any_urdf_with_its_wheels_and_end_effector(tmp_path):
