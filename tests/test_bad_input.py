@@ -45,7 +45,7 @@ RUN_CASES = [
     (["--kv", "abc"], "python -m mobman_pin.run: error: argument --kv: --kv takes a number >= 0 or 'critical', got 'abc'"),
     (["--kv", "-1"], "python -m mobman_pin.run: error: argument --kv: --kv takes a number >= 0 or 'critical', got '-1'"),
     (["--robot", "nope"], "error: --robot nope: neither a named robot ['paper', 'tiago', 'stretch', 'albert'] nor a .urdf file"),
-    (["--robot", "{d}/missing.urdf"], "error: {d}/missing.urdf: field 'robot.urdf': no such file, got '{d}/missing.urdf'"),
+    (["--robot", "{d}/missing.urdf"], "error: --robot {d}/missing.urdf: no such file (looked for {d}/missing.urdf)"),
     (["--robot", "{d}/nan_mass.urdf"], "error: {d}/nan_mass.urdf: link 'link3': mass value='nan': expected a finite number"),
     (["--robot", "{d}/nan_inertia.urdf"], "error: {d}/nan_inertia.urdf: link 'link2': inertia ixx='nan': expected a finite number"),
     (["--robot", "{d}/neg_mass.urdf"], "error: {d}/neg_mass.urdf: link 'link3': mass value='-1.0': expected a mass >= 0 [kg]"),
