@@ -6,7 +6,7 @@ reached when the run converged with the frame within the goal's tolerance; refus
 there is no free, routable configuration (UnreachableError); otherwise it ends in its status (local minimum,
 collision, ...), each counted.
 
-    python benchmarks/table_study.py [--scenes 48] [--first 0] [--robot paper] [--json FILE]
+    python benchmarks/table_study.py [--scenes 48] [--first 0] [--robot paper] [--json FILE] [--out DIR]
 """
 
 from __future__ import annotations
@@ -28,10 +28,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--first", type=int, default=0, help="the first seed (default 0): seeds first .. first + N - 1")
     ap.add_argument("--robot", default="paper", help="a named robot (default paper)")
     ap.add_argument("--json", type=Path, help="write the results here")
+    ap.add_argument("--out", type=Path, help="a folder for a top view of the first scene of each outcome (table_<outcome>.png)")
     ns = ap.parse_args(argv)
     if not 1 <= ns.scenes <= 100_000:
         ap.error(f"--scenes {ns.scenes}: expected 1 to 100000")
     warnings.simplefilter("ignore")  # the named robots' inertia warnings
+    from mobman_pin import plots
     from mobman_pin.exceptions import UnreachableError
     from mobman_pin.pipeline import run_scenario
     from mobman_pin.scenario import build_robot
@@ -58,6 +60,11 @@ def main(argv: list[str] | None = None) -> int:
         reached = run.result.status == "converged" and err[0] <= scene.scenario.ee_goal.position_tolerance
         outcome = "reached" if reached else run.result.status
         counts[outcome] += 1
+        if ns.out is not None and counts[outcome] == 1:  # the first of its class: a picture of it
+            ns.out.mkdir(parents=True, exist_ok=True)
+            rows_ = run.path_rows
+            plots.top_view(run.result, scene.scenario.obstacles, ns.out / f"table_{outcome.replace(' ', '_')}.png", ee_row=rows_[0],
+                           base_row=rows_[1], title=f"{ns.robot}, table scene {seed}: {outcome}")  # fmt: skip
         rows.append({"seed": seed, "outcome": outcome, "message": run.result.message, "ee_error_m": err[0]})
     seconds = time.perf_counter() - start
     placed = ns.scenes - counts["refused"]

@@ -7,6 +7,7 @@ by a fresh coal query, the paper arm's highest reach by its link lengths (l1 + l
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import sys
 
@@ -159,3 +160,16 @@ def test_the_cli_takes_an_ee_goal_and_reports_the_placement(tmp_path):
                          capture_output=True, text=True, timeout=600)  # fmt: skip
     assert bad.returncode == 2
     assert bad.stderr.strip().splitlines()[-1] == "error: unreachable: 'A' reaches at most 1.40 m above the floor; the target is at 5.10 m"
+
+
+def test_a_target_too_near_a_surface_is_refused_counting_why(paper):
+    """A point 2 cm over a box's top: the last link ends there, so every solution keeps less than the 5 cm asked."""
+    sc, robot = paper
+    box = Box(center=np.array([2.0, 0.0, 0.15]), size=(1.0, 1.0, 0.5), name="box")
+    with pytest.raises(UnreachableError) as err:
+        place(robot, EEGoal(np.array([1.7, 0.0, 0.42])), sc.q_start, (box,))
+    message = str(err.value)
+    assert re.fullmatch(r"unreachable: (\d+) of 512 configurations put 'A' on the target, none usable: (\d+) nearer the scene than "
+                        r"0.05 m \(the best keeps -?0\.0[0-4]\d m\)", message), message  # fmt: skip
+    solved, near = (int(x) for x in re.findall(r"\d+(?= of 512|(?= nearer))", message))
+    assert solved == near == err.value.evidence.solved > 0  # every solution counted, and under the one reason

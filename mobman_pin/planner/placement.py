@@ -317,7 +317,7 @@ def place(
     order = np.argsort(height_gap)[: max(seeds, 1) * 4]  # postures at about the target's height, the frame ahead first
     solutions: list[tuple[np.ndarray, float, float]] = []
     best_error, best_clear = math.inf, -math.inf
-    n_solved = n_blocked = 0
+    n_solved = n_near = n_self = n_blocked = 0
     for _ in range(seeds):
         i = int(order[rng.integers(len(order))])
         phi = float(rng.uniform(-math.pi, math.pi))
@@ -332,7 +332,11 @@ def place(
         n_solved += 1
         clear = float(np.min(prox.clearances(prox.pairs(q)), initial=math.inf))
         best_clear = max(best_clear, clear)
-        if clear < clearance or not _self_clear(prox, robot, self_pairs, q, 0.005):
+        if clear < clearance:
+            n_near += 1
+            continue
+        if not _self_clear(prox, robot, self_pairs, q, 0.005):
+            n_self += 1
             continue
         if not _arm_path_free(prox, robot, self_pairs, q_start, q):
             n_blocked += 1
@@ -342,10 +346,11 @@ def place(
         raise refuse(f"no configuration within the joint ranges puts {kin.frame!r} on the target {np.round(t, 3).tolist()}: the nearest of "
                      f"{seeds} whole-body IK runs stopped {best_error:.3f} m from it", 0, 0, best_error)  # fmt: skip
     if not solutions:
-        blocked = f"; {n_blocked} free ones have no straight arm path from the start posture" if n_blocked else ""
-        raise refuse(f"{n_solved} of {seeds} configurations put {kin.frame!r} on the target, none free of the scene and of the robot itself "
-                     f"(the best keeps {best_clear:.3f} m from the scene; {clearance:g} m needed){blocked}", n_solved, 0, best_error,
-                     best_clear)  # fmt: skip
+        why = [f"{n_near} nearer the scene than {clearance:g} m (the best keeps {best_clear:.3f} m)" if n_near else "",
+               f"{n_self} in collision with the robot itself" if n_self else "",
+               f"{n_blocked} without a straight arm path from the start posture at the parked base" if n_blocked else ""]  # fmt: skip
+        raise refuse(f"{n_solved} of {seeds} configurations put {kin.frame!r} on the target, none usable: " + ", ".join(w for w in why if w),
+                     n_solved, 0, best_error, best_clear)  # fmt: skip
     mid, half = (robot.joint_lower + robot.joint_upper) / 2, (robot.joint_upper - robot.joint_lower) / 2
 
     def posture_cost(q: np.ndarray) -> tuple[float, float, float]:
