@@ -144,7 +144,7 @@ def parser() -> argparse.ArgumentParser:
         "--engine", choices=ENGINES, default="auto",
         help="pinocchio (reference), compiled (the whole run in one numba loop) or auto (compiled where it can be; default)",
     )  # fmt: skip
-    p.add_argument("--out", type=Path, default=Path("out"), help="output directory (default out/)")
+    p.add_argument("--out", type=_folder, default=Path("out"), help="output directory (default out/)")
     p.add_argument("--quiet", action="store_true", help="no progress bar (none either when the output is not a terminal)")
     p.add_argument("--debug", action="store_true", help="print the traceback of an internal error (exit status 3)")
     p.add_argument("--meshcat", action="store_true", help="replay the run in the meshcat viewer (needs meshcat; default off)")
@@ -238,6 +238,13 @@ def write_outputs(run: Run, out: Path) -> dict:
         summary["final_ee_error"] = {"position_m": run.final_ee_error[0], "angle_deg": math.degrees(run.final_ee_error[1])}
     (out / "summary.json").write_text(strict_json.dumps(summary, indent=2))
     return summary
+
+
+def _folder(text: str) -> Path:
+    """An output folder's name as typed: not blank (Path('') would be the current folder, silently)."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError(f"expected a folder to write the outputs to, got {text!r}")
+    return Path(text)
 
 
 def _scenario(ns: argparse.Namespace):

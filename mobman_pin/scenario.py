@@ -39,6 +39,10 @@ DEFAULTS: dict[str, float] = {"kp": 2.0, "k0": 1.0, "rho0": DEFAULT_RHO0, "durat
 
 
 
+#: the longest name a scenario or an obstacle may have [characters] (it titles plots and legends)
+MAX_NAME = 200
+
+
 def paper_configuration(x: float, y: float, phi_deg: float, theta_deg: tuple[float, float, float]) -> np.ndarray:
     """q = [x, y, phi, th1, th2, th3] from metres and degrees."""
     return np.array([x, y, *np.radians([phi_deg, *theta_deg])], dtype=float)
@@ -284,7 +288,7 @@ def scenario_from_dict(data: Mapping[str, Any], source: str = "scenario", robot:
     q_start = r.configuration("start", data.get("start"), robot)
     q_goal = r.configuration("goal", goal, robot) if goal is not None else None
     return Scenario(
-        name=str(data.get("name", Path(source).stem)),
+        name=r.name("name", data.get("name", Path(source).stem)),
         q_start=q_start,
         q_goal=q_goal,  # type: ignore[arg-type]
         kp=kp,
@@ -340,6 +344,14 @@ class _Reader:
         if not isinstance(value, (list, tuple)) or len(value) != n:
             self.fail(name, f"expected a list of {n} numbers", value)
         return np.array([self.number(f"{name}[{i}]", x) for i, x in enumerate(value)])
+
+    def name(self, name: str, value: Any) -> str:
+        """A name: a string of at most :data:`MAX_NAME` characters (a title, a legend's entry)."""
+        if not isinstance(value, str):
+            self.fail(name, "expected a string", value)
+        if len(value) > MAX_NAME:
+            self.fail(name, f"expected at most {MAX_NAME} characters", f"{len(value)} characters")
+        return value
 
     def shape_field(self, name: str, value: Any, field: Field) -> Any:
         """A shape's field by its schema's type (:data:`mobman_pin.geometry.shapes.FIELD_TYPES`)."""
@@ -429,12 +441,16 @@ class _Reader:
         if "theta_deg" in value:
             theta = self.vector(f"{name}.theta_deg", value["theta_deg"], len(names))
             q[3:] = np.radians(theta)
+        given: set[str] = set()
         for key, scale in (("joints", 1.0), ("joints_deg", math.pi / 180.0)):
             table = value.get(key, {})
             self.mapping(f"{name}.{key}", table)
             for joint, x in table.items():
                 if joint not in names:
                     self.fail(f"{name}.{key}.{joint}", f"the robot has no such joint; its joints are {names}", x)
+                if joint in given:
+                    self.fail(f"{name}.{key}.{joint}", "given in both joints and joints_deg; give it once", x)
+                given.add(joint)
                 q[3 + names.index(joint)] = self.number(f"{name}.{key}.{joint}", x) * scale
         for i, joint in enumerate(names):
             lo, hi = robot.joint_lower[i], robot.joint_upper[i]
@@ -517,11 +533,12 @@ class _Reader:
 
     def obstacles(self, data: Sequence[Any]) -> tuple[Obstacle, ...]:
         out: list[Obstacle] = []
+        first: dict[str, int] = {}  # each name's first index: one lookup an obstacle (10^4 obstacles took 6.7 s pairwise)
         for i, value in enumerate(data):
             o = self.obstacle(f"obstacles[{i}]", value)
-            for j, other in enumerate(out):
-                if other.name == o.name:
-                    self.fail(f"obstacles[{i}].name", f"the name of obstacles[{j}] too; obstacle names must be unique", o.name)
+            if o.name in first:
+                self.fail(f"obstacles[{i}].name", f"the name of obstacles[{first[o.name]}] too; obstacle names must be unique", o.name)
+            first[o.name] = i
             out.append(o)
         return tuple(out)
 
@@ -531,11 +548,16 @@ class _Reader:
         kinds = [k.kind for k in shape_kinds()] + ["scan"]
         if kind not in kinds:
             self.fail(f"{name}.kind", f"expected one of {kinds}", kind)
-        label = str(value.get("name", f"{kind} {name}"))
+        label = value.get("name", f"{kind} {name}")
+        if not isinstance(label, str) or len(label) > MAX_NAME:
+            self.fail(f"{name}.name", f"expected a name of at most {MAX_NAME} characters", label if isinstance(label, str) and len(label) < 80
+                      else f"{type(label).__name__} of {len(label) if hasattr(label, '__len__') else '?'}")  # fmt: skip
         try:
             if kind == "scan":
                 self.only(name, value, ("kind", "name", "source", "sensor", "box", "resolution"))
-                if value.get("source", {}).get("kind") == "scan":
+                if not isinstance(value.get("source"), Mapping):
+                    self.fail(f"{name}.source", "expected a table: the shape that was scanned", value.get("source"))
+                if value["source"].get("kind") == "scan":
                     self.fail(f"{name}.source.kind", f"expected a shape ({', '.join(kinds[:-1])})", "scan")
                 source = self.obstacle(f"{name}.source", value.get("source"))
                 box = value.get("box")

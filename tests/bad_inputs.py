@@ -54,6 +54,10 @@ FILES = {
     "malformed.urdf": URDF[: len(URDF) // 2],
     "not_robot.urdf": "<model/>",
     "good.toml": GOOD,
+    "scan_source_string.toml": GOOD + '[[obstacles]]\nkind = "scan"\nsource = "sphere"\nsensor = [0, 0, 1]\n',
+    "name_table.toml": GOOD.replace('name = "s"', 'name = { a = 1 }'),
+    "name_long.toml": GOOD.replace('name = "s"', 'name = "' + "n" * 1000 + '"'),
+    "joints_twice.toml": GOOD.replace("theta_deg = [0.0, 60.0, 120.0]", "joints = { theta1 = 0.1 }\njoints_deg = { theta1 = 5.0 }", 1),
     "scan.toml": SCAN,
     "huge_int.json": '{"start": {"x": 0, "y": 0, "phi_deg": 0, "theta_deg": [0, 60, 120]}, '
                      '"goal": {"x": 5, "y": 4, "phi_deg": 30, "theta_deg": [60, 10, 20]}, "duration": 1' + "0" * 400 + "}",

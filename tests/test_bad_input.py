@@ -73,6 +73,11 @@ RUN_CASES = [
     (["--scenario", "{d}/deep.json"], "error: scenario file {d}/deep.json is malformed: nested too deeply"),
     (["--scenario", "{d}/bad.toml"], "error: scenario file {d}/bad.toml is malformed: Invalid value (at line 1, column 12)"),
     (["--scenario", "{d}/unknown.toml"], "error: {d}/unknown.toml: field 'goal.speed': unknown field; valid fields are ['x', 'y', 'phi_deg', 'theta_deg', 'joints', 'joints_deg'], got 3"),
+    (["--scenario", "{d}/scan_source_string.toml"], "error: {d}/scan_source_string.toml: field 'obstacles[0].source': expected a table: the shape that was scanned, got 'sphere'"),
+    (["--scenario", "{d}/name_table.toml"], "error: {d}/name_table.toml: field 'name': expected a string, got {'a': 1}"),
+    (["--scenario", "{d}/name_long.toml"], "error: {d}/name_long.toml: field 'name': expected at most 200 characters, got '1000 characters'"),
+    (["--scenario", "{d}/joints_twice.toml"], "error: {d}/joints_twice.toml: field 'start.joints_deg.theta1': given in both joints and joints_deg; give it once, got 5.0"),
+    (["--out", ""], "python -m mobman_pin.run: error: argument --out: expected a folder to write the outputs to, got ''"),
     (["--scenario", "{d}/dup_names.toml"], "error: {d}/dup_names.toml: field 'obstacles[1].name': the name of obstacles[0] too; obstacle names must be unique, got 'b'"),
     (["--scenario", "{d}/goal_in_obstacle.toml"], "error: the goal is in collision with obstacle 'pillar' (clearance -0.449 m); move the goal or the obstacle"),
     (["--scenario", "{d}/start_in_obstacle.toml"], "error: the start is in collision with obstacle 'pillar' (clearance -0.452 m); move the start or the obstacle"),
@@ -93,10 +98,13 @@ RUN_CASES = [
 SWEEP_CASES = [
     (["--densities", "3"], "error: scene density=3.0 is out of range: expected a number in [0, 2]"),
     (["--vary", "kd=1,2"], "error: unknown variant field 'kd': expected one of ['repulsion', 'kp', 'kv', 'k0', 'rho0', 'limits', 'escape', 'law', 'goal_scaling', 'planner']"),
-    (["--scenes", "0"], "error: scenes=0: expected an integer in [1, 10000000]"),
+    (["--scenes", "0"], "error: scenes=0: expected an integer in [1, 100000] (every scene is drawn before the first run)"),
     (["--vary", "kv=1,2", "--set", "kv=3"], "error: variant field 'kv' is both swept (--vary) and held (--set)"),
     (["--backend", "pool", "--scheduler", "tcp://127.0.0.1:9"], "error: a scheduler address needs backend 'dask'"),
     (["--workers", "0"], "error: workers=0: expected an integer >= 1"),
+    (["--workers", "1000000"], "error: workers=1000000: expected at most {most} on this machine (4 per core; a Dask cluster's scheduler= takes more)"),
+    (["--scenes", "10000000"], "error: scenes=10000000: expected an integer in [1, 100000] (every scene is drawn before the first run)"),
+    (["--seed", str(2**63)], "error: seed=9223372036854775808: expected at most 2**63 - scenes = 9223372036854775608 (the scenes' seeds are 64-bit integers)"),
     (["--batch", "0"], "error: batch=0: expected an integer >= 1"),
     (["--out", "{d}/a_file"], "error: the output '{d}/a_file' is a file, not a folder"),
     (["--kinds", "cone"], "error: scene kinds=['cone']: expected a non-empty list from ['pillar', 'box', 'ball']"),
@@ -146,7 +154,7 @@ COMMAND_IDS = [f"{cmd}: " + " ".join(a).replace("{d}/", "") for cmd, cases in ((
 @pytest.mark.filterwarnings("ignore::UserWarning")
 @pytest.mark.parametrize(("main", "argv", "line"), COMMAND_CASES, ids=COMMAND_IDS)
 def test_the_commands_refuse(main, argv, line, files, capsys):
-    assert _refused(main, argv, files, capsys) == line
+    assert _refused(main, argv, files, capsys) == line.replace("{most}", str(4 * (os.cpu_count() or 1)))
 
 
 # ---------------------------------------------------------------- the API

@@ -265,7 +265,7 @@ def test_cli_writes_rows_table_and_plots(tmp_path):
     [
         (("--densities", "3"), "error: scene density=3.0 is out of range: expected a number in [0, 2]"),
         (("--vary", "kd=1,2"), "error: unknown variant field 'kd': expected one of ['repulsion', 'kp', 'kv', 'k0', 'rho0', 'limits', 'escape', 'law', 'goal_scaling', 'planner']"),
-        (("--scenes", "0"), "error: scenes=0: expected an integer in [1, 10000000]"),
+        (("--scenes", "0"), "error: scenes=0: expected an integer in [1, 100000] (every scene is drawn before the first run)"),
         (("--vary", "kv=1,2", "--set", "kv=3"), "error: variant field 'kv' is both swept (--vary) and held (--set)"),
         (("--backend", "pool", "--scheduler", "tcp://127.0.0.1:9"), "error: a scheduler address needs backend 'dask'"),
     ],

@@ -26,6 +26,9 @@ from .scenes import SceneSpec
 from .store import SweepStore
 from .variants import Variant
 
+#: the most scenes a sweep draws (each is drawn before the first run: 10^7 took 16 GB and 30 min)
+MAX_SCENES = 100_000
+
 #: the sweep format's version: part of the definition, so rows of an older format are never mixed in
 SWEEP_VERSION = 2  # 2: the goal_scaling column
 
@@ -74,10 +77,12 @@ def sweep_tasks(scenes: int, spec: SceneSpec, densities: Sequence[float], varian
     Raises:
         ScenarioError: a scene count, density or seed out of range, or no variant.
     """
-    if isinstance(scenes, bool) or not isinstance(scenes, int) or not (1 <= scenes <= 10_000_000):
-        raise ScenarioError(f"scenes={scenes!r}: expected an integer in [1, 10000000]")
+    if isinstance(scenes, bool) or not isinstance(scenes, int) or not (1 <= scenes <= MAX_SCENES):
+        raise ScenarioError(f"scenes={scenes!r}: expected an integer in [1, {MAX_SCENES}] (every scene is drawn before the first run)")
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise ScenarioError(f"seed={seed!r}: expected an integer >= 0")
+    if seed + scenes > 2**63:
+        raise ScenarioError(f"seed={seed!r}: expected at most 2**63 - scenes = {2**63 - scenes} (the scenes' seeds are 64-bit integers)")
     if not densities:
         raise ScenarioError("densities is empty: expected at least one density [obstacles per m^2]")
     for d in densities:
@@ -145,6 +150,9 @@ def run_sweep(
     workers = (os.cpu_count() or 1) if workers is None else workers
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise SweepError(f"workers={workers!r}: expected an integer >= 1")
+    most = 4 * (os.cpu_count() or 1)
+    if scheduler is None and workers > most:
+        raise SweepError(f"workers={workers}: expected at most {most} on this machine (4 per core; a Dask cluster's scheduler= takes more)")
     tasks = sweep_tasks(scenes, spec, densities, variants, seed)
     if spec.dt > CHECKED_DT * (1 + 1e-9):
         warnings.warn(
