@@ -404,22 +404,29 @@ class _Reader:
             if key in goal:
                 held[coordinate] = self.number(f"{name}.{key}", goal[key]) * scale
         names = list(robot.joint_names)
-        for key, scale in (("joints", 1.0), ("joints_deg", math.pi / 180.0)):
-            table = goal.get(key, {})
-            self.mapping(f"{name}.{key}", table)
-            for joint, x in table.items():
-                if joint not in names:
-                    self.fail(f"{name}.{key}.{joint}", f"the robot has no such joint; its joints are {names}", x)
-                if joint in held:
-                    self.fail(f"{name}.{key}.{joint}", "given in both joints and joints_deg; give it once", x)
-                i = names.index(joint)
-                held[joint] = value = self.number(f"{name}.{key}.{joint}", x) * scale
-                lo, hi = robot.joint_lower[i], robot.joint_upper[i]
-                if not (lo - 1e-9 <= value <= hi + 1e-9):
-                    self.fail(f"{name}.{joint}", f"outside the joint's range [{lo:.6g}, {hi:.6g}]", value)
+        for joint, value in self.joints(name, goal, names).items():
+            i = names.index(joint)
+            held[joint] = value
+            lo, hi = robot.joint_lower[i], robot.joint_upper[i]
+            if not (lo - 1e-9 <= value <= hi + 1e-9):
+                self.fail(f"{name}.{joint}", f"outside the joint's range [{lo:.6g}, {hi:.6g}]", value)
         if frame is not None and not robot.model.existFrame(frame):
             self.fail(f"{where}.frame", "the robot has no such frame", frame)
         return EEGoal(position, rotation, frame, pos_tol, ang_tol, held)
+
+    def joints(self, name: str, value: Mapping[str, Any], names: Sequence[str]) -> dict[str, float]:
+        """The joints table ``name``'s ``joints`` (SI: rad or m) and ``joints_deg`` by name: {joint: value} in SI."""
+        out: dict[str, float] = {}
+        for key, scale in (("joints", 1.0), ("joints_deg", math.pi / 180.0)):
+            table = value.get(key, {})
+            self.mapping(f"{name}.{key}", table)
+            for joint, x in table.items():
+                if joint not in names:
+                    self.fail(f"{name}.{key}.{joint}", f"the robot has no such joint; its joints are {list(names)}", x)
+                if joint in out:
+                    self.fail(f"{name}.{key}.{joint}", "given in both joints and joints_deg; give it once", x)
+                out[joint] = self.number(f"{name}.{key}.{joint}", x) * scale
+        return out
 
     def configuration(self, name: str, value: Any, robot: MobileManipulator) -> np.ndarray:
         """The configuration table ``name``: q (nq,).
@@ -441,17 +448,8 @@ class _Reader:
         if "theta_deg" in value:
             theta = self.vector(f"{name}.theta_deg", value["theta_deg"], len(names))
             q[3:] = np.radians(theta)
-        given: set[str] = set()
-        for key, scale in (("joints", 1.0), ("joints_deg", math.pi / 180.0)):
-            table = value.get(key, {})
-            self.mapping(f"{name}.{key}", table)
-            for joint, x in table.items():
-                if joint not in names:
-                    self.fail(f"{name}.{key}.{joint}", f"the robot has no such joint; its joints are {names}", x)
-                if joint in given:
-                    self.fail(f"{name}.{key}.{joint}", "given in both joints and joints_deg; give it once", x)
-                given.add(joint)
-                q[3 + names.index(joint)] = self.number(f"{name}.{key}.{joint}", x) * scale
+        for joint, x in self.joints(name, value, names).items():
+            q[3 + names.index(joint)] = x
         for i, joint in enumerate(names):
             lo, hi = robot.joint_lower[i], robot.joint_upper[i]
             if not (lo - 1e-9 <= q[3 + i] <= hi + 1e-9):
