@@ -264,17 +264,14 @@ def _scenario(ns: argparse.Namespace):
         if ns.ee_frame:
             robot_table["ee_frame"] = ns.ee_frame
         if ns.package_dir:
-            for d in ns.package_dir:
-                if not d.is_dir():
-                    raise ScenarioError(f"--package-dir {d}: {'is a file, not a folder' if d.exists() else 'no such folder'} "
-                                        f"(expected the folder that holds the URDF's packages)")  # fmt: skip
-            robot_table["package_dirs"] = [str(d.resolve()) for d in ns.package_dir]
+            robot_table["package_dirs"] = _package_dirs(ns.package_dir)
         if ns.lock:
             robot_table["locked_joints"] = dict(ns.lock)
         if ns.free:
             robot_table["free_joints"] = list(ns.free)
-    elif ns.wheel_joints or ns.ee_frame or ns.package_dir or ns.lock or ns.free:
-        raise ScenarioError("--wheel-joints, --ee-frame, --package-dir, --lock and --free describe a robot: pass it with --robot")
+    elif ns.scenario is None and (ns.wheel_joints or ns.ee_frame or ns.package_dir or ns.lock or ns.free):
+        raise ScenarioError("--wheel-joints, --ee-frame, --package-dir, --lock and --free describe a robot: pass it with --robot "
+                            "(or --scenario, whose robot they change)")  # fmt: skip
     if ns.robot == "paper" and (ns.wheel_joints or ns.ee_frame or ns.package_dir or ns.lock or ns.free):
         raise ScenarioError("--robot paper has its wheel joints and end effector fixed (right_wheel_joint, left_wheel_joint; A): "
                             "--wheel-joints, --ee-frame, --package-dir, --lock and --free are for a URDF file or another named robot")
@@ -290,7 +287,42 @@ def _scenario(ns: argparse.Namespace):
         return paper_scenario()
     if robot_table is not None:
         data = {**data, "robot": robot_table}
+    elif ns.scenario is not None and (ns.wheel_joints or ns.ee_frame or ns.package_dir or ns.lock or ns.free):
+        data = {**data, "robot": _merged_robot(data.get("robot", {"name": "paper"}), ns)}
     return scenario_from_dict(data, source=source)
+
+
+def _merged_robot(table: object, ns: argparse.Namespace) -> dict:
+    """The scenario's ``[robot]`` with the command line's robot options merged in: they win where both say.
+
+    ``--lock`` adds to (or replaces) ``locked_joints``, ``--free`` to ``free_joints`` (a joint it frees leaves
+    ``locked_joints``), ``--package-dir`` adds folders (from where the user stands); ``--wheel-joints`` and
+    ``--ee-frame`` replace the file's. Everything else of the table (``wheel_effort``...) stays.
+    """
+    if not isinstance(table, dict):
+        return table  # type: ignore[return-value]  # the scenario reader refuses it, naming the field
+    out = dict(table)
+    if ns.wheel_joints:
+        out["wheel_joints"] = list(ns.wheel_joints)
+    if ns.ee_frame:
+        out["ee_frame"] = ns.ee_frame
+    if ns.lock:
+        out["locked_joints"] = {**dict(out.get("locked_joints", {})), **dict(ns.lock)}
+    if ns.free:
+        out["free_joints"] = [*out.get("free_joints", []), *[j for j in ns.free if j not in out.get("free_joints", [])]]
+        out["locked_joints"] = {k: v for k, v in dict(out.get("locked_joints", {})).items() if k not in ns.free}
+    if ns.package_dir:
+        out["package_dirs"] = [*out.get("package_dirs", []), *_package_dirs(ns.package_dir)]
+    return out
+
+
+def _package_dirs(dirs: list[Path]) -> list[str]:
+    """The ``--package-dir`` folders, absolute from where the user stands; one that is no folder is refused."""
+    for d in dirs:
+        if not d.is_dir():
+            raise ScenarioError(f"--package-dir {d}: {'is a file, not a folder' if d.exists() else 'no such folder'} "
+                                f"(expected the folder that holds the URDF's packages)")  # fmt: skip
+    return [str(d.resolve()) for d in dirs]
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -158,7 +158,7 @@ def test_robot_option_runs_the_shipped_scenario(tmp_path, capsys):
          "error: engine 'compiled': the compiled engine has the detour and no escape (pass --escape detour or none); use engine 'pinocchio' (any robot, any law)"),
         (["--robot", "nowhere.urdf"], "error: --robot nowhere.urdf: no such file (looked for {cwd}/nowhere.urdf)"),
         (["--robot", "r2d2"], "error: --robot r2d2: neither a named robot ['paper', 'tiago', 'stretch', 'albert'] nor a .urdf file"),
-        (["--ee-frame", "A"], "error: --wheel-joints, --ee-frame, --package-dir, --lock and --free describe a robot: pass it with --robot"),
+        (["--ee-frame", "A"], "error: --wheel-joints, --ee-frame, --package-dir, --lock and --free describe a robot: pass it with --robot (or --scenario, whose robot they change)"),
         (["--robot", "paper", "--ee-frame", "nope"],
          "error: --robot paper has its wheel joints and end effector fixed (right_wheel_joint, left_wheel_joint; A): "
          "--wheel-joints, --ee-frame, --package-dir, --lock and --free are for a URDF file or another named robot"),
@@ -252,3 +252,17 @@ def test_a_clipped_torque_plot_says_its_peak_as_it_is():
 
     assert clip_caption(0.2604) == "clipped: peak |tau| = 0.26 N m"
     assert clip_caption(1234.5) == "clipped: peak |tau| = 1.23e+03 N m"
+
+
+def test_robot_options_merge_into_a_scenarios_robot(tmp_path):
+    """--scenario with --lock and --free: the file's robot keeps its own fields (wheel_effort), the options win where both say."""
+    from mobman_pin.dynamics.description import default_urdf_path
+
+    toml = tmp_path / "s.toml"
+    toml.write_text(f'[robot]\nurdf = "{default_urdf_path()}"\nee_frame = "A"\nwheel_effort = 7.5\nlocked_joints = {{ theta1 = 0.2 }}\n'
+                    '[start]\nx = 0.0\ny = 0.0\nphi_deg = 0.0\n[goal]\nx = 1.0\ny = 0.0\nphi_deg = 0.0\n')  # fmt: skip
+    ns = cli.parser().parse_args(["--scenario", str(toml), "--lock", "theta3=0.5", "--lock", "theta1=0.1"])
+    sc = cli._scenario(ns)
+    assert sc.robot_options["locked_joints"] == {"theta1": 0.1, "theta3": 0.5} and sc.robot_options["wheel_effort"] == 7.5
+    ns = cli.parser().parse_args(["--scenario", str(toml), "--free", "theta1"])
+    assert cli._scenario(ns).robot_options["locked_joints"] == {"theta1": None}  # freed: the file's lock gone, None the reader's "free"
