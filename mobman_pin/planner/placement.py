@@ -315,7 +315,7 @@ def place(
     ahead = np.abs(np.arctan2(env.points[:, 1], env.points[:, 0])) < math.radians(60.0)  # the frame ahead of the base
     height_gap = np.abs(env.points[:, 2] - t[2]) + np.where(ahead, 0.0, 0.2)
     order = np.argsort(height_gap)[: max(seeds, 1) * 4]  # postures at about the target's height, the frame ahead first
-    solutions: list[tuple[np.ndarray, float, float]] = []
+    solutions: list[tuple[np.ndarray, float, float, float]] = []  # (q, position error, angle error, clearance)
     best_error, best_clear = math.inf, -math.inf
     n_solved = n_near = n_self = n_blocked = 0
     for _ in range(seeds):
@@ -341,7 +341,7 @@ def place(
         if not _arm_path_free(prox, robot, self_pairs, q_start, q):
             n_blocked += 1
             continue
-        solutions.append((q, ep, ea))
+        solutions.append((q, ep, ea, clear))
     if n_solved == 0:
         raise refuse(f"no configuration within the joint ranges puts {kin.frame!r} on the target {np.round(t, 3).tolist()}: the nearest of "
                      f"{seeds} whole-body IK runs stopped {best_error:.3f} m from it", 0, 0, best_error)  # fmt: skip
@@ -353,18 +353,18 @@ def place(
                      n_solved, 0, best_error, best_clear)  # fmt: skip
     mid, half = (robot.joint_lower + robot.joint_upper) / 2, (robot.joint_upper - robot.joint_lower) / 2
 
-    def posture_cost(q: np.ndarray) -> tuple[float, float, float]:
+    def posture_cost(q: np.ndarray, clear: float) -> tuple[float, float, float]:
         J = kin.pose(q)[2][:3]
         travel = float(np.linalg.norm(q[3:] - q_start[3:]))
         manip = math.sqrt(max(float(np.linalg.det(J @ J.T)), 0.0))
         bounded = np.isfinite(half) & (half < 10.0)
         lim = float(np.mean(((q[3:][bounded] - mid[bounded]) / half[bounded]) ** 2)) if np.any(bounded) else 0.0
-        clear = float(np.min(prox.clearances(prox.pairs(q)), initial=10.0))
+        clear = min(clear, 10.0)  # the seed loop's clearance (inf without obstacles), at most 10 m
         bearing = abs(math.remainder(math.atan2(t[1] - q[1], t[0] - q[0]) - q[2], 2 * math.pi))
         cost = weights.facing * bearing + weights.travel * travel + weights.limits * lim + weights.clearance / max(clear, 1e-3) + weights.manipulability / max(manip, 1e-6)
         return cost, clear, manip
 
-    scored = sorted(((posture_cost(q), q, ep, ea) for q, ep, ea in solutions), key=lambda s: s[0][0])[:candidates]
+    scored = sorted(((posture_cost(q, c), q, ep, ea) for q, ep, ea, c in solutions), key=lambda s: s[0][0])[:candidates]
     base = base_extent(robot)
     best: Placement | None = None
     reason = ""
