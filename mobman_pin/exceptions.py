@@ -78,6 +78,23 @@ class LocalMinimumError(SimulationError):
     """The robot came to rest far from the goal (a potential-field local minimum)."""
 
 
+class RunInterrupted(SimulationError):
+    """The run was stopped from outside (``should_stop``: a signal, a user) at a step boundary; ``result`` keeps it."""
+
+
+class OutputError(MobmanError):
+    """An output file that cannot be written, or that would replace an input or another output.
+
+    ``path``: the file; ``reason``: why, in words; ``what``: the option that named it (``"--html"``), if any.
+    """
+
+    def __init__(self, path: Any, reason: str, what: str = "") -> None:
+        super().__init__(f"{what} {path}: {reason}" if what else f"{path}: {reason}")
+        self.path = path
+        self.reason = reason
+        self.what = what
+
+
 __all__ = [
     "MobmanError",
     "ParameterError",
@@ -90,6 +107,8 @@ __all__ = [
     "DivergenceError",
     "CollisionError",
     "LocalMinimumError",
+    "RunInterrupted",
+    "OutputError",
     "SweepError",
     "SweepWarning",
     "InertiaWarning",

@@ -233,13 +233,16 @@ def run_scenario(
     progress: Callable[[int], None] | None = None,
     robot: MobileManipulator | None = None,
     engine: str = "auto",
+    should_stop: Callable[[], bool] | None = None,
 ) -> Run:
     """Simulate ``scenario``; a run that diverges, collides or stalls keeps its partial result.
 
     ``engine``: ``"pinocchio"`` (the reference: Pinocchio calls from Python; any robot and law),
     ``"compiled"`` (the whole run in one numba loop, :mod:`mobman_pin.engine.loop`: any robot, any task
     list, limits on or off, the detour or no escape; :mod:`mobman_pin.engine.capability` lists what it
-    refuses) or ``"auto"`` (compiled where it can be).
+    refuses) or ``"auto"`` (compiled where it can be). ``progress(0)`` comes once the simulation starts
+    (after placement, routing and compiling), then ``progress(k)`` as it goes. ``should_stop()`` is asked at step boundaries
+    (every 100 steps, or every simulated second compiled); true ends the run there as ``interrupted``.
 
     Raises:
         ScenarioError: bad input (a start in collision or outside the joint ranges, an engine that
@@ -268,15 +271,17 @@ def run_scenario(
             )
 
             loop.warm_up(packed, scenario.q_start, scenario.dt)  # compile (or load numba's cache) before the run's clock starts
+            if progress is not None:
+                progress(0)  # the simulation starts (the reference engine says so at its step 0)
             result = loop.simulate_compiled(
                 controller, scenario.q_start, duration=scenario.duration, dt=scenario.dt, stop=stop, obstacle_names=names,
-                progress=progress, q_goal=scenario.q_goal, packed=packed,
+                progress=progress, q_goal=scenario.q_goal, packed=packed, should_stop=should_stop,
             )  # fmt: skip
         else:
             result = simulate(
                 robot, controller, scenario.q_start, None, scenario.duration, scenario.dt,
                 X_d=controller.attractive.X_d, stop=stop, obstacle_names=names,
-                progress=progress, engine=PinocchioEngine(robot), q_goal=scenario.q_goal,
+                progress=progress, engine=PinocchioEngine(robot), q_goal=scenario.q_goal, should_stop=should_stop,
             )  # fmt: skip
         error = None
     except SimulationError as exc:

@@ -18,17 +18,18 @@ import argparse
 import math
 import sys
 import traceback
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 
-from . import plots, strict_json, viewer
-from .console import one_line_warnings
+from . import outputs, plots, strict_json, viewer
+from .console import SignalStop, StopSignals, one_line_warnings
 from .control.modes import ESCAPES, LAWS, REPULSIONS
 from .control.potentials import Attractive, GoalScaling
 from .dynamics.robots import ROBOTS
 from .engine import capability
-from .exceptions import MobmanError, ScenarioError
+from .exceptions import MobmanError, OutputError, RunInterrupted, ScenarioError
 from .geometry.proximity import MESH_MODES
 from .pipeline import ENGINES, Run, choose_engine, run_scenario
 from .planner import planner_names
@@ -75,7 +76,7 @@ EXIT_CODES = """exit status:
 #: cold against 4.7 s warm, on the 2-core machine, 2026-12-18; 88 s before the tree kernels and the hulls)
 COMPILE_NOTICE = "about 2 min on 2 cores"
 
-#: the files a run writes into --out (:func:`write_outputs`)
+#: the files a run writes into --out (:func:`write_outputs`), in the order written
 FIGURES = ("fig2_wheel_torques.png", "fig3_link_torques.png", "top_view.png", "task_error_clearance.png")
 OUTPUTS = ("summary.json", "trajectory.npz", *FIGURES)
 
@@ -195,16 +196,16 @@ def top_view_rows(run: Run) -> dict:
 
 
 def write_outputs(run: Run, out: Path) -> dict:
-    """Plots, summary.json and trajectory.npz of a run into ``out``."""
+    """summary.json, trajectory.npz and the plots of a run into ``out``, in that order (the record first).
+
+    Each file is written whole or not at all (:func:`mobman_pin.outputs.write_file`).
+
+    Raises:
+        OutputError: a file could not be written; the message names it, the reason, and the files kept.
+    """
     out.mkdir(parents=True, exist_ok=True)
     r = run.result
     route = None if run.plan is None else run.plan.route
-    wheels, links, top, error = (out / name for name in FIGURES)
-    plots.wheel_torques(r, wheels)
-    plots.link_torques(r, links)
-    plots.top_view(r, run.scenario.obstacles, top, **top_view_rows(run))
-    plots.task_error_and_clearance(r, error)
-    r.save_npz(out / "trajectory.npz")
     summary = r.summary()
     summary.update(
         scenario=run.scenario.name,
@@ -236,7 +237,24 @@ def write_outputs(run: Run, out: Path) -> dict:
                                 "route_length_m": run.placement.route_length, "clearance_m": run.placement.clearance}  # fmt: skip
     if run.final_ee_error is not None:
         summary["final_ee_error"] = {"position_m": run.final_ee_error[0], "angle_deg": math.degrees(run.final_ee_error[1])}
-    (out / "summary.json").write_text(strict_json.dumps(summary, indent=2))
+    text = strict_json.dumps(summary, indent=2)
+    wheels, links, top, error = FIGURES
+    writers: dict[str, Callable[[Path], object]] = {
+        "summary.json": lambda tmp: tmp.write_text(text),
+        "trajectory.npz": r.save_npz,
+        wheels: lambda tmp: plots.wheel_torques(r, tmp),
+        links: lambda tmp: plots.link_torques(r, tmp),
+        top: lambda tmp: plots.top_view(r, run.scenario.obstacles, tmp, **top_view_rows(run)),
+        error: lambda tmp: plots.task_error_and_clearance(r, tmp),
+    }
+    written: list[str] = []
+    for name, write in writers.items():
+        try:
+            outputs.write_file(out / name, write)
+        except OutputError as exc:
+            kept = f"; written: {', '.join(written)}" if written else "; nothing was written"
+            raise OutputError(exc.path, exc.reason + kept) from None
+        written.append(name)
     return summary
 
 
@@ -316,6 +334,16 @@ def _merged_robot(table: object, ns: argparse.Namespace) -> dict:
     return out
 
 
+def _inputs(ns: argparse.Namespace, robot) -> dict[str, Path | list[Path]]:
+    """The files a run reads, which no output may replace: the scenario file, the URDF and its meshes."""
+    found: dict[str, Path | list[Path]] = {"the robot's URDF": robot.urdf_path}
+    if ns.scenario is not None:
+        found["the scenario file (--scenario)"] = ns.scenario
+    meshes = [Path(g.meshPath) for m in (robot.collision_model, robot.visual_model) for g in m.geometryObjects if g.meshPath]
+    found["a mesh of the robot"] = [m for m in meshes if m.is_file()]
+    return found
+
+
 def _package_dirs(dirs: list[Path]) -> list[str]:
     """The ``--package-dir`` folders, absolute from where the user stands; one that is no folder is refused."""
     for d in dirs:
@@ -328,9 +356,12 @@ def _package_dirs(dirs: list[Path]) -> list[str]:
 def main(argv: list[str] | None = None) -> int:
     """The ``python -m mobman_pin.run`` command; returns its exit code (see ``EXIT_CODES``)."""
     ns = parser().parse_args(argv)
-    with one_line_warnings():
+    with one_line_warnings(), StopSignals() as signals:
         try:
-            return _main(ns)
+            return _main(ns, signals)
+        except SignalStop as stop:  # before the simulation started, or during --html / --meshcat
+            print(f"error: stopped by {stop}; {signals.note or 'nothing was simulated'}", file=sys.stderr)
+            return 128 + stop.signum
         except Exception as exc:  # not the package's own error (those are bad input, exit 2): a bug
             if ns.debug:
                 traceback.print_exc()
@@ -339,7 +370,7 @@ def main(argv: list[str] | None = None) -> int:
             return 3
 
 
-def _main(ns: argparse.Namespace) -> int:
+def _main(ns: argparse.Namespace, signals: StopSignals) -> int:
     try:
         scenario = _scenario(ns)
         changes: dict = {}
@@ -379,6 +410,10 @@ def _main(ns: argparse.Namespace) -> int:
             viewer.require_meshcat()
 
         robot = build_robot(scenario)
+        if ns.meshcat or ns.html:
+            viewer.check_robot_files(robot)  # only the robot's own files go into a page
+        written = [("--out", ns.out / name) for name in OUTPUTS] + ([("--html", ns.html)] if ns.html else [])
+        outputs.check_clashes(written, _inputs(ns, robot))
         if ns.repulsion is not None:  # the engine is chosen for the law that runs
             scenario = scenario.replace(repulsion=ns.repulsion)
         engine = choose_engine(ns.engine, robot, scenario)
@@ -393,18 +428,28 @@ def _main(ns: argparse.Namespace) -> int:
                        bar_format="{desc}: {percentage:3.0f}% |{bar}| {n:.1f}/{total:.1f} s simulated [{elapsed}]")  # fmt: skip
 
         def progress(k: int) -> None:
+            signals.defer()  # the simulation has started: a signal now ends it at a step boundary, its record kept
             if bar is not None:
                 bar.update(k * scenario.dt - bar.n)
 
-        run = run_scenario(scenario, law=ns.law, progress=progress, robot=robot, engine=engine)  # the scenario holds --repulsion
+        # the scenario holds --repulsion
+        run = run_scenario(scenario, law=ns.law, progress=progress, robot=robot, engine=engine, should_stop=signals.requested)
         if bar is not None:
             bar.total = bar.n = float(run.result.t[-1]) if len(run.result.t) else 0.0  # it ends where the run stopped
             bar.refresh()
             bar.close()
+        signals.defer()  # a run that stopped before its first step (a signal during compiling) still writes its record
         write_outputs(run, ns.out)
         print(f"{scenario.name}: {run.result.message}")
         print(summary_table(run))
         print(f"wrote {ns.out}/")
+        if signals.requested():
+            when = "" if isinstance(run.error, RunInterrupted) else " after the run ended"
+            t = float(run.result.t[-1]) if len(run.result.t) else 0.0
+            print(f"error: stopped by {signals.name}{when} at t = {t:.3f} s; the run so far is in {ns.out}/ (status "
+                  f"{run.result.status!r}){'; --html not written' if ns.html else ''}", file=sys.stderr)  # fmt: skip
+            return signals.exit_code
+        signals.resume(note=f"the run's outputs are in {ns.out}/")  # --html and --meshcat stop at once
         if ns.html:
             size, seconds = viewer.export_html(run, ns.html)
             print(f"wrote {ns.html} ({size / 1e6:.1f} MB in {seconds:.1f} s)")

@@ -32,6 +32,8 @@ from . import browser
 from .browser import find_chromium as find_chromium  # re-exported: whether screenshots can be taken
 from .exceptions import DependencyError, DescriptionWarning
 from .geometry.obstacles import Obstacle, ScannedObstacle
+from .outputs import write_file
+from .page_inputs import check_textures
 
 if TYPE_CHECKING:  # pragma: no cover
     from .pipeline import Run
@@ -174,14 +176,27 @@ def _draw_obstacle(vis: Any, name: str, obs: Obstacle, unseen: bool = False) -> 
     vis[name].set_object(g.TriangularMeshGeometry(drawing.vertices, drawing.triangles), mat)
 
 
+def check_robot_files(robot: Any) -> None:
+    """Refuse a robot whose visual meshes would put files from outside their packages into a page (:mod:`.page_inputs`).
+
+    Raises:
+        DescriptionError: a texture outside its mesh's package, missing, or not an image.
+    """
+    check_textures([Path(g.meshPath) for g in robot.visual_model.geometryObjects if g.meshPath])
+
+
 def build_scene(root: Any, run: Run) -> tuple[Any, Any]:
     """Draw the robot, obstacles, goal and paths under meshcat visualizer ``root``.
 
     Everything goes under ``root["scene"]``, shifted so that the middle of the
     run is at the origin (the point the camera orbits). Returns that node and
     Pinocchio's MeshcatVisualizer.
+
+    Raises:
+        DescriptionError: a mesh's texture that may not go into a page (:func:`check_robot_files`).
     """
     require_meshcat()
+    check_robot_files(run.robot)
     import meshcat.geometry as g
     import meshcat.transformations as tf
     from pinocchio.visualize import MeshcatVisualizer
@@ -246,7 +261,11 @@ def _animate(vis: Any, viz: Any, run: Run) -> None:
 
 
 def export_html(run: Run, path: str | Path) -> tuple[int, float]:
-    """Write a self-contained HTML animation of ``run``; returns (size in bytes, seconds taken)."""
+    """Write a self-contained HTML animation of ``run``; returns (size in bytes, seconds taken).
+
+    Raises:
+        OutputError: the page could not be written (the file at ``path`` is left as it was).
+    """
     meshcat = require_meshcat()
     start = time.perf_counter()
     window = _RecordingWindow()
@@ -254,7 +273,8 @@ def export_html(run: Run, path: str | Path) -> tuple[int, float]:
     _animate(vis, viz, run)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(window.static_html())
+    page = window.static_html()
+    write_file(path, lambda tmp: tmp.write_text(page))  # whole or not at all
     return path.stat().st_size, time.perf_counter() - start
 
 

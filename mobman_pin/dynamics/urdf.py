@@ -7,7 +7,11 @@ dynamic model. Nothing here needs ROS or any environment variable.
 Mesh files (``package://NAME/...``, relative paths, ``file://``) are resolved to
 absolute paths against, in order: the ``package_dirs`` given, the URDF's own
 folder and its parents, ``ROS_PACKAGE_PATH``, and the install folders of the
-robot packages that :mod:`mobman_pin.dynamics.robots` knows.
+robot packages that :mod:`mobman_pin.dynamics.robots` knows. A ``package://``
+path stays inside its package and a relative path inside the URDF's package
+(its nearest folder with a ``package.xml``, else the folder above its own: the
+usual ``urdf/`` beside ``meshes/``): ``..`` out of them is refused, since meshes
+go into HTML pages that people share.
 """
 
 from __future__ import annotations
@@ -65,10 +69,10 @@ def resolve_mesh(filename: str, urdf_dir: Path, dirs: Sequence[Path]) -> Path:
         package, _, sub = rest.partition("/")
         tried = []
         for d in dirs:
-            for candidate in (d / package / sub, d / sub) if d.name == package else (d / package / sub,):
+            for root, candidate in ((d / package, d / package / sub), (d, d / sub)) if d.name == package else ((d / package, d / package / sub),):
                 tried.append(str(candidate.parent))
                 if candidate.is_file():
-                    return candidate.resolve()
+                    return _inside(candidate, root, filename, f"its package {package!r} (at {root.resolve()})")
         found = [d / package for d in dirs if (d / package).is_dir()] + [d for d in dirs if d.name == package and d.is_dir()]
         if found:  # the package is there: the file is what is missing
             raise DescriptionError(
@@ -80,11 +84,37 @@ def resolve_mesh(filename: str, urdf_dir: Path, dirs: Sequence[Path]) -> Path:
             "pass package_dirs= (--package-dir) with the folder that holds the package"
         )
     path = Path(filename[len("file://") :] if filename.startswith("file://") else filename)
-    if not path.is_absolute():
+    relative = not path.is_absolute()
+    if relative:
         path = urdf_dir / path
     if not path.is_file():
         raise DescriptionError(f"mesh {filename!r} not found: looked for {path} (relative to the URDF's folder {urdf_dir})")
+    if relative:  # an absolute path is the author's own choice; a relative one stays in the URDF's package
+        root = package_root(urdf_dir, up=1)
+        return _inside(path, root, filename, f"the URDF's {'package' if (root / 'package.xml').is_file() else 'tree'} {root}")
     return path.resolve()
+
+
+def package_root(folder: Path, up: int = 0) -> Path:
+    """The package a file in ``folder`` belongs to (resolved).
+
+    The nearest folder at or above ``folder`` holding a ``package.xml``, else the folder ``up``
+    levels above ``folder`` (1 for a URDF in the usual ``urdf/`` beside ``meshes/``).
+    """
+    folder = folder.resolve()
+    for d in (folder, *folder.parents):
+        if (d / "package.xml").is_file():
+            return d
+    return ([folder, *folder.parents])[min(up, len(folder.parents))]
+
+
+def _inside(path: Path, root: Path, filename: str, where: str) -> Path:
+    """``path`` resolved, if it lies inside ``root``; a file outside is refused (it would go into a shared page)."""
+    resolved = path.resolve()
+    if not resolved.is_relative_to(root.resolve()):
+        raise DescriptionError(f"mesh {filename!r} resolves to {resolved}, outside {where}: a mesh is read only from "
+                               "inside its package (name a file inside it, or give the path absolute)")  # fmt: skip
+    return resolved
 
 
 def resolve_meshes(root: ElementTree.Element, urdf_path: Path, package_dirs=None) -> None:

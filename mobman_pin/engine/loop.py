@@ -69,6 +69,7 @@ from ..sim.stop import (
     BLOWUP,
     COLLISION,
     CONVERGED,
+    INTERRUPTED,
     NO_PROGRESS,
     NONFINITE_STATE,
     NONFINITE_TORQUE,
@@ -507,16 +508,17 @@ def warm_up(P: Packed, q0: np.ndarray, dt: float) -> None:
 def simulate_compiled(
     controller: PotentialFieldController, q0: np.ndarray, *, duration: float, dt: float, stop: StopCriteria = StopCriteria(),
     obstacle_names: Sequence[str] = (), progress: Callable[[int], None] | None = None, q_goal: np.ndarray | None = None,
-    chunk: float = 1.0, packed: Packed | None = None,
+    chunk: float = 1.0, packed: Packed | None = None, should_stop: Callable[[], bool] | None = None,
 ) -> SimulationResult:  # fmt: skip
     """:func:`mobman_pin.sim.simulate` of ``controller`` from (q0, 0), in the compiled loop.
 
     ``chunk``: the simulated time [s] per compiled call (the progress bar's pace). ``packed``: the
-    controller's :func:`pack` at this dt, if the caller made it already.
+    controller's :func:`pack` at this dt, if the caller made it already. ``should_stop()`` is asked
+    after every chunk; when it is true the run ends there as ``interrupted``.
 
     Raises:
         InputError: a law the loop cannot run (:func:`mobman_pin.engine.capability.unsupported`).
-        DivergenceError, CollisionError, LocalMinimumError: with ``.result`` holding every step computed.
+        DivergenceError, CollisionError, LocalMinimumError, RunInterrupted: with ``.result`` holding every step computed.
     """
     robot = controller.robot
     q0 = as_vector("q0", q0, robot.nq)
@@ -530,7 +532,8 @@ def simulate_compiled(
     if g is not None:
         g.reset()
     code, k = _run(P, np.array(q0, dtype=float), np.zeros(robot.nv), n_steps, dt, stop, rec, progress, chunk, counters=counters,
-                   replan=None if g is None else g.replan, guide_state=None if g is None else g.state)  # fmt: skip
+                   replan=None if g is None else g.replan, guide_state=None if g is None else g.state,
+                   should_stop=should_stop)  # fmt: skip
     wall = time.perf_counter() - start
     rows = {name: a[: k + 1] for name, a in rec._asdict().items()}
     obstacle_names = list(obstacle_names) or [o.name for o in controller.obstacles]
@@ -743,11 +746,13 @@ def _run(
     P: Packed, q: np.ndarray, v: np.ndarray, n_steps: int, dt: float, stop: StopCriteria, rec: Records,
     progress: Callable[[int], None] | None, chunk: float, *, has_goal: bool = True, counters: np.ndarray | None = None,
     replan: Callable[[np.ndarray], np.ndarray | None] | None = None, guide_state: np.ndarray | None = None,
+    should_stop: Callable[[], bool] | None = None,
 ) -> tuple[int, int]:  # fmt: skip
     """Run the loop in chunks of ``chunk`` [s] from (q, v) over n_steps, into ``rec``: (stop code, last row).
 
     ``replan``: the guided planner's new route from a configuration (:meth:`~mobman_pin.planner.guide.GuideState.new_route`'s);
-    the guide's final state is copied into ``guide_state``.
+    the guide's final state is copied into ``guide_state``. ``should_stop()`` true after a chunk that
+    ended running: the code is :data:`INTERRUPTED` at that chunk's last row.
     """
     S = P.shapes
     carry = new_carry(q, _nv(P), len(P.goal.X_d), len(S.link_kind), len(S.obs_kind), len(S.tris))
@@ -771,6 +776,8 @@ def _run(
             continue
         if progress is not None:
             progress(k)
+        if code == RUNNING and k < n_steps and should_stop is not None and should_stop():
+            code = INTERRUPTED
         if code != RUNNING or k >= n_steps:
             if guide_state is not None:
                 guide_state[:] = carry.guide_state

@@ -26,6 +26,7 @@ from .result import SimulationResult, record_steps, row_floats
 from .stop import (
     BLOWUP,
     COLLISION,
+    INTERRUPTED,
     NONFINITE_STATE,
     NONFINITE_TORQUE,
     RUNNING,
@@ -120,6 +121,7 @@ def simulate(
     progress: Callable[[int], None] | None = None,
     engine: PinocchioEngine | None = None,
     q_goal: object | None = None,
+    should_stop: Callable[[], bool] | None = None,
 ) -> SimulationResult:
     """Integrate from (q0, v0) for ``duration`` [s] at step ``dt`` [s].
 
@@ -129,12 +131,12 @@ def simulate(
     controller's ``tasks.error`` when it has one) enables the convergence and
     local-minimum checks; ``q_goal`` adds the final configuration error to the
     summary. ``progress(k)`` is called every
-    100 steps. ``engine`` (step and energy) defaults to :class:`PinocchioEngine`;
+    100 steps; so is ``should_stop()``, and when it is true the run ends there as ``interrupted``. ``engine`` (step and energy) defaults to :class:`PinocchioEngine`;
     :class:`CompiledEngine (benchmarks/compiled_paper.py)` steps the closed forms (the whole compiled run,
     law and obstacles included, is :func:`mobman_pin.engine.loop.simulate_compiled`).
 
     Raises:
-        DivergenceError, CollisionError, LocalMinimumError: with ``.result``
+        DivergenceError, CollisionError, LocalMinimumError, RunInterrupted: with ``.result``
             holding every step computed up to the event.
     """
     if controller is not None and not callable(controller):
@@ -197,6 +199,8 @@ def simulate(
             err = math.sqrt(float(e @ e))
         err_stop = err if guide is None or goal is None else goal_error(err, stop.goal_tolerance, q, guide.q_goal, guide.g)
         code = stop_check(k, finite, v_max, tau_max, min_clear, err_stop, speed, goal is not None, counters, crit)
+        if code == RUNNING and k < n_steps and should_stop is not None and k % 100 == 0 and should_stop():
+            code = INTERRUPTED
         if goal is not None and code not in (NONFINITE_STATE, COLLISION, NONFINITE_TORQUE, BLOWUP):
             rec["task_error"][k] = err
         if code != RUNNING:

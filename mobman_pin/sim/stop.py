@@ -16,7 +16,13 @@ from typing import NamedTuple
 import numpy as np
 
 from ..dynamics.model import MobileManipulator
-from ..exceptions import CollisionError, DivergenceError, LocalMinimumError, MobmanError
+from ..exceptions import (
+    CollisionError,
+    DivergenceError,
+    LocalMinimumError,
+    MobmanError,
+    RunInterrupted,
+)
 from ..jit import inline_leaf, jit, leaf
 
 
@@ -71,6 +77,8 @@ class StopSettings(NamedTuple):
 
 #: what :func:`stop_check` returns
 RUNNING, CONVERGED, NONFINITE_STATE, COLLISION, NONFINITE_TORQUE, BLOWUP, AT_REST, NO_PROGRESS = range(8)
+#: a run stopped from outside (``should_stop()`` true at a step boundary): never returned by :func:`stop_check`
+INTERRUPTED = 50
 #: the slots of the checks' counters (:func:`stop_check`)
 AT_GOAL, AT_REST_STEPS, BEST_ERR, BEST_K = range(4)
 
@@ -181,6 +189,8 @@ def stop_message(code: int, t: float, stop: StopCriteria, err: float, counters: 
             f"local minimum: no progress (|X - X_d| not below {best - min(stop.min_progress, 0.1 * best):.3f} m "
             f"for {stop.progress_window:g} s) at t = {t:.3f} s, {err:.3f} m from the goal"
         )
+    if code == INTERRUPTED:
+        return "interrupted", RunInterrupted, f"interrupted at t = {t:.3f} s, {err:.3f} m from the goal"
     return "finished", None, ""
 
 
@@ -193,6 +203,6 @@ def saturation_note(robot: MobileManipulator, tau: np.ndarray) -> str:
 
 
 __all__ = [
-    "AT_REST", "BLOWUP", "COLLISION", "CONVERGED", "NONFINITE_STATE", "NONFINITE_TORQUE", "NO_PROGRESS", "RUNNING",
+    "AT_REST", "BLOWUP", "COLLISION", "CONVERGED", "INTERRUPTED", "NONFINITE_STATE", "NONFINITE_TORQUE", "NO_PROGRESS", "RUNNING",
     "StopCriteria", "StopSettings", "new_counters", "saturation_note", "stop_check", "stop_inputs", "stop_message",
 ]
