@@ -85,14 +85,22 @@ def _writable_dir(path: Path, option: str) -> None:
     """Create ``path`` and check that a file can be written in it, before any simulation."""
     import tempfile
 
-    if path.exists() and not path.is_dir():
-        raise ScenarioError(f"{option} {path}: is a file, not a folder; name a folder to write into")
     try:
+        if path.exists() and not path.is_dir():
+            raise ScenarioError(f"{option} {path}: is a file, not a folder; name a folder to write into")
         path.mkdir(parents=True, exist_ok=True)
         with tempfile.NamedTemporaryFile(dir=path):
             pass
     except OSError as exc:
         raise ScenarioError(f"{option} {path}: cannot write there ({exc.strerror or exc})") from None
+
+
+def _is_dir(path: Path, option: str) -> bool:
+    """Whether ``path`` is a folder; a name the file system refuses (too long) is refused, naming the option."""
+    try:
+        return path.is_dir()
+    except OSError as exc:
+        raise ScenarioError(f"{option} {path}: {exc.strerror or exc}") from None
 
 
 def _lock(text: str) -> tuple[str, float]:
@@ -399,12 +407,12 @@ def _main(ns: argparse.Namespace, signals: StopSignals) -> int:
         scenario = scenario.replace(**changes)
         _writable_dir(ns.out, "--out")
         for name in OUTPUTS:  # the files the run will write: none may be a folder (checked before simulating)
-            if (ns.out / name).is_dir():
+            if _is_dir(ns.out / name, "--out"):
                 raise ScenarioError(f"--out {ns.out}: {name} exists there as a folder; remove it or choose another --out")
         if ns.html:
-            if ns.html.is_dir():
-                raise ScenarioError(f"--html {ns.html}: is a folder; name the HTML file to write")
             _writable_dir(ns.html.parent, "--html")
+            if _is_dir(ns.html, "--html"):
+                raise ScenarioError(f"--html {ns.html}: is a folder; name the HTML file to write")
         if ns.meshcat or ns.html:
 
             viewer.require_meshcat()

@@ -41,6 +41,9 @@ DEFAULTS: dict[str, float] = {"kp": 2.0, "k0": 1.0, "rho0": DEFAULT_RHO0, "durat
 
 #: the longest name a scenario or an obstacle may have [characters] (it titles plots and legends)
 MAX_NAME = 200
+#: the largest magnitude of any number in a scenario file (a coordinate [m], a gain, a time [s]): beyond it the
+#: run would overflow (a gain of 1e300 makes the torque infinite at the first step)
+MAX_MAGNITUDE = 1e6
 
 
 def paper_configuration(x: float, y: float, phi_deg: float, theta_deg: tuple[float, float, float]) -> np.ndarray:
@@ -116,6 +119,19 @@ class Scenario:
         object.__setattr__(self, "escape", resolve(Escape, self.escape, "escape", "an escape method"))
         object.__setattr__(self, "repulsion", resolve(Repulsion, self.repulsion, "repulsion", "a repulsion model"))
         object.__setattr__(self, "planner", planner_named(self.planner).name)
+        for name in ("kp", "kv", "k0", "rho0", "q_start", "q_goal", "X_goal"):  # gains and places within physical ranges
+            value = getattr(self, name)
+            if value is None or isinstance(value, str):
+                continue
+            try:
+                arr = np.asarray(value, dtype=float)
+            except (TypeError, ValueError):
+                raise ScenarioError(f"scenario: field {name!r}: expected numbers, got {value!r}") from None
+            flat = arr.ravel()
+            wrong = flat[~(np.abs(flat) <= MAX_MAGNITUDE)]  # NaN compares False: wrong too
+            if len(wrong):
+                bad = wrong[0]
+                raise ScenarioError(f"scenario: field {name!r}: expected finite numbers of magnitude at most {MAX_MAGNITUDE:g}, got {bad:g}")
         first: dict[str, int] = {}
         for i, o in enumerate(self.obstacles):  # the names key the clearances, the summaries and the legends
             if o.name and o.name in first:  # (an unnamed obstacle is reported as obstacles[i])
@@ -334,6 +350,8 @@ class _Reader:
         too_big = isinstance(value, int) and abs(value) > 1e308  # an integer beyond a float's range: math.isfinite overflows
         if isinstance(value, bool) or not isinstance(value, (int, float)) or too_big or not math.isfinite(value):
             self.fail(name, "expected a finite number", value)
+        if abs(value) > MAX_MAGNITUDE:
+            self.fail(name, f"expected a number of magnitude at most {MAX_MAGNITUDE:g} (no robot, room or gain is larger)", value)
         if positive and value <= 0:
             self.fail(name, "expected a number > 0", value)
         if nonnegative and value < 0:

@@ -8,7 +8,6 @@ The API's cases are at the end: the exception type and its exact message.
 from __future__ import annotations
 
 import os
-import socket
 
 import numpy as np
 import pytest
@@ -29,10 +28,12 @@ from mobman_pin import (
 from mobman_pin import run as run_cli
 from mobman_pin.control import ControlOutput
 from mobman_pin.dynamics.description import default_urdf_path
-from mobman_pin.scenario import scenario_from_dict
+from mobman_pin.scenario import scenario_from_dict, shipped_scenario
 from mobman_pin.sweep import __main__ as sweep_cli
+from mobman_pin.sweep.lock import folder_lock
 
 PAPER = str(default_urdf_path())
+TIAGO = str(shipped_scenario("tiago"))
 
 RUN_CASES = [
     (["--duration", "2e5"], "error: duration = 200000 s at dt = 0.001 s is 200000001 recorded steps, 50.7 GiB of records (at most 4 GiB): shorten the run or coarsen dt"),
@@ -93,6 +94,27 @@ RUN_CASES = [
     (["--out", "{d}/o"], "error: --out {d}/o: summary.json exists there as a folder; remove it or choose another --out"),
     (["--engine", "compiled", "--escape", "circulation"], "error: engine 'compiled': the compiled engine has the detour and no escape (pass --escape detour or none); use engine 'pinocchio' (any robot, any law)"),
     (["--law", "nope"], "python -m mobman_pin.run: error: argument --law: invalid choice: 'nope' (choose from 'corrected', 'printed')"),
+    # issue 38: one model, limits that are limits, shapes with sizes, numbers within physical ranges
+    (["--robot", "{d}/planar.urdf"], "error: {d}/planar.urdf: joint 'theta3' is planar (3 degrees of freedom): each joint above the base is one coordinate here (revolute, continuous or prismatic); make it fixed, or split it into single-axis joints"),
+    (["--robot", "{d}/floating.urdf"], "error: {d}/floating.urdf: joint 'theta3' is floating (6 degrees of freedom): each joint above the base is one coordinate here (revolute, continuous or prismatic); make it fixed, or split it into single-axis joints"),
+    (["--robot", "{d}/spherical.urdf"], "error: {d}/spherical.urdf: joint 'theta3' has type 'ball': expected one of ['revolute', 'continuous', 'prismatic', 'fixed']"),
+    (["--robot", "{d}/mimic_missing.urdf"], "error: {d}/mimic_missing.urdf: joint 'theta3' mimics 'nope', which the URDF does not define"),
+    (["--robot", "{d}/inverted_limits.urdf"], "error: {d}/inverted_limits.urdf: joint 'theta2' <limit> lower=1.0 > upper=-1.0: expected lower <= upper [rad]"),
+    (["--robot", "{d}/text_limit.urdf"], "error: {d}/text_limit.urdf: joint 'theta1' <limit> effort='strong' is not a number"),
+    (["--robot", "{d}/neg_velocity.urdf"], "error: {d}/neg_velocity.urdf: joint 'right_wheel_joint' <limit> velocity=-30: expected a limit >= 0"),
+    (["--robot", "{d}/neg_wheel.urdf"], "error: {d}/neg_wheel.urdf: link 'right_wheel' collision <cylinder> radius='-0.1': expected a size > 0 [m]"),
+    (["--robot", "{d}/flat_box.urdf"], "error: {d}/flat_box.urdf: link 'base_link' visual <box> size='0.62 0 0.06': expected three sizes > 0 [m]"),
+    (["--robot", "tiago", "--ee-frame", "wheel_right_link"], "error: {tiago}: field 'robot': end-effector frame 'wheel_right_link' turns with the wheel joint 'wheel_right_joint': expected a frame that moves with the arm (ee_frame=, --ee-frame)"),
+    (["--scenario", "{d}/kp_huge.toml"], "error: {d}/kp_huge.toml: field 'gains.kp': expected a number of magnitude at most 1e+06 (no robot, room or gain is larger), got 1e+300"),
+    (["--scenario", "{d}/k0_huge.toml"], "error: {d}/k0_huge.toml: field 'gains.k0': expected a number of magnitude at most 1e+06 (no robot, room or gain is larger), got 1e+300"),
+    (["--scenario", "{d}/start_huge.toml"], "error: {d}/start_huge.toml: field 'start.x': expected a number of magnitude at most 1e+06 (no robot, room or gain is larger), got 1e+300"),
+    (["--scenario", "{d}/center_huge.toml"], "error: {d}/center_huge.toml: field 'obstacles[0].center[0]': expected a number of magnitude at most 1e+06 (no robot, room or gain is larger), got 2000000.0"),
+    (["--scenario", "{d}/obstacles_string.toml"], "error: {d}/obstacles_string.toml: field 'obstacles': expected a list of tables, got 'pillar'"),
+    (["--scenario", "{d}/gains_list.toml"], "error: {d}/gains_list.toml: field 'gains': expected a table, got [1, 2]"),
+    (["--scenario", "{d}/robot_string.toml"], "error: {d}/robot_string.toml: field 'robot': expected a table, got 3"),
+    (["--dt", "1e-310"], "error: dt = 1e-310 s is too small: duration = 30 s would be more than 1e308 steps; coarsen dt"),
+    (["--out", "{d}/" + "x" * 300], "error: --out {d}/" + "x" * 300 + ": cannot write there (File name too long)"),
+    (["--html", "{d}/" + "x" * 300 + ".html"], "error: --html {d}/" + "x" * 300 + ".html: File name too long"),
 ]
 
 SWEEP_CASES = [
@@ -118,6 +140,10 @@ SWEEP_CASES = [
     (["--vary", "kp=a,b"], "error: variant kp='a': expected a number"),
     (["--set", "kp=1,2"], "error: --set kp: expected one value, got [1.0, 2.0]"),
     (["--seed", "-1"], "error: seed=-1: expected an integer >= 0"),
+    (["--vary", "kp=inf"], "error: variant kp=inf: expected a number > 0 and at most 1e+06"),
+    (["--vary", "kv=1e300"], "error: variant kv=1e+300: expected a number >= 0 and at most 1e+06, or 'critical'"),
+    (["--out", "{d}/list_json", "--scenes", "2"], "error: {d}/list_json/sweep.json is not a sweep definition (a JSON list, not an object); pass overwrite (--overwrite) to start afresh"),
+    (["--out", "{d}/lock_folder", "--scenes", "2"], "error: '{d}/lock_folder/.lock' is a folder, not a lock file; remove it (a sweep writes its lock there)"),
 ]
 
 
@@ -127,9 +153,11 @@ def files(tmp_path_factory):
     for name, text in FILES.items():
         (d / name).write_text(text)
     (d / "o" / "summary.json").mkdir(parents=True)
-    (d / "locked").mkdir()  # held by this process, which is alive
-    (d / "locked" / ".lock").write_text(f'{{"pid": {os.getpid()}, "host": "{socket.gethostname()}", "started": 0}}')
-    return d
+    (d / "list_json").mkdir()
+    (d / "list_json" / "sweep.json").write_text("[]")
+    (d / "lock_folder" / ".lock").mkdir(parents=True)
+    with folder_lock(d / "locked"):  # held by this process, which is alive, for the module's cases
+        yield d
 
 
 def _refused(main, argv, d, capsys) -> str:
@@ -143,7 +171,7 @@ def _refused(main, argv, d, capsys) -> str:
     err = capsys.readouterr().err
     assert "Traceback" not in err
     assert code == 2, err
-    return err.strip().splitlines()[-1].replace(str(d), "{d}").replace(PAPER, "{paper}").replace(f"pid {os.getpid()} ", "pid {pid} ")
+    return err.strip().splitlines()[-1].replace(str(d), "{d}").replace(PAPER, "{paper}").replace(f"pid {os.getpid()} ", "pid {pid} ").replace(TIAGO, "{tiago}")
 
 
 #: (command, argv, line): both commands' cases, named "run: ..." and "sweep: ..."

@@ -115,7 +115,7 @@ def test_variant_errors_name_the_field():
         variant_grid({"kd": [1.0]})
     with pytest.raises(ScenarioError, match=r"^variant repulsion='magnetic': expected one of \['whole-body', 'inertial', 'paper'\]$"):
         Variant(repulsion="magnetic")
-    with pytest.raises(ScenarioError, match=r"^variant kv=-1\.0: expected a number >= 0 or 'critical'$"):
+    with pytest.raises(ScenarioError, match=r"^variant kv=-1\.0: expected a number >= 0 and at most 1e\+06, or 'critical'$"):
         Variant(kv=-1.0)
     assert len(variant_grid({"kv": [1.0, "critical"], "repulsion": ["paper", "whole-body"]})) == 4
 

@@ -205,18 +205,66 @@ def test_the_lock_names_its_owner_and_is_released(tmp_path):
     with pytest.raises(SweepError, match=r"^another sweep \(pid 1 on host 'elsewhere'\) holds .*; if it is no longer running, delete that file$"):
         with folder_lock(tmp_path / "l"):
             pass
-    path.write_text("")  # created, not yet written: another sweep taking the lock now
-    with pytest.raises(SweepError, match=r"^'.*\.lock' is being written by another sweep; try again in a few seconds$"):
-        with folder_lock(tmp_path / "l"):
-            pass
+    path.write_text("")  # created, never written, and no process holds it (a holder would): taken without a word
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        os.utime(path, (0, 0))
+        with folder_lock(tmp_path / "l"):
+            assert json.loads(path.read_text())["pid"] == os.getpid()
+    (tmp_path / "l" / ".lock").mkdir()
+    with pytest.raises(SweepError, match=r"^'.*\.lock' is a folder, not a lock file; remove it \(a sweep writes its lock there\)$"):
+        with folder_lock(tmp_path / "l"):
+            pass
+    (tmp_path / "l" / ".lock").rmdir()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
         path.write_text("not json")
-        os.utime(path, (0, 0))  # old: not one being written
         with pytest.raises(SweepWarning, match="is not a lock file; replacing it"):
             with folder_lock(tmp_path / "l"):
                 pass
+
+
+def _contend(folder: Path, start, holders, most, held) -> None:
+    """In a forked child: take the lock when ``start`` opens, hold it 20 ms, and count how many hold it at once."""
+    warnings.simplefilter("ignore")
+    start.wait()
+    try:
+        with folder_lock(folder):
+            with holders.get_lock():
+                holders.value += 1
+                most.value = max(most.value, holders.value)
+            held.value += 1
+            time.sleep(0.02)
+            with holders.get_lock():
+                holders.value -= 1
+    except SweepError:
+        pass
+    os._exit(0)
+
+
+def test_two_sweeps_never_both_take_over_a_stale_lock(tmp_path):
+    """Issue 38: the old check-then-replace let two processes both hold a stale lock in 8 of 60 races."""
+    import multiprocessing as mp
+
+    ctx = mp.get_context("fork")
+    dead = subprocess.Popen(["true"])
+    dead.wait()
+    stale = json.dumps({"pid": dead.pid, "host": socket.gethostname(), "started": 0.0})
+    trials, taken = 100, 0
+    most = ctx.Value("i", 0)
+    for trial in range(trials):
+        folder = tmp_path / f"t{trial}"
+        folder.mkdir()
+        (folder / ".lock").write_text(stale)  # a sweep that was killed: both of the next two see it stale
+        start, holders, held = ctx.Event(), ctx.Value("i", 0), ctx.Value("i", 0)
+        procs = [ctx.Process(target=_contend, args=(folder, start, holders, most, held)) for _ in range(2)]
+        for p in procs:
+            p.start()
+        start.set()
+        for p in procs:
+            p.join(30)
+        taken += held.value >= 1
+        assert most.value <= 1, f"trial {trial}: two processes held the lock at once"
+    assert taken == trials  # every trial took the stale lock over: not a race that nobody entered
 
 
 # ---------------------------------------------------------------- the local Dask cluster

@@ -21,7 +21,7 @@ from xml.etree import ElementTree
 
 from ..exceptions import DescriptionError
 from .params import PaperParams
-from .urdf import check_inertials, check_tree
+from .urdf import check_inertials, check_joints, check_shapes, check_tree
 
 XACRO_NAME = "mobman.urdf.xacro"
 URDF_NAME = "mobman.urdf"
@@ -88,6 +88,8 @@ def validate_urdf(path: str | os.PathLike[str]):
     if root.tag != "robot":
         raise DescriptionError(f"malformed URDF file {path}: the root element is <{root.tag}>, expected <robot>")
     check_tree(root, path)
+    check_joints(root, path)
+    check_shapes(root, path)
     check_inertials(root, path)  # before any parser drops what it cannot read
     try:
         import yourdfpy

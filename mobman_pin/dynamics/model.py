@@ -288,8 +288,22 @@ class MobileManipulator:
             )
         self.ee_frame = ee_frame
         self.ee_frame_id = model.getFrameId(ee_frame)
+        self._check_ee_frame(wheel_ids, active)
         self.look_ahead_frame_id = model.getFrameId(LOOK_AHEAD_FRAME)
         self._check_mass_matrix()
+
+    def _check_ee_frame(self, wheel_ids: list[int], active: list[int]) -> None:
+        """Refuse an end-effector frame that does not move with the arm: on a wheel, or fixed to the base of a robot with an arm."""
+        supports = set(self.model.supports[self.model.frames[self.ee_frame_id].parentJoint])
+        wheel = [self.model.names[j] for j in wheel_ids if j in supports]
+        if wheel:
+            raise DescriptionError(f"end-effector frame {self.ee_frame!r} turns with the wheel joint {wheel[0]!r}: "
+                                   "expected a frame that moves with the arm (ee_frame=, --ee-frame)")  # fmt: skip
+        if active and not supports.intersection(active):
+            raise DescriptionError(
+                f"end-effector frame {self.ee_frame!r} is fixed to the base: none of the arm's joints {list(self.joint_names)} "
+                "moves it; expected a frame that moves with the arm (ee_frame=, --ee-frame)"
+            )
 
     def _check_mass_matrix(self) -> None:
         """Refuse a body with a negative moment of inertia, or a joint that moves no mass, naming it.
@@ -374,7 +388,8 @@ class MobileManipulator:
 
     @staticmethod
     def _axis(root: ElementTree.Element, joint: str) -> np.ndarray:
-        el = root.find(f"joint[@name='{joint}']/axis")
+        # not an XPath built from the name: a legal name may hold a quote
+        el = next((j.find("axis") for j in root.findall("joint") if j.get("name") == joint), None)
         a = np.array([float(x) for x in (el.get("xyz", "1 0 0") if el is not None else "1 0 0").split()])
         if not np.linalg.norm(a) > 0:
             raise DescriptionError(f"wheel joint {joint!r} has a zero axis")

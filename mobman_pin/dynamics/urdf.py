@@ -384,6 +384,76 @@ def check_tree(root: ElementTree.Element, source: Path) -> None:
         parent_of[c] = name
 
 
+#: the joint types a model is built from: one coordinate each (or none)
+ONE_COORDINATE = ("revolute", "continuous", "prismatic", "fixed")
+
+
+def check_joints(root: ElementTree.Element, source: Path) -> None:
+    """Refuse a joint the model cannot hold as one coordinate, a mimic of no joint, or limits that are not limits.
+
+    Raises:
+        DescriptionError: a planar or floating joint (several coordinates: Pinocchio's joint has 3 or 7,
+            the public q one), an unknown type, a ``<mimic>`` naming a joint the URDF does not define, a
+            limit that is not a number, lower > upper, or a negative effort or velocity limit.
+    """
+    names = {j.get("name", "") for j in root.findall("joint")}
+    for j in root.findall("joint"):
+        name, kind = j.get("name", ""), j.get("type", "")
+        if kind in ("planar", "floating"):
+            raise DescriptionError(
+                f"{source}: joint {name!r} is {kind} ({3 if kind == 'planar' else 6} degrees of freedom): each joint above the "
+                "base is one coordinate here (revolute, continuous or prismatic); make it fixed, or split it into single-axis joints"
+            )
+        if kind not in ONE_COORDINATE:
+            raise DescriptionError(f"{source}: joint {name!r} has type {kind!r}: expected one of {list(ONE_COORDINATE)}")
+        mimic = j.find("mimic")
+        if mimic is not None and mimic.get("joint", "") not in names:
+            raise DescriptionError(f"{source}: joint {name!r} mimics {mimic.get('joint', '')!r}, which the URDF does not define")
+        lim = j.find("limit")
+        if lim is None or kind == "fixed":
+            continue
+        where = f"joint {name!r} <limit>"
+        values = {key: _number(lim, key, where, source) for key in ("lower", "upper", "effort", "velocity") if lim.get(key) is not None}
+        if kind != "continuous" and values.get("lower", 0.0) > values.get("upper", 0.0):
+            raise DescriptionError(f"{source}: {where} lower={lim.get('lower')} > upper={lim.get('upper')}: expected lower <= upper "
+                                   f"[{'m' if kind == 'prismatic' else 'rad'}]")  # fmt: skip
+        for key in ("effort", "velocity"):
+            if values.get(key, 0.0) < 0:
+                raise DescriptionError(f"{source}: {where} {key}={lim.get(key)}: expected a limit >= 0")
+
+
+#: the sizes of a URDF primitive shape
+SHAPE_SIZES = {"cylinder": ("radius", "length"), "sphere": ("radius",), "capsule": ("radius", "length")}
+
+
+def check_shapes(root: ElementTree.Element, source: Path) -> None:
+    """Refuse a primitive shape whose size is not a positive number (a wheel of radius -0.1 m).
+
+    Raises:
+        DescriptionError: naming the link, the shape, the attribute and its value.
+    """
+    for link in root.findall("link"):
+        for tag in ("collision", "visual"):
+            for el in link.findall(tag):
+                geometry = el.find("geometry")
+                for shape in () if geometry is None else geometry:
+                    where = f"link {link.get('name', '')!r} {tag} <{shape.tag}>"
+                    if shape.tag == "box":
+                        sizes = shape.get("size", "").split()
+                        if len(sizes) != 3 or not all(_positive(x) for x in sizes):
+                            raise DescriptionError(f"{source}: {where} size={shape.get('size')!r}: expected three sizes > 0 [m]")
+                    for key in SHAPE_SIZES.get(shape.tag, ()):
+                        if not _positive(shape.get(key, "")):
+                            raise DescriptionError(f"{source}: {where} {key}={shape.get(key)!r}: expected a size > 0 [m]")
+
+
+def _positive(text: str) -> bool:
+    try:
+        return math.isfinite(value := float(text)) and value > 0
+    except ValueError:
+        return False
+
+
 def _number(el: ElementTree.Element, key: str, where: str, source: Path) -> float:
     text = el.get(key, "0")
     try:

@@ -61,6 +61,10 @@ class Drawing(NamedTuple):
     outline: np.ndarray  #: (k, 2) [m], world: the floor outline the top view fills
 
 
+#: the most surface points a floor outline is computed from (:meth:`Obstacle.floor_outline`)
+MAX_OUTLINE_POINTS = 200_000
+
+
 class Obstacle(ABC):
     """A static obstacle with a coal geometry at a world placement (what a shape gives: :mod:`.shapes`)."""
 
@@ -85,7 +89,16 @@ class Obstacle(ABC):
         return None
 
     def floor_outline(self, resolution: float = 0.05) -> Outline:
-        """The footprint on the floor: the convex hull of :meth:`surface` at ``resolution`` [m], seen from above."""
+        """The footprint on the floor: the convex hull of :meth:`surface` at ``resolution`` [m], seen from above.
+
+        A shape that would need more than :data:`MAX_OUTLINE_POINTS` surface points at ``resolution`` (a
+        sphere 1 km across) is sampled coarser, to that many: its outline stays convex and within
+        the coarser resolution of the exact one.
+        """
+        size = getattr(self, "surface_size", None)
+        n = size(resolution) if size is not None else 0
+        if n > MAX_OUTLINE_POINTS:
+            resolution *= math.sqrt(n / MAX_OUTLINE_POINTS)  # a surface's points grow as 1 / resolution^2
         return outline_of(self.surface(resolution)[0])
 
     def drawing(self) -> Drawing:

@@ -29,6 +29,8 @@ def record_steps(duration: float, dt: float, floats_per_row: int) -> int:
     duration, dt = as_positive("duration", duration), as_positive("dt", dt)
     if dt > duration:
         raise InputError(f"dt = {dt:g} s is larger than duration = {duration:g} s: the run would take no step")
+    if not math.isfinite(duration / dt):  # a denormal dt: more steps than a float counts
+        raise InputError(f"dt = {dt:g} s is too small: duration = {duration:g} s would be more than 1e308 steps; coarsen dt")
     n = int(round(duration / dt))
     need = (n + 1) * floats_per_row * 8
     if need > MAX_RECORD_BYTES:

@@ -84,6 +84,9 @@ class SweepStore:
                 old = json.loads(meta.read_text())
             except (OSError, ValueError) as exc:
                 raise SweepError(f"{meta} is not a sweep definition ({exc}); pass overwrite (--overwrite) to start afresh") from exc
+            if not isinstance(old, dict):
+                raise SweepError(f"{meta} is not a sweep definition (a JSON {type(old).__name__}, not an object); pass overwrite "
+                                 "(--overwrite) to start afresh")  # fmt: skip
             if old.get("hash") != self.hash or old.get("format") != fmt:
                 if not overwrite:
                     raise SweepError(

@@ -19,7 +19,7 @@ from ..control.modes import ESCAPES, LAWS, REPULSIONS
 from ..control.potentials import Attractive, GoalScaling
 from ..exceptions import ScenarioError
 from ..planner import planner_names
-from ..scenario import Scenario
+from ..scenario import MAX_MAGNITUDE, Scenario
 
 
 @dataclass(frozen=True)
@@ -58,11 +58,11 @@ class Variant:
                 raise ScenarioError(f"variant {name}={value!r}: expected one of {list(allowed)}")
         for name in ("kp", "k0", "rho0"):
             value = getattr(self, name)
-            if value is not None and not (isinstance(value, int | float) and not isinstance(value, bool) and value > 0):
-                raise ScenarioError(f"variant {name}={value!r}: expected a number > 0")
+            if value is not None and not (isinstance(value, int | float) and not isinstance(value, bool) and 0 < value <= MAX_MAGNITUDE):
+                raise ScenarioError(f"variant {name}={value!r}: expected a number > 0 and at most {MAX_MAGNITUDE:g}")
         if self.kv is not None and self.kv != "critical":
-            if isinstance(self.kv, bool) or not isinstance(self.kv, int | float) or self.kv < 0:
-                raise ScenarioError(f"variant kv={self.kv!r}: expected a number >= 0 or 'critical'")
+            if isinstance(self.kv, bool) or not isinstance(self.kv, int | float) or not 0 <= self.kv <= MAX_MAGNITUDE:
+                raise ScenarioError(f"variant kv={self.kv!r}: expected a number >= 0 and at most {MAX_MAGNITUDE:g}, or 'critical'")
         for name in ("limits", "goal_scaling"):
             value = getattr(self, name)
             if value is not None and not isinstance(value, bool):
