@@ -21,6 +21,20 @@ def one_line_warnings() -> Iterator[None]:
         yield
 
 
+#: the most arguments a command takes: argparse's cost grows as their square (60 000 --free took 50 s), and no
+#: robot has more than 300 movable joints to --lock or --free
+MAX_ARGUMENTS = 2000
+
+
+def check_argument_count(prog: str, argv: list[str] | None) -> None:
+    """Exit 2 with one ``error:`` line when ``argv`` (None: ``sys.argv[1:]``) holds more than :data:`MAX_ARGUMENTS`."""
+    n = len(sys.argv) - 1 if argv is None else len(argv)
+    if n > MAX_ARGUMENTS:
+        print(f"{prog}: error: {n} arguments, more than the {MAX_ARGUMENTS} it takes: put the joints and options in a "
+              "scenario file (--scenario)", file=sys.stderr)  # fmt: skip
+        raise SystemExit(2)
+
+
 class SignalStop(BaseException):
     """SIGINT or SIGTERM before the simulation started (a BaseException, like KeyboardInterrupt: no handler swallows it)."""
 

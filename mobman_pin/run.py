@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from . import outputs, plots, strict_json, viewer
-from .console import SignalStop, StopSignals, one_line_warnings
+from .console import SignalStop, StopSignals, check_argument_count, one_line_warnings
 from .control.modes import ESCAPES, LAWS, REPULSIONS
 from .control.potentials import Attractive, GoalScaling
 from .dynamics.robots import ROBOTS
@@ -363,6 +363,7 @@ def _package_dirs(dirs: list[Path]) -> list[str]:
 
 def main(argv: list[str] | None = None) -> int:
     """The ``python -m mobman_pin.run`` command; returns its exit code (see ``EXIT_CODES``)."""
+    check_argument_count("python -m mobman_pin.run", argv)
     ns = parser().parse_args(argv)
     with one_line_warnings(), StopSignals() as signals:
         try:

@@ -44,6 +44,9 @@ MAX_NAME = 200
 #: the largest magnitude of any number in a scenario file (a coordinate [m], a gain, a time [s]): beyond it the
 #: run would overflow (a gain of 1e300 makes the torque infinite at the first step)
 MAX_MAGNITUDE = 1e6
+#: the most obstacles a scenario may list: each is measured at every step, and the route planner's visibility graph
+#: grows with their corners (:data:`mobman_pin.planner.route.MAX_CORNERS`)
+MAX_OBSTACLES = 10_000
 
 
 def paper_configuration(x: float, y: float, phi_deg: float, theta_deg: tuple[float, float, float]) -> np.ndarray:
@@ -132,6 +135,9 @@ class Scenario:
             if len(wrong):
                 bad = wrong[0]
                 raise ScenarioError(f"scenario: field {name!r}: expected finite numbers of magnitude at most {MAX_MAGNITUDE:g}, got {bad:g}")
+        if len(self.obstacles) > MAX_OBSTACLES:
+            raise ScenarioError(f"scenario: field 'obstacles': expected at most {MAX_OBSTACLES} obstacles (merge small ones into fewer "
+                                f"shapes), got {len(self.obstacles)}")  # fmt: skip
         first: dict[str, int] = {}
         for i, o in enumerate(self.obstacles):  # the names key the clearances, the summaries and the legends
             if o.name and o.name in first:  # (an unnamed obstacle is reported as obstacles[i])
@@ -259,6 +265,8 @@ def scenario_from_dict(data: Mapping[str, Any], source: str = "scenario", robot:
     obstacles_data = data.get("obstacles", [])
     if not isinstance(obstacles_data, list):
         r.fail("obstacles", "expected a list of tables", obstacles_data)
+    if len(obstacles_data) > MAX_OBSTACLES:
+        r.fail("obstacles", f"expected at most {MAX_OBSTACLES} obstacles (merge small ones into fewer shapes)", f"{len(obstacles_data)} obstacles")
     tasks = r.tasks("tasks", data.get("tasks")) if "tasks" in data else PAPER_TASKS
     goal = data.get("goal")
     X_goal = None

@@ -93,5 +93,6 @@ FILES = {
     "obstacles_string.toml": 'obstacles = "pillar"\n' + GOOD,
     "gains_list.toml": 'gains = [1, 2]\n' + GOOD,
     "robot_string.toml": 'robot = 3\n' + GOOD,
+    "many.json": '{"obstacles": [' + ", ".join(['{"kind": "sphere", "center": [9, 9, 0.5], "radius": 0.1}'] * 10001) + "]}",
     "quote.urdf": URDF.replace('"theta2"', '"the\'ta2"').replace('"right_wheel_joint"', '"right\'wheel"'),
 }

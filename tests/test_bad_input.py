@@ -115,6 +115,9 @@ RUN_CASES = [
     (["--dt", "1e-310"], "error: dt = 1e-310 s is too small: duration = 30 s would be more than 1e308 steps; coarsen dt"),
     (["--out", "{d}/" + "x" * 300], "error: --out {d}/" + "x" * 300 + ": cannot write there (File name too long)"),
     (["--html", "{d}/" + "x" * 300 + ".html"], "error: --html {d}/" + "x" * 300 + ".html: File name too long"),
+    (["--free", "j"] * 1001, "python -m mobman_pin.run: error: 2005 arguments, more than the 2000 it takes: put the joints and options in a scenario file (--scenario)"),
+    (["--robot", "{d}/quote.urdf", "--wheel-joints", "right'wheel", "left_wheel_joint", "--free", "nope"], "error: {d}/quote.urdf: field 'robot': free_joints names 'nope', which is not a movable joint of {d}/quote.urdf"),
+    (["--scenario", "{d}/many.json"], "error: {d}/many.json: field 'obstacles': expected at most 10000 obstacles (merge small ones into fewer shapes), got '10001 obstacles'"),
 ]
 
 SWEEP_CASES = [
@@ -140,6 +143,7 @@ SWEEP_CASES = [
     (["--vary", "kp=a,b"], "error: variant kp='a': expected a number"),
     (["--set", "kp=1,2"], "error: --set kp: expected one value, got [1.0, 2.0]"),
     (["--seed", "-1"], "error: seed=-1: expected an integer >= 0"),
+    (["--vary", "kp=a"] * 1001, "python -m mobman_pin.sweep: error: 2005 arguments, more than the 2000 it takes: put the joints and options in a scenario file (--scenario)"),
     (["--vary", "kp=inf"], "error: variant kp=inf: expected a number > 0 and at most 1e+06"),
     (["--vary", "kv=1e300"], "error: variant kv=1e+300: expected a number >= 0 and at most 1e+06, or 'critical'"),
     (["--out", "{d}/list_json", "--scenes", "2"], "error: {d}/list_json/sweep.json is not a sweep definition (a JSON list, not an object); pass overwrite (--overwrite) to start afresh"),

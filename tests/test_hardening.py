@@ -254,3 +254,54 @@ def test_a_mesh_path_out_of_its_package_is_refused(package, mesh, resolved, wher
     assert (code, line) == (2, f"error: {package}/urdf/r.urdf: field 'robot': mesh {mesh!r} resolves to {resolved.format(tmp=tmp)}, outside "
                                f"{where.format(tmp=tmp)}: a mesh is read only from inside its package (name a file inside it, "
                                "or give the path absolute)")  # fmt: skip
+
+
+# ---------------------------------------------------------------- bounded work
+def test_a_route_graph_past_its_corner_limit_is_refused(monkeypatch):
+    from mobman_pin.exceptions import ScenarioError
+    from mobman_pin.planner import route
+
+    monkeypatch.setattr(route, "MAX_CORNERS", 10)
+    with pytest.raises(ScenarioError) as err:
+        run_scenario(paper_scenario().replace(duration=0.1))
+    corners = int(str(err.value).split(" corners")[0].rsplit(" ", 1)[1])
+    assert corners > 10
+    assert str(err.value) == (f"the route planner's visibility graph would have {corners} corners (2 obstacle footprints), more than the 10 "
+                              "it checks pair by pair: merge small obstacles into fewer shapes, or use planner = 'field'")  # fmt: skip
+
+
+def test_a_mesh_past_the_face_limit_is_measured_as_its_hull(tmp_path, monkeypatch):
+    trimesh = pytest.importorskip("trimesh")
+    from mobman_pin import DescriptionWarning, MobileManipulator
+    from mobman_pin.geometry import pieces
+    from mobman_pin.geometry.proximity import RobotProximity
+
+    sphere = trimesh.creation.icosphere(subdivisions=3, radius=0.05)  # 1280 triangles
+    sphere.export(tmp_path / "ball.stl")
+    urdf = default_urdf_path().read_text().replace(
+        '<link name="A">', '<link name="A">\n    <collision><geometry><mesh filename="ball.stl"/></geometry></collision>', 1)
+    (tmp_path / "r.urdf").write_text(urdf)
+    robot = MobileManipulator.from_urdf(tmp_path / "r.urdf")
+    monkeypatch.setattr(pieces, "MAX_FACES", 1000)
+    with pytest.warns(DescriptionWarning, match=r"^link geometry 'A_0' has 1280 triangles, more than the 1000 convex pieces are cut "
+                                                r"from: it is measured as its convex hull \(simplify the mesh for pieces\)$"):
+        prox = RobotProximity(robot, [])
+    hull = prox.hulls[prox.link_names.index("A_0")]
+    assert hull is not None
+    # the one hull holds every vertex of the mesh, conservative as the pieces are: within 1e-8 m of its facet planes
+    # (the STL stores float32 coordinates, 4e-9 m apart at 5 cm)
+    from scipy.spatial import ConvexHull
+
+    planes = ConvexHull(hull.vertices).equations
+    assert np.max(np.asarray(sphere.vertices) @ planes[:, :3].T + planes[:, 3]) < 1e-8
+
+
+def test_a_joint_name_with_a_quote_runs(tmp_path, capsys):
+    from bad_inputs import FILES
+
+    urdf = tmp_path / "quote.urdf"
+    urdf.write_text(FILES["quote.urdf"])
+    code, line = _run([*SHORT, "--robot", urdf, "--wheel-joints", "right'wheel", "left_wheel_joint", "--out", tmp_path / "out"], capsys)
+    assert (code, line) == (1, "error: the run did not converge: ran the full 0.2 s (status finished)")
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert "the'ta2" in summary["joint_names"]

@@ -366,7 +366,8 @@ class MobileManipulator:
         must = {n for w in wheels for n in urdf_tools.path_to(info, info[w].child) if n not in wheels and info[n].type != "fixed"}
         for n, value in (given or {}).items():
             if n not in info or info[n].type == "fixed":
-                raise DescriptionError(f"locked_joints names {n!r}, which is not a movable joint of {self.urdf_path}")
+                field = "free_joints" if value is None else "locked_joints"  # None: freed (free_joints=, --free)
+                raise DescriptionError(f"{field} names {n!r}, which is not a movable joint of {self.urdf_path}")
             if n in wheels:
                 raise DescriptionError(f"locked_joints names the wheel joint {n!r}; the wheels cannot be locked")
             if value is None:

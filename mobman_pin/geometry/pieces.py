@@ -57,6 +57,9 @@ from scipy.spatial import ConvexHull, QhullError
 from ..exceptions import DescriptionError, InputError
 from .hulls import Hull, convex_hull, mesh_points
 
+#: the most triangles a mesh is cut into pieces from: the standoff's cost grows faster than its triangles (a sphere of
+#: 82 k triangles took 9 s, one of 1.3 M took 220 s and 13 GB); a larger mesh is measured as its convex hull
+MAX_FACES = 50_000
 #: the largest standoff left alone [m]
 TOLERANCE = 0.02
 #: the most pieces one mesh becomes

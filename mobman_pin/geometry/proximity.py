@@ -27,6 +27,7 @@ package's GJK agrees with coal per query to 1e-9 m (``tests/test_gjk.py``, ``tes
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Sequence
 from typing import NamedTuple
 
@@ -35,7 +36,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..dynamics.model import MobileManipulator
-from ..exceptions import InputError
+from ..exceptions import DescriptionWarning, InputError
 from . import gjk, hulls, pieces
 from .obstacles import DISTANCE_REQUEST, Obstacle, ScannedObstacle
 
@@ -105,7 +106,10 @@ def _convex_model(collision: pin.GeometryModel, meshes: str) -> tuple[pin.Geomet
             out.addGeometryObject(pin.GeometryObject(g))
             shapes.append(None)
             continue
-        if meshes == "hull":
+        if meshes == "pieces" and len(mesh[1]) > pieces.MAX_FACES:
+            warnings.warn(f"link geometry {g.name!r} has {len(mesh[1])} triangles, more than the {pieces.MAX_FACES} convex pieces are "
+                          "cut from: it is measured as its convex hull (simplify the mesh for pieces)", DescriptionWarning, stacklevel=4)  # fmt: skip
+        if meshes == "hull" or len(mesh[1]) > pieces.MAX_FACES:
             parts: tuple[hulls.Hull, ...] = (hulls.convex_hull(mesh[0], f"link geometry {g.name!r}"),)
         else:
             parts = pieces.decompose(*mesh, name=f"link geometry {g.name!r}").hulls

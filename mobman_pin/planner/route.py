@@ -44,6 +44,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ..exceptions import ScenarioError
 from ..geometry.footprint import BaseExtent
 from ..geometry.obstacles import Obstacle
 
@@ -53,6 +54,9 @@ TIERS = ("all obstacles, the base's disc about L plus the margin", "all obstacle
 
 _QUAD_SEGS = 4  # the inflation's arcs as 4 chords per quarter circle (shapely's buffer)
 _GRAZE = 1e-4  # visibility is checked against the set inflated this much less [m], so that edges may run along it
+#: the most corners the visibility graph may have: it checks every pair (10 000 corners are 5e7 segments,
+#: about a minute and 2 GB); a scene with more is refused, naming its count, rather than running out of memory
+MAX_CORNERS = 10_000
 
 
 class Footprint(NamedTuple):
@@ -110,6 +114,9 @@ def shortest_path(start: np.ndarray, goal: np.ndarray, prints: Sequence[Footprin
     An end within ``radius`` of a footprint may leave it (or be reached) straight away from the nearest
     footprint, in its own clearance: that swept disc is taken out of the forbidden set. None also when an
     end lies on a footprint.
+
+    Raises:
+        ScenarioError: a visibility graph of more than :data:`MAX_CORNERS` corners.
     """
     import shapely
     from scipy.sparse import csr_matrix
@@ -138,6 +145,11 @@ def shortest_path(start: np.ndarray, goal: np.ndarray, prints: Sequence[Footprin
     corners = [np.asarray(r.exterior.coords)[:-1] for r in rings] + [np.asarray(h.coords)[:-1] for r in rings for h in r.interiors]
     nodes = np.vstack([start[None], goal[None], *corners])
     n = len(nodes)
+    if n > MAX_CORNERS:
+        raise ScenarioError(
+            f"the route planner's visibility graph would have {n} corners ({len(prints)} obstacle footprints), more than the "
+            f"{MAX_CORNERS} it checks pair by pair: merge small obstacles into fewer shapes, or use planner = 'field'"
+        )
     i, j = np.triu_indices(n, k=1)
     lines = shapely.linestrings(np.stack([nodes[i], nodes[j]], axis=1))
     shapely.prepare(blocked)

@@ -14,7 +14,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from ..console import one_line_warnings
+from ..console import check_argument_count, one_line_warnings
 from ..exceptions import MobmanError, ScenarioError
 from .api import run_sweep
 from .backends import BACKENDS
@@ -72,6 +72,7 @@ def parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     """The ``python -m mobman_pin.sweep`` command; returns its exit code (see ``EXIT_CODES``)."""
+    check_argument_count("python -m mobman_pin.sweep", argv)
     ns = parser().parse_args(argv)
     with one_line_warnings():
         return _main(ns)
