@@ -283,6 +283,7 @@ def test_a_mesh_past_the_face_limit_is_measured_as_its_hull(tmp_path, monkeypatc
     (tmp_path / "r.urdf").write_text(urdf)
     robot = MobileManipulator.from_urdf(tmp_path / "r.urdf")
     monkeypatch.setattr(pieces, "MAX_FACES", 1000)
+    monkeypatch.setattr(pieces, "decompose", lambda *a, **k: pytest.fail("a mesh past the face limit was cut into pieces"))
     with pytest.warns(DescriptionWarning, match=r"^link geometry 'A_0' has 1280 triangles, more than the 1000 convex pieces are cut "
                                                 r"from: it is measured as its convex hull \(simplify the mesh for pieces\)$"):
         prox = RobotProximity(robot, [])
