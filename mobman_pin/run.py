@@ -69,7 +69,8 @@ EXIT_CODES = """exit status:
   0  the run converged without collision
   1  the run ended without converging (local minimum, collision, divergence, or time out); an error: line says why
   2  bad input (option, scenario file, output folder) or a missing dependency; nothing was simulated
-  3  an internal error (a bug: please report it); an error: line names it, --debug prints the traceback"""
+  3  an internal error (a bug: please report it); an error: line names it, --debug prints the traceback
+  130, 143  stopped by SIGINT (Ctrl-C) or SIGTERM: the run so far is written into --out (status interrupted)"""
 
 
 #: the compile time of the first run, measured by benchmarks/bench_compile.py (results/bench_compile.json: 117.3 s
