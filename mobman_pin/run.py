@@ -124,6 +124,8 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--robot", help="a named robot (paper, tiago, stretch, albert) or a URDF file (default: the scenario's, else paper)")
     p.add_argument("--wheel-joints", nargs=2, metavar=("RIGHT", "LEFT"), help="the wheel joints of a URDF file (default: the model's)")
     p.add_argument("--ee-frame", help="the end-effector frame of a URDF file (default: the model's)")
+    p.add_argument("--wheel-radius", type=_positive, metavar="M",
+                   help="both wheels' radius [m] (default: each wheel's own, from its collision geometry; unequal wheels are modelled)")
     p.add_argument("--package-dir", action="append", type=Path, metavar="DIR",
                    help="a folder holding the URDF's package:// packages, repeatable (default: the URDF's folder and parents, ROS_PACKAGE_PATH)")
     p.add_argument("--lock", action="append", type=_lock, metavar="JOINT=VALUE",
@@ -290,16 +292,18 @@ def _scenario(ns: argparse.Namespace):
             robot_table["wheel_joints"] = list(ns.wheel_joints)
         if ns.ee_frame:
             robot_table["ee_frame"] = ns.ee_frame
+        if ns.wheel_radius:
+            robot_table["wheel_radius"] = ns.wheel_radius
         if ns.package_dir:
             robot_table["package_dirs"] = _package_dirs(ns.package_dir)
         if ns.lock:
             robot_table["locked_joints"] = dict(ns.lock)
         if ns.free:
             robot_table["free_joints"] = list(ns.free)
-    elif ns.scenario is None and (ns.wheel_joints or ns.ee_frame or ns.package_dir or ns.lock or ns.free):
+    elif ns.scenario is None and (ns.wheel_joints or ns.ee_frame or ns.wheel_radius or ns.package_dir or ns.lock or ns.free):
         raise ScenarioError("--wheel-joints, --ee-frame, --package-dir, --lock and --free describe a robot: pass it with --robot "
                             "(or --scenario, whose robot they change)")  # fmt: skip
-    if ns.robot == "paper" and (ns.wheel_joints or ns.ee_frame or ns.package_dir or ns.lock or ns.free):
+    if ns.robot == "paper" and (ns.wheel_joints or ns.ee_frame or ns.wheel_radius or ns.package_dir or ns.lock or ns.free):
         raise ScenarioError("--robot paper has its wheel joints and end effector fixed (right_wheel_joint, left_wheel_joint; A): "
                             "--wheel-joints, --ee-frame, --package-dir, --lock and --free are for a URDF file or another named robot")
     if ns.scenario is not None:
@@ -314,7 +318,7 @@ def _scenario(ns: argparse.Namespace):
         return paper_scenario()
     if robot_table is not None:
         data = {**data, "robot": robot_table}
-    elif ns.scenario is not None and (ns.wheel_joints or ns.ee_frame or ns.package_dir or ns.lock or ns.free):
+    elif ns.scenario is not None and (ns.wheel_joints or ns.ee_frame or ns.wheel_radius or ns.package_dir or ns.lock or ns.free):
         data = {**data, "robot": _merged_robot(data.get("robot", {"name": "paper"}), ns)}
     return scenario_from_dict(data, source=source)
 
@@ -333,6 +337,8 @@ def _merged_robot(table: object, ns: argparse.Namespace) -> dict:
         out["wheel_joints"] = list(ns.wheel_joints)
     if ns.ee_frame:
         out["ee_frame"] = ns.ee_frame
+    if ns.wheel_radius:
+        out["wheel_radius"] = ns.wheel_radius
     if ns.lock:
         out["locked_joints"] = {**dict(out.get("locked_joints", {})), **dict(ns.lock)}
     if ns.free:

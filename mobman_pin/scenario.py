@@ -227,7 +227,8 @@ def _build_robot(name: str, options: Mapping[str, Any], params: PaperParams) -> 
 
 TOP_LEVEL = ("name", "robot", "duration", "dt", "start", "goal", "gains", "params", "obstacles", "tasks", "limits", "escape", "repulsion",
              "goal_scaling", "planner", "meshes")  # fmt: skip
-ROBOT_FIELDS = ("name", "urdf", "wheel_joints", "ee_frame", "look_ahead", "locked_joints", "free_joints", "package_dirs", "wheel_effort")
+ROBOT_FIELDS = ("name", "urdf", "wheel_joints", "ee_frame", "look_ahead", "locked_joints", "free_joints", "package_dirs", "wheel_effort",
+                "wheel_radius")
 
 
 def scenario_from_dict(data: Mapping[str, Any], source: str = "scenario", robot: MobileManipulator | None = None) -> Scenario:
@@ -513,6 +514,8 @@ class _Reader:
             options["locked_joints"] = {**options.get("locked_joints", {}), **dict.fromkeys(free)}
         if "wheel_effort" in value:
             options["wheel_effort"] = self.number("robot.wheel_effort", value["wheel_effort"], positive=True)
+        if "wheel_radius" in value:  # both wheels' (default: each wheel's own, from its geometry)
+            options["wheel_radius"] = self.number("robot.wheel_radius", value["wheel_radius"], positive=True)
         if "package_dirs" in value:
             dirs = value["package_dirs"]
             if not (isinstance(dirs, list) and all(isinstance(x, str) for x in dirs)):

@@ -94,5 +94,6 @@ FILES = {
     "gains_list.toml": 'gains = [1, 2]\n' + GOOD,
     "robot_string.toml": 'robot = 3\n' + GOOD,
     "many.json": '{"obstacles": [' + ", ".join(['{"kind": "sphere", "center": [9, 9, 0.5], "radius": 0.1}'] * 10001) + "]}",
+    "wheel_radius_zero.toml": GOOD + '[robot]\nname = "paper"\nwheel_radius = 0.0\n',
     "quote.urdf": URDF.replace('"theta2"', '"the\'ta2"').replace('"right_wheel_joint"', '"right\'wheel"'),
 }

@@ -12,7 +12,8 @@ from the KKT system
 
 with Jc reduced to its row space (the two lateral rows are the same
 constraint). Only the locked joints and the wheel radius are taken from the
-robot under test.
+robot under test; ``radii=`` gives each wheel's radius instead (read from the
+URDF by the test, for unequal wheels).
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ import pinocchio as pin
 
 
 class KKTReference:
-    def __init__(self, robot) -> None:
+    def __init__(self, robot, radii: tuple[float, float] | None = None) -> None:
         root = pin.JointModelComposite(3)
         root.addJoint(pin.JointModelPX())
         root.addJoint(pin.JointModelPY())
@@ -38,7 +39,7 @@ class KKTReference:
         self.model = pin.buildReducedModel(full, [full.getJointId(n) for n in robot.locked_joints], q_lock)
         self.model.gravity = robot.model.gravity
         self.data = self.model.createData()
-        self.R = robot.drive.R
+        self.radii = (robot.drive.R, robot.drive.R) if radii is None else tuple(radii)
         self.wheels = [self.model.getJointId(n) for n in robot.wheel_joints]
         self.frames = [self.model.getFrameId(n) for n in robot.wheel_joints]
         self.active = [self.model.getJointId(n) for n in robot.joint_names]
@@ -64,11 +65,11 @@ class KKTReference:
         pin.updateFramePlacements(model, data)
         rows, drift = [], []
         lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-        for _jid, fid in zip(self.wheels, self.frames, strict=True):
+        for fid, R in zip(self.frames, self.radii, strict=True):
             J = pin.getFrameJacobian(model, data, fid, lwa)
             a = pin.getFrameClassicalAcceleration(model, data, fid, lwa)
-            rows += [J[0] - self.R * J[4], J[1] + self.R * J[3]]
-            drift += [a.linear[0] - self.R * a.angular[1], a.linear[1] + self.R * a.angular[0]]
+            rows += [J[0] - R * J[4], J[1] + R * J[3]]
+            drift += [a.linear[0] - R * a.angular[1], a.linear[1] + R * a.angular[0]]
         return np.array(rows), np.array(drift)
 
     def base_velocity(self, q: np.ndarray, rates: np.ndarray) -> np.ndarray:

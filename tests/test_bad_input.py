@@ -115,6 +115,8 @@ RUN_CASES = [
     (["--dt", "1e-310"], "error: dt = 1e-310 s is too small: duration = 30 s would be more than 1e308 steps; coarsen dt"),
     (["--out", "{d}/" + "x" * 300], "error: --out {d}/" + "x" * 300 + ": cannot write there (File name too long)"),
     (["--html", "{d}/" + "x" * 300 + ".html"], "error: --html {d}/" + "x" * 300 + ".html: File name too long"),
+    (["--wheel-radius", "-0.1"], "python -m mobman_pin.run: error: argument --wheel-radius: expected a positive number, got '-0.1'"),
+    (["--scenario", "{d}/wheel_radius_zero.toml"], "error: {d}/wheel_radius_zero.toml: field 'robot.wheel_radius': expected a number > 0, got 0.0"),
     (["--free", "j"] * 1001, "python -m mobman_pin.run: error: 2005 arguments, more than the 2000 it takes: put the joints and options in a scenario file (--scenario)"),
     (["--robot", "{d}/quote.urdf", "--wheel-joints", "right'wheel", "left_wheel_joint", "--free", "nope"], "error: {d}/quote.urdf: field 'robot': free_joints names 'nope', which is not a movable joint of {d}/quote.urdf"),
     (["--scenario", "{d}/many.json"], "error: {d}/many.json: field 'obstacles': expected at most 10000 obstacles (merge small ones into fewer shapes), got '10001 obstacles'"),

@@ -19,15 +19,19 @@ from mobman_pin import MobileManipulator
 from mobman_pin.dynamics import robots
 from mobman_pin.engine import rigid, tree
 
-NAMES = ("paper", "tiago", "stretch", "albert", "tiago_dual")
+NAMES = ("paper", "tiago", "stretch", "albert", "tiago_dual", "paper_unequal")
 N_STATES = 25
 
 
 @pytest.fixture(scope="module", params=NAMES)
-def packed(request):
+def packed(request, tmp_path_factory):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # TIAGo's inertia warning, Stretch's wheel effort
-        if request.param == "tiago_dual":  # a URDF that is no named robot: two arms, a hand actuated, nv = 55
+        if request.param == "paper_unequal":  # wheels of 0.103 and 0.1 m: S's wheel columns each with its own radius
+            import unequal_wheels
+
+            robot = unequal_wheels.robot(tmp_path_factory.mktemp("unequal"))
+        elif request.param == "tiago_dual":  # a URDF that is no named robot: two arms, a hand actuated, nv = 55
             path = robots.spec("tiago").urdf().parent / "tiago_dual.urdf"
             robot = MobileManipulator.from_urdf(path, wheel_joints=("wheel_right_joint", "wheel_left_joint"), ee_frame="arm_right_tool_link")
         else:

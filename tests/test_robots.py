@@ -81,6 +81,56 @@ def test_tiago_wheel_asymmetry_is_bounded(rng):
     assert _kkt_error(robot, KKTReference(robot), rng, wheel_angles_random=True, n=20) <= 1e-9
 
 
+def test_unequal_wheels_against_kkt(tmp_path, rng):
+    """Wheels of 0.103 and 0.1 m: v' equals the KKT solve with each wheel rolling on its own radius, <= 1e-9 relative.
+
+    The radii are the URDF's as the test writes them, not the model's. Measured: 8.7e-16; against a reference
+    rolling both wheels on their mean radius, 3.5e-2. The yaw rate is (r_r w_r - r_l w_l) / 2D.
+    """
+    import unequal_wheels
+
+    robot = unequal_wheels.robot(tmp_path)
+    assert robot.drive.radii == unequal_wheels.RADII
+    ref = KKTReference(robot, radii=unequal_wheels.RADII)
+    assert _kkt_error(robot, ref, rng, wheel_angles_random=False) <= 1e-9
+    for _ in range(10):
+        q, v, _ = _random_state(robot, rng)
+        qr = ref.configuration(np.zeros(3), q[3:], np.zeros(2))
+        yaw = ref.base_velocity(qr, v)[2]  # the root's yaw rate, which the rolling rows alone fix
+        r_r, r_l = unequal_wheels.RADII
+        assert abs(robot.drive.qdot(q, v)[2] - yaw) <= 1e-12 * max(1.0, abs(yaw))
+        assert abs(yaw - (r_r * v[0] - r_l * v[1]) / (2 * robot.drive.D)) <= 1e-12 * max(1.0, abs(yaw))
+
+
+def test_unequal_wheels_are_named_in_a_warning(tmp_path):
+    import unequal_wheels
+
+    from mobman_pin import DescriptionWarning, MobileManipulator
+
+    (tmp_path / "u.urdf").write_text(unequal_wheels.urdf_text())
+    with pytest.warns(DescriptionWarning) as got:
+        MobileManipulator.from_urdf(tmp_path / "u.urdf")
+    assert [str(w.message) for w in got if "radii" in str(w.message)] == [
+        f"{tmp_path / 'u.urdf'}: the two wheels have different radii, 0.103 m (right) and 0.1 m (left), 2.9 % apart: each is "
+        "modelled with its own (pass wheel_radius= to give both one radius)"
+    ]
+
+
+def test_wheel_radius_overrides_both_wheels(tmp_path):
+    """A scenario's robot.wheel_radius (the CLI's --wheel-radius) gives both wheels one radius; none: each its own."""
+    import unequal_wheels
+
+    from mobman_pin.scenario import build_robot, scenario_from_dict
+
+    (tmp_path / "u.urdf").write_text(unequal_wheels.urdf_text())
+    scene = {"start": {"x": 0, "y": 0, "phi_deg": 0}, "goal": {"x": 1, "y": 0, "phi_deg": 0}}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        given = build_robot(scenario_from_dict({**scene, "robot": {"urdf": str(tmp_path / "u.urdf"), "wheel_radius": 0.1}}))
+        own = build_robot(scenario_from_dict({**scene, "robot": {"urdf": str(tmp_path / "u.urdf")}}))
+    assert (given.drive.radii, own.drive.radii) == ((0.1, 0.1), unequal_wheels.RADII)
+
+
 def test_locked_wheels_would_be_wrong(rng):
     """The gap the spinning wheels close: TIAGo with its wheels welded (the old model) is off by > 1e-4."""
     robot = _load("tiago")

@@ -53,6 +53,8 @@ LOOK_AHEAD_FRAME = "look_ahead"
 P_LINK = "mobman_P"
 #: J below this smallest singular value (wheel columns as rim speed) makes eq. 8 ill-posed
 SINGULAR_THRESHOLD = 1e-9
+#: wheels whose radii differ by more than this fraction are warned about (each is modelled with its own radius)
+WHEEL_RADIUS_SPREAD = 0.01
 
 
 def _root_joint() -> pin.JointModelComposite:
@@ -90,7 +92,8 @@ class MobileManipulator:
         look_ahead: the base output point's distance ahead of P [m]; default:
             the larger of the base's centre of mass ahead of P and D / 2 (so it
             is always ahead of the axle).
-        wheel_radius: [m]; default: the wheel's cylinder, else its mesh bounds.
+        wheel_radius: [m], both wheels'; default: each wheel's own, from its cylinder, else its mesh bounds
+            (unequal radii are modelled: ``drive.radii``; a warning above 1 % apart).
         half_track: D [m]; default: half the distance between the wheel joints.
         locked_joints: joint name to the value it is locked at [rad or m].
             Merged with the default: every passive joint (a continuous joint
@@ -219,9 +222,18 @@ class MobileManipulator:
                     "have no cylinder and no mesh; pass wheel_radius="
                 )
             r_right, r_left = float(radii[0]), float(radii[1])  # type: ignore[arg-type]
-            if abs(r_right - r_left) > 1e-3 * max(r_right, r_left):
-                raise DescriptionError(f"the two wheels of {self.urdf_path} have different radii {radii} m; pass wheel_radius=")
-            wheel_radius = 0.5 * (r_right + r_left)
+            spread = abs(r_right - r_left) / max(r_right, r_left)
+            if spread > WHEEL_RADIUS_SPREAD:  # modelled as they are (S's wheel columns each with its own radius)
+                warnings.warn(
+                    f"{self.urdf_path}: the two wheels have different radii, {r_right:.6g} m (right) and {r_left:.6g} m (left), "
+                    f"{100 * spread:.2g} % apart: each is modelled with its own (pass wheel_radius= to give both one radius)",
+                    DescriptionWarning, stacklevel=3,
+                )  # fmt: skip
+            wheel_radii = (r_right, r_left)
+        else:
+            if not (is_number(wheel_radius) and math.isfinite(wheel_radius) and wheel_radius > 0):
+                raise ParameterError(f"wheel_radius={wheel_radius!r}: expected a finite number > 0 [m]")
+            wheel_radii = (float(wheel_radius), float(wheel_radius))
         self.wheel_spin_inertia = tuple(float(a @ np.array(model.inertias[j].inertia) @ a / (a @ a)) for j, a in zip(wheel_ids, axes_local, strict=True))
 
         # --- index maps between the public (q, v) and Pinocchio's (q_model, v_model)
@@ -252,12 +264,12 @@ class MobileManipulator:
         self.velocity_limit = np.array([info[n].velocity for n in self.joint_names])
         self.joint_types = tuple(info[n].type for n in self.joint_names)
 
-        R = float(wheel_radius)
+        R = 0.5 * (wheel_radii[0] + wheel_radii[1])  # the axle's height above the floor (the base is kept level)
         D = D_urdf if half_track is None else half_track
-        self.drive = DifferentialDrive(R, D, len(active), signs)
+        self.drive = DifferentialDrive(R, D, len(active), signs, wheel_radii)
         # the index maps and drive constants of the compiled forward dynamics (mobman_pin.dynamics.kernels)
         self._layout = kernels.layout(model.nv, self._wheel_v, self._arm_v, self._lin_q, self._lin_pub, self._cont_q, self._cont_pub)
-        self._drive_consts = np.array([R, D, float(signs[0]), float(signs[1])])
+        self._drive_consts = np.array([R, D, *self.drive.factors])  # each wheel's sign times its radius / R
         self._identity = np.eye(self.nv)
         self._column_scale = np.ones(self.nv)
         self._column_scale[:2] = R  # the wheel columns of J as rim speed (the singularity check of eq. 8)

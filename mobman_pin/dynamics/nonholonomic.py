@@ -44,27 +44,43 @@ class TaskSpaceDynamics(NamedTuple):
 class DifferentialDrive:
     """Kinematics of a differential-drive base with ``n_arm`` joints on top.
 
+    With wheels of radii r_r and r_l (``radii``) the base's forward speed is (r_r w_r + r_l w_l) / 2
+    and its yaw rate (r_r w_r - r_l w_l) / (2 D) (each rate times its wheel's sign): S(q) stays a
+    basis of the rolling constraint's null space, with each wheel column scaled by its own radius.
+
     Attributes:
-        R: wheel radius [m].
+        R: wheel radius [m]; with unequal wheels, their mean (the axle's height above the floor).
         D: distance from the axle midpoint P to each wheel, half the track [m].
         n_arm: number of arm joints after the three base coordinates.
         signs: (sigma_r, sigma_l), +1 where a positive rate of the wheel joint
             drives the base forward, -1 where its URDF axis points the other way.
+        radii: (r_r, r_l) [m], each wheel's own radius; None: both R.
     """
 
     R: float
     D: float
     n_arm: int
     signs: tuple[float, float] = (1.0, 1.0)
+    radii: tuple[float, float] | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "R", as_positive("wheel radius R", self.R))
         object.__setattr__(self, "D", as_positive("half track D", self.D))
+        radii = (self.R, self.R) if self.radii is None else self.radii
+        if len(radii) != 2:
+            raise InputError(f"radii must be the right and the left wheel's radius [m], got {self.radii!r}")
+        object.__setattr__(self, "radii", (as_positive("right wheel radius", radii[0]), as_positive("left wheel radius", radii[1])))
         if isinstance(self.n_arm, bool) or not isinstance(self.n_arm, (int, np.integer)) or self.n_arm < 0:
             raise InputError(f"n_arm must be a non-negative integer, got {self.n_arm!r}")
         if len(self.signs) != 2 or any(s not in (1.0, -1.0) for s in self.signs):
             raise InputError(f"signs must be two entries of +1 or -1, got {self.signs!r}")
         object.__setattr__(self, "signs", (float(self.signs[0]), float(self.signs[1])))
+
+    @property
+    def factors(self) -> tuple[float, float]:
+        """Each wheel's sign times its radius over R: the wheel columns of S are R's, scaled by these (the kernels' drive[2:4])."""
+        r_r, r_l = self.radii  # type: ignore[misc]
+        return (self.signs[0] * r_r / self.R, self.signs[1] * r_l / self.R)
 
     @property
     def nq(self) -> int:
@@ -87,7 +103,7 @@ class DifferentialDrive:
         """S(q), (nq, nv), a basis of the null space of A(q): qdot = S v (eq. 3)."""
         c, s = np.cos(q[2]), np.sin(q[2])
         h, k = self.R / 2.0, self.R / (2.0 * self.D)
-        sr, sl = self.signs
+        sr, sl = self.factors
         S = np.zeros((self.nq, self.nv))
         S[0, 0], S[0, 1] = h * c * sr, h * c * sl
         S[1, 0], S[1, 1] = h * s * sr, h * s * sl
@@ -99,7 +115,7 @@ class DifferentialDrive:
         """dS/dt along qdot = S v, (nq, nv); only the x and y rows vary (with phi)."""
         c, s = np.cos(q[2]), np.sin(q[2])
         h = self.R / 2.0
-        sr, sl = self.signs
+        sr, sl = self.factors
         phi_dot = self.R / (2.0 * self.D) * (sr * v[0] - sl * v[1])
         Sd = np.zeros((self.nq, self.nv))
         Sd[0, 0], Sd[0, 1] = -h * s * phi_dot * sr, -h * s * phi_dot * sl
@@ -114,10 +130,11 @@ class DifferentialDrive:
         """
         c, s = np.cos(q[2]), np.sin(q[2])
         sr, sl = self.signs
+        r_r, r_l = self.radii  # type: ignore[misc]
         B = np.zeros((self.nq, self.nv))
-        B[0, 0], B[0, 1] = sr * c / self.R, sl * c / self.R
-        B[1, 0], B[1, 1] = sr * s / self.R, sl * s / self.R
-        B[2, 0], B[2, 1] = sr * self.D / self.R, -sl * self.D / self.R
+        B[0, 0], B[0, 1] = sr * c / r_r, sl * c / r_l
+        B[1, 0], B[1, 1] = sr * s / r_r, sl * s / r_l
+        B[2, 0], B[2, 1] = sr * self.D / r_r, -sl * self.D / r_l
         B[3:, 2:] = np.eye(self.n_arm)
         return B
 

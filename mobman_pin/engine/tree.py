@@ -48,7 +48,7 @@ class Tree(NamedTuple):
     geom_joint: np.ndarray  #: (ng,) int: the joint each collision geometry moves with
     geom_R: np.ndarray  #: (ng, 3, 3) the geometry's placement in its joint's frame
     geom_t: np.ndarray  #: (ng, 3) [m]
-    drive: np.ndarray  #: (4,) [R, D, sign_r, sign_l] of the differential drive
+    drive: np.ndarray  #: (4,) [R, D, f_r, f_l] of the differential drive (:attr:`DifferentialDrive.factors`)
     mass: np.ndarray  #: (nj,) each joint's body (its links and every link fixed or locked to them) [kg]
     com: np.ndarray  #: (nj, 3) the body's centre of mass in the joint's frame [m]
     inertia: np.ndarray  #: (nj, 3, 3) the body's inertia about its centre of mass, joint frame [kg m^2]
@@ -108,7 +108,7 @@ def pack_tree(robot, geometry: pin.GeometryModel | None = None) -> Tree:
     geom_R = np.array([g.placement.rotation for g in geoms]).reshape(-1, 3, 3)
     geom_t = np.array([g.placement.translation for g in geoms]).reshape(-1, 3)
     d = robot.drive
-    drive = np.array([d.R, d.D, float(d.signs[0]), float(d.signs[1])])
+    drive = np.array([d.R, d.D, *d.factors])  # each wheel's sign times its radius / R
     inertias = list(model.inertias)
     mass = np.array([float(i.mass) for i in inertias])
     com = np.array([np.array(i.lever) for i in inertias]).reshape(nj, 3)
