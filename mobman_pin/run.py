@@ -36,6 +36,7 @@ from .planner import planner_names
 from .planner.placement import EEGoal
 from .scenario import (
     build_robot,
+    is_description,
     paper_scenario,
     read_scenario_file,
     scenario_from_dict,
@@ -104,6 +105,13 @@ def _is_dir(path: Path, option: str) -> bool:
         raise ScenarioError(f"{option} {path}: {exc.strerror or exc}") from None
 
 
+def _xacro_arg(text: str) -> tuple[str, str]:
+    name, eq, value = text.partition("=")
+    if not eq or not name.strip():
+        raise argparse.ArgumentTypeError(f"expected NAME=VALUE, got {text!r}")
+    return name.strip(), value
+
+
 def _lock(text: str) -> tuple[str, float]:
     name, eq, value = text.partition("=")
     try:
@@ -124,6 +132,8 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--robot", help="a named robot (paper, tiago, stretch, albert) or a URDF file (default: the scenario's, else paper)")
     p.add_argument("--wheel-joints", nargs=2, metavar=("RIGHT", "LEFT"), help="the wheel joints of a URDF file (default: the model's)")
     p.add_argument("--ee-frame", help="the end-effector frame of a URDF file (default: the model's)")
+    p.add_argument("--xacro-arg", action="append", type=_xacro_arg, metavar="NAME=VALUE",
+                   help="a <xacro:arg> of a --robot FILE.xacro, repeatable (default: the xacro's own defaults)")
     p.add_argument("--wheel-radius", type=_positive, metavar="M",
                    help="both wheels' radius [m] (default: each wheel's own, from its collision geometry; unequal wheels are modelled)")
     p.add_argument("--package-dir", action="append", type=Path, metavar="DIR",
@@ -281,13 +291,15 @@ def _scenario(ns: argparse.Namespace):
     robot_table: dict | None = None
     if ns.robot is not None:
 
-        if not ns.robot.lower().endswith(".urdf") and ns.robot not in ROBOTS:
-            raise ScenarioError(f"--robot {ns.robot}: neither a named robot {list(ROBOTS)} nor a .urdf file")
+        if not is_description(ns.robot) and ns.robot not in ROBOTS:
+            raise ScenarioError(f"--robot {ns.robot}: neither a named robot {list(ROBOTS)} nor a .urdf or .xacro file")
         # a file is where the user stands, not where a scenario file would be: an absolute path from here
-        if ns.robot.lower().endswith(".urdf") and not Path(ns.robot).is_file():
+        if is_description(ns.robot) and not Path(ns.robot).is_file():
             where = Path(ns.robot).resolve()
             raise ScenarioError(f"--robot {ns.robot}: {'is a folder' if where.is_dir() else 'no such file'} (looked for {where})")
-        robot_table = {"urdf": str(Path(ns.robot).resolve())} if ns.robot.lower().endswith(".urdf") else {"name": ns.robot}
+        robot_table = {"urdf": str(Path(ns.robot).resolve())} if is_description(ns.robot) else {"name": ns.robot}
+        if ns.xacro_arg:
+            robot_table["xacro_args"] = dict(ns.xacro_arg)
         if ns.wheel_joints:
             robot_table["wheel_joints"] = list(ns.wheel_joints)
         if ns.ee_frame:
@@ -300,10 +312,10 @@ def _scenario(ns: argparse.Namespace):
             robot_table["locked_joints"] = dict(ns.lock)
         if ns.free:
             robot_table["free_joints"] = list(ns.free)
-    elif ns.scenario is None and (ns.wheel_joints or ns.ee_frame or ns.wheel_radius or ns.package_dir or ns.lock or ns.free):
+    elif ns.scenario is None and (ns.wheel_joints or ns.ee_frame or ns.wheel_radius or ns.xacro_arg or ns.package_dir or ns.lock or ns.free):
         raise ScenarioError("--wheel-joints, --ee-frame, --package-dir, --lock and --free describe a robot: pass it with --robot "
                             "(or --scenario, whose robot they change)")  # fmt: skip
-    if ns.robot == "paper" and (ns.wheel_joints or ns.ee_frame or ns.wheel_radius or ns.package_dir or ns.lock or ns.free):
+    if ns.robot == "paper" and (ns.wheel_joints or ns.ee_frame or ns.wheel_radius or ns.xacro_arg or ns.package_dir or ns.lock or ns.free):
         raise ScenarioError("--robot paper has its wheel joints and end effector fixed (right_wheel_joint, left_wheel_joint; A): "
                             "--wheel-joints, --ee-frame, --package-dir, --lock and --free are for a URDF file or another named robot")
     if ns.scenario is not None:
@@ -312,13 +324,13 @@ def _scenario(ns: argparse.Namespace):
         path = shipped_scenario(robot_table["name"])
         data, source = read_scenario_file(path), str(path)
     elif robot_table is not None and "urdf" in robot_table:
-        data, source = {"name": f"{Path(ns.robot).stem}: 2 m ahead", "start": {"x": 0.0, "y": 0.0, "phi_deg": 0.0},
+        data, source = {"name": f"{Path(ns.robot).name.split('.')[0]}: 2 m ahead", "start": {"x": 0.0, "y": 0.0, "phi_deg": 0.0},
                         "goal": {"x": 2.0, "y": 0.0, "phi_deg": 0.0}, "duration": 20.0}, ns.robot  # fmt: skip
     else:
         return paper_scenario()
     if robot_table is not None:
         data = {**data, "robot": robot_table}
-    elif ns.scenario is not None and (ns.wheel_joints or ns.ee_frame or ns.wheel_radius or ns.package_dir or ns.lock or ns.free):
+    elif ns.scenario is not None and (ns.wheel_joints or ns.ee_frame or ns.wheel_radius or ns.xacro_arg or ns.package_dir or ns.lock or ns.free):
         data = {**data, "robot": _merged_robot(data.get("robot", {"name": "paper"}), ns)}
     return scenario_from_dict(data, source=source)
 
@@ -339,6 +351,8 @@ def _merged_robot(table: object, ns: argparse.Namespace) -> dict:
         out["ee_frame"] = ns.ee_frame
     if ns.wheel_radius:
         out["wheel_radius"] = ns.wheel_radius
+    if ns.xacro_arg:
+        out["xacro_args"] = {**dict(out.get("xacro_args", {})), **dict(ns.xacro_arg)}
     if ns.lock:
         out["locked_joints"] = {**dict(out.get("locked_joints", {})), **dict(ns.lock)}
     if ns.free:

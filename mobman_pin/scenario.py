@@ -213,6 +213,11 @@ def build_robot(scenario: Scenario) -> MobileManipulator:
     return _build_robot(scenario.robot, scenario.robot_options, scenario.params)
 
 
+def is_description(path: str | Path) -> bool:
+    """Whether ``path`` names a robot description file: a URDF (``.urdf``) or a xacro (``.xacro``, ``.urdf.xacro``)."""
+    return str(path).lower().endswith((".urdf", ".xacro"))
+
+
 def _build_robot(name: str, options: Mapping[str, Any], params: PaperParams) -> MobileManipulator:
 
     if name == "paper":
@@ -220,15 +225,15 @@ def _build_robot(name: str, options: Mapping[str, Any], params: PaperParams) -> 
     if name in robots.ROBOTS:
         return robots.load(name, **dict(options))
     path = Path(name)
-    if path.suffix.lower() != ".urdf" or not path.is_file():
-        raise ScenarioError(f"robot {name!r} is neither a named robot {list(robots.ROBOTS)} nor a URDF file that exists")
+    if not is_description(path) or not path.is_file():
+        raise ScenarioError(f"robot {name!r} is neither a named robot {list(robots.ROBOTS)} nor a URDF or xacro file that exists")
     return MobileManipulator.from_urdf(path, **dict(options))
 
 
 TOP_LEVEL = ("name", "robot", "duration", "dt", "start", "goal", "gains", "params", "obstacles", "tasks", "limits", "escape", "repulsion",
              "goal_scaling", "planner", "meshes")  # fmt: skip
 ROBOT_FIELDS = ("name", "urdf", "wheel_joints", "ee_frame", "look_ahead", "locked_joints", "free_joints", "package_dirs", "wheel_effort",
-                "wheel_radius")
+                "wheel_radius", "xacro_args")
 
 
 def scenario_from_dict(data: Mapping[str, Any], source: str = "scenario", robot: MobileManipulator | None = None) -> Scenario:
@@ -522,6 +527,15 @@ class _Reader:
                 self.fail("robot.package_dirs", "expected a list of folders", dirs)
             here = Path(self.source).parent if Path(self.source).is_file() else Path()
             options["package_dirs"] = [str(here / d) if not Path(d).is_absolute() else d for d in dirs]
+        if "xacro_args" in value:  # a xacro's <xacro:arg> values, as strings
+            xargs = value["xacro_args"]
+            self.mapping("robot.xacro_args", xargs)
+            bad = [k for k, x in xargs.items() if isinstance(x, bool) or not isinstance(x, (str, int, float))]
+            if bad:
+                self.fail(f"robot.xacro_args.{bad[0]}", "expected a string or a number", xargs[bad[0]])
+            if not str(value.get("urdf", "")).lower().endswith(".xacro"):
+                self.fail("robot.xacro_args", "expected only with urdf = a .xacro file", dict(xargs))
+            options["xacro_args"] = {k: str(x) for k, x in xargs.items()}
         if "name" in value:
             if value["name"] not in robots.ROBOTS:
                 self.fail("robot.name", f"expected one of {list(robots.ROBOTS)}", value["name"])

@@ -137,3 +137,39 @@ def test_rendered_urdfs_do_not_shadow_the_package(tmp_path):
     code = "import mobman_pin; assert mobman_pin.__file__ is not None, mobman_pin.__path__; print('ok')"
     out = subprocess.run([sys.executable, "-c", code], cwd=path.parent.parent, capture_output=True, text=True)
     assert out.stdout.strip() == "ok", out.stderr
+
+
+# ---------------------------------------------------------------- a user's xacro (issue 37)
+def test_a_xacro_builds_the_robot_its_args_describe(rng):
+    """The packaged xacro through from_urdf: defaults give the packaged URDF's mass matrix; R=0.12 gives 0.12 m wheels."""
+    from mobman_pin import MobileManipulator
+
+    urdf = MobileManipulator.from_urdf(description.default_urdf_path())
+    xacro = MobileManipulator.from_urdf(description.xacro_path())
+    wide = MobileManipulator.from_urdf(description.xacro_path(), xacro_args={"R": 0.12})
+    assert (xacro.name, wide.drive.radii, xacro.drive.radii) == ("mobman", (0.12, 0.12), (0.1, 0.1))
+    for _ in range(5):
+        q = rng.uniform(-1, 1, 6)
+        assert np.abs(xacro.reduced_dynamics(q, np.zeros(5)).Mbar - urdf.reduced_dynamics(q, np.zeros(5)).Mbar).max() < 1e-12
+
+
+def test_a_xacro_finds_its_packages_through_package_dirs(tmp_path):
+    """$(find pkg) and package:// of a xacro resolve through package_dirs; a package found nowhere is named."""
+    trimesh = pytest.importorskip("trimesh")
+    from mobman_pin import MobileManipulator
+
+    shelf = tmp_path / "shelf" / "meshpkg"  # not above the xacro: only package_dirs finds it
+    (shelf / "meshes").mkdir(parents=True)
+    (shelf / "package.xml").write_text("<package><name>meshpkg</name></package>")
+    trimesh.creation.icosphere(subdivisions=2, radius=0.05).export(shelf / "meshes" / "ball.stl")
+    xacro = description.xacro_path().read_text().replace(
+        '<link name="A">', '<link name="A">\n    <collision><geometry><mesh filename="$(find meshpkg)/meshes/ball.stl"/></geometry></collision>', 1)
+    robot_dir = tmp_path / "robot" / "urdf"
+    robot_dir.mkdir(parents=True)
+    (robot_dir / "r.urdf.xacro").write_text(xacro)
+    robot = MobileManipulator.from_urdf(robot_dir / "r.urdf.xacro", package_dirs=[tmp_path / "shelf"])
+    assert [g.meshPath for g in robot.collision_model.geometryObjects if g.meshPath.endswith(".stl")] == [str(shelf / "meshes" / "ball.stl")]
+    (robot_dir / "r.urdf.xacro").write_text(xacro.replace("$(find meshpkg)", "$(find nowhere_pkg)"))
+    with pytest.raises(DescriptionError, match=r"^cannot expand xacro file .*r\.urdf\.xacro: package 'nowhere_pkg' not found \(searched no --package-dir and "
+                                               r"the folders above the file; pass the folder that holds it with package_dirs= / --package-dir\)$"):
+        MobileManipulator.from_urdf(robot_dir / "r.urdf.xacro")

@@ -157,7 +157,7 @@ def test_robot_option_runs_the_shipped_scenario(tmp_path, capsys):
         (["--robot", "tiago", "--engine", "compiled", "--escape", "circulation"],
          "error: engine 'compiled': the compiled engine has the detour and no escape (pass --escape detour or none); use engine 'pinocchio' (any robot, any law)"),
         (["--robot", "nowhere.urdf"], "error: --robot nowhere.urdf: no such file (looked for {cwd}/nowhere.urdf)"),
-        (["--robot", "r2d2"], "error: --robot r2d2: neither a named robot ['paper', 'tiago', 'stretch', 'albert'] nor a .urdf file"),
+        (["--robot", "r2d2"], "error: --robot r2d2: neither a named robot ['paper', 'tiago', 'stretch', 'albert'] nor a .urdf or .xacro file"),
         (["--ee-frame", "A"], "error: --wheel-joints, --ee-frame, --package-dir, --lock and --free describe a robot: pass it with --robot (or --scenario, whose robot they change)"),
         (["--robot", "paper", "--ee-frame", "nope"],
          "error: --robot paper has its wheel joints and end effector fixed (right_wheel_joint, left_wheel_joint; A): "

@@ -14,8 +14,10 @@ from __future__ import annotations
 import argparse
 import hashlib
 import os
+import re
 import sys
 import tempfile
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from xml.etree import ElementTree
 
@@ -67,6 +69,50 @@ def render_xacro(path: str | os.PathLike[str], args: dict[str, str] | None = Non
         return doc.to_urdf_string()
     except Exception as exc:  # xacro raises a zoo of types; name the file
         raise DescriptionError(f"cannot render xacro file {path}: {exc}") from exc
+
+
+def expand_xacro(path: str | os.PathLike[str], args: Mapping[str, object] | None = None,
+                 package_dirs: Sequence[str | os.PathLike[str]] = ()) -> Path:  # fmt: skip
+    """A user's xacro file expanded to a URDF file, without ROS (xacrodoc); returns the URDF's path.
+
+    ``args`` set its ``<xacro:arg>`` values (as strings); ``$(find pkg)`` and ``package://`` are
+    resolved through ``package_dirs`` first, then the folders above the file, so every mesh path of
+    the result is absolute (``file://``) and the URDF can live anywhere: under the temporary folder
+    (:data:`CACHE_FOLDER`), named after the xacro and the hash of its expansion, written atomically.
+
+    Raises:
+        DescriptionError: a missing file, a package not found (named, with the folders searched), or a
+            xacro that does not expand (xacrodoc's message).
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise DescriptionError(f"xacro file not found: {path}")
+    from xacrodoc import XacroDoc, packages
+
+    packages.reset()  # xacrodoc's package finder is module state: only this robot's folders
+    dirs = [str(Path(d).resolve()) for d in package_dirs]
+    if dirs:
+        packages.look_in(dirs)
+    try:
+        doc = XacroDoc.from_file(str(path), subargs={str(k): str(v) for k, v in (args or {}).items()}, walk_up=True)
+        text = doc.to_urdf_string(use_protocols=True)
+    except Exception as exc:  # xacro raises a zoo of types (a package not found comes wrapped); name the file
+        missing = re.search(r"Package not found: (\S+)", str(exc))
+        if isinstance(exc, packages.PackageNotFoundError) or missing:
+            name = missing.group(1) if missing else str(exc)
+            raise DescriptionError(f"cannot expand xacro file {path}: package {name!r} not found (searched "
+                                   f"{dirs or 'no --package-dir'} and the folders above the file; pass the folder that holds it "
+                                   "with package_dirs= / --package-dir)") from None  # fmt: skip
+        raise DescriptionError(f"cannot expand xacro file {path}: {exc}") from None
+    folder = Path(tempfile.gettempdir()) / CACHE_FOLDER
+    folder.mkdir(exist_ok=True)
+    out = folder / f"{path.name}.{hashlib.sha256(text.encode()).hexdigest()[:16]}.urdf"
+    if not out.is_file() or out.read_text() != text:
+        fd, name = tempfile.mkstemp(dir=folder, suffix=".tmp")
+        with os.fdopen(fd, "w") as f:
+            f.write(text)
+        os.replace(name, out)  # atomic: parallel workers never read half a file
+    return out
 
 
 def render(params: PaperParams | None = None) -> str:

@@ -461,13 +461,25 @@ class MobileManipulator:
         return cls(path, look_ahead=params.d if look_ahead is None else look_ahead, gravity=params.g, params=params, name="paper")
 
     @classmethod
-    def from_urdf(cls, path: str | os.PathLike[str], **kwargs: object) -> MobileManipulator:
-        """Any differential-drive URDF (see the class for the keyword arguments)."""
+    def from_urdf(cls, path: str | os.PathLike[str], *, xacro_args: Mapping[str, object] | None = None, **kwargs: object) -> MobileManipulator:
+        """Any differential-drive URDF, or a ``.xacro`` file (see the class for the keyword arguments).
+
+        A xacro is expanded without ROS (:func:`mobman_pin.dynamics.description.expand_xacro`) with
+        ``xacro_args`` for its ``<xacro:arg>``s and ``package_dirs`` for its ``$(find pkg)``; the robot
+        is named after it.
+        """
         if not isinstance(path, str | os.PathLike):
             raise InputError(f"path must be the path of a URDF file (str or os.PathLike), got {type(path).__name__} {path!r}")
         path = Path(path)
         if not path.is_file():
-            raise DescriptionError(f"URDF file not found: {path}")
+            raise DescriptionError(f"{'xacro' if path.name.lower().endswith('.xacro') else 'URDF'} file not found: {path}")
+        if path.name.lower().endswith(".xacro"):
+            dirs = kwargs.get("package_dirs") or ()
+            dirs = [dirs] if isinstance(dirs, str | os.PathLike) else list(dirs)  # type: ignore[call-overload]
+            kwargs.setdefault("name", path.name[: -len(".xacro")].removesuffix(".urdf"))
+            path = description.expand_xacro(path, xacro_args, dirs)
+        elif xacro_args:
+            raise InputError(f"xacro_args= is for a .xacro file; {path} is a URDF")
         return cls(path, **kwargs)  # type: ignore[arg-type]
 
     def __repr__(self) -> str:
