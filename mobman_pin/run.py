@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import outputs, plots, strict_json, viewer
+from . import outputs, plots, robot_options, strict_json, viewer
 from .console import SignalStop, StopSignals, check_argument_count, one_line_warnings
 from .control.modes import ESCAPES, LAWS, REPULSIONS
 from .control.potentials import Attractive, GoalScaling
@@ -53,16 +53,6 @@ def _kv(text: str) -> str | float:
         raise argparse.ArgumentTypeError(f"--kv takes a number >= 0 or 'critical', got {text!r}") from None
     if not np.isfinite(value) or value < 0:
         raise argparse.ArgumentTypeError(f"--kv takes a number >= 0 or 'critical', got {text!r}")
-    return value
-
-
-def _positive(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}") from None
-    if not np.isfinite(value) or value <= 0:
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
     return value
 
 
@@ -105,24 +95,6 @@ def _is_dir(path: Path, option: str) -> bool:
         raise ScenarioError(f"{option} {path}: {exc.strerror or exc}") from None
 
 
-def _xacro_arg(text: str) -> tuple[str, str]:
-    name, eq, value = text.partition("=")
-    if not eq or not name.strip():
-        raise argparse.ArgumentTypeError(f"expected NAME=VALUE, got {text!r}")
-    return name.strip(), value
-
-
-def _lock(text: str) -> tuple[str, float]:
-    name, eq, value = text.partition("=")
-    try:
-        number = float(value)
-    except ValueError:
-        number = math.nan
-    if not eq or not name or not math.isfinite(number):
-        raise argparse.ArgumentTypeError(f"expected JOINT=VALUE with VALUE a number [rad or m], got {text!r}")
-    return name, number
-
-
 def parser() -> argparse.ArgumentParser:
     """The command line of ``python -m mobman_pin.run``."""
     p = argparse.ArgumentParser(
@@ -130,20 +102,10 @@ def parser() -> argparse.ArgumentParser:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )  # fmt: skip
     p.add_argument("--robot", help="a named robot (paper, tiago, stretch, albert) or a URDF file (default: the scenario's, else paper)")
-    p.add_argument("--wheel-joints", nargs=2, metavar=("RIGHT", "LEFT"), help="the wheel joints of a URDF file (default: the model's)")
-    p.add_argument("--ee-frame", help="the end-effector frame of a URDF file (default: the model's)")
-    p.add_argument("--xacro-arg", action="append", type=_xacro_arg, metavar="NAME=VALUE",
-                   help="a <xacro:arg> of a --robot FILE.xacro, repeatable (default: the xacro's own defaults)")
-    p.add_argument("--wheel-radius", type=_positive, metavar="M",
-                   help="both wheels' radius [m] (default: each wheel's own, from its collision geometry; unequal wheels are modelled)")
-    p.add_argument("--package-dir", action="append", type=Path, metavar="DIR",
-                   help="a folder holding the URDF's package:// packages, repeatable (default: the URDF's folder and parents, ROS_PACKAGE_PATH)")
-    p.add_argument("--lock", action="append", type=_lock, metavar="JOINT=VALUE",
-                   help="lock a joint at VALUE [rad or m], repeatable (default: casters, hands, mimic and unactuated joints)")
-    p.add_argument("--free", action="append", metavar="JOINT", help="free a joint that is locked by default, repeatable")
+    robot_options.add_robot_options(p)
     p.add_argument("--scenario", type=Path, help="a TOML or JSON scenario file (default: the paper's, or the robot's shipped one)")
-    p.add_argument("--duration", type=_positive, help="simulated time [s] (default: the scenario's; 30 for the paper's)")
-    p.add_argument("--dt", type=_positive, help="integration step [s] (default 0.001)")
+    p.add_argument("--duration", type=robot_options.positive, help="simulated time [s] (default: the scenario's; 30 for the paper's)")
+    p.add_argument("--dt", type=robot_options.positive, help="integration step [s] (default 0.001)")
     p.add_argument("--kv", type=_kv, help="damping gain [1/s], or 'critical' for 2 sqrt(kp) (default kv = kp)")
     p.add_argument("--law", choices=LAWS, default="corrected", help="torque law (default corrected)")
     p.add_argument("--repulsion", choices=REPULSIONS, default=None,
@@ -297,25 +259,11 @@ def _scenario(ns: argparse.Namespace):
         if is_description(ns.robot) and not Path(ns.robot).is_file():
             where = Path(ns.robot).resolve()
             raise ScenarioError(f"--robot {ns.robot}: {'is a folder' if where.is_dir() else 'no such file'} (looked for {where})")
-        robot_table = {"urdf": str(Path(ns.robot).resolve())} if is_description(ns.robot) else {"name": ns.robot}
-        if ns.xacro_arg:
-            robot_table["xacro_args"] = dict(ns.xacro_arg)
-        if ns.wheel_joints:
-            robot_table["wheel_joints"] = list(ns.wheel_joints)
-        if ns.ee_frame:
-            robot_table["ee_frame"] = ns.ee_frame
-        if ns.wheel_radius:
-            robot_table["wheel_radius"] = ns.wheel_radius
-        if ns.package_dir:
-            robot_table["package_dirs"] = _package_dirs(ns.package_dir)
-        if ns.lock:
-            robot_table["locked_joints"] = dict(ns.lock)
-        if ns.free:
-            robot_table["free_joints"] = list(ns.free)
-    elif ns.scenario is None and (ns.wheel_joints or ns.ee_frame or ns.wheel_radius or ns.xacro_arg or ns.package_dir or ns.lock or ns.free):
+        robot_table = robot_options.robot_table(ns.robot, ns) if is_description(ns.robot) else robot_options.merged_robot({"name": ns.robot}, ns)
+    elif ns.scenario is None and robot_options.given(ns):
         raise ScenarioError("--wheel-joints, --ee-frame, --package-dir, --lock and --free describe a robot: pass it with --robot "
                             "(or --scenario, whose robot they change)")  # fmt: skip
-    if ns.robot == "paper" and (ns.wheel_joints or ns.ee_frame or ns.wheel_radius or ns.xacro_arg or ns.package_dir or ns.lock or ns.free):
+    if ns.robot == "paper" and robot_options.given(ns):
         raise ScenarioError("--robot paper has its wheel joints and end effector fixed (right_wheel_joint, left_wheel_joint; A): "
                             "--wheel-joints, --ee-frame, --package-dir, --lock and --free are for a URDF file or another named robot")
     if ns.scenario is not None:
@@ -330,37 +278,9 @@ def _scenario(ns: argparse.Namespace):
         return paper_scenario()
     if robot_table is not None:
         data = {**data, "robot": robot_table}
-    elif ns.scenario is not None and (ns.wheel_joints or ns.ee_frame or ns.wheel_radius or ns.xacro_arg or ns.package_dir or ns.lock or ns.free):
-        data = {**data, "robot": _merged_robot(data.get("robot", {"name": "paper"}), ns)}
+    elif ns.scenario is not None and robot_options.given(ns):
+        data = {**data, "robot": robot_options.merged_robot(data.get("robot", {"name": "paper"}), ns)}
     return scenario_from_dict(data, source=source)
-
-
-def _merged_robot(table: object, ns: argparse.Namespace) -> dict:
-    """The scenario's ``[robot]`` with the command line's robot options merged in: they win where both say.
-
-    ``--lock`` adds to (or replaces) ``locked_joints``, ``--free`` to ``free_joints`` (a joint it frees leaves
-    ``locked_joints``), ``--package-dir`` adds folders (from where the user stands); ``--wheel-joints`` and
-    ``--ee-frame`` replace the file's. Everything else of the table (``wheel_effort``...) stays.
-    """
-    if not isinstance(table, dict):
-        return table  # type: ignore[return-value]  # the scenario reader refuses it, naming the field
-    out = dict(table)
-    if ns.wheel_joints:
-        out["wheel_joints"] = list(ns.wheel_joints)
-    if ns.ee_frame:
-        out["ee_frame"] = ns.ee_frame
-    if ns.wheel_radius:
-        out["wheel_radius"] = ns.wheel_radius
-    if ns.xacro_arg:
-        out["xacro_args"] = {**dict(out.get("xacro_args", {})), **dict(ns.xacro_arg)}
-    if ns.lock:
-        out["locked_joints"] = {**dict(out.get("locked_joints", {})), **dict(ns.lock)}
-    if ns.free:
-        out["free_joints"] = [*out.get("free_joints", []), *[j for j in ns.free if j not in out.get("free_joints", [])]]
-        out["locked_joints"] = {k: v for k, v in dict(out.get("locked_joints", {})).items() if k not in ns.free}
-    if ns.package_dir:
-        out["package_dirs"] = [*out.get("package_dirs", []), *_package_dirs(ns.package_dir)]
-    return out
 
 
 def _inputs(ns: argparse.Namespace, robot) -> dict[str, Path | list[Path]]:
@@ -371,15 +291,6 @@ def _inputs(ns: argparse.Namespace, robot) -> dict[str, Path | list[Path]]:
     meshes = [Path(g.meshPath) for m in (robot.collision_model, robot.visual_model) for g in m.geometryObjects if g.meshPath]
     found["a mesh of the robot"] = [m for m in meshes if m.is_file()]
     return found
-
-
-def _package_dirs(dirs: list[Path]) -> list[str]:
-    """The ``--package-dir`` folders, absolute from where the user stands; one that is no folder is refused."""
-    for d in dirs:
-        if not d.is_dir():
-            raise ScenarioError(f"--package-dir {d}: {'is a file, not a folder' if d.exists() else 'no such folder'} "
-                                f"(expected the folder that holds the URDF's packages)")  # fmt: skip
-    return [str(d.resolve()) for d in dirs]
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -6,6 +6,7 @@ sweep's plumbing; the planner's outcomes are tested in test_planning.py.
 
 from __future__ import annotations
 
+import importlib.util
 import math
 import os
 import subprocess
@@ -92,7 +93,7 @@ def test_scenes_are_what_the_spec_says(paper):
 def test_scene_spec_refuses_out_of_range_values():
     with pytest.raises(ScenarioError, match=r"^scene density=3\.0 is out of range: expected a number in \[0, 2\]$"):
         SceneSpec(density=3.0)
-    with pytest.raises(ScenarioError, match=r"^scene robot='r2d2': expected a named robot, one of \['albert', 'paper', 'stretch', 'tiago'\]$"):
+    with pytest.raises(ScenarioError, match=r"^scene robot='r2d2': expected a named robot, one of \['albert', 'paper', 'stretch', 'tiago'\], a scenario file \(\.toml, \.json\) or a URDF or xacro file$"):
         SceneSpec(robot="r2d2")
     with pytest.raises(ScenarioError, match=r"^scene kinds=\['cone'\]"):
         SceneSpec(kinds=("cone",))
@@ -352,3 +353,65 @@ def test_a_scan_that_reads_in_collision_at_the_start_is_known_whole():
         controller = build_controller(robot, sc)
     check_start(robot, sc, controller)  # raised "the start is in collision with obstacle 'ball 1 (scanned)'" before
     assert any(o.name.startswith("ball 1") for o in sc.obstacles)
+
+
+# ---------------------------------------------------------------- any robot (issue 37)
+def _unequal_spec(folder):
+    import unequal_wheels
+
+    (folder / "unequal.urdf").write_text(unequal_wheels.urdf_text())
+    table = {"wheel_joints": ["right_wheel_joint", "left_wheel_joint"], "ee_frame": "link3"}
+    return SceneSpec(robot=str(folder / "unequal.urdf"), robot_table=table, duration=2.0, dt=5e-3, density=0.3)
+
+
+def test_a_sweep_of_a_urdf_runs_that_robot_on_every_backend(tmp_path):
+    import unequal_wheels
+
+    spec = _unequal_spec(tmp_path)
+    scene = random_scene(7, spec).scenario
+    assert (scene.robot, dict(scene.robot_options)["ee_frame"]) == (spec.robot, "link3")
+    assert build_robot(scene).drive.radii == unequal_wheels.RADII  # the file's own robot, not the paper's
+    kw = dict(scenes=2, spec=spec, densities=[0.3], variants=VARIANTS[:1], workers=2, batch=1, fmt="csv")
+    pool = run_sweep(out=tmp_path / "pool", backend="pool", **kw)
+    assert len(pool.rows) == 2 and (pool.rows["status"] != "error").all(), pool.rows["error"].tolist()
+    # the workers ran the table's robot (its end effector link3, not the URDF's default A): the rows are the runs drawn here
+    from mobman_pin import run_scenario
+
+    for _, row in pool.rows.iterrows():
+        sc = Variant(**VARIANTS[0].fields()).apply(random_scene(int(row["seed"]), spec).scenario)
+        run = run_scenario(sc)
+        assert build_robot(sc).ee_frame == "link3"
+        assert (row["steps"], row["final_task_error"]) == (len(run.result.t), pytest.approx(float(run.result.task_error[-1]), rel=1e-9))
+    if importlib.util.find_spec("distributed") is not None:
+        _same_rows(pool.rows, run_sweep(out=tmp_path / "dask", backend="dask", **kw).rows)
+    again = run_sweep(out=tmp_path / "pool", backend="pool", **kw)  # resumes: the definition holds the robot's table
+    assert (again.ran, again.skipped) == (0, 2)
+
+
+def test_a_scenario_file_is_the_scenes_template(tmp_path):
+    (tmp_path / "meshless").mkdir()
+    import unequal_wheels
+
+    (tmp_path / "meshless" / "u.urdf").write_text(unequal_wheels.urdf_text())
+    (tmp_path / "s.toml").write_text(
+        'name = "u"\n[robot]\nurdf = "meshless/u.urdf"\nwheel_joints = ["right_wheel_joint", "left_wheel_joint"]\nee_frame = "A"\n'
+        "[start]\nx = 0.0\ny = 0.0\nphi_deg = 0.0\ntheta_deg = [10.0, 40.0, 80.0]\n"
+        "[goal]\nx = 1.0\ny = 0.0\nphi_deg = 0.0\ntheta_deg = [20.0, 30.0, 50.0]\n[gains]\nkp = 3.0\n"
+    )  # fmt: skip
+    scene = random_scene(3, SceneSpec(robot=str(tmp_path / "s.toml"), duration=2.0, dt=5e-3)).scenario
+    assert np.degrees(scene.q_start[3:]).round(9).tolist() == [10.0, 40.0, 80.0]
+    assert np.degrees(scene.q_goal[3:]).round(9).tolist() == [20.0, 30.0, 50.0]  # the file's goal joints, not drawn
+    assert (scene.kp, scene.robot) == (3.0, str(tmp_path / "meshless" / "u.urdf"))
+
+
+@pytest.mark.parametrize(("kwargs", "message"), [
+    ({"robot": "nope"}, "scene robot='nope': expected a named robot, one of ['albert', 'paper', 'stretch', 'tiago'], a scenario file "
+                        "(.toml, .json) or a URDF or xacro file"),
+    ({"robot": "/nowhere/r.urdf"}, "scene robot='/nowhere/r.urdf': no such file"),
+    ({"robot": "paper", "robot_table": {"ee_frame": "A"}}, "scene robot_table={'ee_frame': 'A'}: expected the options of a URDF or "
+                                                           "xacro robot (a table without urdf or name), and only with robot = such a file"),
+])  # fmt: skip
+def test_scene_spec_names_a_robot_it_cannot_use(kwargs, message):
+    with pytest.raises(ScenarioError) as err:
+        SceneSpec(**kwargs)
+    assert str(err.value) == message

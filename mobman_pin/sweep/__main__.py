@@ -14,12 +14,13 @@ import argparse
 import sys
 from pathlib import Path
 
+from .. import robot_options
 from ..console import check_argument_count, one_line_warnings
 from ..exceptions import MobmanError, ScenarioError
 from .api import run_sweep
 from .backends import BACKENDS
 from .report import markdown, summary, write_report
-from .scenes import SCENE_KINDS, SceneSpec
+from .scenes import SCENE_KINDS, SceneSpec, robot_kind
 from .store import FORMATS
 from .variants import VARIANT_FIELDS, parse_vary, variant_grid
 
@@ -50,7 +51,10 @@ def parser() -> argparse.ArgumentParser:
     )  # fmt: skip
     d = SceneSpec()
     p.add_argument("--scenes", type=int, default=200, help="scenes, spread evenly over the densities (default 200)")
-    p.add_argument("--robot", default=d.robot, help=f"a named robot: paper, tiago, stretch, albert (default {d.robot})")
+    p.add_argument("--robot", default=d.robot,
+                   help=f"a named robot (paper, tiago, stretch, albert), a scenario file (its [robot], start and goal joints are the "
+                        f"scenes' template) or a URDF or xacro file with the options below (default {d.robot})")  # fmt: skip
+    robot_options.add_robot_options(p)
     p.add_argument("--densities", type=_floats, default=[0.05, 0.15, 0.3], help="obstacles per m^2 of the corridor, in [0, 2] (default 0.05,0.15,0.3)")
     p.add_argument("--vary", action="append", metavar="FIELD=V1,V2", help=f"a swept variant field, repeatable; fields {list(VARIANT_FIELDS)} (default: {' '.join(DEFAULT_VARY)})")
     p.add_argument("--set", action="append", metavar="FIELD=V", help=f"a variant field held for every variant, repeatable (default: {' '.join(DEFAULT_SET)} with the default --vary, else none)")
@@ -68,6 +72,22 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--overwrite", action="store_true", help="delete rows of a different sweep definition in --out (default: refuse)")
     p.add_argument("--quiet", action="store_true", help="no progress bar (none either when the output is not a terminal)")
     return p
+
+
+def _robot(ns: argparse.Namespace) -> tuple[str, dict | None]:
+    """(SceneSpec.robot, SceneSpec.robot_table) of ``--robot`` and the robot options; files absolute from here."""
+    kind = robot_kind(ns.robot)
+    if kind in ("scenario", "description") and not Path(ns.robot).is_file():
+        where = Path(ns.robot).resolve()
+        raise ScenarioError(f"--robot {ns.robot}: {'is a folder' if where.is_dir() else 'no such file'} (looked for {where})")
+    if kind == "description":
+        table = robot_options.robot_table(ns.robot, ns)
+        return table.pop("urdf"), table
+    if robot_options.given(ns):
+        table_of = "its [robot] table" if kind == "scenario" else "a scenario file's [robot] table (--robot FILE.toml)"
+        raise ScenarioError(f"{robot_options.OPTIONS} describe a robot given as a URDF or xacro file; for --robot {ns.robot}, put them "
+                            f"in {table_of}")  # fmt: skip
+    return (str(Path(ns.robot).resolve()) if kind == "scenario" else ns.robot), None
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -88,8 +108,9 @@ def _main(ns: argparse.Namespace) -> int:
             if name in vary:
                 raise ScenarioError(f"variant field {name!r} is both swept (--vary) and held (--set)")
         variants = variant_grid(vary, {k: v[0] for k, v in held.items()})
+        robot, table = _robot(ns)
         spec = SceneSpec(
-            robot=ns.robot, duration=ns.duration, dt=ns.dt, scanned=ns.scanned,
+            robot=robot, robot_table=table, duration=ns.duration, dt=ns.dt, scanned=ns.scanned,
             kinds=tuple(k.strip() for k in ns.kinds.split(",") if k.strip()), density=ns.densities[0] if ns.densities else 0.0,
         )  # fmt: skip
         bar = None

@@ -17,12 +17,13 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any, NamedTuple
 
-from ..dynamics.robots import load
+from ..dynamics.robots import ROBOTS, load
 from ..exceptions import ScenarioError, SweepError, SweepWarning
+from ..scenario import build_robot
 from .backends import BACKENDS, run_dask, run_pool
 from .lock import folder_lock
 from .runner import ROW_COLUMNS, Task, error_row
-from .scenes import SceneSpec
+from .scenes import SceneSpec, template
 from .store import SweepStore
 from .variants import Variant
 
@@ -98,13 +99,17 @@ def sweep_tasks(scenes: int, spec: SceneSpec, densities: Sequence[float], varian
     ]  # fmt: skip
 
 
-def check_robot(name: str) -> None:
-    """Build the named robot once, so that a missing robot package fails here, with its install line.
+def check_robot(spec: SceneSpec) -> None:
+    """Build the spec's robot once, so that a missing robot package or a bad file fails here, before any worker.
 
     Raises:
         DependencyError: the robot's package is not installed.
+        ScenarioError, DescriptionError: a scenario or robot file the package refuses, naming it.
     """
-    load(name)
+    if spec.robot in ROBOTS:
+        load(spec.robot)
+    else:
+        build_robot(template(spec.robot, spec.robot_table))
 
 
 def _batches(tasks: Sequence[Task], size: int) -> list[list[Task]]:
@@ -160,7 +165,7 @@ def run_sweep(
             "agreed in 97.9 % of 240 runs at 2 ms and in 88 % at 5 ms (docs/planning.md)",
             SweepWarning, stacklevel=2,
         )  # fmt: skip
-    check_robot(spec.robot)
+    check_robot(spec)
     with folder_lock(out):
         store = SweepStore(out, definition(spec, densities, variants, seed), fmt=fmt, overwrite=overwrite, columns=list(ROW_COLUMNS))
         done = store.done()

@@ -9,6 +9,7 @@ task gives the same row on any worker.
 
 from __future__ import annotations
 
+import json
 import math
 import time
 import traceback
@@ -82,14 +83,14 @@ class Task(NamedTuple):
     variant: Mapping[str, Any]  #: Variant fields
 
 
-_ROBOTS: dict[str, Any] = {}  # per process: building a robot costs 0.1-2 s
+_ROBOTS: dict[tuple[str, str], Any] = {}  # per process: building a robot costs 0.1-2 s
 
 
-def _robot(name: str):
-    if name not in _ROBOTS:
-
-        _ROBOTS[name] = build_robot(template(name))
-    return _ROBOTS[name]
+def _robot(spec: SceneSpec):
+    key = (spec.robot, json.dumps(spec.robot_table, sort_keys=True))  # a worker builds each robot once
+    if key not in _ROBOTS:
+        _ROBOTS[key] = build_robot(template(spec.robot, spec.robot_table))
+    return _ROBOTS[key]
 
 
 def _row(task: Task, variant: Variant, **values: Any) -> dict[str, Any]:
@@ -115,7 +116,7 @@ def run_task(task: Task) -> dict[str, Any]:
     variant = Variant(**task.variant)
     try:
         spec = SceneSpec(**{**task.spec, "density": task.density})
-        robot = _robot(spec.robot)
+        robot = _robot(spec)
         scene = random_scene(task.seed, spec, robot=robot)
         sc = variant.apply(scene.scenario)
         meta = dict(

@@ -24,8 +24,10 @@ A scene's layout, in the world frame (z up, the floor at z = -R):
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import NamedTuple
+from pathlib import Path
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -33,7 +35,15 @@ from ..dynamics.robots import ROBOTS
 from ..exceptions import ScenarioError
 from ..geometry.obstacles import Box, Cylinder, Obstacle, ScannedObstacle, Sphere
 from ..geometry.proximity import RobotProximity
-from ..scenario import Scenario, build_robot, load_scenario, paper_scenario, shipped_scenario
+from ..scenario import (
+    Scenario,
+    build_robot,
+    is_description,
+    load_scenario,
+    paper_scenario,
+    scenario_from_dict,
+    shipped_scenario,
+)
 
 #: obstacle kinds a scene may hold
 SCENE_KINDS = ("pillar", "box", "ball")
@@ -47,7 +57,12 @@ class SceneSpec:
     """The distribution of random scenes.
 
     Attributes:
-        robot: a named robot (``mobman_pin.dynamics.robots.ROBOTS``).
+        robot: a named robot (``mobman_pin.dynamics.robots.ROBOTS``), a scenario file (``.toml``, ``.json``:
+            its robot, start and goal joints, gains and tasks are the template; its obstacles are not), or a
+            URDF or xacro file (absolute; its home posture 2 m ahead is the template).
+        robot_table: a URDF or xacro robot's ``[robot]`` options (``wheel_joints``, ``ee_frame``,
+            ``package_dirs``, ``locked_joints``, ``free_joints``, ``wheel_effort``, ``wheel_radius``,
+            ``xacro_args``: ``docs/scenario.md``); None for the others.
         density: obstacles per square metre of the corridor, in [0, 2].
         distance: the range of start-to-goal distances of the base [m].
         spread: the largest angle of the goal's direction from +x [deg].
@@ -59,6 +74,7 @@ class SceneSpec:
     """
 
     robot: str = "paper"
+    robot_table: dict[str, Any] | None = None
     density: float = 0.15
     distance: tuple[float, float] = (3.0, 5.0)
     spread: float = 45.0
@@ -71,8 +87,16 @@ class SceneSpec:
 
     def __post_init__(self) -> None:
 
-        if self.robot not in ROBOTS:
-            raise ScenarioError(f"scene robot={self.robot!r}: expected a named robot, one of {sorted(ROBOTS)}")
+        kind = robot_kind(self.robot)
+        if kind is None:
+            raise ScenarioError(f"scene robot={self.robot!r}: expected a named robot, one of {sorted(ROBOTS)}, a scenario file "
+                                "(.toml, .json) or a URDF or xacro file")  # fmt: skip
+        if kind != "named" and not Path(self.robot).is_file():
+            raise ScenarioError(f"scene robot={self.robot!r}: no such file")
+        if self.robot_table is not None and (kind != "description" or not isinstance(self.robot_table, dict) or "urdf" in self.robot_table
+                                             or "name" in self.robot_table):  # fmt: skip
+            raise ScenarioError(f"scene robot_table={self.robot_table!r}: expected the options of a URDF or xacro robot (a table "
+                                "without urdf or name), and only with robot = such a file")  # fmt: skip
         checks = (
             ("density", self.density, 0.0, 2.0),
             ("spread", self.spread, 0.0, 180.0),
@@ -102,11 +126,34 @@ class Scene(NamedTuple):
     dropped: int  #: obstacles left out: no free place within 50 draws
 
 
-def template(robot: str) -> Scenario:
-    """The scenario whose robot, posture, tasks and gains a random scene starts from."""
+def robot_kind(robot: str) -> str | None:
+    """``"named"``, ``"scenario"`` (a .toml or .json file), ``"description"`` (a URDF or xacro file) or None."""
+    if robot in ROBOTS:
+        return "named"
+    if str(robot).lower().endswith((".toml", ".json")):
+        return "scenario"
+    if is_description(robot):
+        return "description"
+    return None
+
+
+def template(robot: str, robot_table: Mapping[str, Any] | None = None) -> Scenario:
+    """The scenario whose robot, posture, tasks and gains a random scene starts from (see :class:`SceneSpec`)."""
+    kind = robot_kind(robot)
     if robot == "paper":
         return paper_scenario()
-    return load_scenario(shipped_scenario(robot))
+    if kind == "named":
+        return load_scenario(shipped_scenario(robot))
+    if kind == "scenario":
+        return load_scenario(robot)
+    home = {"x": 0.0, "y": 0.0, "phi_deg": 0.0}
+    return scenario_from_dict({"name": Path(robot).name.split(".")[0], "robot": {"urdf": str(robot), **dict(robot_table or {})},
+                               "start": home, "goal": {**home, "x": 2.0}}, source=str(robot))  # fmt: skip
+
+
+def robot_label(robot: str) -> str:
+    """A robot's short name in titles: a named robot's name, else the file's name without its suffixes."""
+    return robot if robot in ROBOTS else Path(robot).name.split(".")[0]
 
 
 def _obstacle(rng: np.random.Generator, kind: str, xy: np.ndarray, floor: float, k: int) -> Obstacle:
@@ -136,7 +183,7 @@ def random_scene(seed: int, spec: SceneSpec = SceneSpec(), robot=None) -> Scene:
     """
     if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
         raise ScenarioError(f"seed={seed!r}: expected an integer >= 0")
-    base = template(spec.robot)
+    base = template(spec.robot, spec.robot_table)
     robot = build_robot(base) if robot is None else robot
     rng = np.random.default_rng(int(seed))
     distance = rng.uniform(*spec.distance)
@@ -179,7 +226,7 @@ def random_scene(seed: int, spec: SceneSpec = SceneSpec(), robot=None) -> Scene:
                 pass
         obstacles.append(obstacle)
     scenario = base.replace(
-        name=f"random scene {seed} ({spec.robot}, density {spec.density:g}/m^2)",
+        name=f"random scene {seed} ({robot_label(spec.robot)}, density {spec.density:g}/m^2)",
         q_start=q_start, q_goal=q_goal, X_goal=None, obstacles=tuple(obstacles), duration=spec.duration, dt=spec.dt,
     )  # fmt: skip
     return Scene(int(seed), spec, scenario, dropped)

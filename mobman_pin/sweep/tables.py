@@ -82,7 +82,7 @@ def _near_edge_point(table: Box, inset: float, lateral: float) -> np.ndarray:
 def table_scene(seed: int, spec: TableSpec = TableSpec()) -> TableScene:
     """The scene of ``seed`` (see the module doc)."""
     rng = np.random.default_rng(seed)
-    base = template(spec.robot)
+    base = template(spec.robot, getattr(spec, "robot_table", None))
     robot = build_robot(base)
     floor = -robot.drive.R
     d = rng.uniform(*spec.distance)
