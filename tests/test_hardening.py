@@ -306,3 +306,31 @@ def test_a_joint_name_with_a_quote_runs(tmp_path, capsys):
     assert (code, line) == (1, "error: the run did not converge: ran the full 0.2 s (status finished)")
     summary = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert "the'ta2" in summary["joint_names"]
+
+
+# ---------------------------------------------------------------- missing visuals (issue 37)
+def test_a_missing_visual_mesh_is_drawn_from_the_collision_geometry(tmp_path):
+    from mobman_pin import DescriptionError, DescriptionWarning, MobileManipulator
+
+    text = default_urdf_path().read_text()
+    link3 = text.index('<link name="link3">')
+    vis = text.index('<cylinder length="0.4" radius="0.048"/>', link3)  # link3's visual (its collision follows)
+    text = text[:vis] + '<mesh filename="gone3.stl"/>' + text[vis + len('<cylinder length="0.4" radius="0.048"/>'):]
+    text = text.replace('<sphere radius="0.072"/>', '<mesh filename="goneA.stl"/>', 1)  # A: a visual, no collision
+    (tmp_path / "r.urdf").write_text(text)
+    with pytest.warns(DescriptionWarning) as got:
+        robot = MobileManipulator.from_urdf(tmp_path / "r.urdf")
+    assert [str(w.message) for w in got if "visual mesh" in str(w.message)] == [
+        f"{tmp_path / 'r.urdf'}: link 'link3': visual mesh 'gone3.stl' not found; drawn as its collision cylinder (the dynamics and "
+        "the distances use the collision geometry only)",
+        f"{tmp_path / 'r.urdf'}: link 'A': visual mesh 'goneA.stl' not found; not drawn (the link has no collision geometry) (the "
+        "dynamics and the distances use the collision geometry only)",
+    ]
+    drawn = {g.name.rsplit("_", 1)[0]: type(g.geometry).__name__ for g in robot.visual_model.geometryObjects}
+    assert drawn["link3"] == "Cylinder" and "A" not in drawn
+    missing = text.replace('<cylinder length="0.4" radius="0.048"/>\n      </geometry>\n    </collision>',
+                           '<mesh filename="gone_collision.stl"/>\n      </geometry>\n    </collision>', 1)
+    assert missing != text
+    (tmp_path / "c.urdf").write_text(missing)
+    with pytest.raises(DescriptionError, match=r"mesh 'gone_collision\.stl' not found: looked for .*gone_collision\.stl"):
+        MobileManipulator.from_urdf(tmp_path / "c.urdf")

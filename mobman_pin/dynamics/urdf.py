@@ -26,7 +26,7 @@ from xml.etree import ElementTree
 
 import numpy as np
 
-from ..exceptions import DescriptionError, InertiaWarning
+from ..exceptions import DescriptionError, DescriptionWarning, InertiaWarning
 from .packages import package_search_dirs
 
 #: tolerance on the angle between the two wheel axes, and between an axis and the floor [rad]
@@ -118,12 +118,52 @@ def _inside(path: Path, root: Path, filename: str, where: str) -> Path:
 
 
 def resolve_meshes(root: ElementTree.Element, urdf_path: Path, package_dirs=None) -> None:
-    """Rewrite every ``<mesh filename=...>`` of ``root`` to an absolute path, in place."""
+    """Rewrite every ``<mesh filename=...>`` of ``root`` to an absolute path, in place.
+
+    A collision mesh that is missing is an error; a visual mesh that is missing only changes the
+    pictures (the dynamics and the distances use the collision geometry): it is drawn as the link's
+    collision geometry instead (none if the link has none), with a :class:`DescriptionWarning`.
+
+    Raises:
+        DescriptionError: a collision mesh not found, or one outside its package (:func:`resolve_mesh`).
+    """
     dirs = search_dirs(urdf_path, package_dirs)
-    for mesh in root.iter("mesh"):
+    here = urdf_path.resolve().parent
+    for link in root.findall("link"):
+        for tag in ("collision", "visual"):
+            for el in link.findall(tag):
+                for mesh in el.iter("mesh"):
+                    name = mesh.get("filename")
+                    if not name:
+                        continue
+                    try:
+                        mesh.set("filename", str(resolve_mesh(name, here, dirs)))
+                    except DescriptionError as exc:
+                        if tag == "collision" or "not found" not in str(exc):
+                            raise
+                        _draw_as_collision(link, el, name, urdf_path)
+    for mesh in root.iter("mesh"):  # meshes outside links (none in a valid URDF): as before
         name = mesh.get("filename")
-        if name:
-            mesh.set("filename", str(resolve_mesh(name, urdf_path.resolve().parent, dirs)))
+        if name and not Path(name).is_absolute():
+            mesh.set("filename", str(resolve_mesh(name, here, dirs)))
+
+
+def _draw_as_collision(link: ElementTree.Element, visual: ElementTree.Element, name: str, urdf_path: Path) -> None:
+    """Replace a visual whose mesh is missing by a copy of the link's first collision geometry (or remove it), warning."""
+    import copy
+
+    collision = link.find("collision/geometry")
+    old = visual.find("geometry")
+    if old is not None:
+        visual.remove(old)
+    if collision is not None:
+        visual.append(copy.deepcopy(collision))
+        instead = f"drawn as its collision {next(iter(collision)).tag if len(collision) else 'geometry'}"
+    else:
+        link.remove(visual)
+        instead = "not drawn (the link has no collision geometry)"
+    warnings.warn(f"{urdf_path}: link {link.get('name', '')!r}: visual mesh {name!r} not found; {instead} (the dynamics and the "
+                  "distances use the collision geometry only)", DescriptionWarning, stacklevel=4)  # fmt: skip
 
 
 # ---------------------------------------------------------------- joints
