@@ -8,6 +8,7 @@ hand), a ring of pillars that no disc passes, a kinematic unicycle integrated he
 from __future__ import annotations
 
 import math
+import re
 import warnings
 
 import numpy as np
@@ -78,6 +79,33 @@ def test_a_ring_of_pillars_is_unreachable_and_a_gap_is_a_way():
     with pytest.raises(UnreachableError, match=r"^unreachable: the footprints of pillar 0, .* separate the start from the goal$") as info:
         run_scenario(sc)
     assert info.value.evidence.radius == pytest.approx(0.12)
+
+
+def test_unreachable_names_only_the_obstacles_that_enclose():
+    """Issue 37: with the goal walled in and the start on the open floor, the ring is named, not a pillar elsewhere."""
+    base = BaseExtent(radius_L=0.42, inscribed_P=0.12, top=0.0, look_ahead=0.2)
+    ring = [Cylinder(center=np.array([5.0 + 0.9 * math.cos(t), 0.9 * math.sin(t), 0.4]), radius=0.3, height=1.0, name=f"pillar {k}")
+            for k, t in enumerate(np.linspace(0.0, 2 * math.pi, 8, endpoint=False))]  # fmt: skip
+    far = Cylinder(center=np.array([1.5, 3.0, 0.4]), radius=0.3, height=1.0, name="far pillar")
+    found = plan_route(np.zeros(6), np.array([5.0, 0.0, 0.0, 0.0, 1.0, 0.3]), [far, *ring], base, 0.15)
+    assert sorted(found.blocking) == [f"pillar {k}" for k in range(8)]
+
+
+def test_a_goal_too_close_to_obstacles_names_them_and_by_how_much():
+    """The goal's base 0.1 m from two pillars' footprints (P's inscribed disc is 0.12 m), in a 0.2 m gap no base enters:
+    the two pillars and their distances are named, a third pillar elsewhere is not.
+
+    The footprint is the hull of points on the surface at 5 cm, inscribed in the circle: 1.0 mm inside it at most
+    (0.3 (1 - cos(pi / 38))), so each distance reads 0.100-0.101 m.
+    """
+    base = BaseExtent(radius_L=0.42, inscribed_P=0.12, top=0.0, look_ahead=0.2)
+    pair = [Cylinder(center=np.array([3.0, y, 0.4]), radius=0.3, height=1.0, name=n) for y, n in ((0.4, "left"), (-0.4, "right"))]
+    other = Cylinder(center=np.array([1.5, 3.0, 0.4]), radius=0.3, height=1.0, name="other")
+    found = plan_route(np.zeros(6), np.array([3.0, 0.0, 0.0, 0.0, 1.0, 0.3]), [other, *pair], base, 0.15)
+    assert not isinstance(found, Route)
+    assert re.fullmatch(r"the goal's base is closer than the base's inscribed radius 0\.120 m to the footprint of '(left|right)' "
+                        r"\(0\.10[01] m\), '(left|right)' \(0\.10[01] m\)", found.reason), found.reason  # fmt: skip
+    assert sorted(found.blocking) == ["left", "right"]
 
 
 def test_the_carrot_leads_along_the_route_and_never_goes_back():

@@ -166,6 +166,14 @@ def shortest_path(start: np.ndarray, goal: np.ndarray, prints: Sequence[Footprin
     return nodes[path[::-1]]
 
 
+def _distance(p: Footprint, point) -> float:
+    """The distance [m] from a floor point (shapely) to a footprint's outline (a polygon, or a segment if flat)."""
+    import shapely
+
+    shape = shapely.Polygon(p.outline) if len(p.outline) > 2 else shapely.LineString(p.outline)
+    return float(shape.distance(point))
+
+
 def separation(start: np.ndarray, goal: np.ndarray, prints: Sequence[Footprint], radius: float) -> Unreachable | None:
     """The evidence that ``prints`` inflated by ``radius`` separate start from goal (None: they do not)."""
     import shapely
@@ -195,11 +203,21 @@ def separation(start: np.ndarray, goal: np.ndarray, prints: Sequence[Footprint],
     def area(part) -> float:
         return 0.0 if part is None else (math.inf if part.intersects(open_floor) else float(part.area))
 
-    near = [names[k] for k, p in enumerate(prints) if cs is not None and _inflated([p], radius).buffer(1e-6).intersects(cs.boundary)]
+    # the obstacles that enclose: those bounding the component that does not reach the open floor (the start's if
+    # both are closed), not every obstacle that borders the open floor
+    closed = cs if cs is not None and (cg is None or area(cs) < math.inf or area(cg) == math.inf) else cg
+    near = [names[k] for k, p in enumerate(prints) if closed is not None and _inflated([p], radius).buffer(1e-6).intersects(closed.boundary)]
+
+    def too_close(which: str, point) -> tuple[list[str], str]:
+        hits = sorted((_distance(p, point), p.name) for p in prints if _inflated([p], radius).covers(point))
+        named = ", ".join(f"{n!r} ({d:.3f} m)" for d, n in hits) or "an obstacle"
+        why = f"the {which}'s base is closer than the base's inscribed radius {radius:.3f} m to the footprint of {named}"
+        return [n for _, n in hits], why
+
     if cg is None:
-        reason = f"the goal's base is within {radius:.3f} m of an obstacle's footprint"
+        near, reason = too_close("goal", pg)
     elif cs is None:
-        reason = f"the start's base is within {radius:.3f} m of an obstacle's footprint"
+        near, reason = too_close("start", ps)
     else:
         reason = (f"the footprints of {', '.join(near) or 'the obstacles'}, inflated by the base's inscribed radius "
                   f"{radius:.3f} m, separate the start from the goal")  # fmt: skip
