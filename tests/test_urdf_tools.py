@@ -19,6 +19,10 @@ from mobman_pin import (
 from mobman_pin.dynamics import description, packages, robots
 from mobman_pin.exceptions import InertiaWarning
 
+#: link3's collision cylinder: a missing collision mesh is an error (a missing visual one only warns)
+CYLINDER = '<cylinder length="0.4" radius="0.048"/>'
+COLLISION = CYLINDER + "\n      </geometry>\n    </collision>"
+
 
 def _variant(tmp_path, old: str, new: str, count: int = 1):
     text = description.default_urdf_path().read_text()
@@ -90,7 +94,7 @@ def test_wheel_inertia_not_symmetric(tmp_path):
 
 
 def test_missing_mesh_names_the_file_and_the_folders(tmp_path):
-    path = _variant(tmp_path, '<sphere radius="0.05"/>', '<mesh filename="package://nowhere_pkg/meshes/caster.stl"/>')
+    path = _variant(tmp_path, COLLISION, COLLISION.replace(CYLINDER, '<mesh filename="package://nowhere_pkg/meshes/caster.stl"/>'))
     with pytest.raises(DescriptionError) as err:
         MobileManipulator.from_urdf(path)
     msg = str(err.value)
@@ -99,7 +103,7 @@ def test_missing_mesh_names_the_file_and_the_folders(tmp_path):
 
 
 def test_relative_mesh_missing(tmp_path):
-    path = _variant(tmp_path, '<sphere radius="0.05"/>', '<mesh filename="meshes/caster.stl"/>')
+    path = _variant(tmp_path, COLLISION, COLLISION.replace(CYLINDER, '<mesh filename="meshes/caster.stl"/>'))
     with pytest.raises(DescriptionError) as err:
         MobileManipulator.from_urdf(path)
     assert str(err.value) == (
@@ -281,7 +285,7 @@ def test_casters_are_off_the_arm_and_hands_are_locked(tmp_path):
 def test_a_missing_mesh_in_a_found_package_names_the_file(tmp_path):
     """The package is there but not the file: saying 'package not found' sent users looking for the wrong thing."""
     (tmp_path / "pkgs" / "my_robot" / "meshes").mkdir(parents=True)
-    path = _variant(tmp_path, '<sphere radius="0.05"/>', '<mesh filename="package://my_robot/meshes/caster.stl"/>')
+    path = _variant(tmp_path, COLLISION, COLLISION.replace(CYLINDER, '<mesh filename="package://my_robot/meshes/caster.stl"/>'))
     with pytest.raises(DescriptionError) as err:
         MobileManipulator.from_urdf(path, package_dirs=tmp_path / "pkgs")
     assert str(err.value) == (
