@@ -15,6 +15,7 @@ when the run converged without collision.
 from __future__ import annotations
 
 import argparse
+import errno
 import math
 import sys
 import traceback
@@ -304,6 +305,11 @@ def main(argv: list[str] | None = None) -> int:
             print(f"error: stopped by {stop}; {signals.note or 'nothing was simulated'}", file=sys.stderr)
             return 128 + stop.signum
         except Exception as exc:  # not the package's own error (those are bad input, exit 2): a bug
+            if isinstance(exc, OSError) and exc.errno in (errno.ENOSPC, errno.EFBIG, errno.EDQUOT):  # a full disk or quota
+                where = f" ({exc.filename})" if exc.filename else " (numba's compile cache, or another file of the run)"
+                print(f"error: no room to write a file{where}: {exc.strerror}; free some space (or set NUMBA_CACHE_DIR to a "
+                      "folder that has room) and run again", file=sys.stderr)  # fmt: skip
+                return 2  # the outputs name their own file (OutputError); this is what is left: numba's cache
             if ns.debug:
                 traceback.print_exc()
             hint = "" if ns.debug else " (--debug prints the traceback)"

@@ -105,8 +105,12 @@ def _limited(size: int):
 
 
 def test_a_full_device_keeps_the_record_written_before_it(tmp_path):
-    """A real fault: files over 40 kB fail (RLIMIT_FSIZE; Python ignores SIGXFSZ, so write() says EFBIG)."""
+    """A real fault: files over 40 kB fail (RLIMIT_FSIZE; Python ignores SIGXFSZ, so write() says EFBIG).
+
+    A first run without the limit fills numba's compile cache, so that the fault meets the outputs.
+    """
     out = tmp_path / "out"
+    subprocess.run([sys.executable, "-m", "mobman_pin.run", *SHORT, "--out", str(tmp_path / "warm")], capture_output=True, timeout=600)
     p = subprocess.run([sys.executable, "-m", "mobman_pin.run", *SHORT, "--out", str(out)], preexec_fn=_limited(40_000),
                        capture_output=True, text=True, timeout=300)  # fmt: skip
     assert p.returncode == 2, p.stderr
@@ -114,6 +118,16 @@ def test_a_full_device_keeps_the_record_written_before_it(tmp_path):
     assert "Traceback" not in p.stderr
     assert sorted(f.name for f in out.iterdir()) == ["summary.json"]  # no temporary, no 0-byte file
     assert json.loads((out / "summary.json").read_text())["status"] == "finished"
+
+
+def test_a_full_device_under_a_cold_compile_cache_says_so(tmp_path):
+    """numba writing its cache into a full device: exit 2 and what to do, not an internal error."""
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
+    p = subprocess.run([sys.executable, "-m", "mobman_pin.run", *SHORT, "--out", str(tmp_path / "out")], preexec_fn=_limited(40_000),
+                       capture_output=True, text=True, timeout=600, env=env)  # fmt: skip
+    assert (p.returncode, p.stderr.strip().splitlines()[-1]) == (2, "error: no room to write a file (numba's compile cache, or another "
+                                                                    "file of the run): File too large; free some space (or set "
+                                                                    "NUMBA_CACHE_DIR to a folder that has room) and run again")  # fmt: skip
 
 
 # ---------------------------------------------------------------- signals keep the run
