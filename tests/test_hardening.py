@@ -348,3 +348,46 @@ def test_a_missing_visual_mesh_is_drawn_from_the_collision_geometry(tmp_path):
     (tmp_path / "c.urdf").write_text(missing)
     with pytest.raises(DescriptionError, match=r"mesh 'gone_collision\.stl' not found: looked for .*gone_collision\.stl"):
         MobileManipulator.from_urdf(tmp_path / "c.urdf")
+
+
+# ---------------------------------------------------------------- first runs that talk (issue 37)
+def _stderr_on_a_terminal(code: str, env: dict) -> str:
+    """What ``python -c code`` writes to stderr when stderr is a terminal (a pseudo-terminal here)."""
+    import fcntl
+    import pty
+    import struct
+    import termios
+
+    master, slave = pty.openpty()
+    fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 100, 0, 0))  # a terminal 100 columns wide (tqdm reads it)
+    p = subprocess.Popen([sys.executable, "-c", code], stderr=slave, stdout=subprocess.DEVNULL, env=env)
+    os.close(slave)
+    chunks = []
+    while True:
+        try:
+            data = os.read(master, 65536)
+        except OSError:  # the child closed its end
+            break
+        if not data:
+            break
+        chunks.append(data)
+    p.wait(timeout=300)
+    os.close(master)
+    return b"".join(chunks).decode("utf-8", "replace")
+
+
+def test_a_first_cut_into_pieces_says_so_once_on_a_terminal(tmp_path):
+    trimesh = pytest.importorskip("trimesh")
+    pytest.importorskip("tqdm")
+    cup = trimesh.creation.box(extents=(0.1, 0.1, 0.1))
+    cup.export(tmp_path / "cup.stl")
+    urdf = default_urdf_path().read_text().replace(
+        '<link name="A">', '<link name="A">\n    <collision><geometry><mesh filename="cup.stl"/></geometry></collision>', 1)
+    (tmp_path / "r.urdf").write_text(urdf)
+    code = (f"from mobman_pin import MobileManipulator; from mobman_pin.geometry.proximity import RobotProximity; "
+            f"RobotProximity(MobileManipulator.from_urdf({str(tmp_path / 'r.urdf')!r}), [])")  # fmt: skip
+    env = {**os.environ, "MOBMAN_PIN_CACHE": str(tmp_path / "cache")}
+    first = _stderr_on_a_terminal(code, env)
+    assert f"cutting 1 mesh link(s) into convex pieces (once: kept in {tmp_path / 'cache' / 'pieces'}) ..." in first
+    assert "convex pieces: 0/1 |" in first  # the bar, with its count (cleared when done)
+    assert "convex pieces" not in _stderr_on_a_terminal(code, env)  # cached: nothing to say

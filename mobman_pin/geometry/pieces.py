@@ -321,6 +321,15 @@ def decompose(V: np.ndarray, F: np.ndarray, *, tolerance: float = TOLERANCE, max
     return p
 
 
+def is_cached(V: np.ndarray, F: np.ndarray, *, tolerance: float = TOLERANCE, max_pieces: int = MAX_PIECES) -> bool:
+    """Whether :func:`decompose` of this mesh would read its pieces (from this process or :func:`cache_dir`), not cut them."""
+    V = np.asarray(V, dtype=float).reshape(-1, 3)
+    F = np.asarray(F, dtype=np.int64).reshape(-1, 3)
+    key = _key(V, F, float(tolerance), int(max_pieces))
+    path = cache_dir() / f"{key}.npz"
+    return (path, key) in _MEMO or path.is_file()
+
+
 #: the pieces this process has read or made, by (file, key): a robot built again loads nothing (their arrays read-only)
 _MEMO: dict[tuple[Path, str], Pieces] = {}
 

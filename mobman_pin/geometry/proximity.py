@@ -100,8 +100,10 @@ def _convex_model(collision: pin.GeometryModel, meshes: str) -> tuple[pin.Geomet
     if meshes == "exact":
         return collision, [None] * collision.ngeoms
     out, shapes = pin.GeometryModel(), list[hulls.Hull | None]()
-    for g in collision.geometryObjects:
-        mesh = pieces.mesh_triangles(g.geometry)
+    triangles = [pieces.mesh_triangles(g.geometry) for g in collision.geometryObjects]
+    cut = [m is not None and meshes == "pieces" and len(m[1]) <= pieces.MAX_FACES and not pieces.is_cached(*m) for m in triangles]
+    bar = _pieces_bar(sum(cut))
+    for g, mesh, first in zip(collision.geometryObjects, triangles, cut, strict=True):
         if mesh is None:
             out.addGeometryObject(pin.GeometryObject(g))
             shapes.append(None)
@@ -113,11 +115,27 @@ def _convex_model(collision: pin.GeometryModel, meshes: str) -> tuple[pin.Geomet
             parts: tuple[hulls.Hull, ...] = (hulls.convex_hull(mesh[0], f"link geometry {g.name!r}"),)
         else:
             parts = pieces.decompose(*mesh, name=f"link geometry {g.name!r}").hulls
+            if first and bar is not None:
+                bar.update(1)
         for i, h in enumerate(parts):
             name = g.name if len(parts) == 1 else f"{g.name}#{i}"
             out.addGeometryObject(pin.GeometryObject(name, g.parentJoint, g.parentFrame, g.placement, hulls.coal_convex(h)))
             shapes.append(h)
+    if bar is not None:
+        bar.close()
     return out, shapes
+
+
+def _pieces_bar(n: int):
+    """On a terminal, a progress bar over the ``n`` meshes cut into pieces for the first time (none otherwise)."""
+    import sys
+
+    if n == 0 or not sys.stderr.isatty():
+        return None
+    print(f"cutting {n} mesh link(s) into convex pieces (once: kept in {pieces.cache_dir()}) ...", file=sys.stderr, flush=True)
+    from tqdm import tqdm
+
+    return tqdm(total=n, unit="mesh", desc="convex pieces", leave=False, bar_format="{desc}: {n}/{total} |{bar}| [{elapsed}]")
 
 
 class RobotProximity:
