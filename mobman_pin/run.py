@@ -151,7 +151,12 @@ def summary_table(run: Run) -> str:
     if cfg is not None:
         rows += [("final heading error", f"{cfg['heading_deg']:.1f} deg"),
                  ("final largest joint error", f"{cfg['max_abs_joint']:.3f} rad or m")]  # fmt: skip
-    rows += [(f"min clearance: {k}", f"{v:.4f} m") for k, v in s["min_clearance"].items()]
+    clear = s["min_clearance"]
+    names = list(clear)
+    shown = plots.nearest_obstacles(np.array([[math.nan if clear[k] is None else clear[k] for k in names]]).reshape(1, -1))
+    rows += [(f"min clearance: {names[i]}", f"{clear[names[i]]:.4f} m") for i in shown]
+    if len(shown) < len(names):
+        rows.append((f"min clearance: the other {len(names) - len(shown)}", f"above {clear[names[shown[-1]]]:.4f} m (all in summary.json)"))
     ratios = s["limits"]["max_torque_ratio"]
     units = dict(zip(s["tau_names"], ["N m", "N m"] + ["N" if t == "prismatic" else "N m" for t in run.robot.joint_types], strict=True))
     rows += [(f"max |{k}|", f"{v:.2f} {units[k]}" + (f"  ({100 * ratios[k]:.0f} % of its limit)" if k in ratios else ""))

@@ -266,3 +266,25 @@ def test_robot_options_merge_into_a_scenarios_robot(tmp_path):
     assert sc.robot_options["locked_joints"] == {"theta1": 0.1, "theta3": 0.5} and sc.robot_options["wheel_effort"] == 7.5
     ns = cli.parser().parse_args(["--scenario", str(toml), "--free", "theta1"])
     assert cli._scenario(ns).robot_options["locked_joints"] == {"theta1": None}  # freed: the file's lock gone, None the reader's "free"
+
+
+def test_the_top_views_legend_names_few_obstacles_and_counts_many_by_kind():
+    """Issue 36: 209 obstacles gave 209 legend entries; past six the legend lists each kind once, with its count."""
+    from mobman_pin import Box, Cylinder, Sphere
+    from mobman_pin.plots import obstacle_labels
+
+    few = [Sphere(center=[1, 0, 0.5], radius=0.2, name="ball"), Box(center=[2, 0, 0.2], size=(0.4, 0.4, 0.4))]
+    assert obstacle_labels(few) == ["ball", "obstacles[1]"]
+    many = [Cylinder(center=[k, 1, 0.5], radius=0.1, height=1.0, name=f"c{k}") for k in range(5)]
+    many += [Box(center=[k, -1, 0.2], size=(0.3, 0.3, 0.4), name=f"b{k}") for k in range(3)]
+    assert obstacle_labels(many) == ["cylinder (5)", None, None, None, None, "box (3)", None, None]
+
+
+def test_the_clearance_plot_and_the_summary_name_the_nearest_few():
+    """Issue 36: with more than five obstacles, the five whose least clearance is smallest, nearest first; NaN is far."""
+    from mobman_pin.plots import nearest_obstacles
+
+    least = [0.9, np.nan, 0.2, 0.5, 3.0, 0.1, 0.7, 0.3]
+    clearance = np.array([least, [x + 1.0 for x in least]])  # each column's least is its first row
+    assert nearest_obstacles(clearance) == [5, 2, 7, 3, 6]
+    assert nearest_obstacles(clearance[:, :4]) == [0, 1, 2, 3]  # few: all, in their order
