@@ -342,6 +342,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("html", type=Path, help="the animation to read (from python -m mobman_pin.run --html)")
     p.add_argument("--png", type=Path, required=True, help="the screenshot to write")
     p.add_argument("--time", type=float, default=None, help="animation time of the screenshot [s] (default: none, playing)")
+    p.add_argument("--size", type=int, nargs=2, metavar=("WIDTH", "HEIGHT"), default=(1000, 750),
+                   help="the screenshot's size [pixels], each in [64, 4096] (default 1000 750)")  # fmt: skip
     ns = p.parse_args(argv)
 
     def fail(message: str) -> int:
@@ -354,10 +356,12 @@ def main(argv: list[str] | None = None) -> int:
         return fail(f"--png {ns.png} is the input animation; choose another file")
     if ns.time is not None and not (np.isfinite(ns.time) and ns.time >= 0.0):
         return fail(f"--time {ns.time}: expected a time >= 0 [s]")
+    if not all(64 <= n <= 4096 for n in ns.size):
+        return fail(f"--size {ns.size[0]} {ns.size[1]}: expected a width and a height in [64, 4096] pixels")
     if not ns.png.resolve().parent.is_dir():
         return fail(f"--png {ns.png}: its folder {ns.png.resolve().parent} does not exist")
     try:
-        print(f"wrote {screenshot(ns.html, ns.png, ns.time)}")
+        print(f"wrote {screenshot(ns.html, ns.png, ns.time, size=tuple(ns.size))}")
     except DependencyError as exc:
         return fail(str(exc))
     return 0

@@ -84,10 +84,15 @@ def test_viewer_cli_reads_its_input_and_never_writes_it(exported, tmp_path, caps
     assert capsys.readouterr().err == f"error: --png {path} is the input animation; choose another file\n"
     assert viewer.main([str(path), "--png", str(tmp_path / "a.png"), "--time", "-1"]) == 2
     assert capsys.readouterr().err == "error: --time -1.0: expected a time >= 0 [s]\n"
+    assert viewer.main([str(path), "--png", str(tmp_path / "a.png"), "--size", "10", "750"]) == 2
+    assert capsys.readouterr().err == "error: --size 10 750: expected a width and a height in [64, 4096] pixels\n"
     assert path.read_bytes() == before
     if viewer.find_chromium() is not None:
-        assert viewer.main([str(path), "--png", str(tmp_path / "a.png"), "--time", "1"]) == 0
+        assert viewer.main([str(path), "--png", str(tmp_path / "a.png"), "--time", "1", "--size", "640", "360"]) == 0
         assert (tmp_path / "a.png").stat().st_size > 10_000
+        import matplotlib.image
+
+        assert matplotlib.image.imread(tmp_path / "a.png").shape[:2] == (360, 640)  # the size asked for
         assert path.read_bytes() == before and path.stat().st_mtime_ns == stamp  # read, not re-written
 
 
