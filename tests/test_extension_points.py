@@ -224,7 +224,7 @@ def test_a_registered_shape_is_drawn_and_scanned(ngon, tmp_path):
 
     hexagon = scenario_from_dict(_NGON_SCENE).obstacles[0]
     fig, ax = pyplot().subplots()
-    _draw_obstacle_outline(ax, hexagon, seen=True)
+    _draw_obstacle_outline(ax, hexagon, seen=True, label=hexagon.name)
     (patch,) = [p for p in ax.patches if isinstance(p, mp.Polygon)]
     assert len(patch.get_xy()) == 7 and patch.get_label() == "hex"  # six corners, closed
     pyplot().close(fig)
