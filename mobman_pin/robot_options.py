@@ -94,6 +94,9 @@ def merged_robot(table: object, ns: argparse.Namespace) -> Any:
     """
     if not isinstance(table, dict):
         return table  # the scenario reader refuses it, naming the field
+    both = sorted(set(dict(ns.lock or [])) & set(ns.free or []))
+    if both:
+        raise ScenarioError(f"--lock and --free both name {both[0]!r}: lock it at a value or free it, not both")
     out = dict(table)
     if ns.wheel_joints:
         out["wheel_joints"] = list(ns.wheel_joints)

@@ -120,6 +120,7 @@ RUN_CASES = [
     (["--robot", "{d}/quote.urdf", "--xacro-arg", "R"], "python -m mobman_pin.run: error: argument --xacro-arg: expected NAME=VALUE, got 'R'"),
     (["--robot", "{paper}", "--xacro-arg", "R=0.2"], "error: {paper}: field 'robot.xacro_args': expected only with urdf = a .xacro file, got {'R': '0.2'}"),
     (["--robot", "{d}/missing.xacro"], "error: --robot {d}/missing.xacro: no such file (looked for {d}/missing.xacro)"),
+    (["--robot", "{paper}", "--lock", "theta1=0.1", "--free", "theta1"], "error: --lock and --free both name 'theta1': lock it at a value or free it, not both"),
     (["--free", "j"] * 1001, "python -m mobman_pin.run: error: 2005 arguments, more than the 2000 it takes: put the joints and options in a scenario file (--scenario)"),
     (["--robot", "{d}/quote.urdf", "--wheel-joints", "right'wheel", "left_wheel_joint", "--free", "nope"], "error: {d}/quote.urdf: field 'robot': free_joints names 'nope', which is not a movable joint of {d}/quote.urdf"),
     (["--scenario", "{d}/many.json"], "error: {d}/many.json: field 'obstacles': expected at most 10000 obstacles (merge small ones into fewer shapes), got '10001 obstacles'"),
