@@ -143,6 +143,18 @@ def test_summary_counts_each_outcome():
     assert s.loc["a", "label"] == "repulsion=paper"
 
 
+def test_variants_that_resolve_alike_keep_their_own_labels():
+    """kv = 2 and kv = 'critical' are one damping where kp = 1: each keeps its own label.
+
+    TurtleBot3's and LoCoBot's scenarios have kp = 1, so the rows' resolved kv is 2.0 for both, and the summary printed
+    two rows labelled alike. The label comes from the variants.
+    """
+    two, crit = Variant(kv=2.0, repulsion="paper"), Variant(kv="critical", repulsion="paper")
+    rows = pd.DataFrame({"variant": [two.key, crit.key], "repulsion": ["paper"] * 2, "kv": [2.0, 2.0], "status": ["converged"] * 2,
+                         "t_converged": [1.0, 1.0], "peak_tau_ratio": [0.5, 0.5], "wall_time": [1.0, 1.0]})  # fmt: skip
+    assert summary(rows)["label"].tolist() == ["kv=2", "kv=critical"]
+
+
 def test_blow_up_values_stay_out_of_the_medians():
     """A diverged row's peak torque (1e10 x the limit) is how it failed, not what the law asks: it is left out."""
     rows = pd.DataFrame(

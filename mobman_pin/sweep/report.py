@@ -48,6 +48,21 @@ def _varied(rows) -> list[str]:
     return [c for c in cols if c in rows and rows[c].nunique(dropna=False) > 1]
 
 
+def _variant_labels(rows) -> dict[str, str]:
+    """Each variant key's label: the variant's own fields that differ between the variants, as given.
+
+    Two variants can resolve to the same scene values (kv = 2 and kv = 'critical' where kp = 1): their
+    rows' resolved columns are alike, so the label is read from the variants, not from the rows.
+    """
+    keys = [k for k in dict.fromkeys(rows["variant"]) if isinstance(k, str)] if "variant" in rows else []
+    try:
+        fields = {k: from_key(k).fields() for k in keys}
+    except Exception:  # noqa: BLE001 - a key this version cannot read: the rows' columns label it
+        return {}
+    names = [f for f in (fields[keys[0]] if keys else {}) if len({repr(fields[k][f]) for k in keys}) > 1]
+    return {k: ", ".join(f"{n}={_fmt(fields[k][n])}" for n in names) for k in keys}
+
+
 def summary(rows, by: Sequence[str] = ("variant",)):
     """One line per group: n, each outcome's rate with its 95 % interval, and medians.
 
@@ -63,12 +78,13 @@ def summary(rows, by: Sequence[str] = ("variant",)):
     """
     pd = pandas()
     varied = _varied(rows)
+    named = _variant_labels(rows) if "variant" in by else {}
     out = []
     for keys, group in rows.groupby(list(by), sort=False):
         keys = keys if isinstance(keys, tuple) else (keys,)
         line: dict[str, Any] = dict(zip(by, keys, strict=True))
         first = group.iloc[0]
-        line["label"] = ", ".join(f"{c}={_fmt(first[c])}" for c in varied) or "all"
+        line["label"] = named.get(first["variant"]) or ", ".join(f"{c}={_fmt(first[c])}" for c in varied) or "all"
         n = len(group)
         line["n"] = n
         for o in OUTCOMES:
