@@ -31,6 +31,7 @@ import numpy as np
 from . import browser
 from .browser import find_chromium as find_chromium  # re-exported: whether screenshots can be taken
 from .exceptions import DependencyError, DescriptionWarning
+from .geometry.footprint import base_extent
 from .geometry.obstacles import Obstacle, ScannedObstacle
 from .outputs import write_file
 from .page_inputs import check_textures
@@ -176,6 +177,19 @@ def _draw_obstacle(vis: Any, name: str, obs: Obstacle, unseen: bool = False) -> 
     vis[name].set_object(g.TriangularMeshGeometry(drawing.vertices, drawing.triangles), mat)
 
 
+def scene_box(run: Run) -> tuple[np.ndarray, np.ndarray]:
+    """The floor's box (lo, hi) (2,) [m] the picture frames: the base's path, its goal and every obstacle.
+
+    The margin is three base radii (at least 0.5 m), so that a small robot on a short run is not lost in a
+    fixed 1.5 m border.
+    """
+    goal = [] if run.scenario.q_goal is None else [np.asarray(run.scenario.q_goal, dtype=float)[None, :2]]
+    pts = [run.result.q[:, :2], *goal] + [o.drawing().outline for o in run.scenario.obstacles]
+    xy = np.vstack([p for p in pts if len(p)])
+    margin = max(0.5, 3.0 * base_extent(run.robot).radius_L)
+    return np.min(xy, axis=0) - margin, np.max(xy, axis=0) + margin
+
+
 def check_robot_files(robot: Any) -> None:
     """Refuse a robot whose visual meshes would put files from outside their packages into a page (:mod:`.page_inputs`).
 
@@ -207,7 +221,7 @@ def build_scene(root: Any, run: Run) -> tuple[Any, Any]:
     root["/Background"].set_property("top_color", [0.97, 0.97, 0.97])
     root["/Background"].set_property("bottom_color", [0.82, 0.84, 0.86])
     ee, base = run.path_rows
-    lo, hi = np.min(r.q[:, :2], axis=0) - 1.5, np.max(r.q[:, :2], axis=0) + 1.5
+    lo, hi = scene_box(run)
     vis["floor"].set_object(g.Box([hi[0] - lo[0], hi[1] - lo[1], 0.01]), g.MeshLambertMaterial(color=_rgb(0.75, 0.77, 0.74)))
     vis["floor"].set_transform(tf.translation_matrix([(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, floor_z - 0.005]))
     for i, obs in enumerate(run.scenario.obstacles):

@@ -164,3 +164,17 @@ def test_an_obj_of_several_objects_is_drawn(tmp_path, recwarn):
     with warnings.catch_warnings():
         warnings.simplefilter("error", DescriptionWarning)  # a missing object warns: it must not
         viewer.screenshot(page, tmp_path / "two.png", t=0.0)
+
+
+def test_the_picture_frames_the_path_the_goal_and_every_obstacle():
+    """Issue 37: the floor (and the camera's distance) came from the path alone, with a fixed 1.5 m border."""
+    import numpy as np
+
+    from mobman_pin import Sphere, paper_scenario, run_scenario
+
+    far = Sphere(center=[1.0, -6.0, 0.5], radius=0.4, name="far")
+    sc = paper_scenario()
+    run = run_scenario(sc.replace(duration=0.5, obstacles=(*sc.obstacles, far)))
+    lo, hi = viewer.scene_box(run)
+    assert np.all(lo <= np.array([1.0 - 0.4, -6.0 - 0.4]) - 0.5) and np.all(hi >= np.asarray(sc.q_goal[:2]) + 0.5)
+    assert np.all(lo <= run.result.q[:, :2].min(axis=0)) and np.all(hi >= run.result.q[:, :2].max(axis=0))
