@@ -104,15 +104,7 @@ def expand_xacro(path: str | os.PathLike[str], args: Mapping[str, object] | None
                                    f"{dirs or 'no --package-dir'} and the folders above the file; pass the folder that holds it "
                                    "with package_dirs= / --package-dir)") from None  # fmt: skip
         raise DescriptionError(f"cannot expand xacro file {path}: {exc}") from None
-    folder = Path(tempfile.gettempdir()) / CACHE_FOLDER
-    folder.mkdir(exist_ok=True)
-    out = folder / f"{path.name}.{hashlib.sha256(text.encode()).hexdigest()[:16]}.urdf"
-    if not out.is_file() or out.read_text() != text:
-        fd, name = tempfile.mkstemp(dir=folder, suffix=".tmp")
-        with os.fdopen(fd, "w") as f:
-            f.write(text)
-        os.replace(name, out)  # atomic: parallel workers never read half a file
-    return out
+    return cached_urdf(text, f"{path.name}.")
 
 
 def render(params: PaperParams | None = None) -> str:
@@ -165,14 +157,22 @@ def rendered_urdf(params: PaperParams | None = None) -> Path:
     packaged = default_urdf_path()
     if packaged.is_file() and packaged.read_text() == text:
         return packaged
+    return cached_urdf(text, "mobman_")
+
+
+def cached_urdf(text: str, prefix: str) -> Path:
+    """URDF ``text`` as a file under ``<tempdir>/`` :data:`CACHE_FOLDER`, named ``prefix`` + the hash of the text.
+
+    Written atomically (parallel workers never read half a file); the same text reuses the same file.
+    """
     folder = Path(tempfile.gettempdir()) / CACHE_FOLDER
     folder.mkdir(exist_ok=True)
-    path = folder / f"mobman_{hashlib.sha256(text.encode()).hexdigest()[:16]}.urdf"
+    path = folder / f"{prefix}{hashlib.sha256(text.encode()).hexdigest()[:16]}.urdf"
     if not path.is_file() or path.read_text() != text:
         fd, name = tempfile.mkstemp(dir=folder, suffix=".tmp")
         with os.fdopen(fd, "w") as f:
             f.write(text)
-        os.replace(name, path)  # atomic: parallel workers never read half a file
+        os.replace(name, path)
     return path
 
 
