@@ -40,6 +40,10 @@ WHEEL_OFFSET_TOLERANCE = 1e-3
 
 
 # ---------------------------------------------------------------- meshes
+class MeshNotFound(DescriptionError):
+    """A mesh file that is not where the URDF says (a visual one only warns: :func:`resolve_meshes`)."""
+
+
 def search_dirs(urdf_path: Path, package_dirs: str | os.PathLike[str] | Sequence[str | os.PathLike[str]] | None) -> list[Path]:
     """The folders searched for ``package://`` meshes, in order (see the module doc)."""
     if package_dirs is None:
@@ -75,11 +79,11 @@ def resolve_mesh(filename: str, urdf_dir: Path, dirs: Sequence[Path]) -> Path:
                     return _inside(candidate, root, filename, f"its package {package!r} (at {root.resolve()})")
         found = [d / package for d in dirs if (d / package).is_dir()] + [d for d in dirs if d.name == package and d.is_dir()]
         if found:  # the package is there: the file is what is missing
-            raise DescriptionError(
+            raise MeshNotFound(
                 f"mesh {filename!r} not found: package {package!r} is at {str(found[0])!r}, but it has no {sub!r}"
                 + (f" (nor do its other copies {[str(f) for f in found[1:]]})" if len(found) > 1 else "")
             )
-        raise DescriptionError(
+        raise MeshNotFound(
             f"mesh {filename!r} not found: looked for package {package!r} in {[str(d) for d in dirs]}; "
             "pass package_dirs= (--package-dir) with the folder that holds the package"
         )
@@ -88,7 +92,7 @@ def resolve_mesh(filename: str, urdf_dir: Path, dirs: Sequence[Path]) -> Path:
     if relative:
         path = urdf_dir / path
     if not path.is_file():
-        raise DescriptionError(f"mesh {filename!r} not found: looked for {path} (relative to the URDF's folder {urdf_dir})")
+        raise MeshNotFound(f"mesh {filename!r} not found: looked for {path} (relative to the URDF's folder {urdf_dir})")
     if relative:  # an absolute path is the author's own choice; a relative one stays in the URDF's package
         root = package_root(urdf_dir, up=1)
         return _inside(path, root, filename, f"the URDF's {'package' if (root / 'package.xml').is_file() else 'tree'} {root}")
@@ -138,8 +142,8 @@ def resolve_meshes(root: ElementTree.Element, urdf_path: Path, package_dirs=None
                         continue
                     try:
                         mesh.set("filename", str(resolve_mesh(name, here, dirs)))
-                    except DescriptionError as exc:
-                        if tag == "collision" or "not found" not in str(exc):
+                    except MeshNotFound:
+                        if tag == "collision":
                             raise
                         _draw_as_collision(link, el, name, urdf_path)
     for mesh in root.iter("mesh"):  # meshes outside links (none in a valid URDF): as before

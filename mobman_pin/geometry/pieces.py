@@ -307,8 +307,7 @@ def decompose(V: np.ndarray, F: np.ndarray, *, tolerance: float = TOLERANCE, max
         raise InputError(f"max_pieces={max_pieces!r}: expected an integer >= 1")
     V = np.asarray(V, dtype=float).reshape(-1, 3)
     F = np.asarray(F, dtype=np.int64).reshape(-1, 3)
-    key = _key(V, F, float(tolerance), int(max_pieces))
-    path = cache_dir() / f"{key}.npz"
+    path, key = _entry(V, F, tolerance, max_pieces)
     if cache:
         got = _MEMO.get((path, key)) or _load(path)
         if got is not None:
@@ -323,11 +322,14 @@ def decompose(V: np.ndarray, F: np.ndarray, *, tolerance: float = TOLERANCE, max
 
 def is_cached(V: np.ndarray, F: np.ndarray, *, tolerance: float = TOLERANCE, max_pieces: int = MAX_PIECES) -> bool:
     """Whether :func:`decompose` of this mesh would read its pieces (from this process or :func:`cache_dir`), not cut them."""
-    V = np.asarray(V, dtype=float).reshape(-1, 3)
-    F = np.asarray(F, dtype=np.int64).reshape(-1, 3)
-    key = _key(V, F, float(tolerance), int(max_pieces))
-    path = cache_dir() / f"{key}.npz"
+    path, key = _entry(np.asarray(V, dtype=float).reshape(-1, 3), np.asarray(F, dtype=np.int64).reshape(-1, 3), tolerance, max_pieces)
     return (path, key) in _MEMO or path.is_file()
+
+
+def _entry(V: np.ndarray, F: np.ndarray, tolerance: float, max_pieces: int) -> tuple[Path, str]:
+    """The cache file and the key of a mesh's pieces (V (k, 3) float, F (t, 3) int64)."""
+    key = _key(V, F, float(tolerance), int(max_pieces))
+    return cache_dir() / f"{key}.npz", key
 
 
 #: the pieces this process has read or made, by (file, key): a robot built again loads nothing (their arrays read-only)

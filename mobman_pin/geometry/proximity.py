@@ -108,10 +108,11 @@ def _convex_model(collision: pin.GeometryModel, meshes: str) -> tuple[pin.Geomet
             out.addGeometryObject(pin.GeometryObject(g))
             shapes.append(None)
             continue
-        if meshes == "pieces" and len(mesh[1]) > pieces.MAX_FACES:
+        too_big = len(mesh[1]) > pieces.MAX_FACES
+        if meshes == "pieces" and too_big:
             warnings.warn(f"link geometry {g.name!r} has {len(mesh[1])} triangles, more than the {pieces.MAX_FACES} convex pieces are "
                           "cut from: it is measured as its convex hull (simplify the mesh for pieces)", DescriptionWarning, stacklevel=4)  # fmt: skip
-        if meshes == "hull" or len(mesh[1]) > pieces.MAX_FACES:
+        if meshes == "hull" or too_big:
             parts: tuple[hulls.Hull, ...] = (hulls.convex_hull(mesh[0], f"link geometry {g.name!r}"),)
         else:
             parts = pieces.decompose(*mesh, name=f"link geometry {g.name!r}").hulls

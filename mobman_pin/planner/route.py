@@ -203,11 +203,6 @@ def separation(start: np.ndarray, goal: np.ndarray, prints: Sequence[Footprint],
     def area(part) -> float:
         return 0.0 if part is None else (math.inf if part.intersects(open_floor) else float(part.area))
 
-    # the obstacles that enclose: those bounding the component that does not reach the open floor (the start's if
-    # both are closed), not every obstacle that borders the open floor
-    closed = cs if cs is not None and (cg is None or area(cs) < math.inf or area(cg) == math.inf) else cg
-    near = [names[k] for k, p in enumerate(prints) if closed is not None and _inflated([p], radius).buffer(1e-6).intersects(closed.boundary)]
-
     def too_close(which: str, point) -> tuple[list[str], str]:
         hits = sorted((_distance(p, point), p.name) for p in prints if _inflated([p], radius).covers(point))
         named = ", ".join(f"{n!r} ({d:.3f} m)" for d, n in hits) or "an obstacle"
@@ -219,6 +214,10 @@ def separation(start: np.ndarray, goal: np.ndarray, prints: Sequence[Footprint],
     elif cs is None:
         near, reason = too_close("start", ps)
     else:
+        # the obstacles that enclose: those bounding the component that does not reach the open floor (the start's if
+        # both are closed), not every obstacle that borders the open floor
+        closed = cs if area(cs) < math.inf or area(cg) == math.inf else cg
+        near = [names[k] for k, p in enumerate(prints) if _inflated([p], radius).buffer(1e-6).intersects(closed.boundary)]
         reason = (f"the footprints of {', '.join(near) or 'the obstacles'}, inflated by the base's inscribed radius "
                   f"{radius:.3f} m, separate the start from the goal")  # fmt: skip
     return Unreachable(reason, radius, tuple(near), area(cs), area(cg))
