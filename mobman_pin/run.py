@@ -153,7 +153,7 @@ def summary_table(run: Run) -> str:
                  ("final largest joint error", f"{cfg['max_abs_joint']:.3f} rad or m")]  # fmt: skip
     clear = s["min_clearance"]
     names = list(clear)
-    shown = plots.nearest_obstacles(np.array([[math.nan if clear[k] is None else clear[k] for k in names]]).reshape(1, -1))
+    shown = plots.nearest_obstacles(np.array([[math.nan if clear[k] is None else clear[k] for k in names]]))  # one row: the least
     rows += [(f"min clearance: {names[i]}", f"{clear[names[i]]:.4f} m") for i in shown]
     if len(shown) < len(names):
         rows.append((f"min clearance: the other {len(names) - len(shown)}", f"above {clear[names[shown[-1]]]:.4f} m (all in summary.json)"))
